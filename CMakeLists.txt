@@ -1,0 +1,28 @@
+cmake_minimum_required(VERSION 3.25)
+project(psocal VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+# Bare-metal targets build the core alone; hosted ones build everything.
+option(PSOCAL_BUILD_HOST "Build host tools, simulator, tests and benchmarks" ON)
+option(PSOCAL_SANITIZE "Sanitizer build: skip the heavy statistical tests" OFF)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+include(cmake/warnings.cmake)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+# Dependency rule: core -> Eigen; hal interfaces -> nothing; firmware -> core + hal
+# interfaces; host_sim -> hal interfaces (+ core for the tools); one composition root each.
+add_subdirectory(core)
+
+if(PSOCAL_BUILD_HOST)
+  enable_testing()
+  add_subdirectory(host_sim)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,47 @@
+# Thin wrapper over the CMake presets (CMakePresets.json). Every target first installs the
+# Debian packages it needs and lacks (as root, or through sudo).
+
+SHELL := /bin/bash
+PACKAGES := cmake ninja-build g++ pkg-config \
+	libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev \
+	libcli11-dev nlohmann-json3-dev gnuplot-nox \
+	gcc-arm-none-eabi binutils-arm-none-eabi libnewlib-arm-none-eabi \
+	libstdc++-arm-none-eabi-newlib
+
+.PHONY: all deps build sim test bench size clean
+
+all: build
+
+deps:
+	@missing=$$(for p in $(PACKAGES); do \
+	    dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; \
+	  done); \
+	if [ -n "$$missing" ]; then \
+	  echo "installing:" $$missing; \
+	  if [ "$$(id -u)" -eq 0 ]; then sudo=; else sudo=sudo; fi; \
+	  $$sudo apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive $$sudo apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+
+build: deps
+	cmake --preset host
+	cmake --build --preset host
+
+sim: build
+	./build/host/bin/psocal-sim table2
+
+test: deps
+	cmake --workflow --preset host
+	cmake --workflow --preset sanitize
+	cmake --workflow --preset cortex-m4f
+	cmake --build --preset cortex-m4f --target size
+
+bench: build
+	./build/host/bin/psocal-bench
+
+size: deps
+	cmake --workflow --preset cortex-m4f
+	cmake --build --preset cortex-m4f --target size
+
+clean:
+	rm -rf build

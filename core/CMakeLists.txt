@@ -1,0 +1,18 @@
+# core: the calibration mathematics. Depends on Eigen (fixed-size only) and nothing else.
+add_library(psocal_core STATIC
+  src/calibration_problem.cpp
+  src/calibrator.cpp
+  src/fisher.cpp
+  src/gauge.cpp
+  src/levenberg_marquardt.cpp
+  src/model.cpp
+  src/newton.cpp
+  src/swarm_optimizer.cpp
+)
+add_library(psocal::core ALIAS psocal_core)
+target_include_directories(psocal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(psocal_core
+  PUBLIC Eigen3::Eigen
+  PRIVATE psocal_warnings psocal_embedded_rules)
+# Eigen must never reach for the heap or for a static buffer it owns.
+target_compile_definitions(psocal_core PUBLIC EIGEN_MPL2_ONLY EIGEN_NO_AUTOMATIC_RESIZING)

@@ -1,0 +1,49 @@
+// Status codes returned by every fallible psocal operation.
+//
+// psocal never throws and never aborts on bad input: each failure is a named value the caller
+// sees. Codes are stable (they travel in CAN acknowledgements), so new ones are only appended.
+#pragma once
+
+#include <cstdint>
+
+namespace psocal {
+
+enum class Status : std::uint8_t {
+  kOk = 0,                 ///< Success.
+  kTooFewPoses = 1,        ///< Fewer static poses than the parameters being solved for.
+  kDegeneratePoses = 2,    ///< Poses too alike (or coplanar) to observe every parameter.
+  kNonFiniteInput = 3,     ///< A count, scale or configuration value is NaN or infinite.
+  kZeroNorm = 4,           ///< A pose, gravity or scale of zero magnitude.
+  kUnstableCoefficients = 5,  ///< PSO coefficients break 0 < w < 1 and c1 + c2 < 2w + 2.
+  kInvalidArgument = 6,    ///< A configuration value out of its documented range.
+  kSingularModel = 7,      ///< A scale matrix that cannot be inverted.
+  kNotConverged = 8,       ///< Iteration budget spent before the stop criterion was met.
+  kDiverged = 9,           ///< The iteration left the finite numbers or ran away.
+  kSingularJacobian = 10,  ///< The linear system of a Newton step has no usable solution.
+  kBusy = 11,              ///< An operation is already running.
+  kBadState = 12,          ///< The operation is not allowed in the current state.
+  kCapacityExceeded = 13,  ///< A fixed-capacity container is full.
+};
+
+/// Name of a status code ("ok", "too_few_poses", ...); never null.
+constexpr const char* to_string(Status status) {
+  switch (status) {
+    case Status::kOk: return "ok";
+    case Status::kTooFewPoses: return "too_few_poses";
+    case Status::kDegeneratePoses: return "degenerate_poses";
+    case Status::kNonFiniteInput: return "non_finite_input";
+    case Status::kZeroNorm: return "zero_norm";
+    case Status::kUnstableCoefficients: return "unstable_coefficients";
+    case Status::kInvalidArgument: return "invalid_argument";
+    case Status::kSingularModel: return "singular_model";
+    case Status::kNotConverged: return "not_converged";
+    case Status::kDiverged: return "diverged";
+    case Status::kSingularJacobian: return "singular_jacobian";
+    case Status::kBusy: return "busy";
+    case Status::kBadState: return "bad_state";
+    case Status::kCapacityExceeded: return "capacity_exceeded";
+  }
+  return "unknown";
+}
+
+}  // namespace psocal

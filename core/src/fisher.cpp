@@ -1,0 +1,58 @@
+#include "psocal/fisher.hpp"
+
+#include <Eigen/Eigenvalues>
+
+#include <limits>
+
+namespace psocal {
+
+template <typename Scalar>
+void summarise(FisherReport<Scalar>& report) {
+  Eigen::SelfAdjointEigenSolver<Information<Scalar>> solver(report.information,
+                                                            Eigen::EigenvaluesOnly);
+  const auto& lambda = solver.eigenvalues();  // ascending
+  report.determinant = lambda.prod();
+  const Scalar smallest = lambda(0);
+  report.condition = smallest > Scalar(0) ? lambda(8) / smallest
+                                          : std::numeric_limits<Scalar>::infinity();
+  if (!(report.determinant > Scalar(0))) report.determinant = Scalar(0);
+}
+
+template <typename Scalar>
+FisherReport<Scalar> fisher_information(Span<Vec3<Scalar>> poses,
+                                        const NormalisedModel<Scalar>& m, Scalar gravity) {
+  FisherReport<Scalar> report;
+  Vec<Scalar, 9> row;
+  for (const Vec3<Scalar>& n : poses) {
+    residual_row(ResidualKind::kNorm, Parameterization::kGaugeFixed9, m, n, gravity, row.data());
+    report.information.noalias() += row * row.transpose();
+  }
+  summarise(report);
+  return report;
+}
+
+template <typename Scalar>
+FisherReport<Scalar> score_schedule(Span<Vec3<Scalar>> up, Scalar gravity) {
+  FisherReport<Scalar> report;
+  const NormalisedModel<Scalar> nominal;
+  Vec<Scalar, 9> row;
+  for (const Vec3<Scalar>& u : up) {
+    const Vec3<Scalar> n = gravity * u.normalized();
+    residual_row(ResidualKind::kNorm, Parameterization::kGaugeFixed9, nominal, n, gravity,
+                 row.data());
+    report.information.noalias() += row * row.transpose();
+  }
+  summarise(report);
+  return report;
+}
+
+template void summarise(FisherReport<float>&);
+template void summarise(FisherReport<double>&);
+template FisherReport<float> fisher_information(Span<Vec3<float>>, const NormalisedModel<float>&,
+                                                float);
+template FisherReport<double> fisher_information(Span<Vec3<double>>,
+                                                 const NormalisedModel<double>&, double);
+template FisherReport<float> score_schedule(Span<Vec3<float>>, float);
+template FisherReport<double> score_schedule(Span<Vec3<double>>, double);
+
+}  // namespace psocal
