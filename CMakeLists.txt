@@ -26,3 +26,8 @@ if(PSOCAL_BUILD_HOST)
   add_subdirectory(host_sim)
   add_subdirectory(tests)
 endif()
+
+# Footprint report of the bare-metal build (`cmake --build --preset cortex-m4f --target size`).
+if(NOT PSOCAL_BUILD_HOST)
+  include(cmake/size.cmake)
+endif()

@@ -1,0 +1,1 @@
+# size target: see toolchains/ and the cortex-m4f preset
