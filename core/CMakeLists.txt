@@ -6,7 +6,10 @@ add_library(psocal_core STATIC
   src/gauge.cpp
   src/levenberg_marquardt.cpp
   src/model.cpp
+  src/static_detector.cpp
   src/newton.cpp
+  src/pose_set.cpp
+  src/quality.cpp
   src/swarm_optimizer.cpp
 )
 add_library(psocal::core ALIAS psocal_core)

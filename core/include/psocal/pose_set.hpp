@@ -1,0 +1,70 @@
+// The static poses collected for one calibration, with coverage of the 12-position schedule
+// and the operator guidance "which pose next".
+#pragma once
+
+#include "psocal/calibration_problem.hpp"
+#include "psocal/schedule.hpp"
+#include "psocal/static_detector.hpp"
+
+#include <array>
+#include <cstdint>
+
+namespace psocal {
+
+template <typename Scalar>
+struct PoseSetConfig {
+  Vec3<Scalar> scale = Vec3<Scalar>::Ones();   ///< Nominal counts (per second) per g, > 0.
+  Vec3<Scalar> zero_g = Vec3<Scalar>::Zero();  ///< Nominal counts at zero specific force.
+  Scalar gravity = Scalar(1);                  ///< Local gravity, standard g, > 0.
+  Scalar min_separation_deg = Scalar(8);  ///< Poses closer than this are one pose, in (0, 90).
+  Scalar coverage_deg = Scalar(20);       ///< A schedule pose is covered within this, (0, 90).
+  std::uint32_t min_poses = 12;           ///< Sufficient needs this many, kMinPoses..kMaxPoses.
+  Scalar max_condition = Scalar(200);     ///< Sufficient needs the information this well conditioned.
+};
+
+/// What add() did.
+enum class PoseAdded : std::uint8_t {
+  kAdded,         ///< A new direction: appended.
+  kReplaced,      ///< Near a held pose and better (smaller standard error): replaced it.
+  kKeptExisting,  ///< Near a held pose and not better: dropped.
+};
+
+template <typename Scalar>
+class PoseSet {
+ public:
+  /// Checks and takes the configuration and empties the set. kZeroNorm for a non-positive
+  /// scale or gravity, kInvalidArgument for angles or counts out of range, kNonFiniteInput.
+  Status configure(const PoseSetConfig<Scalar>& config);
+  /// Empties the set, keeping the configuration.
+  void clear();
+  /// Offers a pose. kNonFiniteInput for NaN, kZeroNorm for a pose at zero specific force,
+  /// kCapacityExceeded when a new direction finds the set full; on error nothing changes.
+  Status add(const PoseObservation<Scalar>& pose, PoseAdded* what = nullptr);
+
+  std::size_t size() const { return count_; }
+  const PoseObservation<Scalar>& pose(std::size_t i) const { return poses_[i]; }
+  /// Mean counts of every held pose, for CalibrationProblem::set.
+  Span<Vec3<Scalar>> means() const { return {means_.data(), count_}; }
+  /// Bit k set when schedule pose k is covered.
+  std::uint16_t coverage() const { return coverage_; }
+  /// Schedule poses covered, 0..12.
+  std::uint32_t covered_count() const;
+  /// The schedule pose (index into twelve_position_schedule) that most increases the
+  /// determinant of the Fisher information; uncovered poses first.
+  std::size_t next_pose() const;
+  /// Enough poses, and well enough conditioned, to calibrate.
+  bool sufficient() const;
+
+ private:
+  Vec3<Scalar> direction(const Vec3<Scalar>& mean) const;
+  void update_coverage();
+
+  PoseSetConfig<Scalar> config_{};
+  std::array<PoseObservation<Scalar>, kMaxPoses> poses_{};
+  std::array<Vec3<Scalar>, kMaxPoses> means_{};
+  std::array<Vec3<Scalar>, kMaxPoses> directions_{};
+  std::size_t count_ = 0;
+  std::uint16_t coverage_ = 0;
+};
+
+}  // namespace psocal

@@ -1,0 +1,56 @@
+// How good a calibration is: residuals, 1-sigma uncertainties from the Fisher information,
+// conditioning, and a verdict with its reasons.
+#pragma once
+
+#include "psocal/calibrator.hpp"
+#include "psocal/fisher.hpp"
+
+#include <cstdint>
+
+namespace psocal {
+
+/// Reasons a calibration fails its checks (bit flags).
+enum QualityFailure : std::uint8_t {
+  kResidualTooHigh = 1u << 0,       ///< residual_rms_ug above max_residual_rms_ug.
+  kParameterOutOfBounds = 1u << 1,  ///< A canonical parameter outside the nominal tolerances.
+  kPoorlyConditioned = 1u << 2,     ///< Information condition above max_condition.
+  kTooFewPosesForQuality = 1u << 3, ///< Fewer poses than min_poses (no residual check left).
+};
+
+template <typename Scalar>
+struct QualityConfig {
+  Scalar max_residual_rms_ug = Scalar(2000);  ///< Largest acceptable RMS of g - |f|, micro-g.
+  Scalar max_condition = Scalar(1000);        ///< Largest acceptable information condition.
+  std::uint32_t min_poses = 12;               ///< Poses needed, > 9 so residuals are checked.
+};
+
+template <typename Scalar>
+struct QualityReport {
+  Scalar residual_rms_ug = Scalar(0);  ///< RMS over the poses of g - |f_j|, micro-g.
+  Scalar condition = Scalar(0);        ///< Of the information at the result.
+  std::uint32_t poses = 0;             ///< Poses used.
+  /// 1-sigma of the nine canonical normalised parameters (Kn11 Kn12 Kn13 Kn22 Kn23 Kn33 f0).
+  Vec<Scalar, 9> sigma_normalised = Vec<Scalar, 9>::Zero();
+  InverseModel<Scalar> sigma_inverse{};  ///< 1-sigma of K and f0 (zero below the diagonal).
+  ForwardModel<Scalar> sigma_forward{};  ///< 1-sigma of Ka and Da (zero below the diagonal).
+  std::uint8_t failures = 0;             ///< QualityFailure bits; 0 is a pass.
+  bool pass() const { return failures == 0; }
+};
+
+/// Judges `result` on `problem`. The covariance is s^2 (J^T J)^-1 with J the norm-residual
+/// Jacobian and s^2 = sum r^2 / (poses - 9), propagated linearly to K, f0, Ka and Da.
+/// kBadState when the result is not usable, kInvalidArgument for a bad configuration.
+template <typename Scalar>
+Status assess(const CalibrationProblem<Scalar>& problem, const CalibrationResult<Scalar>& result,
+              const QualityConfig<Scalar>& config, QualityReport<Scalar>& report);
+
+/// Name of the first failure in `failures` ("pass", "residual_too_high", ...).
+constexpr const char* verdict_name(std::uint8_t failures) {
+  if (failures == 0) return "pass";
+  if (failures & kTooFewPosesForQuality) return "too_few_poses";
+  if (failures & kPoorlyConditioned) return "poorly_conditioned";
+  if (failures & kParameterOutOfBounds) return "parameter_out_of_bounds";
+  return "residual_too_high";
+}
+
+}  // namespace psocal

@@ -1,0 +1,142 @@
+#include "psocal/pose_set.hpp"
+
+#include "psocal/fisher.hpp"
+
+#include <Eigen/Cholesky>
+
+#include <limits>
+
+namespace psocal {
+namespace {
+
+template <typename Scalar>
+Scalar cos_deg(Scalar degrees) {
+  return std::cos(degrees * Scalar(0.017453292519943295));
+}
+
+}  // namespace
+
+template <typename Scalar>
+Status PoseSet<Scalar>::configure(const PoseSetConfig<Scalar>& c) {
+  if (!all_finite(c.scale) || !all_finite(c.zero_g) || !std::isfinite(c.gravity) ||
+      !std::isfinite(c.min_separation_deg) || !std::isfinite(c.coverage_deg) ||
+      !std::isfinite(c.max_condition)) {
+    return Status::kNonFiniteInput;
+  }
+  if (!(c.scale.minCoeff() > Scalar(0)) || !(c.gravity > Scalar(0))) return Status::kZeroNorm;
+  if (!(c.min_separation_deg > Scalar(0) && c.min_separation_deg < Scalar(90)) ||
+      !(c.coverage_deg > Scalar(0) && c.coverage_deg < Scalar(90)) ||
+      c.min_poses < kMinPoses || c.min_poses > kMaxPoses || !(c.max_condition >= Scalar(1))) {
+    return Status::kInvalidArgument;
+  }
+  config_ = c;
+  clear();
+  return Status::kOk;
+}
+
+template <typename Scalar>
+void PoseSet<Scalar>::clear() {
+  count_ = 0;
+  coverage_ = 0;
+}
+
+template <typename Scalar>
+Vec3<Scalar> PoseSet<Scalar>::direction(const Vec3<Scalar>& mean) const {
+  return (mean - config_.zero_g).cwiseQuotient(config_.scale);
+}
+
+template <typename Scalar>
+Status PoseSet<Scalar>::add(const PoseObservation<Scalar>& pose, PoseAdded* what) {
+  if (!all_finite(pose.mean) || !all_finite(pose.standard_error)) return Status::kNonFiniteInput;
+  const Vec3<Scalar> n = direction(pose.mean);
+  const Scalar norm = n.norm();
+  if (!(norm > Scalar(1e-6) * config_.gravity)) return Status::kZeroNorm;
+  const Vec3<Scalar> u = n / norm;
+  const Scalar near = cos_deg(config_.min_separation_deg);
+  for (std::size_t i = 0; i < count_; ++i) {
+    if (directions_[i].dot(u) > near) {
+      // One direction, two measurements: keep the more precise, judged in g.
+      const Scalar held = poses_[i].standard_error.cwiseQuotient(config_.scale).norm();
+      const Scalar offered = pose.standard_error.cwiseQuotient(config_.scale).norm();
+      const bool better = offered < held || (offered == held && pose.duration_s > poses_[i].duration_s);
+      if (better) {
+        poses_[i] = pose;
+        means_[i] = pose.mean;
+        directions_[i] = u;
+        update_coverage();
+      }
+      if (what) *what = better ? PoseAdded::kReplaced : PoseAdded::kKeptExisting;
+      return Status::kOk;
+    }
+  }
+  if (count_ == kMaxPoses) return Status::kCapacityExceeded;
+  poses_[count_] = pose;
+  means_[count_] = pose.mean;
+  directions_[count_] = u;
+  ++count_;
+  update_coverage();
+  if (what) *what = PoseAdded::kAdded;
+  return Status::kOk;
+}
+
+template <typename Scalar>
+void PoseSet<Scalar>::update_coverage() {
+  const auto schedule = twelve_position_schedule<Scalar>();
+  const Scalar within = cos_deg(config_.coverage_deg);
+  coverage_ = 0;
+  for (std::size_t k = 0; k < kSchedulePoses; ++k) {
+    for (std::size_t i = 0; i < count_; ++i) {
+      if (directions_[i].dot(schedule[k]) > within) {
+        coverage_ = static_cast<std::uint16_t>(coverage_ | (1u << k));
+        break;
+      }
+    }
+  }
+}
+
+template <typename Scalar>
+std::uint32_t PoseSet<Scalar>::covered_count() const {
+  std::uint32_t n = 0;
+  for (std::size_t k = 0; k < kSchedulePoses; ++k) n += (coverage_ >> k) & 1u;
+  return n;
+}
+
+template <typename Scalar>
+std::size_t PoseSet<Scalar>::next_pose() const {
+  const auto schedule = twelve_position_schedule<Scalar>();
+  const FisherReport<Scalar> current =
+      score_schedule(Span<Vec3<Scalar>>{directions_.data(), count_}, config_.gravity);
+  // A small ridge keeps the determinant informative while the set is still rank-deficient
+  // (regularised D-optimal design).
+  const Information<Scalar> ridge =
+      current.information + Scalar(1e-3) * Information<Scalar>::Identity();
+  const bool all_covered = covered_count() == kSchedulePoses;
+  std::size_t best = 0;
+  Scalar best_log_det = -std::numeric_limits<Scalar>::infinity();
+  Vec<Scalar, 9> row;
+  for (std::size_t k = 0; k < kSchedulePoses; ++k) {
+    if (!all_covered && ((coverage_ >> k) & 1u)) continue;
+    residual_row(ResidualKind::kNorm, Parameterization::kGaugeFixed9, NormalisedModel<Scalar>{},
+                 Vec3<Scalar>(config_.gravity * schedule[k]), config_.gravity, row.data());
+    const Eigen::LLT<Information<Scalar>> llt(ridge + row * row.transpose());
+    const Scalar log_det = Scalar(2) * llt.matrixLLT().diagonal().array().log().sum();
+    if (log_det > best_log_det) {
+      best_log_det = log_det;
+      best = k;
+    }
+  }
+  return best;
+}
+
+template <typename Scalar>
+bool PoseSet<Scalar>::sufficient() const {
+  if (count_ < config_.min_poses) return false;
+  const FisherReport<Scalar> report =
+      score_schedule(Span<Vec3<Scalar>>{directions_.data(), count_}, config_.gravity);
+  return report.condition <= config_.max_condition;
+}
+
+template class PoseSet<float>;
+template class PoseSet<double>;
+
+}  // namespace psocal

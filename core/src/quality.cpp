@@ -1,0 +1,120 @@
+#include "psocal/quality.hpp"
+
+#include <Eigen/Cholesky>
+
+#include <limits>
+
+namespace psocal {
+namespace {
+
+// Columns of the map from the nine normalised canonical parameters to the physical upper
+// triangles and biases; the map is linear for the inverse model and linearised for Ka = K^-1.
+template <typename Scalar>
+void propagate(const CalibrationProblem<Scalar>& problem, const NormalisedModel<Scalar>& m,
+               const Information<Scalar>& covariance, QualityReport<Scalar>& report) {
+  const InverseModel<Scalar> base = problem.to_physical(m);
+  ForwardModel<Scalar> forward;
+  to_forward(base, forward);
+  Mat<Scalar, 12, 9> inverse_map;  // rows: K upper (6), f0 (3), unused (3)
+  Mat<Scalar, 12, 9> forward_map;  // rows: Ka upper (6), Da (3), unused (3)
+  inverse_map.setZero();
+  forward_map.setZero();
+  // to_physical is affine: its derivative along a unit step is the step's image less 0's.
+  const InverseModel<Scalar> zero =
+      problem.to_physical(NormalisedModel<Scalar>{Mat3<Scalar>::Zero(), Vec3<Scalar>::Zero()});
+  for (int k = 0; k < 9; ++k) {
+    Scalar unit[9] = {};
+    unit[k] = Scalar(1);
+    const InverseModel<Scalar> step =
+        problem.to_physical(unpack(Parameterization::kGaugeFixed9, unit));
+    const Mat3<Scalar> dK = step.K - zero.K;
+    const Vec3<Scalar> df0 = step.f0 - zero.f0;
+    const Mat3<Scalar> dKa = -forward.Ka * dK * forward.Ka;
+    const Vec3<Scalar> dDa = dKa * base.f0 + forward.Ka * df0;
+    int row = 0;
+    for (int i = 0; i < 3; ++i) {
+      for (int j = i; j < 3; ++j, ++row) {
+        inverse_map(row, k) = dK(i, j);
+        forward_map(row, k) = dKa(i, j);
+      }
+    }
+    for (int i = 0; i < 3; ++i) {
+      inverse_map(6 + i, k) = df0(i);
+      forward_map(6 + i, k) = dDa(i);
+    }
+  }
+  const Vec<Scalar, 12> var_inverse =
+      (inverse_map * covariance * inverse_map.transpose()).diagonal();
+  const Vec<Scalar, 12> var_forward =
+      (forward_map * covariance * forward_map.transpose()).diagonal();
+  report.sigma_inverse.K.setZero();
+  report.sigma_forward.Ka.setZero();
+  int row = 0;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = i; j < 3; ++j, ++row) {
+      report.sigma_inverse.K(i, j) = std::sqrt(var_inverse(row));
+      report.sigma_forward.Ka(i, j) = std::sqrt(var_forward(row));
+    }
+  }
+  for (int i = 0; i < 3; ++i) {
+    report.sigma_inverse.f0(i) = std::sqrt(var_inverse(6 + i));
+    report.sigma_forward.Da(i) = std::sqrt(var_forward(6 + i));
+  }
+}
+
+}  // namespace
+
+template <typename Scalar>
+Status assess(const CalibrationProblem<Scalar>& problem, const CalibrationResult<Scalar>& result,
+              const QualityConfig<Scalar>& config, QualityReport<Scalar>& report) {
+  report = QualityReport<Scalar>{};
+  if (!(config.max_residual_rms_ug > Scalar(0)) || !(config.max_condition >= Scalar(1)) ||
+      config.min_poses <= 9) {
+    return Status::kInvalidArgument;
+  }
+  if (result.status != Status::kOk || problem.pose_count() == 0) return Status::kBadState;
+  const NormalisedModel<Scalar>& m = result.normalised;
+  const std::size_t poses = problem.pose_count();
+  report.poses = static_cast<std::uint32_t>(poses);
+
+  Scalar sum_squares = Scalar(0);
+  for (std::size_t j = 0; j < poses; ++j) {
+    const Scalar r = residual(ResidualKind::kNorm, m, problem.normalised_pose(j), problem.gravity());
+    sum_squares += r * r;
+  }
+  report.residual_rms_ug = std::sqrt(sum_squares / static_cast<Scalar>(poses)) * Scalar(1e6);
+
+  FisherReport<Scalar> fisher = fisher_information(problem.normalised_poses(), m, problem.gravity());
+  report.condition = fisher.condition;
+  const Scalar dof = static_cast<Scalar>(poses) - Scalar(9);
+  if (dof > Scalar(0) && std::isfinite(fisher.condition)) {
+    const Scalar variance = sum_squares / dof;
+    const Information<Scalar> covariance =
+        variance * fisher.information.ldlt().solve(Information<Scalar>::Identity());
+    report.sigma_normalised = covariance.diagonal().cwiseMax(Scalar(0)).cwiseSqrt();
+    propagate(problem, m, covariance, report);
+  } else {
+    report.sigma_normalised.setConstant(std::numeric_limits<Scalar>::infinity());
+  }
+
+  // Checks: each adds its reason; more than one may fail.
+  if (poses < config.min_poses) report.failures |= kTooFewPosesForQuality;
+  if (!(fisher.condition <= config.max_condition)) report.failures |= kPoorlyConditioned;
+  if (!(report.residual_rms_ug <= config.max_residual_rms_ug)) report.failures |= kResidualTooHigh;
+  Scalar lower[kMaxDimension];
+  Scalar upper[kMaxDimension];
+  Scalar theta[kMaxDimension];
+  problem.search_box(Parameterization::kGaugeFixed9, lower, upper);
+  pack(Parameterization::kGaugeFixed9, m, theta);
+  for (int k = 0; k < 9; ++k) {
+    if (!(theta[k] >= lower[k] && theta[k] <= upper[k])) report.failures |= kParameterOutOfBounds;
+  }
+  return Status::kOk;
+}
+
+template Status assess(const CalibrationProblem<float>&, const CalibrationResult<float>&,
+                       const QualityConfig<float>&, QualityReport<float>&);
+template Status assess(const CalibrationProblem<double>&, const CalibrationResult<double>&,
+                       const QualityConfig<double>&, QualityReport<double>&);
+
+}  // namespace psocal
