@@ -3,6 +3,7 @@ add_library(psocal_core STATIC
   src/calibration_problem.cpp
   src/calibrator.cpp
   src/fisher.cpp
+  src/fixture_alignment.cpp
   src/gauge.cpp
   src/levenberg_marquardt.cpp
   src/model.cpp

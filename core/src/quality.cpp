@@ -91,10 +91,12 @@ Status assess(const CalibrationProblem<Scalar>& problem, const CalibrationResult
     const Scalar variance = sum_squares / dof;
     const Information<Scalar> covariance =
         variance * fisher.information.ldlt().solve(Information<Scalar>::Identity());
+    report.covariance = covariance;
     report.sigma_normalised = covariance.diagonal().cwiseMax(Scalar(0)).cwiseSqrt();
     propagate(problem, m, covariance, report);
   } else {
     report.sigma_normalised.setConstant(std::numeric_limits<Scalar>::infinity());
+    report.covariance.setConstant(std::numeric_limits<Scalar>::infinity());
   }
 
   // Checks: each adds its reason; more than one may fail.

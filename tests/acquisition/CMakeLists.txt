@@ -3,6 +3,7 @@ add_executable(psocal-acquisition-tests
   static_detector_test.cpp
   pose_set_test.cpp
   quality_test.cpp
+  fixture_alignment_test.cpp
 )
 target_link_libraries(psocal-acquisition-tests PRIVATE psocal::core GTest::gtest_main psocal_warnings)
 gtest_discover_tests(psocal-acquisition-tests

@@ -31,6 +31,8 @@ struct QualityReport {
   std::uint32_t poses = 0;             ///< Poses used.
   /// 1-sigma of the nine canonical normalised parameters (Kn11 Kn12 Kn13 Kn22 Kn23 Kn33 f0).
   Vec<Scalar, 9> sigma_normalised = Vec<Scalar, 9>::Zero();
+  /// Covariance of those nine (sigma_normalised is the root of its diagonal).
+  Information<Scalar> covariance = Information<Scalar>::Zero();
   InverseModel<Scalar> sigma_inverse{};  ///< 1-sigma of K and f0 (zero below the diagonal).
   ForwardModel<Scalar> sigma_forward{};  ///< 1-sigma of Ka and Da (zero below the diagonal).
   std::uint8_t failures = 0;             ///< QualityFailure bits; 0 is a pass.
