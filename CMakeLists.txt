@@ -20,6 +20,8 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 # Dependency rule: core -> Eigen; hal interfaces -> nothing; firmware -> core + hal
 # interfaces; host_sim -> hal interfaces (+ core for the tools); one composition root each.
 add_subdirectory(core)
+add_subdirectory(hal)
+add_subdirectory(firmware)
 
 if(PSOCAL_BUILD_HOST)
   enable_testing()

@@ -1,0 +1,2 @@
+# firmware: the application that runs on the IMU board, HAL-agnostic.
+add_subdirectory(protocol)

@@ -1,0 +1,1 @@
+# protocol codec library: see firmware/protocol

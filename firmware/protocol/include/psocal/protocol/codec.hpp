@@ -1,0 +1,56 @@
+// Encodes and decodes every psocal frame (no heap, no exceptions). The layouts are little-
+// endian (Intel) bit fields, as dbc/psocal.dbc describes them.
+#pragma once
+
+#include "psocal/protocol/messages.hpp"
+
+#include <cstdint>
+
+namespace psocal::protocol {
+
+/// A classic CAN frame as the codec sees it.
+struct Frame {
+  std::uint32_t id = 0;     ///< 11-bit identifier.
+  std::uint8_t length = 0;  ///< 0..8.
+  std::uint8_t data[8] = {};
+};
+
+/// Why a frame did not decode.
+enum class DecodeError : std::uint8_t {
+  kOk = 0,
+  kWrongFunction,  ///< The identifier is not this frame type (or not this node).
+  kBadLength,      ///< Not the frame type's length.
+  kOutOfRange,     ///< A field holds a value the protocol does not define.
+};
+
+/// Identifier of `function` for `node` (node <= kMaxNodeId).
+constexpr std::uint32_t frame_id(Function function, std::uint8_t node) {
+  return (static_cast<std::uint32_t>(function) << 4) | (node & 0x0Fu);
+}
+/// The node an identifier addresses.
+constexpr std::uint8_t node_of(std::uint32_t id) { return static_cast<std::uint8_t>(id & 0x0Fu); }
+/// The function an identifier carries.
+constexpr std::uint8_t function_of(std::uint32_t id) {
+  return static_cast<std::uint8_t>((id >> 4) & 0x7Fu);
+}
+
+// Each encode_* fills `out` (identifier, length, data); values beyond a field's range are
+// clamped to it. Each decode_* checks identifier function, length and ranges first and
+// leaves `out` untouched on error.
+Frame encode(const PulseFrame& m, std::uint8_t node);
+Frame encode(const CommandFrame& m, std::uint8_t node);
+Frame encode(const AckFrame& m, std::uint8_t node);
+Frame encode(const StatusFrame& m, std::uint8_t node);
+Frame encode(const HeartbeatFrame& m, std::uint8_t node);
+Frame encode(const ResultFrame& m, std::uint8_t node);
+Frame encode(const ForceFrame& m, std::uint8_t node);
+
+DecodeError decode(const Frame& f, PulseFrame& out);
+DecodeError decode(const Frame& f, CommandFrame& out);
+DecodeError decode(const Frame& f, AckFrame& out);
+DecodeError decode(const Frame& f, StatusFrame& out);
+DecodeError decode(const Frame& f, HeartbeatFrame& out);
+DecodeError decode(const Frame& f, ResultFrame& out);
+DecodeError decode(const Frame& f, ForceFrame& out);
+
+}  // namespace psocal::protocol

@@ -1,0 +1,131 @@
+// The psocal CAN protocol as plain data: one struct per frame type. The byte layout is in
+// docs/can-protocol.md and dbc/psocal.dbc; codec.hpp converts between these and frames.
+#pragma once
+
+#include <cstdint>
+
+namespace psocal::protocol {
+
+/// Highest node id; ids are 4 bits so one bus carries up to 16 units.
+constexpr std::uint8_t kMaxNodeId = 15;
+
+/// Frame functions; the 11-bit identifier is (function << 4) | node_id.
+enum class Function : std::uint8_t {
+  kPulse = 0x10,      ///< Front-end to unit: counts of one gate interval.
+  kCommand = 0x20,    ///< Host to unit.
+  kAck = 0x21,        ///< Unit to host: the answer to one command.
+  kStatus = 0x30,     ///< Unit to host: periodic during a calibration.
+  kHeartbeat = 0x31,  ///< Unit to host: periodic when idle.
+  kResult = 0x40,     ///< Unit to host: one parameter of a result (multiplexed).
+  kForce = 0x50,      ///< Unit to host: calibrated specific force (optional output).
+};
+
+/// Counts of one gate interval, as the front-end sends them.
+struct PulseFrame {
+  std::int32_t counts[3] = {0, 0, 0};  ///< x, y, z; 18-bit signed on the wire.
+  std::uint16_t sequence = 0;          ///< 10 bits on the wire; wraps at 1024.
+};
+
+enum class Opcode : std::uint8_t {
+  kStartCalibration = 1,  ///< arg[0]: StartFlags.
+  kAbort = 2,
+  kStatusRequest = 3,
+  kReadParameters = 4,    ///< The unit answers with the active calibration's result frames.
+  kCommit = 5,            ///< Store the pending result. Needs authorisation.
+  kRevert = 6,            ///< Make the previous stored calibration active. Needs authorisation.
+  kFactoryReset = 7,      ///< Erase stored calibrations. Needs authorisation.
+  kAuthChallenge = 8,     ///< The ack's detail is a fresh 32-bit challenge.
+  kAuthResponse = 9,      ///< arg[0..5]: first six bytes of HMAC-SHA-256 over the challenge.
+};
+
+/// Flags of kStartCalibration.
+enum StartFlags : std::uint8_t {
+  kStartAutoCommit = 1u << 0,  ///< Commit a passing result without a kCommit.
+};
+
+struct CommandFrame {
+  Opcode opcode = Opcode::kStatusRequest;
+  std::uint8_t tag = 0;            ///< Echoed in the ack, to pair answers with requests.
+  std::uint8_t arg[6] = {};        ///< Opcode-specific.
+};
+
+/// The answer to a command.
+enum class AckCode : std::uint8_t {
+  kOk = 0,
+  kBusy = 1,            ///< Another operation is running.
+  kBadState = 2,        ///< Not allowed in the current state.
+  kBadArgument = 3,     ///< An argument out of range.
+  kNotAuthorised = 4,   ///< Needs the service interlock or a challenge-response first.
+  kUnknownCommand = 5,  ///< Opcode not known.
+  kBadLength = 6,       ///< Frame of the wrong length.
+  kRateLimited = 7,     ///< Too many failed authorisations; wait.
+  kStorageError = 8,    ///< The record could not be written or read back.
+  kNoCalibration = 9,   ///< Nothing stored or pending to act on.
+};
+
+struct AckFrame {
+  Opcode opcode = Opcode::kStatusRequest;  ///< The command answered (raw value if unknown).
+  std::uint8_t tag = 0;
+  AckCode code = AckCode::kOk;
+  std::uint32_t detail = 0;  ///< kAuthChallenge: the challenge; otherwise a psocal::Status.
+};
+
+/// Application state, as reported on the bus.
+enum class UnitState : std::uint8_t {
+  kBoot = 0,
+  kIdle = 1,
+  kCollecting = 2,
+  kSolving = 3,
+  kAwaitingCommit = 4,
+  kStoring = 5,
+  kFault = 6,
+};
+
+enum StatusFlags : std::uint8_t {
+  kFlagCalibrationValid = 1u << 0,  ///< A stored calibration is active.
+  kFlagSuspect = 1u << 1,           ///< The power-up self-check found | |f| - g | too large.
+  kFlagUnlocked = 1u << 2,          ///< Authorised for commit, revert and reset.
+  kFlagCandidateReady = 1u << 3,    ///< In-use mode has a candidate calibration.
+  kFlagResultPending = 1u << 4,     ///< A validated result awaits kCommit.
+};
+
+struct StatusFrame {
+  UnitState state = UnitState::kBoot;
+  std::uint8_t poses_seen = 0;      ///< Static intervals found this calibration.
+  std::uint8_t poses_accepted = 0;  ///< Distinct poses held.
+  std::uint8_t next_pose = 0xFF;    ///< Schedule pose asked for next; 0xFF for none.
+  std::uint8_t progress = 0;        ///< 0..100 %.
+  std::uint8_t last_error = 0;      ///< psocal::Status of the last failure, 0 for none.
+  std::uint8_t flags = 0;           ///< StatusFlags.
+  std::uint8_t counter = 0;         ///< Increments per status frame.
+};
+
+struct HeartbeatFrame {
+  UnitState state = UnitState::kIdle;
+  std::uint8_t flags = 0;          ///< StatusFlags.
+  std::uint32_t uptime_s = 0;
+  std::uint16_t record_counter = 0;  ///< Write counter of the active stored record (low 16 bits).
+};
+
+/// What one result frame carries (its multiplexer value).
+enum class ResultItem : std::uint8_t {
+  kKa11 = 0, kKa12 = 1, kKa13 = 2, kKa22 = 3, kKa23 = 4, kKa33 = 5,  ///< Canonical Ka.
+  kDax = 6, kDay = 7, kDaz = 8,                                      ///< Bias.
+  kQuality = 9,                                                      ///< Residual and verdict.
+};
+constexpr std::uint8_t kResultItems = 10;
+
+struct ResultFrame {
+  ResultItem item = ResultItem::kKa11;
+  double value = 0;   ///< Ka: counts (per second) per g; Da: counts; kQuality: residual micro-g.
+  double sigma = 0;   ///< 1-sigma of value (not for kQuality).
+  std::uint8_t verdict = 0;  ///< kQuality only: QualityFailure bits.
+  std::uint8_t poses = 0;    ///< kQuality only: poses used.
+};
+
+struct ForceFrame {
+  double f[3] = {0, 0, 0};     ///< Specific force, g; 0.0005 g resolution, +-16 g.
+  std::uint16_t sequence = 0;  ///< Sequence of the pulse frame it came from.
+};
+
+}  // namespace psocal::protocol

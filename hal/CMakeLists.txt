@@ -1,0 +1,4 @@
+# hal: the interfaces the firmware sees. Header-only, depending on nothing.
+add_library(psocal_hal_interfaces INTERFACE)
+add_library(psocal::hal ALIAS psocal_hal_interfaces)
+target_include_directories(psocal_hal_interfaces INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
