@@ -1,2 +1,3 @@
 # firmware: the application that runs on the IMU board, HAL-agnostic.
 add_subdirectory(protocol)
+add_subdirectory(app)

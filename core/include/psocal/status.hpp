@@ -23,6 +23,10 @@ enum class Status : std::uint8_t {
   kBusy = 11,              ///< An operation is already running.
   kBadState = 12,          ///< The operation is not allowed in the current state.
   kCapacityExceeded = 13,  ///< A fixed-capacity container is full.
+  kTimeout = 14,           ///< A deadline passed (a pose or a calibration took too long).
+  kQualityFailed = 15,     ///< A calibration was solved but failed its quality checks.
+  kStorageFailed = 16,     ///< A record could not be written or did not read back intact.
+  kCorruptRecord = 17,     ///< Stored bytes failed their magic, version, length or CRC check.
 };
 
 /// Name of a status code ("ok", "too_few_poses", ...); never null.
@@ -42,6 +46,10 @@ constexpr const char* to_string(Status status) {
     case Status::kBusy: return "busy";
     case Status::kBadState: return "bad_state";
     case Status::kCapacityExceeded: return "capacity_exceeded";
+    case Status::kTimeout: return "timeout";
+    case Status::kQualityFailed: return "quality_failed";
+    case Status::kStorageFailed: return "storage_failed";
+    case Status::kCorruptRecord: return "corrupt_record";
   }
   return "unknown";
 }

@@ -1,0 +1,12 @@
+# The firmware application: core + HAL interfaces + protocol codec. No backend, no OS.
+add_library(psocal_firmware STATIC
+  src/application.cpp
+  src/authoriser.cpp
+  src/calibration_record.cpp
+  src/calibration_store.cpp
+)
+add_library(psocal::firmware ALIAS psocal_firmware)
+target_include_directories(psocal_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(psocal_firmware
+  PUBLIC psocal::core psocal::hal psocal::protocol
+  PRIVATE psocal_warnings psocal_embedded_rules)

@@ -1,0 +1,179 @@
+// The psocal firmware application: HAL-agnostic, driven by poll() with bounded work per call.
+//
+// Boot loads the stored calibration (two slots, CRC-checked) and either self-checks it at the
+// first static pose or, with nothing valid stored or the calibrate strap asserted, starts a
+// self-calibration. Calibrations run: collecting poses (guided: the status says which pose
+// next) -> solving (one swarm or polish iteration per poll) -> a validated result awaiting
+// commit (or committed at once when so configured) -> stored -> idle. A failed or aborted
+// calibration never touches what is stored.
+#pragma once
+
+#include "psocal/calibrator.hpp"
+#include "psocal/firmware/authoriser.hpp"
+#include "psocal/firmware/calibration_store.hpp"
+#include "psocal/hal/can_link.hpp"
+#include "psocal/hal/clock.hpp"
+#include "psocal/hal/digital_io.hpp"
+#include "psocal/hal/pulse_source.hpp"
+#include "psocal/pose_set.hpp"
+#include "psocal/protocol/codec.hpp"
+#include "psocal/quality.hpp"
+#include "psocal/static_detector.hpp"
+
+#include <cstdint>
+
+namespace psocal::firmware {
+
+/// Where the counts come from.
+enum class PulseInput : std::uint8_t {
+  kCanFrames,    ///< Pulse frames from a front-end on the CAN bus.
+  kPulseSource,  ///< A local hal::PulseSource (GPIO edge counter, ADC driver).
+};
+
+template <typename Scalar>
+struct AppConfig {
+  std::uint8_t node_id = 0;                  ///< 0..15.
+  PulseInput pulse_input = PulseInput::kCanFrames;
+  hal::PulseKind can_pulse_kind = hal::PulseKind::kAccumulated;  ///< What pulse frames carry.
+  std::uint32_t can_gate_us = 10000;         ///< Gate interval of the front-end's frames.
+  NominalSensor<Scalar> nominal{};           ///< Data sheet: normalisation and search box.
+  DetectorConfig<Scalar> detector{};         ///< Thresholds; scale and kind are set from above.
+  PoseSetConfig<Scalar> pose_set{};          ///< Separation, coverage; scale set from nominal.
+  CalibratorConfig<Scalar> calibrator{};     ///< Swarm and polish.
+  QualityConfig<Scalar> quality{};           ///< Verdict thresholds.
+  AuthConfig auth{};                         ///< Unlock modes and rate limit.
+  bool auto_commit = false;                  ///< Commit passing CAN-triggered results at once.
+  bool auto_commit_self_calibration = true;  ///< Commit passing power-up self-calibrations.
+  std::uint32_t pose_timeout_ms = 120000;    ///< Longest wait for the next new pose.
+  std::uint32_t calibration_timeout_ms = 900000;  ///< Longest whole calibration.
+  Scalar self_check_threshold_ug = Scalar(20000);  ///< | |f| - g | that flags suspect.
+  bool in_use = false;                 ///< Collect chance static poses while idle.
+  std::uint32_t in_use_holdout = 4;    ///< Held-out poses to judge a candidate on, >= 1.
+  Scalar in_use_improvement = Scalar(0.8);  ///< Candidate RMS below this times active's wins.
+  bool in_use_auto_commit = false;     ///< Commit a winning candidate without a command.
+  std::uint32_t status_period_ms = 100;     ///< Status frames while calibrating.
+  std::uint32_t heartbeat_period_ms = 1000; ///< Heartbeats otherwise.
+  std::uint32_t force_decimation = 0;  ///< Send a force frame every N samples; 0: never.
+  std::uint32_t seed = 0;              ///< Seeds the swarm and the challenges.
+};
+
+/// The platform the composition root hands in.
+struct Platform {
+  hal::Clock& clock;
+  hal::CanLink& can;
+  hal::DigitalIo& io;
+  hal::Storage& storage;
+  hal::PulseSource* pulses = nullptr;       ///< Needed for PulseInput::kPulseSource.
+  hal::MessageAuthenticator* mac = nullptr; ///< Needed for challenge-response.
+};
+
+/// Error counters; they only grow.
+struct AppCounters {
+  std::uint32_t frames_received = 0;  ///< All frames read from the bus.
+  std::uint32_t frames_ignored = 0;   ///< Frames for other nodes or functions.
+  std::uint32_t commands = 0;         ///< Commands answered.
+  std::uint32_t nacks = 0;            ///< Commands answered with a code other than ok.
+  std::uint32_t pulse_gaps = 0;       ///< Lost or out-of-order pulse frames seen.
+  std::uint32_t pulse_overruns = 0;   ///< Overruns reported by a pulse source.
+  std::uint32_t samples = 0;          ///< Count samples processed.
+  std::uint32_t poses = 0;            ///< Static intervals found.
+  std::uint32_t storage_failures = 0; ///< Failed writes.
+};
+
+template <typename Scalar>
+class Application {
+ public:
+  explicit Application(const Platform& platform);
+  Application(const Application&) = delete;
+  Application& operator=(const Application&) = delete;
+
+  /// Checks the configuration and boots. kInvalidArgument (and the core's codes) for a bad
+  /// configuration, in which case the unit stays in kFault; storage problems are not
+  /// errors here but reported through status flags and last_error().
+  Status start(const AppConfig<Scalar>& config);
+  /// One bounded slice of work: a few frames, a few samples, one solver iteration, the
+  /// periodic frames and the LED.
+  void poll();
+
+  protocol::UnitState state() const { return state_; }
+  /// StatusFlags of the unit now.
+  std::uint8_t flags();
+  /// The last failure, kOk when none.
+  Status last_error() const { return last_error_; }
+  /// True when a calibration is active (applied to counts).
+  bool calibrated() const { return has_active_; }
+  /// The calibration applied to counts (valid when calibrated()).
+  const InverseModel<Scalar>& active() const { return active_; }
+  const AppCounters& counters() const { return counters_; }
+  /// The pose set being collected (for progress and guidance).
+  const PoseSet<Scalar>& poses() const { return pose_set_; }
+  /// The stored records.
+  const CalibrationStore& store() const { return store_; }
+
+ private:
+  void handle_frame(const hal::CanFrame& frame);
+  void handle_command(const protocol::Frame& frame);
+  protocol::AckCode execute(const protocol::CommandFrame& command, std::uint32_t& detail);
+  void handle_sample(const hal::PulseSample& sample);
+  void handle_pose(const PoseObservation<Scalar>& pose);
+  void handle_in_use_pose(const PoseObservation<Scalar>& pose);
+  void begin_collecting(bool self_calibration, bool auto_commit);
+  void begin_solving();
+  void finish_solving();
+  void fail(Status status);
+  protocol::AckCode commit(const CalibrationRecord& record);
+  void activate(const CalibrationRecord& record);
+  CalibrationRecord record_of(const CalibrationResult<Scalar>& result,
+                              const QualityReport<Scalar>& quality) const;
+  Scalar norm_error_g(const InverseModel<Scalar>& m, const Vec3<Scalar>& mean) const;
+  void send_periodic();
+  void send_status();
+  void send_results(const CalibrationRecord& record);
+  void send(const protocol::Frame& frame);
+  void drive_led();
+  bool calibrating() const;
+
+  Platform platform_;
+  AppConfig<Scalar> config_{};
+  CalibrationStore store_;
+  Authoriser auth_;
+  StaticDetector<Scalar> detector_{};
+  PoseSet<Scalar> pose_set_{};
+  CalibrationProblem<Scalar> problem_{};
+  Calibrator<Scalar> calibrator_{};
+  Random random_{};
+  protocol::UnitState state_ = protocol::UnitState::kBoot;
+  Status last_error_ = Status::kOk;
+  AppCounters counters_{};
+  std::uint64_t now_us_ = 0;
+  std::uint64_t boot_us_ = 0;
+  std::uint64_t calibration_started_us_ = 0;
+  std::uint64_t last_progress_us_ = 0;
+  std::uint64_t next_periodic_us_ = 0;
+  bool self_calibration_ = false;
+  bool auto_commit_run_ = false;
+  bool self_check_pending_ = false;
+  bool suspect_ = false;
+  bool has_active_ = false;
+  InverseModel<Scalar> active_{};
+  bool has_pending_ = false;
+  CalibrationRecord pending_{};
+  // In-use mode: a candidate and its held-out score.
+  bool candidate_solving_ = false;
+  bool has_candidate_ = false;
+  CalibrationRecord candidate_{};
+  InverseModel<Scalar> candidate_model_{};
+  std::uint32_t holdout_seen_ = 0;
+  Scalar holdout_active_sq_ = Scalar(0);
+  Scalar holdout_candidate_sq_ = Scalar(0);
+  std::uint32_t poses_seen_ = 0;
+  bool have_pulse_sequence_ = false;
+  std::uint32_t pulse_sequence_ = 0;
+  std::uint32_t force_countdown_ = 0;
+  std::uint8_t status_counter_ = 0;
+  bool accumulated_ = true;  // counts are per gate (pulse counter), not levels
+  bool led_ = false;
+  bool led_known_ = false;
+};
+
+}  // namespace psocal::firmware

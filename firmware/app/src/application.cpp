@@ -1,0 +1,579 @@
+#include "psocal/firmware/application.hpp"
+
+#include "psocal/schedule.hpp"
+
+namespace psocal::firmware {
+
+using protocol::AckCode;
+using protocol::Opcode;
+using protocol::UnitState;
+
+namespace {
+
+// Bounds of one poll(): enough to keep up with a 1 kHz front-end at a 1 kHz poll rate while
+// a slow loop still returns in bounded time.
+constexpr int kFramesPerPoll = 16;
+constexpr int kSamplesPerPoll = 8;
+
+protocol::Frame to_protocol(const hal::CanFrame& f) {
+  protocol::Frame out;
+  out.id = f.id;
+  out.length = f.length > 8 ? 8 : f.length;
+  for (int i = 0; i < 8; ++i) out.data[i] = f.data[i];
+  return out;
+}
+
+hal::CanFrame to_hal(const protocol::Frame& f) {
+  hal::CanFrame out;
+  out.id = f.id;
+  out.length = f.length;
+  for (int i = 0; i < 8; ++i) out.data[i] = f.data[i];
+  return out;
+}
+
+std::uint64_t ms(std::uint32_t milliseconds) { return std::uint64_t{milliseconds} * 1000u; }
+
+}  // namespace
+
+template <typename Scalar>
+Application<Scalar>::Application(const Platform& platform)
+    : platform_(platform), store_(platform.storage), auth_(platform.io, platform.mac) {}
+
+template <typename Scalar>
+Status Application<Scalar>::start(const AppConfig<Scalar>& config) {
+  state_ = UnitState::kFault;
+  if (config.node_id > protocol::kMaxNodeId || config.can_gate_us == 0 ||
+      config.status_period_ms == 0 || config.heartbeat_period_ms == 0 ||
+      config.in_use_holdout == 0 || !(config.in_use_improvement > Scalar(0)) ||
+      (config.pulse_input == PulseInput::kPulseSource && platform_.pulses == nullptr)) {
+    return last_error_ = Status::kInvalidArgument;
+  }
+  config_ = config;
+  DetectorConfig<Scalar> detector = config.detector;
+  detector.scale = config.nominal.scale;
+  const hal::PulseKind kind = config.pulse_input == PulseInput::kPulseSource
+                                  ? platform_.pulses->kind()
+                                  : config.can_pulse_kind;
+  accumulated_ = kind == hal::PulseKind::kAccumulated;
+  detector.kind = accumulated_ ? SampleKind::kAccumulated : SampleKind::kLevel;
+  Status status = detector_.configure(detector);
+  if (status != Status::kOk) return last_error_ = status;
+  PoseSetConfig<Scalar> poses = config.pose_set;
+  poses.scale = config.nominal.scale;
+  poses.zero_g = config.nominal.zero_g;
+  poses.gravity = config.nominal.gravity;
+  status = pose_set_.configure(poses);
+  if (status != Status::kOk) return last_error_ = status;
+  status = validate(config.calibrator.swarm);
+  if (status != Status::kOk) return last_error_ = status;
+  auth_.configure(config.auth, config.node_id);
+
+  now_us_ = platform_.clock.now_us();
+  boot_us_ = now_us_;
+  next_periodic_us_ = now_us_;
+  random_.reseed(config.seed ^ static_cast<std::uint32_t>(now_us_));
+  last_error_ = Status::kOk;
+  state_ = UnitState::kBoot;
+
+  const Status loaded = store_.load();
+  if (loaded != Status::kOk) last_error_ = loaded;
+  if (store_.corrupt_slots() > 0) last_error_ = Status::kCorruptRecord;
+  if (store_.has_active()) activate(store_.active());
+  bool strap = false;
+  const bool strap_read =
+      platform_.io.read(hal::LineRole::kCalibrateStrap, strap) == hal::Result::kOk;
+  if (!has_active_ || (strap_read && strap)) {
+    begin_collecting(true, config.auto_commit_self_calibration);
+  } else {
+    self_check_pending_ = true;
+    state_ = UnitState::kIdle;
+  }
+  drive_led();
+  return Status::kOk;
+}
+
+template <typename Scalar>
+bool Application<Scalar>::calibrating() const {
+  return state_ == UnitState::kCollecting || state_ == UnitState::kSolving ||
+         state_ == UnitState::kAwaitingCommit;
+}
+
+template <typename Scalar>
+std::uint8_t Application<Scalar>::flags() {
+  std::uint8_t f = 0;
+  if (has_active_) f |= protocol::kFlagCalibrationValid;
+  if (suspect_) f |= protocol::kFlagSuspect;
+  if (auth_.unlocked(now_us_)) f |= protocol::kFlagUnlocked;
+  if (has_candidate_) f |= protocol::kFlagCandidateReady;
+  if (has_pending_) f |= protocol::kFlagResultPending;
+  return f;
+}
+
+template <typename Scalar>
+void Application<Scalar>::poll() {
+  if (state_ == UnitState::kFault) return;
+  now_us_ = platform_.clock.now_us();
+
+  hal::CanFrame frame;
+  for (int i = 0; i < kFramesPerPoll && platform_.can.receive(frame); ++i) handle_frame(frame);
+
+  if (config_.pulse_input == PulseInput::kPulseSource) {
+    hal::PulseSample sample;
+    for (int i = 0; i < kSamplesPerPoll; ++i) {
+      const hal::PulseRead read = platform_.pulses->poll(sample);
+      if (read == hal::PulseRead::kNone) break;
+      if (read == hal::PulseRead::kOverrun) ++counters_.pulse_overruns;
+      handle_sample(sample);
+    }
+  }
+
+  if (state_ == UnitState::kSolving || candidate_solving_) {
+    const CalibrationPhase phase = calibrator_.step();
+    if (phase == CalibrationPhase::kDone || phase == CalibrationPhase::kFailed) finish_solving();
+  }
+  if (state_ == UnitState::kCollecting) {
+    if (now_us_ - calibration_started_us_ > ms(config_.calibration_timeout_ms) ||
+        now_us_ - last_progress_us_ > ms(config_.pose_timeout_ms)) {
+      fail(Status::kTimeout);
+    }
+  }
+  send_periodic();
+  drive_led();
+  platform_.can.flush();
+}
+
+template <typename Scalar>
+void Application<Scalar>::handle_frame(const hal::CanFrame& frame) {
+  ++counters_.frames_received;
+  const protocol::Frame f = to_protocol(frame);
+  if (protocol::node_of(f.id) != config_.node_id || frame.id > 0x7FFu) {
+    ++counters_.frames_ignored;
+    return;
+  }
+  const std::uint8_t function = protocol::function_of(f.id);
+  if (function == static_cast<std::uint8_t>(protocol::Function::kCommand)) {
+    handle_command(f);
+  } else if (function == static_cast<std::uint8_t>(protocol::Function::kPulse) &&
+             config_.pulse_input == PulseInput::kCanFrames) {
+    protocol::PulseFrame pulse;
+    if (protocol::decode(f, pulse) != protocol::DecodeError::kOk) {
+      ++counters_.frames_ignored;
+      return;
+    }
+    // Widen the 10-bit wire sequence; any step other than +1 is a gap (or reordering) and
+    // reaches the detector as one.
+    std::uint32_t sequence = pulse.sequence;
+    if (have_pulse_sequence_) {
+      const std::uint32_t step = (pulse.sequence - pulse_sequence_) & 0x3FFu;
+      sequence = pulse_sequence_ + (step == 0 ? 0x400u : step);
+      if (step != 1) ++counters_.pulse_gaps;
+    }
+    have_pulse_sequence_ = true;
+    pulse_sequence_ = sequence;
+    hal::PulseSample sample;
+    for (int a = 0; a < 3; ++a) sample.counts[a] = pulse.counts[a];
+    sample.interval_us = config_.can_gate_us;
+    sample.sequence = sequence;
+    handle_sample(sample);
+  } else {
+    ++counters_.frames_ignored;
+  }
+}
+
+template <typename Scalar>
+void Application<Scalar>::handle_command(const protocol::Frame& f) {
+  ++counters_.commands;
+  protocol::AckFrame ack;
+  ack.opcode = static_cast<Opcode>(f.length > 0 ? f.data[0] : 0);
+  ack.tag = f.length > 1 ? f.data[1] : 0;
+  protocol::CommandFrame command;
+  const protocol::DecodeError error = protocol::decode(f, command);
+  std::uint32_t detail = 0;
+  if (error == protocol::DecodeError::kBadLength) {
+    ack.code = AckCode::kBadLength;
+  } else if (error != protocol::DecodeError::kOk) {
+    ack.code = AckCode::kUnknownCommand;
+  } else {
+    ack.code = execute(command, detail);
+  }
+  ack.detail = detail;
+  if (ack.code != AckCode::kOk) ++counters_.nacks;
+  send(protocol::encode(ack, config_.node_id));
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::execute(const protocol::CommandFrame& c, std::uint32_t& detail) {
+  const bool busy = state_ == UnitState::kCollecting || state_ == UnitState::kSolving;
+  switch (c.opcode) {
+    case Opcode::kStartCalibration: {
+      if ((c.arg[0] & ~protocol::kStartAutoCommit) != 0) return AckCode::kBadArgument;
+      if (busy) return AckCode::kBusy;
+      begin_collecting(false, config_.auto_commit || (c.arg[0] & protocol::kStartAutoCommit));
+      return AckCode::kOk;
+    }
+    case Opcode::kAbort: {
+      if (!calibrating()) return AckCode::kBadState;
+      calibrator_.abort();
+      has_pending_ = false;
+      pose_set_.clear();
+      state_ = UnitState::kIdle;
+      return AckCode::kOk;
+    }
+    case Opcode::kStatusRequest:
+      send_status();
+      return AckCode::kOk;
+    case Opcode::kReadParameters: {
+      if (c.arg[0] > 1) return AckCode::kBadArgument;
+      if (c.arg[0] == 1) {  // the result awaiting commit
+        if (!has_pending_) return AckCode::kNoCalibration;
+        send_results(pending_);
+        return AckCode::kOk;
+      }
+      if (!store_.has_active()) return AckCode::kNoCalibration;
+      send_results(store_.active());
+      return AckCode::kOk;
+    }
+    case Opcode::kCommit: {
+      const CalibrationRecord* record = nullptr;
+      if (state_ == UnitState::kAwaitingCommit && has_pending_) {
+        record = &pending_;
+      } else if (state_ == UnitState::kIdle && has_candidate_) {
+        record = &candidate_;
+      } else {
+        return busy ? AckCode::kBusy : AckCode::kNoCalibration;
+      }
+      if (!auth_.unlocked(now_us_)) return AckCode::kNotAuthorised;
+      const CalibrationRecord chosen = *record;
+      const AckCode code = commit(chosen);
+      if (code == AckCode::kOk) auth_.relock();
+      return code;
+    }
+    case Opcode::kRevert:
+    case Opcode::kFactoryReset: {
+      if (state_ != UnitState::kIdle) return AckCode::kBusy;
+      if (c.opcode == Opcode::kRevert && !store_.has_previous()) return AckCode::kNoCalibration;
+      if (!auth_.unlocked(now_us_)) return AckCode::kNotAuthorised;
+      const Status status = c.opcode == Opcode::kRevert ? store_.revert() : store_.erase();
+      if (status != Status::kOk) {
+        ++counters_.storage_failures;
+        last_error_ = status;
+        return AckCode::kStorageError;
+      }
+      auth_.relock();
+      has_candidate_ = false;
+      if (c.opcode == Opcode::kRevert) {
+        activate(store_.active());
+      } else {
+        has_active_ = false;
+        suspect_ = false;
+      }
+      return AckCode::kOk;
+    }
+    case Opcode::kAuthChallenge:
+      return auth_.challenge(now_us_, random_.next(), detail);
+    case Opcode::kAuthResponse: {
+      std::uint8_t response[6];
+      for (int i = 0; i < 6; ++i) response[i] = c.arg[i];
+      return auth_.respond(now_us_, response);
+    }
+  }
+  return AckCode::kUnknownCommand;
+}
+
+template <typename Scalar>
+void Application<Scalar>::handle_sample(const hal::PulseSample& sample) {
+  ++counters_.samples;
+  CountSample s;
+  for (int a = 0; a < 3; ++a) s.counts[a] = sample.counts[a];
+  s.interval_us = sample.interval_us;
+  s.sequence = sample.sequence;
+  if (detector_.push(s) == DetectorEvent::kPose) handle_pose(detector_.pose());
+
+  if (config_.force_decimation > 0 && has_active_ && sample.interval_us > 0) {
+    if (force_countdown_ == 0) {
+      force_countdown_ = config_.force_decimation;
+      Vec3<Scalar> n(static_cast<Scalar>(s.counts[0]), static_cast<Scalar>(s.counts[1]),
+                     static_cast<Scalar>(s.counts[2]));
+      if (accumulated_) n /= static_cast<Scalar>(sample.interval_us) * Scalar(1e-6);
+      const Vec3<Scalar> f = apply(active_, n);
+      protocol::ForceFrame force;
+      for (int a = 0; a < 3; ++a) force.f[a] = static_cast<double>(f(a));
+      force.sequence = static_cast<std::uint16_t>(sample.sequence);
+      send(protocol::encode(force, config_.node_id));
+    }
+    --force_countdown_;
+  }
+}
+
+template <typename Scalar>
+Scalar Application<Scalar>::norm_error_g(const InverseModel<Scalar>& m,
+                                         const Vec3<Scalar>& mean) const {
+  return apply(m, mean).norm() - config_.nominal.gravity;
+}
+
+template <typename Scalar>
+void Application<Scalar>::handle_pose(const PoseObservation<Scalar>& pose) {
+  ++counters_.poses;
+  if (state_ == UnitState::kCollecting) {
+    ++poses_seen_;
+    PoseAdded what = PoseAdded::kKeptExisting;
+    const Status status = pose_set_.add(pose, &what);
+    if (status == Status::kOk && what != PoseAdded::kKeptExisting) last_progress_us_ = now_us_;
+    if (status == Status::kCapacityExceeded && !pose_set_.sufficient()) return fail(status);
+    if (status != Status::kOk && status != Status::kCapacityExceeded) last_error_ = status;
+    if (pose_set_.sufficient()) begin_solving();
+    return;
+  }
+  if (state_ != UnitState::kIdle) return;
+  if (self_check_pending_ && has_active_) {
+    // Checked once, at the first static interval after boot; a drifted sensor is flagged,
+    // never silently recalibrated.
+    self_check_pending_ = false;
+    const Scalar error_ug = std::abs(norm_error_g(active_, pose.mean)) * Scalar(1e6);
+    suspect_ = !(error_ug <= config_.self_check_threshold_ug);
+  }
+  handle_in_use_pose(pose);
+}
+
+template <typename Scalar>
+void Application<Scalar>::handle_in_use_pose(const PoseObservation<Scalar>& pose) {
+  if (!config_.in_use || !has_active_ || candidate_solving_) return;
+  if (has_candidate_) {
+    // Judge the candidate on poses it was not fitted to.
+    const Scalar ea = norm_error_g(active_, pose.mean);
+    const Scalar ec = norm_error_g(candidate_model_, pose.mean);
+    holdout_active_sq_ += ea * ea;
+    holdout_candidate_sq_ += ec * ec;
+    if (++holdout_seen_ >= config_.in_use_holdout && config_.in_use_auto_commit) {
+      const Scalar ratio2 = config_.in_use_improvement * config_.in_use_improvement;
+      if (holdout_candidate_sq_ < ratio2 * holdout_active_sq_) {
+        commit(candidate_);
+      } else {
+        has_candidate_ = false;  // not better: start over
+        pose_set_.clear();
+      }
+    }
+    return;
+  }
+  if (pose_set_.add(pose) != Status::kOk) return;
+  if (!pose_set_.sufficient()) return;
+  if (problem_.set(pose_set_.means(), config_.nominal) != Status::kOk ||
+      calibrator_.start(problem_, config_.calibrator, config_.seed + counters_.poses) != Status::kOk) {
+    pose_set_.clear();
+    return;
+  }
+  candidate_solving_ = true;
+}
+
+template <typename Scalar>
+void Application<Scalar>::begin_collecting(bool self_calibration, bool auto_commit) {
+  self_calibration_ = self_calibration;
+  auto_commit_run_ = auto_commit;
+  candidate_solving_ = false;
+  has_candidate_ = false;
+  has_pending_ = false;
+  calibrator_.abort();
+  pose_set_.clear();
+  detector_.reset();
+  poses_seen_ = 0;
+  calibration_started_us_ = now_us_;
+  last_progress_us_ = now_us_;
+  state_ = UnitState::kCollecting;
+  next_periodic_us_ = now_us_;  // announce at once
+}
+
+template <typename Scalar>
+void Application<Scalar>::begin_solving() {
+  Status status = problem_.set(pose_set_.means(), config_.nominal);
+  if (status != Status::kOk) return fail(status);
+  status = calibrator_.start(problem_, config_.calibrator, config_.seed + counters_.poses);
+  if (status != Status::kOk) return fail(status);
+  state_ = UnitState::kSolving;
+}
+
+template <typename Scalar>
+void Application<Scalar>::finish_solving() {
+  const bool candidate = candidate_solving_;
+  candidate_solving_ = false;
+  const CalibrationResult<Scalar>& result = calibrator_.result();
+  QualityReport<Scalar> quality;
+  Status status = result.status;
+  if (status == Status::kOk) {
+    status = assess(problem_, result, config_.quality, quality);
+    if (status == Status::kOk && !quality.pass()) status = Status::kQualityFailed;
+  }
+  if (candidate) {
+    if (status == Status::kOk) {
+      candidate_ = record_of(result, quality);
+      candidate_model_ = result.inverse;
+      has_candidate_ = true;
+      holdout_seen_ = 0;
+      holdout_active_sq_ = Scalar(0);
+      holdout_candidate_sq_ = Scalar(0);
+    }
+    pose_set_.clear();
+    return;
+  }
+  if (result.status == Status::kOk) send_results(record_of(result, quality));
+  if (status != Status::kOk) return fail(status);
+  pending_ = record_of(result, quality);
+  has_pending_ = true;
+  state_ = UnitState::kAwaitingCommit;
+  if (auto_commit_run_) commit(pending_);
+}
+
+template <typename Scalar>
+void Application<Scalar>::fail(Status status) {
+  last_error_ = status;
+  calibrator_.abort();
+  has_pending_ = false;
+  pose_set_.clear();
+  state_ = UnitState::kIdle;
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::commit(const CalibrationRecord& record) {
+  state_ = UnitState::kStoring;
+  const Status status = store_.store(record);
+  if (status != Status::kOk) {
+    // Nothing is lost: the previous record is intact and the result still awaits a commit.
+    ++counters_.storage_failures;
+    last_error_ = status;
+    state_ = has_pending_ ? UnitState::kAwaitingCommit : UnitState::kIdle;
+    return AckCode::kStorageError;
+  }
+  activate(store_.active());
+  has_pending_ = false;
+  has_candidate_ = false;
+  pose_set_.clear();
+  state_ = UnitState::kIdle;
+  return AckCode::kOk;
+}
+
+template <typename Scalar>
+void Application<Scalar>::activate(const CalibrationRecord& record) {
+  ForwardModel<Scalar> forward;
+  forward.Ka << static_cast<Scalar>(record.Ka[0]), static_cast<Scalar>(record.Ka[1]),
+      static_cast<Scalar>(record.Ka[2]), Scalar(0), static_cast<Scalar>(record.Ka[3]),
+      static_cast<Scalar>(record.Ka[4]), Scalar(0), Scalar(0), static_cast<Scalar>(record.Ka[5]);
+  forward.Da << static_cast<Scalar>(record.Da[0]), static_cast<Scalar>(record.Da[1]),
+      static_cast<Scalar>(record.Da[2]);
+  InverseModel<Scalar> inverse;
+  if (to_inverse(forward, inverse) != Status::kOk) {
+    has_active_ = false;
+    last_error_ = Status::kCorruptRecord;
+    return;
+  }
+  active_ = inverse;
+  has_active_ = true;
+  suspect_ = false;
+}
+
+template <typename Scalar>
+CalibrationRecord Application<Scalar>::record_of(const CalibrationResult<Scalar>& result,
+                                                 const QualityReport<Scalar>& quality) const {
+  CalibrationRecord r;
+  int k = 0;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = i; j < 3; ++j, ++k) {
+      r.Ka[k] = static_cast<double>(result.forward.Ka(i, j));
+      r.sigma_Ka[k] = static_cast<float>(quality.sigma_forward.Ka(i, j));
+    }
+    r.Da[i] = static_cast<double>(result.forward.Da(i));
+    r.sigma_Da[i] = static_cast<float>(quality.sigma_forward.Da(i));
+  }
+  r.residual_rms_ug = static_cast<float>(quality.residual_rms_ug);
+  r.condition = static_cast<float>(quality.condition);
+  r.verdict = quality.failures;
+  r.poses = static_cast<std::uint8_t>(quality.poses);
+  return r;
+}
+
+template <typename Scalar>
+void Application<Scalar>::send(const protocol::Frame& frame) {
+  platform_.can.send(to_hal(frame));
+}
+
+template <typename Scalar>
+void Application<Scalar>::send_status() {
+  protocol::StatusFrame s;
+  s.state = state_;
+  s.poses_seen = static_cast<std::uint8_t>(poses_seen_ > 255 ? 255 : poses_seen_);
+  s.poses_accepted = static_cast<std::uint8_t>(pose_set_.size());
+  s.next_pose = state_ == UnitState::kCollecting ? static_cast<std::uint8_t>(pose_set_.next_pose())
+                                                 : std::uint8_t{0xFF};
+  std::uint32_t progress = 0;
+  if (state_ == UnitState::kCollecting) {
+    // Collecting is the first half: covered schedule poses against the twelve.
+    progress = 50u * pose_set_.covered_count() / kSchedulePoses;
+  } else if (state_ == UnitState::kSolving) {
+    progress = 50u + calibrator_.progress_percent() / 2u;
+  } else if (state_ == UnitState::kAwaitingCommit) {
+    progress = 100;
+  }
+  s.progress = static_cast<std::uint8_t>(progress);
+  s.last_error = static_cast<std::uint8_t>(last_error_);
+  s.flags = flags();
+  s.counter = status_counter_++;
+  send(protocol::encode(s, config_.node_id));
+}
+
+template <typename Scalar>
+void Application<Scalar>::send_results(const CalibrationRecord& record) {
+  for (std::uint8_t item = 0; item < protocol::kResultItems; ++item) {
+    protocol::ResultFrame r;
+    r.item = static_cast<protocol::ResultItem>(item);
+    if (item < 6) {
+      r.value = record.Ka[item];
+      r.sigma = static_cast<double>(record.sigma_Ka[item]);
+    } else if (item < 9) {
+      r.value = record.Da[item - 6];
+      r.sigma = static_cast<double>(record.sigma_Da[item - 6]);
+    } else {
+      r.value = static_cast<double>(record.residual_rms_ug);
+      r.verdict = record.verdict;
+      r.poses = record.poses;
+    }
+    send(protocol::encode(r, config_.node_id));
+  }
+}
+
+template <typename Scalar>
+void Application<Scalar>::send_periodic() {
+  if (now_us_ < next_periodic_us_) return;
+  const bool busy = calibrating();
+  next_periodic_us_ = now_us_ + ms(busy ? config_.status_period_ms : config_.heartbeat_period_ms);
+  if (busy) return send_status();
+  protocol::HeartbeatFrame h;
+  h.state = state_;
+  h.flags = flags();
+  h.uptime_s = static_cast<std::uint32_t>((now_us_ - boot_us_) / 1000000u);
+  h.record_counter =
+      static_cast<std::uint16_t>(store_.has_active() ? store_.active().write_counter : 0u);
+  send(protocol::encode(h, config_.node_id));
+}
+
+template <typename Scalar>
+void Application<Scalar>::drive_led() {
+  // Solid: calibrated and trusted. Fast blink: calibrating. Slow blink: awaiting commit.
+  // Short flash once a second: no calibration, or a suspect one.
+  const std::uint64_t t_ms = now_us_ / 1000u;
+  bool on = false;
+  switch (state_) {
+    case UnitState::kCollecting:
+    case UnitState::kSolving: on = (t_ms / 125u) % 2u == 0; break;
+    case UnitState::kAwaitingCommit: on = (t_ms / 500u) % 2u == 0; break;
+    case UnitState::kIdle:
+    case UnitState::kStoring:
+    case UnitState::kBoot: on = has_active_ && !suspect_ ? true : (t_ms % 1000u) < 100u; break;
+    case UnitState::kFault: on = false; break;
+  }
+  if (led_known_ && on == led_) return;  // lines are written on change only
+  led_known_ = platform_.io.write(hal::LineRole::kStatusLed, on) == hal::Result::kOk;
+  led_ = on;
+}
+
+template class Application<float>;
+template class Application<double>;
+
+}  // namespace psocal::firmware

@@ -1,0 +1,130 @@
+#include "psocal/firmware/calibration_record.hpp"
+
+#include <cmath>
+#include <cstring>
+
+namespace psocal::firmware {
+namespace {
+
+// Field offsets of the layout; the static_assert below keeps them and kRecordSize in step.
+constexpr std::size_t kMagicAt = 0, kVersionAt = 4, kLengthAt = 6, kCounterAt = 8;
+constexpr std::size_t kKaAt = 16, kDaAt = kKaAt + 6 * 8, kSigmaKaAt = kDaAt + 3 * 8;
+constexpr std::size_t kSigmaDaAt = kSigmaKaAt + 6 * 4, kResidualAt = kSigmaDaAt + 3 * 4;
+constexpr std::size_t kConditionAt = kResidualAt + 4, kVerdictAt = kConditionAt + 4;
+constexpr std::size_t kPosesAt = kVerdictAt + 1, kCrcAt = kPosesAt + 3;
+static_assert(kCrcAt + 4 == kRecordSize, "record layout and size disagree");
+
+void put_u16(std::uint8_t* p, std::uint16_t v) {
+  p[0] = static_cast<std::uint8_t>(v);
+  p[1] = static_cast<std::uint8_t>(v >> 8);
+}
+void put_u32(std::uint8_t* p, std::uint32_t v) {
+  for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
+}
+void put_u64(std::uint8_t* p, std::uint64_t v) {
+  for (int i = 0; i < 8; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
+}
+std::uint16_t get_u16(const std::uint8_t* p) {
+  return static_cast<std::uint16_t>(p[0] | (p[1] << 8));
+}
+std::uint32_t get_u32(const std::uint8_t* p) {
+  std::uint32_t v = 0;
+  for (int i = 0; i < 4; ++i) v |= static_cast<std::uint32_t>(p[i]) << (8 * i);
+  return v;
+}
+std::uint64_t get_u64(const std::uint8_t* p) {
+  std::uint64_t v = 0;
+  for (int i = 0; i < 8; ++i) v |= static_cast<std::uint64_t>(p[i]) << (8 * i);
+  return v;
+}
+// IEEE-754 values travel as their bit patterns, so the layout is the same on every target.
+void put_f64(std::uint8_t* p, double v) {
+  std::uint64_t bits;
+  std::memcpy(&bits, &v, sizeof bits);
+  put_u64(p, bits);
+}
+void put_f32(std::uint8_t* p, float v) {
+  std::uint32_t bits;
+  std::memcpy(&bits, &v, sizeof bits);
+  put_u32(p, bits);
+}
+double get_f64(const std::uint8_t* p) {
+  const std::uint64_t bits = get_u64(p);
+  double v;
+  std::memcpy(&v, &bits, sizeof v);
+  return v;
+}
+float get_f32(const std::uint8_t* p) {
+  const std::uint32_t bits = get_u32(p);
+  float v;
+  std::memcpy(&v, &bits, sizeof v);
+  return v;
+}
+
+}  // namespace
+
+std::uint32_t crc32(const std::uint8_t* data, std::size_t length) {
+  // Nibble table: 64 bytes of flash instead of 1 KiB, two lookups per byte.
+  static constexpr std::uint32_t kTable[16] = {
+      0x00000000u, 0x1DB71064u, 0x3B6E20C8u, 0x26D930ACu, 0x76DC4190u, 0x6B6B51F4u,
+      0x4DB26158u, 0x5005713Cu, 0xEDB88320u, 0xF00F9344u, 0xD6D6A3E8u, 0xCB61B38Cu,
+      0x9B64C2B0u, 0x86D3D2D4u, 0xA00AE278u, 0xBDBDF21Cu};
+  std::uint32_t crc = 0xFFFFFFFFu;
+  for (std::size_t i = 0; i < length; ++i) {
+    crc ^= data[i];
+    crc = (crc >> 4) ^ kTable[crc & 0x0Fu];
+    crc = (crc >> 4) ^ kTable[crc & 0x0Fu];
+  }
+  return crc ^ 0xFFFFFFFFu;
+}
+
+void serialise(const CalibrationRecord& r, std::uint8_t (&out)[kRecordSize]) {
+  std::memset(out, 0, kRecordSize);
+  put_u32(out + kMagicAt, kRecordMagic);
+  put_u16(out + kVersionAt, kRecordVersion);
+  put_u16(out + kLengthAt, static_cast<std::uint16_t>(kRecordSize));
+  put_u32(out + kCounterAt, r.write_counter);
+  for (int i = 0; i < 6; ++i) {
+    put_f64(out + kKaAt + 8 * i, r.Ka[i]);
+    put_f32(out + kSigmaKaAt + 4 * i, r.sigma_Ka[i]);
+  }
+  for (int i = 0; i < 3; ++i) {
+    put_f64(out + kDaAt + 8 * i, r.Da[i]);
+    put_f32(out + kSigmaDaAt + 4 * i, r.sigma_Da[i]);
+  }
+  put_f32(out + kResidualAt, r.residual_rms_ug);
+  put_f32(out + kConditionAt, r.condition);
+  out[kVerdictAt] = r.verdict;
+  out[kPosesAt] = r.poses;
+  put_u32(out + kCrcAt, crc32(out, kCrcAt));
+}
+
+Status deserialise(const std::uint8_t (&in)[kRecordSize], CalibrationRecord& out) {
+  if (get_u32(in + kMagicAt) != kRecordMagic || get_u16(in + kVersionAt) != kRecordVersion ||
+      get_u16(in + kLengthAt) != kRecordSize || get_u32(in + kCrcAt) != crc32(in, kCrcAt)) {
+    return Status::kCorruptRecord;
+  }
+  CalibrationRecord r;
+  r.write_counter = get_u32(in + kCounterAt);
+  bool finite = true;
+  for (int i = 0; i < 6; ++i) {
+    r.Ka[i] = get_f64(in + kKaAt + 8 * i);
+    r.sigma_Ka[i] = get_f32(in + kSigmaKaAt + 4 * i);
+    finite = finite && std::isfinite(r.Ka[i]) && std::isfinite(r.sigma_Ka[i]);
+  }
+  for (int i = 0; i < 3; ++i) {
+    r.Da[i] = get_f64(in + kDaAt + 8 * i);
+    r.sigma_Da[i] = get_f32(in + kSigmaDaAt + 4 * i);
+    finite = finite && std::isfinite(r.Da[i]) && std::isfinite(r.sigma_Da[i]);
+  }
+  r.residual_rms_ug = get_f32(in + kResidualAt);
+  r.condition = get_f32(in + kConditionAt);
+  r.verdict = in[kVerdictAt];
+  r.poses = in[kPosesAt];
+  // A CRC-valid record with NaN parameters was written by a broken writer: refuse it too.
+  if (!finite || !(r.Ka[0] > 0 && r.Ka[3] > 0 && r.Ka[5] > 0)) return Status::kCorruptRecord;
+  out = r;
+  return Status::kOk;
+}
+
+}  // namespace psocal::firmware
