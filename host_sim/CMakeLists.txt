@@ -1,1 +1,26 @@
+# host_sim: the simulated accelerometer and the psocal-sim tool. Host only: exceptions, the
+# heap and the standard random engines are fine here.
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 
+add_library(psocal_host_sim STATIC
+  src/accelerometer.cpp
+  src/methods.cpp
+  src/metrics.cpp
+  src/poses.cpp
+  src/random_sensor.cpp
+)
+add_library(psocal::host_sim ALIAS psocal_host_sim)
+target_include_directories(psocal_host_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(psocal_host_sim PUBLIC psocal::core PRIVATE psocal_warnings)
+
+find_package(Threads REQUIRED)
+add_executable(psocal-sim
+  tools/psocal_sim.cpp
+  tools/table2_command.cpp
+  tools/montecarlo_command.cpp
+)
+target_link_libraries(psocal-sim PRIVATE
+  psocal_host_sim CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads psocal_warnings)
+
+add_subdirectory(tests)

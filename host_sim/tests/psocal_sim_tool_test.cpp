@@ -1,0 +1,91 @@
+// psocal-sim as a user runs it: the JSON reports parse, hold the documented keys, and show
+// the results the documentation claims.
+#include <nlohmann/json.hpp>
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <memory>
+#include <string>
+
+namespace {
+
+using Json = nlohmann::json;
+
+// Runs psocal-sim with `arguments` and parses its standard output.
+Json run(const std::string& arguments) {
+  const std::string command = std::string(PSOCAL_SIM_EXECUTABLE) + " " + arguments;
+  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), pclose);
+  if (!pipe) throw std::runtime_error("cannot run " + command);
+  std::string output;
+  std::array<char, 4096> buffer{};
+  for (std::size_t n; (n = std::fread(buffer.data(), 1, buffer.size(), pipe.get())) > 0;) {
+    output.append(buffer.data(), n);
+  }
+  return Json::parse(output);
+}
+
+void expect_model(const Json& model) {
+  ASSERT_TRUE(model.is_object());
+  for (const char* key : {"Ka", "K"}) {
+    ASSERT_EQ(model.at(key).size(), 3u) << key;
+    for (const Json& row : model.at(key)) EXPECT_EQ(row.size(), 3u) << key;
+  }
+  EXPECT_EQ(model.at("Da").size(), 3u);
+  EXPECT_EQ(model.at("f0").size(), 3u);
+  // Canonical gauge: the lower triangle of Ka is zero by construction.
+  EXPECT_EQ(model["Ka"][1][0].get<double>(), 0.0);
+  EXPECT_EQ(model["Ka"][2][0].get<double>(), 0.0);
+  EXPECT_EQ(model["Ka"][2][1].get<double>(), 0.0);
+}
+
+const Json* find_method(const Json& report, const std::string& name) {
+  for (const Json& m : report.at("methods")) {
+    if (m.at("name") == name) return &m;
+  }
+  return nullptr;
+}
+
+TEST(PsocalSimTable2, JsonHasTheDocumentedKeysAndPsoLmIsExact) {
+  const Json report = run("table2 --json --repeat 1");
+  expect_model(report.at("truth"));
+  ASSERT_EQ(report.at("methods").size(), 3u);
+  for (const char* name : {"newton", "pso", "pso_lm"}) {
+    const Json* m = find_method(report, name);
+    ASSERT_NE(m, nullptr) << name;
+    for (const char* key : {"status", "max_rel_err", "cost", "evaluations", "solve_us"}) {
+      EXPECT_TRUE(m->contains(key)) << name << " lacks " << key;
+    }
+    expect_model(m->at("params"));
+  }
+  EXPECT_EQ(find_method(report, "newton")->at("jacobian_rank"), 9);
+  const Json& pso_lm = *find_method(report, "pso_lm");
+  EXPECT_EQ(pso_lm.at("status"), "ok");
+  EXPECT_LT(pso_lm.at("max_rel_err").get<double>(), 1e-9);
+}
+
+TEST(PsocalSimMonteCarlo, PsoLmSucceedsOnRandomSensors) {
+  const Json report = run("montecarlo --trials 200 --json");
+  EXPECT_EQ(report.at("trials"), 200);
+  const Json* pso_lm = find_method(report, "pso_lm");
+  ASSERT_NE(pso_lm, nullptr);
+  EXPECT_GE(pso_lm->at("success_rate").get<double>(), 0.99);
+  for (const Json& m : report.at("methods")) {
+    EXPECT_EQ(m.at("trials"), 200);
+    for (const char* key : {"median", "p95", "max"}) EXPECT_TRUE(m.at("max_rel_err").contains(key));
+    EXPECT_TRUE(m.contains("evaluations_mean"));
+    EXPECT_TRUE(m.contains("solve_us_mean"));
+  }
+}
+
+TEST(PsocalSimMonteCarlo, ResultsDoNotDependOnTheThreadCount) {
+  Json one = run("montecarlo --trials 60 --seed 5 --threads 1 --json");
+  Json three = run("montecarlo --trials 60 --seed 5 --threads 3 --json");
+  for (Json* report : {&one, &three}) {
+    for (Json& m : report->at("methods")) m.erase("solve_us_mean");  // wall time varies
+  }
+  EXPECT_EQ(one, three);
+}
+
+}  // namespace

@@ -1,0 +1,172 @@
+// The simulator's building blocks, and a check that the noise model the success criterion
+// assumes is the one the simulator produces.
+#include "psocal/calibrator.hpp"
+#include "psocal/sim/accelerometer.hpp"
+#include "psocal/sim/metrics.hpp"
+#include "psocal/sim/poses.hpp"
+#include "psocal/sim/random_sensor.hpp"
+#include "psocal/sim/seeding.hpp"
+#include "psocal/sim/table2.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
+#include <memory>
+
+namespace psocal::sim {
+namespace {
+
+AccelerometerConfig ideal_table2() {
+  AccelerometerConfig config;
+  config.truth = table2_truth();
+  config.quantise = false;
+  return config;
+}
+
+TEST(SimulatedAccelerometer, NoiseFreeIdealRatesFollowTheModel) {
+  SimulatedAccelerometer sensor(ideal_table2(), 7);
+  const Vec3<double> f(0.3, -0.5, 0.8);
+  const std::optional<Vec3<double>> reading = sensor.read_gate(f);
+  ASSERT_TRUE(reading.has_value());
+  EXPECT_LT((*reading - predict(table2_truth(), f)).norm(), 1e-9);
+}
+
+TEST(SimulatedAccelerometer, CounterCarriesTheFractionalPulse) {
+  AccelerometerConfig config = ideal_table2();
+  config.quantise = true;
+  config.gate_seconds = 0.01;
+  SimulatedAccelerometer sensor(config, 3);
+  const Vec3<double> f(0.0, 0.0, 1.0);
+  const Vec3<double> rate = predict(config.truth, f);
+  Vec3<double> pulses = Vec3<double>::Zero();
+  constexpr int kGates = 100;
+  for (int gate = 0; gate < kGates; ++gate) {
+    const Vec3<double> reading = *sensor.read_gate(f);
+    const Vec3<double> counted = reading * config.gate_seconds;
+    EXPECT_LT((counted - counted.array().round().matrix()).norm(), 1e-6);  // whole pulses
+    pulses += counted;
+  }
+  // Over many gates the total is short of the ideal by less than one pulse per axis.
+  const Vec3<double> shortfall = rate * config.gate_seconds * kGates - pulses;
+  EXPECT_GT(shortfall.minCoeff(), -1.0);
+  EXPECT_LT(shortfall.maxCoeff(), 1.0);
+}
+
+TEST(SimulatedAccelerometer, FaultsStickScaleBiasAndDrop) {
+  AccelerometerConfig config = ideal_table2();
+  config.faults.scale = Vec3<double>(2.0, 1.0, 1.0);
+  config.faults.bias = Vec3<double>(0.0, 10.0, 0.0);
+  config.faults.stuck[2] = 42.0;
+  SimulatedAccelerometer sensor(config, 1);
+  const Vec3<double> f(1.0, 0.0, 0.0);
+  const Vec3<double> ideal = predict(config.truth, f);
+  const Vec3<double> reading = *sensor.read_gate(f);
+  EXPECT_NEAR(reading(0), 2.0 * ideal(0), 1e-6);
+  EXPECT_NEAR(reading(1), ideal(1) + 10.0, 1e-6);
+  EXPECT_EQ(reading(2), 42.0);
+
+  config.faults.drop_probability = 1.0;
+  SimulatedAccelerometer dropping(config, 1);
+  EXPECT_FALSE(dropping.read_gate(f).has_value());
+  EXPECT_TRUE(std::isnan(dropping.observe_pose(f, 3)(0)));
+}
+
+TEST(SimulatedAccelerometer, RejectsBadConfiguration) {
+  AccelerometerConfig config = ideal_table2();
+  config.gate_seconds = 0.0;
+  EXPECT_THROW(SimulatedAccelerometer(config, 1), std::invalid_argument);
+  config = ideal_table2();
+  config.noise = -1.0;
+  EXPECT_THROW(SimulatedAccelerometer(config, 1), std::invalid_argument);
+}
+
+TEST(Poses, OrientationErrorStaysWithinItsBound) {
+  Rng rng(5);
+  const double bound = 10.0 * 3.14159265358979 / 180.0;
+  for (int i = 0; i < 1000; ++i) {
+    const Vec3<double> up = Vec3<double>::UnitZ();
+    const Vec3<double> moved = perturb_direction(up, bound, rng);
+    EXPECT_NEAR(moved.norm(), 1.0, 1e-12);
+    EXPECT_LE(std::acos(std::min(1.0, moved.dot(up))), bound + 1e-12);
+  }
+}
+
+TEST(Poses, ScheduleObservationsAreReproducible) {
+  AccelerometerConfig config = ideal_table2();
+  config.noise = 50.0;
+  config.quantise = true;
+  const PoseOptions options{1.0, 0.1, 2};
+  EXPECT_EQ(observe_schedule(config, options, 11), observe_schedule(config, options, 11));
+  EXPECT_NE(observe_schedule(config, options, 11), observe_schedule(config, options, 12));
+}
+
+TEST(RandomSensor, StaysWithinItsBounds) {
+  const NominalSensor<double> nominal = table2_nominal();
+  const RandomSensorBounds bounds;
+  Rng rng(9);
+  for (int i = 0; i < 1000; ++i) {
+    const RandomSensor s = random_sensor(nominal, bounds, rng);
+    for (int axis = 0; axis < 3; ++axis) {
+      const double scale = s.truth.Ka.row(axis).norm() / nominal.scale(axis);
+      EXPECT_LE(std::abs(scale - 1.0), bounds.scale_error + 1e-12);
+      // The sensing axis leans off its own frame axis by at most the two tilts combined.
+      const double cosine = s.truth.Ka(axis, axis) / s.truth.Ka.row(axis).norm();
+      EXPECT_LE(std::acos(cosine), std::sqrt(2.0) * bounds.misalignment + 1e-9);
+      EXPECT_LE(std::abs(s.bias_g(axis)), bounds.bias);
+    }
+    EXPECT_LT((s.truth.Ka * s.bias_g - s.truth.Da).norm(), 1e-6);
+    EXPECT_GE(s.noise_g, 0.0);
+    EXPECT_LE(s.noise_g, bounds.noise_max);
+  }
+}
+
+// The success criterion scales the Cramer-Rao bound by norm_residual_sigma(). If that sigma
+// is right, the calibration errors divided by sqrt(CRB) have a root mean square near 1 (the
+// estimator is close to efficient); a wrong quantisation variance (1/12 instead of 1/6) or a
+// wrong noise unit would show as a ratio off by sqrt(2) or more.
+double normalised_error_rms(double noise_counts, bool quantise) {
+  AccelerometerConfig config;
+  config.truth = table2_truth();
+  config.noise = noise_counts;
+  config.quantise = quantise;
+  const NominalSensor<double> nominal = table2_nominal();
+  const double sigma = norm_residual_sigma(config.truth, noise_counts, 1.0, 1, quantise);
+  double sum = 0.0;
+  int count = 0;
+  for (std::uint64_t trial = 0; trial < 150; ++trial) {
+    const auto counts = observe_schedule(config, PoseOptions{}, derive_seed(trial, 99));
+    CalibrationProblem<double> problem;
+    EXPECT_EQ(problem.set({counts.data(), counts.size()}, nominal), Status::kOk);
+    const SuccessCriterion criterion = success_criterion(problem, config.truth, sigma);
+    auto calibrator = std::make_unique<Calibrator<double>>();
+    EXPECT_EQ(calibrator->start(problem, CalibratorConfig<double>{}, 1), Status::kOk);
+    calibrator->run();
+    std::array<double, kCanonicalParameters> theta{};
+    pack(Parameterization::kGaugeFixed9, calibrator->result().normalised, theta.data());
+    for (std::size_t i = 0; i < kCanonicalParameters; ++i) {
+      // tolerance = 5 sqrt(CRB) + tiny terms, so this is the error in units of sqrt(CRB).
+      const double z = 5.0 * (theta[i] - criterion.truth[i]) / criterion.tolerance[i];
+      sum += z * z;
+      ++count;
+    }
+  }
+  return std::sqrt(sum / count);
+}
+
+TEST(SuccessCriterion, QuantisationVarianceMatchesTheCounter) {
+  const double rms = normalised_error_rms(0.0, true);
+  std::cout << "error / sqrt(CRB), root mean square: " << rms << "\n";
+  EXPECT_GT(rms, 0.75);
+  EXPECT_LT(rms, 1.25);
+}
+
+TEST(SuccessCriterion, WhiteNoiseVarianceMatchesTheSimulator) {
+  const double rms = normalised_error_rms(100.0, false);
+  std::cout << "error / sqrt(CRB), root mean square: " << rms << "\n";
+  EXPECT_GT(rms, 0.75);
+  EXPECT_LT(rms, 1.25);
+}
+
+}  // namespace
+}  // namespace psocal::sim

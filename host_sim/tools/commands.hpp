@@ -1,0 +1,34 @@
+// The subcommands of psocal-sim. Each prints its report to `out` and returns the exit status.
+#pragma once
+
+#include "psocal/sim/methods.hpp"
+
+#include <cstdint>
+#include <ostream>
+
+namespace psocal::sim::tool {
+
+struct Table2Options {
+  double noise = 0.0;           ///< White noise per gate, counts (1 s gate).
+  std::uint64_t seed = 1;       ///< Seeds the noise, the counter phases and the swarm.
+  bool quantise = false;        ///< Whole pulses per gate (off: the paper's ideal rates).
+  double orientation_error_deg = 0.0;  ///< Bound on the pose orientation errors.
+  int repetitions = 5;          ///< Timing: best of this many solves.
+  bool json = false;
+};
+
+struct MonteCarloOptions {
+  std::uint64_t trials = 0;
+  std::uint64_t seed = 1;
+  unsigned threads = 1;
+  bool quantise = true;
+  /// Budget of the swarm-only method, and its stagnation window.
+  std::uint32_t pso_max_iterations = swarm_only_config().swarm.max_iterations;
+  std::uint32_t pso_stagnation_iterations = swarm_only_config().swarm.stagnation_iterations;
+  bool json = false;
+};
+
+int run_table2(const Table2Options& options, std::ostream& out);
+int run_montecarlo(const MonteCarloOptions& options, std::ostream& out);
+
+}  // namespace psocal::sim::tool

@@ -1,0 +1,76 @@
+// psocal-sim: the seed paper's simulations (Table 2, and Monte Carlo over random sensors) run
+// against the psocal core.
+#include "commands.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <exception>
+#include <iostream>
+#include <thread>
+
+int main(int argc, char** argv) {
+  using namespace psocal::sim::tool;
+  CLI::App app{"Simulated calibration of a triaxial pulse-output accelerometer"};
+  app.require_subcommand(1);
+
+  Table2Options table2;
+  CLI::App* table2_cmd = app.add_subcommand(
+      "table2",
+      "The paper's Table 2 sensor on the 12-position schedule, solved by Newton iteration, the "
+      "swarm alone and the swarm with the Levenberg-Marquardt polish. Solve times are the best "
+      "of --repeat runs (std::chrono::steady_clock).");
+  table2_cmd->add_option("--noise", table2.noise, "White noise per 1 s gate, counts")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  table2_cmd->add_option("--seed", table2.seed, "Seed of the noise, counter phases and swarm")
+      ->capture_default_str();
+  table2_cmd->add_flag("--quantise", table2.quantise,
+                       "Count whole pulses per gate (default: ideal real-valued rates)");
+  table2_cmd->add_option("--pose-error", table2.orientation_error_deg,
+                         "Bound on the pose orientation errors, degrees")
+      ->check(CLI::Range(0.0, 90.0))
+      ->capture_default_str();
+  table2_cmd->add_option("--repeat", table2.repetitions, "Timing: best of this many solves")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  table2_cmd->add_flag("--json", table2.json, "Print one JSON object instead of the table");
+
+  MonteCarloOptions montecarlo;
+  montecarlo.threads = std::thread::hardware_concurrency();
+  if (montecarlo.threads == 0) montecarlo.threads = 1;
+  CLI::App* montecarlo_cmd = app.add_subcommand(
+      "montecarlo",
+      "Random true sensors (scale +-10 %, misalignment +-1 deg, bias +-50 mg, noise 0-500 "
+      "micro-g, pose errors up to 10 deg), each calibrated by every method. Trial i is seeded "
+      "from seed + i, so results do not depend on the thread count; times are per solve.");
+  montecarlo_cmd->add_option("--trials", montecarlo.trials, "Number of random sensors")
+      ->required()
+      ->check(CLI::PositiveNumber);
+  montecarlo_cmd->add_option("--seed", montecarlo.seed, "Seed of the whole run")
+      ->capture_default_str();
+  montecarlo_cmd->add_option("--threads", montecarlo.threads, "Worker threads")
+      ->check(CLI::Range(1u, 1024u))
+      ->capture_default_str();
+  montecarlo_cmd->add_flag("--no-quantise{false}", montecarlo.quantise,
+                           "Ideal real-valued rates instead of whole pulses per gate");
+  montecarlo_cmd
+      ->add_option("--pso-iterations", montecarlo.pso_max_iterations,
+                   "Swarm-only method: iteration budget (also the inertia schedule length)")
+      ->check(CLI::Range(1u, 1000000u))
+      ->capture_default_str();
+  montecarlo_cmd
+      ->add_option("--pso-stagnation", montecarlo.pso_stagnation_iterations,
+                   "Swarm-only method: stop after this many iterations without a 0.1 % gain")
+      ->check(CLI::Range(1u, 1000000u))
+      ->capture_default_str();
+  montecarlo_cmd->add_flag("--json", montecarlo.json, "Print one JSON object instead of the table");
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (table2_cmd->parsed()) return run_table2(table2, std::cout);
+    return run_montecarlo(montecarlo, std::cout);
+  } catch (const std::exception& e) {
+    std::cerr << "psocal-sim: " << e.what() << '\n';
+    return 1;
+  }
+}
