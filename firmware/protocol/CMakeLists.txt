@@ -1,1 +1,8 @@
-# protocol codec library: see firmware/protocol
+# The CAN protocol codec: frames <-> messages. Freestanding (no heap, no exceptions, no RTTI)
+# and dependent on nothing, so the firmware, the host tools and the tests share one copy.
+add_library(psocal_protocol STATIC src/codec.cpp)
+add_library(psocal::protocol ALIAS psocal_protocol)
+target_include_directories(psocal_protocol PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_compile_features(psocal_protocol PUBLIC cxx_std_17)
+target_link_libraries(psocal_protocol PRIVATE psocal_warnings psocal_embedded_rules)

@@ -18,7 +18,8 @@ struct Frame {
 /// Why a frame did not decode.
 enum class DecodeError : std::uint8_t {
   kOk = 0,
-  kWrongFunction,  ///< The identifier is not this frame type (or not this node).
+  kWrongFunction,  ///< The identifier is not this frame type's (any node; the caller filters
+                   ///< nodes with node_of), or not an 11-bit identifier.
   kBadLength,      ///< Not the frame type's length.
   kOutOfRange,     ///< A field holds a value the protocol does not define.
 };
@@ -27,6 +28,12 @@ enum class DecodeError : std::uint8_t {
 constexpr std::uint32_t frame_id(Function function, std::uint8_t node) {
   return (static_cast<std::uint32_t>(function) << 4) | (node & 0x0Fu);
 }
+/// Identifier of the result frame carrying `item` for `node` (function kResult + item).
+constexpr std::uint32_t result_frame_id(ResultItem item, std::uint8_t node) {
+  return ((static_cast<std::uint32_t>(Function::kResult) + static_cast<std::uint32_t>(item))
+          << 4) |
+         (node & 0x0Fu);
+}
 /// The node an identifier addresses.
 constexpr std::uint8_t node_of(std::uint32_t id) { return static_cast<std::uint8_t>(id & 0x0Fu); }
 /// The function an identifier carries.
@@ -34,9 +41,12 @@ constexpr std::uint8_t function_of(std::uint32_t id) {
   return static_cast<std::uint8_t>((id >> 4) & 0x7Fu);
 }
 
-// Each encode_* fills `out` (identifier, length, data); values beyond a field's range are
-// clamped to it. Each decode_* checks identifier function, length and ranges first and
-// leaves `out` untouched on error.
+// Each encode returns the complete frame (identifier, length 8, data) for `node`: numbers
+// beyond a field's range are clamped to it, scaled values are rounded to the nearest step
+// (NaN encodes as 0, a NaN sigma as its largest value) and enumerations are written raw, so
+// an undefined one reaches the bus as a frame every decoder refuses. Each decode checks the
+// identifier's function, then the length, then the ranges, and leaves `out` untouched on
+// error. Reserved bits are written 0 and ignored when read.
 Frame encode(const PulseFrame& m, std::uint8_t node);
 Frame encode(const CommandFrame& m, std::uint8_t node);
 Frame encode(const AckFrame& m, std::uint8_t node);

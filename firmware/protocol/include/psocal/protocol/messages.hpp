@@ -16,7 +16,8 @@ enum class Function : std::uint8_t {
   kAck = 0x21,        ///< Unit to host: the answer to one command.
   kStatus = 0x30,     ///< Unit to host: periodic during a calibration.
   kHeartbeat = 0x31,  ///< Unit to host: periodic when idle.
-  kResult = 0x40,     ///< Unit to host: one parameter of a result (multiplexed).
+  kResult = 0x40,     ///< Unit to host: one parameter of a result. The first of ten
+                      ///< functions: item i travels as function 0x40 + i (see ResultItem).
   kForce = 0x50,      ///< Unit to host: calibrated specific force (optional output).
 };
 
@@ -64,7 +65,8 @@ enum class AckCode : std::uint8_t {
 };
 
 struct AckFrame {
-  Opcode opcode = Opcode::kStatusRequest;  ///< The command answered (raw value if unknown).
+  Opcode opcode = Opcode::kStatusRequest;  ///< The command answered (raw value if unknown; any
+                                           ///< value decodes, for kUnknownCommand's sake).
   std::uint8_t tag = 0;
   AckCode code = AckCode::kOk;
   std::uint32_t detail = 0;  ///< kAuthChallenge: the challenge; otherwise a psocal::Status.
@@ -94,7 +96,7 @@ struct StatusFrame {
   std::uint8_t poses_seen = 0;      ///< Static intervals found this calibration.
   std::uint8_t poses_accepted = 0;  ///< Distinct poses held.
   std::uint8_t next_pose = 0xFF;    ///< Schedule pose asked for next; 0xFF for none.
-  std::uint8_t progress = 0;        ///< 0..100 %.
+  std::uint8_t progress = 0;        ///< 0..100 %; encoding clamps to 100, decoding refuses more.
   std::uint8_t last_error = 0;      ///< psocal::Status of the last failure, 0 for none.
   std::uint8_t flags = 0;           ///< StatusFlags.
   std::uint8_t counter = 0;         ///< Increments per status frame.
@@ -107,7 +109,9 @@ struct HeartbeatFrame {
   std::uint16_t record_counter = 0;  ///< Write counter of the active stored record (low 16 bits).
 };
 
-/// What one result frame carries (its multiplexer value).
+/// What one result frame carries. Each item has its own identifier, function kResult + item
+/// (0x40..0x49), and repeats the item in byte 0; there is no DBC multiplexing, so every CAN
+/// tool decodes each frame without multiplexer support.
 enum class ResultItem : std::uint8_t {
   kKa11 = 0, kKa12 = 1, kKa13 = 2, kKa22 = 3, kKa23 = 4, kKa33 = 5,  ///< Canonical Ka.
   kDax = 6, kDay = 7, kDaz = 8,                                      ///< Bias.
@@ -118,7 +122,9 @@ constexpr std::uint8_t kResultItems = 10;
 struct ResultFrame {
   ResultItem item = ResultItem::kKa11;
   double value = 0;   ///< Ka: counts (per second) per g; Da: counts; kQuality: residual micro-g.
-  double sigma = 0;   ///< 1-sigma of value (not for kQuality).
+                      ///< On the wire: diagonal Ka 0.01, off-diagonal Ka 0.001, Da 0.01,
+                      ///< residual 0.01 per step, int32.
+  double sigma = 0;   ///< 1-sigma of value, >= 0; 0.001 per step, uint24 (not for kQuality).
   std::uint8_t verdict = 0;  ///< kQuality only: QualityFailure bits.
   std::uint8_t poses = 0;    ///< kQuality only: poses used.
 };
