@@ -1,1 +1,32 @@
-# benchmarks: filled in by tests/bench
+# Host benchmarks (`make bench`) and their smoke test, and the bare-metal size probe's sources
+# (built by cmake/size.cmake in the cortex-m4f configuration, not here).
+find_package(benchmark REQUIRED)
+
+add_executable(psocal-bench psocal_bench.cpp)
+# The Table 2 scenario is header-only.
+target_include_directories(psocal-bench PRIVATE ${PROJECT_SOURCE_DIR}/host_sim/include)
+target_link_libraries(psocal-bench PRIVATE psocal::core benchmark::benchmark psocal_warnings)
+
+# Targets on the reference machine (see docs/benchmarks.md), checked by the smoke test in
+# optimised builds only: instrumented builds run the benchmarks but cannot be held to times.
+set(PSOCAL_BENCH_MAX_CALIBRATION_US 300 CACHE STRING
+    "Most CPU microseconds a double calibration of the Table 2 scenario may take")
+set(PSOCAL_BENCH_MIN_POSE_RESIDUALS_PER_S 20e6 CACHE STRING
+    "Fewest pose residuals per CPU second the double cost over 12 poses must evaluate")
+if(CMAKE_BUILD_TYPE STREQUAL "Release" AND NOT PSOCAL_SANITIZE)
+  set(_enforce_targets ON)
+else()
+  set(_enforce_targets OFF)
+endif()
+option(PSOCAL_BENCH_ENFORCE_TARGETS
+       "Fail the bench smoke test when the timing targets are missed" ${_enforce_targets})
+
+add_test(NAME bench.smoke
+  COMMAND ${CMAKE_COMMAND}
+          -DBENCH=$<TARGET_FILE:psocal-bench>
+          -DRESULTS=${CMAKE_CURRENT_BINARY_DIR}/bench_smoke.json
+          -DENFORCE_TARGETS=${PSOCAL_BENCH_ENFORCE_TARGETS}
+          -DMAX_CALIBRATION_US=${PSOCAL_BENCH_MAX_CALIBRATION_US}
+          -DMIN_POSE_RESIDUALS_PER_S=${PSOCAL_BENCH_MIN_POSE_RESIDUALS_PER_S}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_targets.cmake)
+set_tests_properties(bench.smoke PROPERTIES LABELS bench TIMEOUT 300)
