@@ -2,3 +2,8 @@
 add_library(psocal_hal_interfaces INTERFACE)
 add_library(psocal::hal ALIAS psocal_hal_interfaces)
 target_include_directories(psocal_hal_interfaces INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+
+if(PSOCAL_BUILD_HOST)
+  add_subdirectory(doubles)
+  add_subdirectory(mbedtls)
+endif()

@@ -5,12 +5,15 @@ namespace psocal {
 template <typename Scalar>
 Status StaticDetector<Scalar>::configure(const DetectorConfig<Scalar>& config) {
   if (!all_finite(config.scale) || !std::isfinite(config.enter_ug) ||
-      !std::isfinite(config.exit_ug) || !std::isfinite(config.min_dwell_s)) {
+      !std::isfinite(config.exit_ug) || !std::isfinite(config.min_dwell_s) ||
+      !std::isfinite(config.max_dwell_s)) {
     return Status::kNonFiniteInput;
   }
   if (!(config.scale.minCoeff() > Scalar(0))) return Status::kZeroNorm;
   if (config.window < 2 || config.window > kMaxDetectorWindow || !(config.enter_ug > Scalar(0)) ||
-      config.exit_ug < config.enter_ug || config.min_dwell_s < Scalar(0)) {
+      config.exit_ug < config.enter_ug || config.min_dwell_s < Scalar(0) ||
+      config.max_dwell_s < Scalar(0) ||
+      (config.max_dwell_s > Scalar(0) && config.max_dwell_s < config.min_dwell_s)) {
     return Status::kInvalidArgument;
   }
   config_ = config;
@@ -115,7 +118,13 @@ DetectorEvent StaticDetector<Scalar>::push(const CountSample& sample) {
 
   const Entry entry{value, seconds, sample.sequence};
   if (filled_ == config_.window) {
-    if (static_) add_to_interval(ring_[head_]);  // the oldest sample leaves the window
+    if (static_) {
+      add_to_interval(ring_[head_]);  // the oldest sample leaves the window
+      if (config_.max_dwell_s > Scalar(0) && seconds_ >= config_.max_dwell_s) {
+        const DetectorEvent ended = end_interval();
+        if (ended == DetectorEvent::kPose) event = ended;
+      }
+    }
     ring_[head_] = entry;
     head_ = (head_ + 1) % config_.window;
   } else {

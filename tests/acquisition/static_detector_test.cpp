@@ -160,3 +160,34 @@ TEST(StaticDetector, RefusesBadConfiguration) {
 
 }  // namespace
 }  // namespace psocal
+
+namespace psocal {
+namespace {
+
+TEST(StaticDetector, AMaximumDwellReportsPosesWithoutWaitingForMotion) {
+  testing::StreamWriter w;
+  w.sensor.Ka = Eigen::Matrix3d::Identity() * 4000.0;
+  w.sensor.Da = Eigen::Vector3d::Constant(32768.0);
+  w.noise_counts = 2.0;
+  w.dwell({0, 0, 1}, 7.0);
+  DetectorConfig<double> c;
+  c.kind = SampleKind::kLevel;
+  c.scale = Vec3<double>::Constant(4000.0);
+  c.max_dwell_s = 3.0;
+  StaticDetector<double> d;
+  ASSERT_EQ(d.configure(c), Status::kOk);
+  int poses = 0;
+  for (const CountSample& s : w.samples) {
+    if (d.push(s) == DetectorEvent::kPose) {
+      ++poses;
+      EXPECT_NEAR(d.pose().duration_s, 3.0, 0.011);
+    }
+  }
+  EXPECT_EQ(poses, 2);  // 7 s less the window: two full 3 s intervals
+  EXPECT_TRUE(d.is_static());
+  c.max_dwell_s = 0.5;  // shorter than min_dwell_s
+  EXPECT_EQ(d.configure(c), Status::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace psocal

@@ -27,6 +27,9 @@ struct DetectorConfig {
   Scalar enter_ug = Scalar(3000);  ///< Dispersion below which the window is static, micro-g.
   Scalar exit_ug = Scalar(6000);   ///< Dispersion above which it is moving again, >= enter_ug.
   Scalar min_dwell_s = Scalar(1);  ///< Shortest static interval reported as a pose, seconds.
+  /// Report a pose once its interval is this long, without waiting for motion (a new interval
+  /// then begins); 0 waits for motion. Lets an operator see a pose taken while still.
+  Scalar max_dwell_s = Scalar(0);
 };
 
 /// One static interval, summarised.

@@ -1,0 +1,398 @@
+// End-to-end tests of the firmware application on the HAL test doubles: a simulated pulse
+// front-end on the CAN bus, a host sending commands, storage that can tear, a clock.
+#include "psocal/firmware/application.hpp"
+#include "psocal/gauge.hpp"
+#include "psocal/hal/doubles/can_link_spy.hpp"
+#include "psocal/hal/doubles/clock_stub.hpp"
+#include "psocal/hal/doubles/digital_io_stub.hpp"
+#include "psocal/hal/doubles/storage_fake.hpp"
+#include "psocal/hal/mbedtls/hmac_authenticator.hpp"
+#include "psocal/schedule.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <memory>
+#include <optional>
+
+namespace psocal::firmware {
+namespace {
+
+using protocol::AckCode;
+using protocol::Opcode;
+using protocol::UnitState;
+
+constexpr std::uint8_t kNode = 3;
+const std::uint8_t kKey[] = {'k', 'e', 'y'};
+
+ForwardModel<double> table2_sensor() {
+  ForwardModel<double> m;
+  m.Ka << 5.6392e5, -2.3575e2, -6.9285e2, -2.8895e2, 5.6698e5, -2.6772e2, 4.2258e2, -4.4782e2,
+      5.6779e5;
+  m.Da << -3.0832e3, 1.1723e4, 6.0155e3;
+  return m;
+}
+
+struct FirmwareRig {
+  hal::ClockStub clock;
+  hal::CanLinkSpy can;
+  hal::DigitalIoStub io;
+  hal::StorageFake storage;
+  hal::HmacAuthenticator mac{kKey, sizeof kKey};
+  AppConfig<double> config;
+  std::unique_ptr<Application<double>> app;
+  ForwardModel<double> sensor = table2_sensor();
+  Eigen::Vector3d up{0, 0, 1};
+  double carry[3] = {0, 0, 0};
+  std::uint16_t sequence = 0;
+
+  FirmwareRig() {
+    config.node_id = kNode;
+    config.nominal.scale.setConstant(5.6e5);
+    config.pose_timeout_ms = 30000;
+    config.detector.max_dwell_s = 2.5;  // a pose taken while still is reported anyway
+  }
+
+  Status boot() {
+    app = std::make_unique<Application<double>>(
+        Platform{clock, can, io, storage, nullptr, &mac});
+    return app->start(config);
+  }
+
+  // One 10 ms gate of the front-end: integer pulses, fractions carried.
+  void gate(const Eigen::Vector3d& direction) {
+    const Eigen::Vector3d rate = predict(sensor, Vec3<double>(direction.normalized()));
+    protocol::PulseFrame p;
+    for (int a = 0; a < 3; ++a) {
+      const double pulses = rate(a) * 0.01 + carry[a];
+      const double whole = std::floor(pulses);
+      carry[a] = pulses - whole;
+      p.counts[a] = static_cast<std::int32_t>(whole);
+    }
+    p.sequence = static_cast<std::uint16_t>(sequence++ & 0x3FF);
+    deliver(protocol::encode(p, kNode));
+    clock.advance_ms(10);
+    app->poll();
+  }
+  void dwell(double seconds) {
+    for (int k = 0; k < static_cast<int>(seconds * 100); ++k) gate(up);
+  }
+  void turn_to(const Eigen::Vector3d& target, double seconds = 1.0) {
+    const Eigen::Quaterniond q = Eigen::Quaterniond::FromTwoVectors(up, target);
+    const int n = static_cast<int>(seconds * 100);
+    for (int k = 1; k <= n; ++k) {
+      gate(Eigen::Quaterniond::Identity().slerp(static_cast<double>(k) / n, q) * up);
+    }
+    up = target.normalized();
+  }
+  void deliver(const protocol::Frame& f) {
+    hal::CanFrame frame;
+    frame.id = f.id;
+    frame.length = f.length;
+    for (int i = 0; i < 8; ++i) frame.data[i] = f.data[i];
+    can.inbox.push_back(frame);
+  }
+  void idle_ms(int milliseconds) {
+    for (int k = 0; k < milliseconds; ++k) {
+      clock.advance_ms(1);
+      app->poll();
+    }
+  }
+
+  // Sends a command and returns the ack the unit answered it with.
+  std::optional<protocol::AckFrame> command(Opcode opcode, std::uint8_t arg0 = 0,
+                                            const std::uint8_t* args = nullptr) {
+    protocol::CommandFrame c;
+    c.opcode = opcode;
+    c.tag = static_cast<std::uint8_t>(sequence);
+    c.arg[0] = arg0;
+    if (args) for (int i = 0; i < 6; ++i) c.arg[i] = args[i];
+    return raw_command(protocol::encode(c, kNode));
+  }
+  std::optional<protocol::AckFrame> raw_command(const protocol::Frame& f) {
+    const std::size_t mark = can.sent.size();
+    deliver(f);
+    app->poll();
+    for (std::size_t i = mark; i < can.sent.size(); ++i) {
+      protocol::Frame out;
+      out.id = can.sent[i].id;
+      out.length = can.sent[i].length;
+      for (int b = 0; b < 8; ++b) out.data[b] = can.sent[i].data[b];
+      protocol::AckFrame ack;
+      if (protocol::decode(out, ack) == protocol::DecodeError::kOk) return ack;
+    }
+    return std::nullopt;
+  }
+  // The newest status frame the unit sent.
+  std::optional<protocol::StatusFrame> last_status() const {
+    for (std::size_t i = can.sent.size(); i-- > 0;) {
+      protocol::Frame out;
+      out.id = can.sent[i].id;
+      out.length = can.sent[i].length;
+      for (int b = 0; b < 8; ++b) out.data[b] = can.sent[i].data[b];
+      protocol::StatusFrame s;
+      if (protocol::decode(out, s) == protocol::DecodeError::kOk) return s;
+    }
+    return std::nullopt;
+  }
+  // Turns the unit as the status frames ask until it stops collecting.
+  void follow_guidance(int max_poses = 20) {
+    const auto schedule = twelve_position_schedule<double>();
+    for (int i = 0; i < max_poses && app->state() == UnitState::kCollecting; ++i) {
+      const auto status = last_status();
+      ASSERT_TRUE(status.has_value());
+      ASSERT_LT(status->next_pose, kSchedulePoses);
+      turn_to(schedule[status->next_pose]);
+      dwell(3.0);
+    }
+    turn_to(Eigen::Vector3d(0.3, 0.2, 1.0));  // end the last dwell
+    for (int k = 0; k < 2000 && app->state() == UnitState::kSolving; ++k) idle_ms(1);
+  }
+};
+
+void expect_calibration_of(const CalibrationRecord& record, const ForwardModel<double>& sensor) {
+  ForwardModel<double> canonical;
+  ASSERT_EQ(canonicalise(sensor, canonical), Status::kOk);
+  int k = 0;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = i; j < 3; ++j, ++k) EXPECT_NEAR(record.Ka[k], canonical.Ka(i, j), 30.0) << i << j;
+    EXPECT_NEAR(record.Da[i], canonical.Da(i), 30.0);
+  }
+}
+
+TEST(Application, EmptyStorageAtPowerUpSelfCalibratesAndStores) {
+  FirmwareRig rig;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  EXPECT_EQ(rig.app->state(), UnitState::kCollecting);
+  rig.dwell(3.0);
+  rig.follow_guidance();
+  EXPECT_EQ(rig.app->state(), UnitState::kIdle) << to_string(rig.app->last_error());
+  ASSERT_TRUE(rig.app->store().has_active()) << to_string(rig.app->last_error()) << " poses " << rig.app->poses().size() << " seen " << rig.app->counters().poses << " samples " << rig.app->counters().samples;
+  expect_calibration_of(rig.app->store().active(), rig.sensor);
+  EXPECT_TRUE(rig.app->calibrated());
+  EXPECT_EQ(rig.app->store().active().verdict, 0);
+}
+
+TEST(Application, ValidStorageSelfChecksAndFlagsADriftedSensor) {
+  FirmwareRig rig;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.dwell(3.0);
+  rig.follow_guidance();
+  ASSERT_TRUE(rig.app->store().has_active());
+
+  // Power cycle, same sensor: the first static pose passes the check.
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  EXPECT_EQ(rig.app->state(), UnitState::kIdle);
+  rig.dwell(3.0);
+  rig.turn_to({1, 0, 0});
+  EXPECT_FALSE(rig.app->flags() & protocol::kFlagSuspect);
+
+  // Power cycle with a sensor whose z scale drifted 3 %: flagged, not recalibrated.
+  rig.sensor.Ka(2, 2) *= 1.03;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.turn_to({0, 0, 1});
+  rig.dwell(3.0);
+  rig.turn_to({1, 0, 0});
+  EXPECT_TRUE(rig.app->flags() & protocol::kFlagSuspect);
+  EXPECT_EQ(rig.app->state(), UnitState::kIdle);
+  EXPECT_EQ(rig.app->store().active().write_counter, 1u);
+}
+
+TEST(Application, CanTriggeredRecalibrationCommitsAndSurvivesAPowerCycle) {
+  FirmwareRig rig;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.dwell(3.0);
+  rig.follow_guidance();
+  ASSERT_TRUE(rig.app->store().has_active());
+
+  rig.sensor.Ka(0, 0) *= 1.01;  // the sensor has aged
+  auto ack = rig.command(Opcode::kStartCalibration);
+  ASSERT_TRUE(ack && ack->code == AckCode::kOk);
+  EXPECT_EQ(rig.app->state(), UnitState::kCollecting);
+  rig.dwell(3.0);
+  rig.follow_guidance();
+  ASSERT_EQ(rig.app->state(), UnitState::kAwaitingCommit) << to_string(rig.app->last_error());
+
+  ack = rig.command(Opcode::kCommit);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->code, AckCode::kNotAuthorised);
+  EXPECT_EQ(rig.app->state(), UnitState::kAwaitingCommit);
+
+  rig.io.interlock = true;
+  ack = rig.command(Opcode::kCommit);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->code, AckCode::kOk);
+  rig.io.interlock = false;
+
+  ASSERT_EQ(rig.boot(), Status::kOk);  // power cycle
+  ASSERT_TRUE(rig.app->store().has_active());
+  expect_calibration_of(rig.app->store().active(), rig.sensor);
+  EXPECT_EQ(rig.app->store().active().write_counter, 2u);
+  EXPECT_NEAR(1.0 / rig.app->active().K(0, 0), rig.sensor.Ka(0, 0), 300.0);
+}
+
+TEST(Application, AbortWorksInEveryCalibratingStateAndIsRefusedWhenIdle) {
+  FirmwareRig rig;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  auto ack = rig.command(Opcode::kAbort);  // collecting (power-up self-calibration)
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->code, AckCode::kOk);
+  EXPECT_EQ(rig.app->state(), UnitState::kIdle);
+  ack = rig.command(Opcode::kAbort);  // idle
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->code, AckCode::kBadState);
+  EXPECT_EQ(rig.app->state(), UnitState::kIdle);
+
+  // Solving: stop feeding poses once twelve are in, abort before the solver finishes.
+  ASSERT_TRUE(rig.command(Opcode::kStartCalibration)->code == AckCode::kOk);
+  rig.dwell(3.0);
+  const auto schedule = twelve_position_schedule<double>();
+  while (rig.app->state() == UnitState::kCollecting) {
+    rig.turn_to(schedule[rig.last_status()->next_pose], 1.0);
+    rig.dwell(3.0);
+    if (rig.app->poses().size() >= 11) break;
+  }
+  rig.turn_to(schedule[rig.last_status()->next_pose], 1.0);
+  rig.dwell(3.0);
+  // The pose ends when the unit moves; the solve starts in that same poll.
+  for (int k = 0; k < 100 && rig.app->state() == UnitState::kCollecting; ++k) {
+    rig.gate(Eigen::Vector3d(0.5, 0.5, 0.7));
+  }
+  ASSERT_EQ(rig.app->state(), UnitState::kSolving);
+  ack = rig.command(Opcode::kAbort);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->code, AckCode::kOk);
+  EXPECT_EQ(rig.app->state(), UnitState::kIdle);
+  EXPECT_FALSE(rig.app->store().has_active()) << "an aborted calibration stores nothing";
+
+  // Awaiting commit.
+  rig.config.auto_commit_self_calibration = false;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.dwell(3.0);
+  rig.follow_guidance();
+  ASSERT_EQ(rig.app->state(), UnitState::kAwaitingCommit);
+  ack = rig.command(Opcode::kAbort);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->code, AckCode::kOk);
+  EXPECT_EQ(rig.app->state(), UnitState::kIdle);
+  EXPECT_FALSE(rig.app->store().has_active());
+}
+
+TEST(Application, AStoppedFrontEndIsATimeoutNotAHang) {
+  FirmwareRig rig;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  ASSERT_EQ(rig.app->state(), UnitState::kCollecting);
+  rig.dwell(3.0);
+  rig.idle_ms(static_cast<int>(rig.config.pose_timeout_ms) + 100);  // no more frames
+  EXPECT_EQ(rig.app->state(), UnitState::kIdle);
+  EXPECT_EQ(rig.app->last_error(), Status::kTimeout);
+  EXPECT_EQ(rig.last_status().has_value(), true);
+}
+
+TEST(Application, MalformedCommandsAreRefusedWithTheirCodeAndChangeNothing) {
+  FirmwareRig rig;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  ASSERT_TRUE(rig.command(Opcode::kAbort)->code == AckCode::kOk);
+  const UnitState before = rig.app->state();
+
+  protocol::Frame short_frame;
+  short_frame.id = protocol::frame_id(protocol::Function::kCommand, kNode);
+  short_frame.length = 3;
+  short_frame.data[0] = static_cast<std::uint8_t>(Opcode::kStartCalibration);
+  auto ack = rig.raw_command(short_frame);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->code, AckCode::kBadLength);
+
+  protocol::Frame unknown;
+  unknown.id = protocol::frame_id(protocol::Function::kCommand, kNode);
+  unknown.length = 8;
+  unknown.data[0] = 0x7E;
+  ack = rig.raw_command(unknown);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->code, AckCode::kUnknownCommand);
+
+  ack = rig.command(Opcode::kStartCalibration, 0x80);  // undefined flag
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->code, AckCode::kBadArgument);
+  ack = rig.command(Opcode::kReadParameters, 7);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->code, AckCode::kBadArgument);
+  ack = rig.command(Opcode::kRevert);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->code, AckCode::kNoCalibration);
+  EXPECT_EQ(rig.app->state(), before);
+  EXPECT_EQ(rig.app->counters().nacks, 5u);
+}
+
+TEST(Application, ChallengeResponseUnlocksFactoryReset) {
+  FirmwareRig rig;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.dwell(3.0);
+  rig.follow_guidance();
+  ASSERT_TRUE(rig.app->store().has_active());
+  EXPECT_EQ(rig.command(Opcode::kFactoryReset)->code, AckCode::kNotAuthorised);
+
+  const auto challenge = rig.command(Opcode::kAuthChallenge);
+  ASSERT_TRUE(challenge && challenge->code == AckCode::kOk);
+  std::uint8_t message[16] = {'p', 's', 'o', 'c', 'a', 'l', '-', 'a', 'u', 't', 'h', kNode};
+  for (int i = 0; i < 4; ++i) {
+    message[12 + i] = static_cast<std::uint8_t>(challenge->detail >> (8 * i));
+  }
+  hal::HmacAuthenticator host(kKey, sizeof kKey);
+  std::uint8_t mac[hal::kMacSize];
+  ASSERT_EQ(host.mac(message, sizeof message, mac), hal::Result::kOk);
+  EXPECT_EQ(rig.command(Opcode::kAuthResponse, 0, mac)->code, AckCode::kOk);
+  EXPECT_EQ(rig.command(Opcode::kFactoryReset)->code, AckCode::kOk);
+  EXPECT_FALSE(rig.app->store().has_active());
+  EXPECT_FALSE(rig.app->calibrated());
+}
+
+TEST(Application, ATornCommitKeepsTheCalibrationAndTheResult) {
+  FirmwareRig rig;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.dwell(3.0);
+  rig.follow_guidance();
+  ASSERT_TRUE(rig.app->store().has_active());
+  const double stored = rig.app->store().active().Ka[0];
+
+  rig.sensor.Ka(0, 0) *= 1.02;
+  ASSERT_EQ(rig.command(Opcode::kStartCalibration)->code, AckCode::kOk);
+  rig.dwell(3.0);
+  rig.follow_guidance();
+  ASSERT_EQ(rig.app->state(), UnitState::kAwaitingCommit);
+  rig.io.interlock = true;
+  rig.storage.tear_at = 60;
+  EXPECT_EQ(rig.command(Opcode::kCommit)->code, AckCode::kStorageError);
+  EXPECT_EQ(rig.app->state(), UnitState::kAwaitingCommit) << "the result is not lost";
+  EXPECT_EQ(rig.app->store().active().Ka[0], stored);
+  EXPECT_EQ(rig.command(Opcode::kCommit)->code, AckCode::kOk);  // retry succeeds
+  EXPECT_NEAR(rig.app->store().active().Ka[0], rig.sensor.Ka(0, 0), 300.0);
+}
+
+TEST(Application, LostPulseFramesAreCountedAsGaps) {
+  FirmwareRig rig;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.dwell(1.0);
+  rig.sequence = static_cast<std::uint16_t>(rig.sequence + 5);  // five frames lost
+  rig.dwell(1.0);
+  EXPECT_EQ(rig.app->counters().pulse_gaps, 1u);
+}
+
+TEST(Application, RefusesABadConfiguration) {
+  FirmwareRig rig;
+  rig.config.node_id = 16;
+  EXPECT_EQ(rig.boot(), Status::kInvalidArgument);
+  EXPECT_EQ(rig.app->state(), UnitState::kFault);
+  rig.config.node_id = 1;
+  rig.config.pulse_input = PulseInput::kPulseSource;  // but no source in the platform
+  EXPECT_EQ(rig.boot(), Status::kInvalidArgument);
+  rig.config.pulse_input = PulseInput::kCanFrames;
+  rig.config.calibrator.swarm.c1 = 2.0;
+  rig.config.calibrator.swarm.c2 = 2.0;
+  EXPECT_EQ(rig.boot(), Status::kUnstableCoefficients);
+}
+
+}  // namespace
+}  // namespace psocal::firmware
