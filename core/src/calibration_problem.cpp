@@ -6,18 +6,16 @@ namespace psocal {
 namespace {
 
 template <typename Scalar>
-Status check_nominal(const NominalSensor<Scalar>& n) {
-  if (!all_finite(n.scale) || !all_finite(n.zero_g) || !std::isfinite(n.scale_tolerance) ||
-      !std::isfinite(n.cross_axis_bound) || !std::isfinite(n.bias_bound) ||
-      !std::isfinite(n.gravity)) {
-    return Status::kNonFiniteInput;
-  }
-  if (!(n.scale.minCoeff() > Scalar(0)) || !(n.gravity > Scalar(0))) return Status::kZeroNorm;
-  if (!(n.scale_tolerance > Scalar(0) && n.scale_tolerance < Scalar(1)) ||
-      !(n.cross_axis_bound > Scalar(0)) || !(n.bias_bound > Scalar(0))) {
-    return Status::kInvalidArgument;
-  }
-  return Status::kOk;
+bool nominal_finite(const NominalSensor<Scalar>& n) {
+  return all_finite(n.scale) && all_finite(n.zero_g) && std::isfinite(n.scale_tolerance) &&
+         std::isfinite(n.cross_axis_bound) && std::isfinite(n.bias_bound) &&
+         std::isfinite(n.gravity);
+}
+
+template <typename Scalar>
+bool nominal_in_range(const NominalSensor<Scalar>& n) {
+  return n.scale_tolerance > Scalar(0) && n.scale_tolerance < Scalar(1) &&
+         n.cross_axis_bound > Scalar(0) && n.bias_bound > Scalar(0);
 }
 
 // Poses whose information matrix is worse conditioned than this cannot be solved in Scalar.
@@ -34,16 +32,20 @@ Status CalibrationProblem<Scalar>::set(Span<Vec3<Scalar>> poses,
   count_ = 0;
   if (poses.size < kMinPoses) return Status::kTooFewPoses;
   if (poses.size > kMaxPoses) return Status::kCapacityExceeded;
-  Status status = check_nominal(nominal);
-  if (status != Status::kOk) return status;
+  // The documented order: every non-finite value first, then every zero norm, then ranges.
+  if (!nominal_finite(nominal)) return Status::kNonFiniteInput;
   for (const Vec3<Scalar>& pose : poses) {
     if (!all_finite(pose)) return Status::kNonFiniteInput;
+  }
+  if (!(nominal.scale.minCoeff() > Scalar(0)) || !(nominal.gravity > Scalar(0))) {
+    return Status::kZeroNorm;
   }
   const Scalar smallest_norm = Scalar(1e-6) * nominal.gravity;
   for (std::size_t i = 0; i < poses.size; ++i) {
     poses_[i] = (poses[i] - nominal.zero_g).cwiseQuotient(nominal.scale);
     if (!(poses_[i].norm() > smallest_norm)) return Status::kZeroNorm;
   }
+  if (!nominal_in_range(nominal)) return Status::kInvalidArgument;
   // Observability is judged at the nominal sensor: a pose set that is degenerate there (all
   // alike, coplanar) is degenerate for every sensor within the tolerances.
   const FisherReport<Scalar> fisher = fisher_information(

@@ -1,6 +1,6 @@
 #include "psocal/fisher.hpp"
 
-#include <Eigen/Eigenvalues>
+#include "psocal/small_linalg.hpp"
 
 #include <limits>
 
@@ -8,9 +8,7 @@ namespace psocal {
 
 template <typename Scalar>
 void summarise(FisherReport<Scalar>& report) {
-  Eigen::SelfAdjointEigenSolver<Information<Scalar>> solver(report.information,
-                                                            Eigen::EigenvaluesOnly);
-  const auto& lambda = solver.eigenvalues();  // ascending
+  const Vec<Scalar, 9> lambda = symmetric_eigenvalues<Scalar, 9>(report.information);
   report.determinant = lambda.prod();
   const Scalar smallest = lambda(0);
   report.condition = smallest > Scalar(0) ? lambda(8) / smallest

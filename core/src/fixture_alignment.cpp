@@ -16,7 +16,8 @@ bool wahba(const CalibrationProblem<Scalar>& problem, const NormalisedModel<Scal
   for (std::size_t j = 0; j < up.size; ++j) {
     B.noalias() += up[j] * (m.K * problem.normalised_pose(j) - m.f0).transpose();
   }
-  const Eigen::JacobiSVD<Mat3<Scalar>> svd(B, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::JacobiSVD<Mat3<Scalar>, Eigen::NoQRPreconditioner> svd(
+      B, Eigen::ComputeFullU | Eigen::ComputeFullV);
   const Vec3<Scalar> s = svd.singularValues();
   if (!(s(1) > Scalar(1e-6) * s(0))) return false;
   Vec3<Scalar> d(Scalar(1), Scalar(1), (svd.matrixU() * svd.matrixV().transpose()).determinant());

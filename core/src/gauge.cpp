@@ -1,6 +1,6 @@
 #include "psocal/gauge.hpp"
 
-#include <Eigen/QR>
+#include "psocal/small_linalg.hpp"
 
 namespace psocal {
 
@@ -9,11 +9,13 @@ Status canonicalise(const InverseModel<Scalar>& in, InverseModel<Scalar>& out) {
   if (!all_finite(in.K) || !all_finite(in.f0)) return Status::kNonFiniteInput;
   // K = Q U (QR); then Q^T K = U is upper triangular. Flipping signs of rows of U (and columns
   // of Q) makes the diagonal positive while keeping Q orthogonal.
-  Eigen::HouseholderQR<Mat3<Scalar>> qr(in.K);
-  Mat3<Scalar> U = qr.matrixQR().template triangularView<Eigen::Upper>();
-  Mat3<Scalar> Q = qr.householderQ();
+  Mat3<Scalar> Q;
+  Mat3<Scalar> U;
+  qr3(in.K, Q, U);
+  // A pivot at rounding level relative to the matrix is as singular as an exact zero.
+  const Scalar floor = Scalar(64) * Eigen::NumTraits<Scalar>::epsilon() * U.cwiseAbs().maxCoeff();
   for (int i = 0; i < 3; ++i) {
-    if (!(std::abs(U(i, i)) > Scalar(0))) return Status::kSingularModel;
+    if (!(std::abs(U(i, i)) > floor)) return Status::kSingularModel;
     if (U(i, i) < Scalar(0)) {
       U.row(i) = -U.row(i);
       Q.col(i) = -Q.col(i);

@@ -1,6 +1,6 @@
 #include "psocal/levenberg_marquardt.hpp"
 
-#include <Eigen/Cholesky>
+#include "psocal/small_linalg.hpp"
 
 namespace psocal {
 
@@ -79,8 +79,10 @@ bool LevenbergMarquardt<Scalar>::step() {
   // Unused coordinates (k >= dim) have a zero gradient and a unit diagonal: their step is 0,
   // so one fixed-size solve serves every layout.
   for (int k = dim; k < kMaxDimension; ++k) damped(k, k) = Scalar(1);
-  const Eigen::LDLT<Matrix> ldlt(damped);
-  const Vector delta = -ldlt.solve(gradient_);
+  Vector delta = Vector::Constant(Scalar(NAN));  // a failed factorisation rejects the step
+  if (cholesky<Scalar, kMaxDimension>(damped)) {
+    delta = -cholesky_solve<Scalar, kMaxDimension>(damped, gradient_);
+  }
   ++iterations_;
   const Vector candidate = theta_ + delta;
   const Scalar candidate_cost = all_finite(delta) ? cost_at(candidate) : Scalar(NAN);

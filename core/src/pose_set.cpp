@@ -2,7 +2,7 @@
 
 #include "psocal/fisher.hpp"
 
-#include <Eigen/Cholesky>
+#include "psocal/small_linalg.hpp"
 
 #include <limits>
 
@@ -118,8 +118,9 @@ std::size_t PoseSet<Scalar>::next_pose() const {
     if (!all_covered && ((coverage_ >> k) & 1u)) continue;
     residual_row(ResidualKind::kNorm, Parameterization::kGaugeFixed9, NormalisedModel<Scalar>{},
                  Vec3<Scalar>(config_.gravity * schedule[k]), config_.gravity, row.data());
-    const Eigen::LLT<Information<Scalar>> llt(ridge + row * row.transpose());
-    const Scalar log_det = Scalar(2) * llt.matrixLLT().diagonal().array().log().sum();
+    Information<Scalar> factor = ridge + row * row.transpose();
+    if (!cholesky<Scalar, 9>(factor)) continue;  // cannot happen: the ridge keeps it definite
+    const Scalar log_det = cholesky_log_det<Scalar, 9>(factor);
     if (log_det > best_log_det) {
       best_log_det = log_det;
       best = k;

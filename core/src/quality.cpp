@@ -1,6 +1,6 @@
 #include "psocal/quality.hpp"
 
-#include <Eigen/Cholesky>
+#include "psocal/small_linalg.hpp"
 
 #include <limits>
 
@@ -87,10 +87,10 @@ Status assess(const CalibrationProblem<Scalar>& problem, const CalibrationResult
   FisherReport<Scalar> fisher = fisher_information(problem.normalised_poses(), m, problem.gravity());
   report.condition = fisher.condition;
   const Scalar dof = static_cast<Scalar>(poses) - Scalar(9);
-  if (dof > Scalar(0) && std::isfinite(fisher.condition)) {
+  Information<Scalar> factor = fisher.information;
+  if (dof > Scalar(0) && std::isfinite(fisher.condition) && cholesky<Scalar, 9>(factor)) {
     const Scalar variance = sum_squares / dof;
-    const Information<Scalar> covariance =
-        variance * fisher.information.ldlt().solve(Information<Scalar>::Identity());
+    const Information<Scalar> covariance = variance * cholesky_inverse<Scalar, 9>(factor);
     report.covariance = covariance;
     report.sigma_normalised = covariance.diagonal().cwiseMax(Scalar(0)).cwiseSqrt();
     propagate(problem, m, covariance, report);

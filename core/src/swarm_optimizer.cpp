@@ -35,7 +35,7 @@ template <typename Scalar>
 Status SwarmOptimizerBase<Scalar>::start(const Objective<Scalar>& objective, const Scalar* lower,
                                          const Scalar* upper, const SwarmConfig<Scalar>& config,
                                          std::uint32_t seed) {
-  stop_ = SwarmStop::kIterationLimit;  // a refused start leaves nothing to step
+  stop_ = SwarmStop::kNotStarted;  // a refused start leaves nothing to step
   const Status status = validate(config);
   if (status != Status::kOk) return status;
   const int dim = objective.dimension();
@@ -102,26 +102,37 @@ void SwarmOptimizerBase<Scalar>::initialise() {
 
 template <typename Scalar>
 void SwarmOptimizerBase<Scalar>::iterate() {
+  // Locals: the particle arrays are written through Scalar pointers, which could alias the
+  // configuration as far as the compiler knows; copies keep the inner loop in registers.
   const Scalar w = inertia(iteration_);
+  const Scalar c1 = config_.c1;
+  const Scalar c2 = config_.c2;
+  const Scalar* const lower = s_.lower;
+  const Scalar* const upper = s_.upper;
+  const Scalar* const vmax = s_.vmax;
+  const Scalar* const best = best_;
+  const int dim = dim_;
   for (int i = 0; i < size_; ++i) {
     Scalar* x = s_.position + i * capacity_;
     Scalar* v = s_.velocity + i * capacity_;
-    Scalar* p = s_.personal + i * capacity_;
-    for (int d = 0; d < dim_; ++d) {
+    const Scalar* p = s_.personal + i * capacity_;
+    for (int d = 0; d < dim; ++d) {
       const Scalar r1 = random_.template uniform<Scalar>();
       const Scalar r2 = random_.template uniform<Scalar>();
       // Eq. (8): c1 pulls to the global best, c2 to the particle's own best.
-      Scalar vd = w * v[d] + config_.c1 * r1 * (best_[d] - x[d]) + config_.c2 * r2 * (p[d] - x[d]);
-      if (vd > s_.vmax[d]) vd = s_.vmax[d];
-      if (vd < -s_.vmax[d]) vd = -s_.vmax[d];
+      Scalar vd = w * v[d] + c1 * r1 * (best[d] - x[d]) + c2 * r2 * (p[d] - x[d]);
+      if (vd > vmax[d]) vd = vmax[d];
+      if (vd < -vmax[d]) vd = -vmax[d];
       Scalar xd = x[d] + vd;
-      // A particle leaving the box stops at its wall: the box is the prior, not a suggestion.
-      if (xd < s_.lower[d]) {
-        xd = s_.lower[d];
-        vd = Scalar(0);
-      } else if (xd > s_.upper[d]) {
-        xd = s_.upper[d];
-        vd = Scalar(0);
+      // A particle leaving the box stops at its wall and bounces back with a random part of
+      // its speed. Merely stopping it there (zero velocity) lets the swarm collapse onto a
+      // wall once its bests sit there: no pull and no inertia would carry it back inside.
+      if (xd < lower[d]) {
+        xd = lower[d];
+        vd = -vd * random_.template uniform<Scalar>();
+      } else if (xd > upper[d]) {
+        xd = upper[d];
+        vd = -vd * random_.template uniform<Scalar>();
       }
       x[d] = xd;
       v[d] = vd;
@@ -129,7 +140,8 @@ void SwarmOptimizerBase<Scalar>::iterate() {
     const Scalar cost = evaluate(x);
     if (cost < s_.personal_cost[i]) {
       s_.personal_cost[i] = cost;
-      for (int d = 0; d < dim_; ++d) p[d] = x[d];
+      Scalar* personal = s_.personal + i * capacity_;
+      for (int d = 0; d < dim; ++d) personal[d] = x[d];
     }
   }
   // Synchronous update: the global best moves once per iteration, after every particle moved.

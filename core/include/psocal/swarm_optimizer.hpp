@@ -50,6 +50,7 @@ enum class SwarmStop : std::uint8_t {
   kCostTolerance,   ///< Best cost reached cost_tolerance.
   kStagnation,      ///< No progress over stagnation_iterations.
   kIterationLimit,  ///< max_iterations spent.
+  kNotStarted,      ///< No successful start(): step() has nothing to do.
 };
 
 /// The stability condition of the seed's section 2.2 for every w the schedule takes:
@@ -124,7 +125,7 @@ class SwarmOptimizerBase {
   std::uint32_t iteration_ = 0;
   std::uint32_t evaluations_ = 0;
   bool initialised_ = false;
-  SwarmStop stop_ = SwarmStop::kRunning;
+  SwarmStop stop_ = SwarmStop::kNotStarted;
 };
 
 /// A swarm of `Size` particles for problems of up to `MaxDim` coordinates, storage inside.

@@ -1,0 +1,150 @@
+// The few dense decompositions the core needs, written for small fixed sizes.
+//
+// Eigen's general decompositions reach for aligned_malloc for their workspace on targets
+// without alloca (newlib), which a heap-free image cannot link. These are short, bounded and
+// allocate nothing anywhere.
+#pragma once
+
+#include "psocal/types.hpp"
+
+#include <cmath>
+
+namespace psocal {
+
+/// In-place Cholesky factor A = L L^T of a symmetric positive-definite matrix: the lower
+/// triangle of `a` becomes L (the upper is ignored). False when `a` is not positive definite.
+template <typename Scalar, int N>
+bool cholesky(Mat<Scalar, N, N>& a) {
+  for (int j = 0; j < N; ++j) {
+    Scalar d = a(j, j);
+    for (int k = 0; k < j; ++k) d -= a(j, k) * a(j, k);
+    if (!(d > Scalar(0))) return false;
+    a(j, j) = std::sqrt(d);
+    for (int i = j + 1; i < N; ++i) {
+      Scalar v = a(i, j);
+      for (int k = 0; k < j; ++k) v -= a(i, k) * a(j, k);
+      a(i, j) = v / a(j, j);
+    }
+  }
+  return true;
+}
+
+/// Solves L L^T x = b for a factor from cholesky().
+template <typename Scalar, int N>
+Vec<Scalar, N> cholesky_solve(const Mat<Scalar, N, N>& l, const Vec<Scalar, N>& b) {
+  Vec<Scalar, N> y;
+  for (int i = 0; i < N; ++i) {
+    Scalar v = b(i);
+    for (int k = 0; k < i; ++k) v -= l(i, k) * y(k);
+    y(i) = v / l(i, i);
+  }
+  Vec<Scalar, N> x;
+  for (int i = N - 1; i >= 0; --i) {
+    Scalar v = y(i);
+    for (int k = i + 1; k < N; ++k) v -= l(k, i) * x(k);
+    x(i) = v / l(i, i);
+  }
+  return x;
+}
+
+/// (L L^T)^-1 for a factor from cholesky().
+template <typename Scalar, int N>
+Mat<Scalar, N, N> cholesky_inverse(const Mat<Scalar, N, N>& l) {
+  Mat<Scalar, N, N> inverse;
+  for (int j = 0; j < N; ++j) {
+    inverse.col(j) = cholesky_solve<Scalar, N>(l, Vec<Scalar, N>::Unit(j));
+  }
+  return inverse;
+}
+
+/// log det(L L^T) for a factor from cholesky().
+template <typename Scalar, int N>
+Scalar cholesky_log_det(const Mat<Scalar, N, N>& l) {
+  Scalar sum = Scalar(0);
+  for (int i = 0; i < N; ++i) sum += std::log(l(i, i));
+  return Scalar(2) * sum;
+}
+
+/// Eigenvalues of a symmetric matrix, ascending, by cyclic Jacobi rotations (at most 30
+/// sweeps; each sweep at least squares the off-diagonal mass once it is small).
+template <typename Scalar, int N>
+Vec<Scalar, N> symmetric_eigenvalues(Mat<Scalar, N, N> a) {
+  const Scalar eps = Eigen::NumTraits<Scalar>::epsilon();
+  for (int sweep = 0; sweep < 30; ++sweep) {
+    Scalar off = Scalar(0);
+    Scalar total = Scalar(0);
+    for (int i = 0; i < N; ++i) {
+      for (int j = 0; j < N; ++j) {
+        total += a(i, j) * a(i, j);
+        if (i != j) off += a(i, j) * a(i, j);
+      }
+    }
+    if (!(off > eps * eps * total)) break;
+    for (int p = 0; p < N - 1; ++p) {
+      for (int q = p + 1; q < N; ++q) {
+        const Scalar apq = a(p, q);
+        if (apq == Scalar(0)) continue;
+        // Rotation in the (p, q) plane that zeroes a(p, q).
+        const Scalar theta = (a(q, q) - a(p, p)) / (Scalar(2) * apq);
+        const Scalar t = (theta >= Scalar(0) ? Scalar(1) : Scalar(-1)) /
+                         (std::abs(theta) + std::sqrt(theta * theta + Scalar(1)));
+        const Scalar c = Scalar(1) / std::sqrt(t * t + Scalar(1));
+        const Scalar s = t * c;
+        for (int k = 0; k < N; ++k) {
+          const Scalar akp = a(k, p);
+          const Scalar akq = a(k, q);
+          a(k, p) = c * akp - s * akq;
+          a(k, q) = s * akp + c * akq;
+        }
+        for (int k = 0; k < N; ++k) {
+          const Scalar apk = a(p, k);
+          const Scalar aqk = a(q, k);
+          a(p, k) = c * apk - s * aqk;
+          a(q, k) = s * apk + c * aqk;
+        }
+      }
+    }
+  }
+  Vec<Scalar, N> lambda = a.diagonal();
+  for (int i = 1; i < N; ++i) {  // insertion sort: N is small
+    const Scalar v = lambda(i);
+    int j = i - 1;
+    for (; j >= 0 && lambda(j) > v; --j) lambda(j + 1) = lambda(j);
+    lambda(j + 1) = v;
+  }
+  return lambda;
+}
+
+/// QR decomposition of a 3x3 matrix by Givens rotations: k = q u, q orthogonal (det +1),
+/// u upper triangular.
+template <typename Scalar>
+void qr3(const Mat3<Scalar>& k, Mat3<Scalar>& q, Mat3<Scalar>& u) {
+  u = k;
+  q.setIdentity();
+  const int rows[3][2] = {{0, 1}, {0, 2}, {1, 2}};  // zero u(1,0), u(2,0), u(2,1)
+  const int cols[3] = {0, 0, 1};
+  for (int r = 0; r < 3; ++r) {
+    const int i = rows[r][0];
+    const int j = rows[r][1];
+    const Scalar a = u(i, cols[r]);
+    const Scalar b = u(j, cols[r]);
+    const Scalar h = std::sqrt(a * a + b * b);
+    if (h == Scalar(0)) continue;
+    const Scalar c = a / h;
+    const Scalar s = b / h;
+    for (int col = 0; col < 3; ++col) {
+      const Scalar ui = u(i, col);
+      const Scalar uj = u(j, col);
+      u(i, col) = c * ui + s * uj;
+      u(j, col) = -s * ui + c * uj;
+      // q accumulates the transposed rotations so that k = q u holds throughout.
+      const Scalar qi = q(col, i);
+      const Scalar qj = q(col, j);
+      q(col, i) = c * qi + s * qj;
+      q(col, j) = -s * qi + c * qj;
+    }
+    u(j, cols[r]) = Scalar(0);
+  }
+}
+
+}  // namespace psocal
