@@ -22,6 +22,15 @@ deps:
 	  $$sudo apt-get update -qq && \
 	  DEBIAN_FRONTEND=noninteractive $$sudo apt-get install -y -qq --no-install-recommends $$missing; \
 	fi
+	@# Node.js runs the independent DBC decoder (candied, pinned in package-lock.json).
+	@if ! command -v node >/dev/null || ! command -v npm >/dev/null; then \
+	  if [ "$$(id -u)" -eq 0 ]; then sudo=; else sudo=sudo; fi; \
+	  $$sudo apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive $$sudo apt-get install -y -qq --no-install-recommends nodejs npm; \
+	fi
+	@if [ ! -d tests/protocol/dbc-check/node_modules/candied ]; then \
+	  npm ci --prefix tests/protocol/dbc-check --no-audit --no-fund --loglevel=error; \
+	fi
 
 build: deps
 	cmake --preset host
