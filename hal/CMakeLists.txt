@@ -7,3 +7,10 @@ if(PSOCAL_BUILD_HOST)
   add_subdirectory(doubles)
   add_subdirectory(mbedtls)
 endif()
+
+# Linux board backends: monotonic clock, file storage, SocketCAN, libgpiod.
+if(PSOCAL_BUILD_HOST AND CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  add_subdirectory(linux)
+  add_subdirectory(socketcan)
+  add_subdirectory(gpiod)
+endif()

@@ -1,0 +1,37 @@
+// Storage backend: one file per slot in a directory.
+//
+// Each write goes to a temporary file that is fsync'ed and then renamed over the slot's file,
+// and the directory is fsync'ed after the rename. rename() is atomic, so after a power loss a
+// slot holds either its old bytes or its new ones, never a mixture, and a write to one slot
+// never touches the other's file: the firmware's two-slot guarantee holds on any POSIX
+// file system that honours fsync.
+#pragma once
+
+#include "psocal/hal/storage.hpp"
+
+#include <string>
+
+namespace psocal::hal {
+
+class FileStorage final : public Storage {
+ public:
+  static constexpr std::size_t kDefaultSlotSize = 256;
+
+  /// Slots live in `directory` as slot0.bin and slot1.bin; the directory must exist.
+  explicit FileStorage(std::string directory, std::size_t slot_size = kDefaultSlotSize);
+
+  std::size_t slot_size() const override { return slot_size_; }
+  /// A missing slot file, and the part past a short file's end, read as erased (0xFF).
+  Result read(std::size_t slot, std::uint8_t* data, std::size_t length) override;
+  /// Replaces the slot's whole file with `length` bytes then 0xFF padding to the slot size.
+  Result write(std::size_t slot, const std::uint8_t* data, std::size_t length) override;
+
+  /// Path of slot `slot`'s file.
+  std::string slot_path(std::size_t slot) const;
+
+ private:
+  std::string directory_;
+  std::size_t slot_size_;
+};
+
+}  // namespace psocal::hal
