@@ -24,13 +24,25 @@ if(NOT PSOCAL_SANITIZE)
   get_target_property(psocal_core_dir psocal_core SOURCE_DIR)
   list(TRANSFORM psocal_core_sources PREPEND ${psocal_core_dir}/)
 
-  add_executable(psocal_allocation_tests allocation_test.cpp ${psocal_core_sources})
+  # The firmware application and its codec are compiled in the same way, so the proof covers
+  # the poll loop too.
+  set(psocal_firmware_sources)
+  foreach(target psocal_protocol psocal_firmware)
+    get_target_property(sources ${target} SOURCES)
+    get_target_property(dir ${target} SOURCE_DIR)
+    list(TRANSFORM sources PREPEND ${dir}/)
+    list(APPEND psocal_firmware_sources ${sources})
+  endforeach()
+
+  add_executable(psocal_allocation_tests allocation_test.cpp allocation_firmware_test.cpp
+    ${psocal_core_sources} ${psocal_firmware_sources})
   target_include_directories(psocal_allocation_tests PRIVATE
-    ${CMAKE_CURRENT_SOURCE_DIR} ${PSOCAL_SIM_INCLUDE_DIR} ${psocal_core_dir}/include)
+    ${CMAKE_CURRENT_SOURCE_DIR} ${PSOCAL_SIM_INCLUDE_DIR} ${psocal_core_dir}/include
+    ${PROJECT_SOURCE_DIR}/firmware/protocol/include ${PROJECT_SOURCE_DIR}/firmware/app/include)
   target_compile_definitions(psocal_allocation_tests PRIVATE
     EIGEN_MPL2_ONLY EIGEN_NO_AUTOMATIC_RESIZING EIGEN_RUNTIME_NO_MALLOC)
   target_compile_options(psocal_allocation_tests PRIVATE -UNDEBUG)
   target_link_libraries(psocal_allocation_tests PRIVATE
-    Eigen3::Eigen psocal_warnings GTest::gtest_main)
+    Eigen3::Eigen psocal::hal_doubles psocal_warnings GTest::gtest_main)
   gtest_discover_tests(psocal_allocation_tests TEST_PREFIX "alloc.")
 endif()

@@ -8,6 +8,7 @@
 #include "psocal/fisher.hpp"
 #include "psocal/levenberg_marquardt.hpp"
 #include "psocal/newton.hpp"
+#include "heap_watch.hpp"
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -60,6 +61,8 @@ void release(void* pointer) {
   __libc_free(pointer);
 }
 }  // namespace
+
+long psocal::test::heap_allocations() { return g_allocations.load(); }
 
 // ---- C allocation ---------------------------------------------------------------------------
 extern "C" {
@@ -124,30 +127,7 @@ void operator delete[](void* pointer, std::align_val_t, const std::nothrow_t&) n
 namespace psocal {
 namespace {
 
-// Counts allocations over its lifetime, with Eigen's runtime check armed as well.
-class HeapWatch {
- public:
-  HeapWatch() : start_(g_allocations.load()) { Eigen::internal::set_is_malloc_allowed(false); }
-  ~HeapWatch() { Eigen::internal::set_is_malloc_allowed(true); }
-  HeapWatch(const HeapWatch&) = delete;
-  HeapWatch& operator=(const HeapWatch&) = delete;
-  long allocations() const { return g_allocations.load() - start_; }
-
- private:
-  long start_;
-};
-
-// Ends the watch before asking: gtest's own reporting may allocate.
-template <typename Work>
-long allocations_during(Work&& work) {
-  long count = 0;
-  {
-    HeapWatch watch;
-    work();
-    count = watch.allocations();
-  }
-  return count;
-}
+using test::allocations_during;
 
 TEST(HeapCanary, CounterSeesNew) {
   const long before = g_allocations.load();

@@ -1,0 +1,146 @@
+// Proof that the firmware application's poll loop never touches the heap: a whole power-up
+// self-calibration (collecting, solving, storing) and a CAN-triggered one with commit run
+// under the allocation counter, in float (the MCU's scalar) and double.
+#include "heap_watch.hpp"
+#include "psocal/firmware/application.hpp"
+#include "psocal/hal/doubles/clock_stub.hpp"
+#include "psocal/hal/doubles/digital_io_stub.hpp"
+#include "psocal/hal/doubles/storage_fake.hpp"
+#include "psocal/schedule.hpp"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+
+namespace psocal {
+namespace {
+
+using firmware::Application;
+using protocol::UnitState;
+
+// A CAN link with fixed-size queues: the spy of hal/doubles grows std containers, which
+// would count against the code under test.
+class FixedCanLink final : public hal::CanLink {
+ public:
+  hal::CanSend send(const hal::CanFrame& frame) override {
+    last_status_valid_ = false;
+    protocol::Frame f;
+    f.id = frame.id;
+    f.length = frame.length;
+    for (int i = 0; i < 8; ++i) f.data[i] = frame.data[i];
+    protocol::StatusFrame status;
+    if (protocol::decode(f, status) == protocol::DecodeError::kOk) last_status = status;
+    ++sent;
+    return hal::CanSend::kSent;
+  }
+  bool receive(hal::CanFrame& out) override {
+    if (head == tail) return false;
+    out = inbox[head++ % inbox.size()];
+    return true;
+  }
+  void flush() override {}
+  hal::BusState state() const override { return hal::BusState::kActive; }
+  const hal::CanErrors& errors() const override { return counters; }
+  void push(const protocol::Frame& f) {
+    hal::CanFrame frame;
+    frame.id = f.id;
+    frame.length = f.length;
+    for (int i = 0; i < 8; ++i) frame.data[i] = f.data[i];
+    inbox[tail++ % inbox.size()] = frame;
+  }
+
+  std::array<hal::CanFrame, 64> inbox{};
+  std::size_t head = 0, tail = 0;
+  protocol::StatusFrame last_status{};
+  bool last_status_valid_ = false;
+  long sent = 0;
+  hal::CanErrors counters{};
+};
+
+// Drives a guided calibration from a simulated front-end, allocation-free itself.
+template <typename Scalar>
+struct LoopRig {
+  hal::ClockStub clock;
+  FixedCanLink can;
+  hal::DigitalIoStub io;
+  hal::StorageFake storage;
+  Application<Scalar> app{firmware::Platform{clock, can, io, storage, nullptr, nullptr}};
+  Mat3<double> Ka;
+  Vec3<double> Da;
+  Vec3<double> up{0, 0, 1};
+  double carry[3] = {0, 0, 0};
+  std::uint16_t sequence = 0;
+
+  LoopRig() {
+    Ka << 5.6392e5, -2.3575e2, -6.9285e2, -2.8895e2, 5.6698e5, -2.6772e2, 4.2258e2, -4.4782e2,
+        5.6779e5;
+    Da << -3.0832e3, 1.1723e4, 6.0155e3;
+  }
+  void gate(const Vec3<double>& direction) {
+    const Vec3<double> rate = Ka * direction.normalized() + Da;
+    protocol::PulseFrame p;
+    for (int a = 0; a < 3; ++a) {
+      const double pulses = rate(a) * 0.01 + carry[a];
+      const double whole = std::floor(pulses);
+      carry[a] = pulses - whole;
+      p.counts[a] = static_cast<std::int32_t>(whole);
+    }
+    p.sequence = static_cast<std::uint16_t>(sequence++ & 0x3FF);
+    can.push(protocol::encode(p, 0));
+    clock.advance_ms(10);
+    app.poll();
+  }
+  void move_to(const Vec3<double>& target) {
+    for (int k = 1; k <= 100; ++k) {
+      const double t = k / 100.0;
+      gate(((1 - t) * up + t * target).normalized());
+    }
+    up = target;
+    for (int k = 0; k < 300; ++k) gate(up);
+  }
+  void calibrate() {
+    const auto schedule = twelve_position_schedule<double>();
+    for (int i = 0; i < 20 && app.state() == UnitState::kCollecting; ++i) {
+      Vec3<double> target = schedule[can.last_status.next_pose % kSchedulePoses];
+      if (target.dot(up) > 0.99) target = (target + Vec3<double>(0.3, 0.3, 0.3)).normalized();
+      move_to(target);
+    }
+    move_to(Vec3<double>(0.4, 0.3, 0.8));
+    for (int k = 0; k < 2000 && app.state() == UnitState::kSolving; ++k) {
+      clock.advance_ms(1);
+      app.poll();
+    }
+  }
+};
+
+template <typename Scalar>
+void expect_heap_free_loop() {
+  auto rig = std::make_unique<LoopRig<Scalar>>();
+  firmware::AppConfig<Scalar> config;
+  config.nominal.scale.setConstant(Scalar(5.6e5));
+  config.detector.max_dwell_s = Scalar(2.5);
+  config.auto_commit = true;
+  ASSERT_EQ(rig->app.start(config), Status::kOk);
+  const long during_self_calibration = test::allocations_during([&] { rig->calibrate(); });
+  EXPECT_EQ(during_self_calibration, 0);
+  ASSERT_TRUE(rig->app.store().has_active()) << to_string(rig->app.last_error());
+
+  // A CAN-triggered recalibration, auto-committed, and the periodic traffic in between.
+  protocol::CommandFrame start;
+  start.opcode = protocol::Opcode::kStartCalibration;
+  const long during_recalibration = test::allocations_during([&] {
+    rig->can.push(protocol::encode(start, 0));
+    rig->gate(rig->up);  // the command is read in this poll
+    rig->calibrate();
+  });
+  EXPECT_EQ(during_recalibration, 0);
+  EXPECT_EQ(rig->app.store().active().write_counter, 2u);
+  EXPECT_GT(rig->can.sent, 100);
+}
+
+TEST(HeapFree, FirmwarePollLoopFloat) { expect_heap_free_loop<float>(); }
+TEST(HeapFree, FirmwarePollLoopDouble) { expect_heap_free_loop<double>(); }
+
+}  // namespace
+}  // namespace psocal
