@@ -24,3 +24,12 @@ target_link_libraries(psocal-sim PRIVATE
   psocal_host_sim CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads psocal_warnings)
 
 add_subdirectory(tests)
+
+# Continuous count streams, recordings (columns, candump logs), their calibration, and
+# gnuplot figures: psocal-sim stream, calibrate and the --plot options.
+target_sources(psocal_host_sim PRIVATE
+  src/acquisition.cpp src/crb.cpp src/plot.cpp src/recording.cpp src/stream.cpp)
+target_link_libraries(psocal_host_sim PRIVATE psocal::protocol)
+target_sources(psocal-sim PRIVATE
+  tools/acquisition_cli.cpp tools/acquisition_plot.cpp tools/calibrate_command.cpp
+  tools/montecarlo_plot.cpp tools/stream_command.cpp tools/table2_plot.cpp)

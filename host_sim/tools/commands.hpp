@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <ostream>
+#include <string>
 
 namespace psocal::sim::tool {
 
@@ -15,6 +16,7 @@ struct Table2Options {
   double orientation_error_deg = 0.0;  ///< Bound on the pose orientation errors.
   int repetitions = 5;          ///< Timing: best of this many solves.
   bool json = false;
+  std::string plot_dir;         ///< Non-empty: render the cost traces into this directory.
 };
 
 struct MonteCarloOptions {
@@ -26,6 +28,7 @@ struct MonteCarloOptions {
   std::uint32_t pso_max_iterations = swarm_only_config().swarm.max_iterations;
   std::uint32_t pso_stagnation_iterations = swarm_only_config().swarm.stagnation_iterations;
   bool json = false;
+  std::string plot_dir;         ///< Non-empty: render the error histograms into this directory.
 };
 
 int run_table2(const Table2Options& options, std::ostream& out);

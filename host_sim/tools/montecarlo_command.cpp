@@ -2,8 +2,10 @@
 // criterion derived from each trial's noise level (see metrics.hpp and docs/simulation.md).
 #include "commands.hpp"
 #include "json_models.hpp"
+#include "plots.hpp"
 
 #include "psocal/gauge.hpp"
+#include "psocal/sim/crb.hpp"
 #include "psocal/sim/methods.hpp"
 #include "psocal/sim/metrics.hpp"
 #include "psocal/sim/poses.hpp"
@@ -36,6 +38,8 @@ struct MethodTrial {
   double max_relative = std::numeric_limits<double>::infinity();
   double evaluations = 0.0;
   double solve_us = 0.0;
+  bool has_estimate = false;
+  CanonicalArray standardised{};  ///< (estimate - truth) / sqrt(CRB), with an estimate.
 };
 
 using Trial = std::array<MethodTrial, kMethods>;
@@ -61,6 +65,7 @@ Trial run_trial(const MonteCarloOptions& options, std::uint64_t index) {
   const double sigma = norm_residual_sigma(random.truth, random.noise_counts, sensor.gate_seconds,
                                            poses.gates_per_pose, quantise);
   const SuccessCriterion criterion = success_criterion(problem, random.truth, sigma);
+  const CanonicalArray crb = crb_sigmas(problem, random.truth, sigma);
   ForwardModel<double> truth;
   if (canonicalise(random.truth, truth) != Status::kOk) return trial;
   SolveSettings settings;
@@ -76,6 +81,8 @@ Trial run_trial(const MonteCarloOptions& options, std::uint64_t index) {
     if (outcome.has_estimate) {
       t.success = meets(criterion, outcome.normalised);
       t.max_relative = max_relative_error(outcome.forward, truth);
+      t.has_estimate = true;
+      t.standardised = standardised_errors(outcome.normalised, criterion.truth, crb);
     }
   }
   return trial;
@@ -185,6 +192,18 @@ int run_montecarlo(const MonteCarloOptions& options, std::ostream& out) {
   const std::vector<Trial> trials = run_trials(options);
   std::vector<Summary> summaries;
   for (std::size_t m = 0; m < kMethods; ++m) summaries.push_back(summarise(trials, m));
+  if (!options.plot_dir.empty()) {
+    std::vector<StandardisedErrors> errors(kMethods);
+    for (std::size_t m = 0; m < kMethods; ++m) {
+      errors[m].method = method_name(kAllMethods[m]);
+      for (const Trial& trial : trials) {
+        if (!trial[m].has_estimate) continue;
+        errors[m].errors.insert(errors[m].errors.end(), trial[m].standardised.begin(),
+                                trial[m].standardised.end());
+      }
+    }
+    std::fprintf(stderr, "plot: %s\n", plot_montecarlo(options.plot_dir, errors).c_str());
+  }
 
   if (options.json) {
     Json report = Json::object();

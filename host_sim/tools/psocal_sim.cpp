@@ -1,5 +1,6 @@
 // psocal-sim: the seed paper's simulations (Table 2, and Monte Carlo over random sensors) run
 // against the psocal core.
+#include "acquisition_commands.hpp"
 #include "commands.hpp"
 
 #include <CLI/CLI.hpp>
@@ -34,6 +35,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
   table2_cmd->add_flag("--json", table2.json, "Print one JSON object instead of the table");
+  table2_cmd->add_option("--plot", table2.plot_dir,
+                         "Render the cost against iteration of every method into this directory");
 
   MonteCarloOptions montecarlo;
   montecarlo.threads = std::thread::hardware_concurrency();
@@ -64,10 +67,15 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1u, 1000000u))
       ->capture_default_str();
   montecarlo_cmd->add_flag("--json", montecarlo.json, "Print one JSON object instead of the table");
+  montecarlo_cmd->add_option("--plot", montecarlo.plot_dir,
+                             "Render histograms of the errors over sqrt(CRB) into this directory");
+
+  AcquisitionCommands acquisition(app);
 
   CLI11_PARSE(app, argc, argv);
   try {
     if (table2_cmd->parsed()) return run_table2(table2, std::cout);
+    if (acquisition.parsed()) return acquisition.run(std::cout);
     return run_montecarlo(montecarlo, std::cout);
   } catch (const std::exception& e) {
     std::cerr << "psocal-sim: " << e.what() << '\n';

@@ -1,6 +1,7 @@
 // psocal-sim table2: the paper's section 4 simulation, reported in the canonical gauge.
 #include "commands.hpp"
 #include "json_models.hpp"
+#include "plots.hpp"
 
 #include "psocal/gauge.hpp"
 #include "psocal/sim/methods.hpp"
@@ -9,6 +10,7 @@
 #include "psocal/sim/table2.hpp"
 
 #include <cstdio>
+#include <iostream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -121,6 +123,11 @@ int run_table2(const Table2Options& options, std::ostream& out) {
     methods.push_back(s);
   }
 
+  if (!options.plot_dir.empty()) {
+    std::cerr << "plot: "
+              << plot_table2(options.plot_dir, problem, static_cast<std::uint32_t>(options.seed))
+              << "\n";
+  }
   if (!options.json) {
     print_table(options, truth, methods, out);
     return 0;

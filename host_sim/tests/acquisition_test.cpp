@@ -1,0 +1,254 @@
+// Continuous streams through the acquisition chain: the simulated sensor is recovered, lost
+// samples are gaps, candump logs decode, and bad recordings fail with the right status.
+#include "psocal/gauge.hpp"
+#include "psocal/protocol/codec.hpp"
+#include "psocal/schedule.hpp"
+#include "psocal/sim/acquisition.hpp"
+#include "psocal/sim/recording.hpp"
+#include "psocal/sim/stream.hpp"
+#include "psocal/sim/table2.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <vector>
+
+namespace psocal::sim {
+namespace {
+
+std::vector<Vec3<double>> schedule() {
+  const auto s = twelve_position_schedule<double>();
+  return {s.begin(), s.end()};
+}
+
+AcquisitionSettings pulse_settings() {
+  AcquisitionSettings s;
+  s.nominal = table2_nominal();
+  s.detector.kind = SampleKind::kAccumulated;
+  return s;
+}
+
+// The stream as psocal-sim stream writes it, read back as a file would be.
+Recording through_file(const Stream& stream, const StreamConfig& config) {
+  std::stringstream file;
+  write_stream(stream, config, file);
+  return read_columns(file);
+}
+
+StreamConfig pulse_stream() {
+  StreamConfig c;
+  c.kind = SampleKind::kAccumulated;
+  c.truth = table2_truth();
+  return c;
+}
+
+// Every canonical parameter within `k` of its reported 1-sigma of the canonical truth.
+void expect_within_sigma(const AcquisitionReport& r, const ForwardModel<double>& truth, double k) {
+  ForwardModel<double> canonical;
+  ASSERT_EQ(canonicalise(truth, canonical), Status::kOk);
+  for (int i = 0; i < 3; ++i) {
+    for (int j = i; j < 3; ++j) {
+      EXPECT_LE(std::abs(r.result.forward.Ka(i, j) - canonical.Ka(i, j)),
+                k * r.quality.sigma_forward.Ka(i, j))
+          << "Ka(" << i << "," << j << ")";
+    }
+    EXPECT_LE(std::abs(r.result.forward.Da(i) - canonical.Da(i)), k * r.quality.sigma_forward.Da(i))
+        << "Da(" << i << ")";
+  }
+}
+
+TEST(Acquisition, StreamRoundTripRecoversTheSensorWithinFiveSigma) {
+  StreamConfig config = pulse_stream();
+  config.pose_error_rad = 2.0 * 3.14159265358979323846 / 180.0;
+  const Stream stream = generate_stream(config, schedule(), 7);
+  const Recording recording = through_file(stream, config);
+  EXPECT_EQ(recording.samples.size(), stream.samples.size());
+  EXPECT_NEAR(recording.gate_seconds, config.gate_seconds, 1e-9);
+  EXPECT_EQ(recording.gaps, 0u);
+
+  const AcquisitionReport r = acquire_and_calibrate(recording, pulse_settings());
+  ASSERT_EQ(r.status, Status::kOk) << r.error;
+  EXPECT_EQ(r.intervals.size(), 12u);
+  EXPECT_EQ(r.poses.size(), 12u);
+  EXPECT_EQ(r.covered, 12u);
+  EXPECT_TRUE(r.quality.pass()) << verdict_name(r.quality.failures);
+  expect_within_sigma(r, config.truth, 5.0);
+  // Each interval lies inside the dwell it came from, give or take the last gates of the turn
+  // (slow enough, at the end of a turn, for the window to be static already).
+  for (std::size_t i = 0; i < r.intervals.size(); ++i) {
+    EXPECT_GE(r.intervals[i].start_s, stream.poses[i].start_s - 3 * config.gate_seconds);
+    EXPECT_LE(r.intervals[i].end_s, stream.poses[i].end_s + 1e-9);
+  }
+}
+
+TEST(Acquisition, AdcStreamRepeatedAndShuffledMergesToTwelvePoses) {
+  StreamConfig config;
+  config.kind = SampleKind::kLevel;
+  config.truth = adc_example_truth();
+  config.repeat = 2;
+  config.shuffle = true;
+  const Stream stream = generate_stream(config, schedule(), 3);
+  AcquisitionSettings settings;
+  settings.nominal.scale.setConstant(4000.0);
+  settings.nominal.zero_g.setConstant(32768.0);
+  settings.detector.kind = SampleKind::kLevel;
+  const AcquisitionReport r = acquire_and_calibrate(through_file(stream, config), settings);
+  ASSERT_EQ(r.status, Status::kOk) << r.error;
+  EXPECT_EQ(r.intervals.size(), 24u);
+  EXPECT_EQ(r.poses.size(), 12u);
+  EXPECT_TRUE(r.quality.pass()) << verdict_name(r.quality.failures);
+  expect_within_sigma(r, config.truth, 5.0);
+}
+
+TEST(Acquisition, DroppedSamplesAreGapsAndTheCalibrationStillPasses) {
+  StreamConfig config = pulse_stream();
+  config.drop_probability = 0.003;
+  config.dwell_seconds = 8.0;
+  const Stream stream = generate_stream(config, schedule(), 11);
+  ASSERT_GT(stream.dropped, 5u);
+  const Recording recording = through_file(stream, config);
+  // Nearly every drop is a gap of its own (two adjacent drops make one).
+  EXPECT_GT(recording.gaps, stream.dropped * 9 / 10);
+  EXPECT_LE(recording.gaps, stream.dropped);
+  // The sequence skips exactly the lost gates.
+  const CountSample& last = recording.samples.back();
+  EXPECT_EQ(last.sequence + 1, recording.samples.size() + stream.dropped);
+
+  const AcquisitionReport r = acquire_and_calibrate(recording, pulse_settings());
+  ASSERT_EQ(r.status, Status::kOk) << r.error;
+  EXPECT_GT(r.gaps, 0u);
+  EXPECT_EQ(r.poses.size(), 12u);
+  EXPECT_TRUE(r.quality.pass()) << verdict_name(r.quality.failures);
+  expect_within_sigma(r, config.truth, 5.0);
+}
+
+std::string candump_line(double time, const protocol::Frame& f) {
+  char line[96];
+  int n = std::snprintf(line, sizeof line, "(%.6f) vcan0 %03X#", time, f.id);
+  for (int b = 0; b < f.length; ++b) n += std::snprintf(line + n, sizeof line - n, "%02X", f.data[b]);
+  return line;
+}
+
+TEST(Acquisition, CandumpLogDecodesPulseFramesOfOneNodeAndUnwrapsTheSequence) {
+  std::ostringstream log;
+  log << "# a comment\n";
+  const double t0 = 1700000000.0;
+  std::vector<std::int32_t> x_sent;
+  for (int k = 0; k < 1100; ++k) {
+    if (k == 500) continue;  // lost on the bus
+    protocol::PulseFrame p;
+    p.counts[0] = 1000 + k;
+    p.counts[1] = -2000 - k;
+    p.counts[2] = 131071;
+    p.sequence = static_cast<std::uint16_t>((1020 + k) % 1024);
+    log << candump_line(t0 + 0.01 * k + (k % 3) * 1e-5, protocol::encode(p, 3)) << "\n";
+    x_sent.push_back(p.counts[0]);
+    // Another node's pulses and this node's heartbeat are not this stream.
+    log << candump_line(t0 + 0.01 * k + 0.002, protocol::encode(p, 4)) << "\n";
+    if (k % 100 == 0) {
+      log << candump_line(t0 + 0.01 * k + 0.004,
+                          protocol::encode(protocol::HeartbeatFrame{}, 3)) << "\n";
+    }
+  }
+  std::istringstream in(log.str());
+  const Recording r = read_candump(in, 3);
+  EXPECT_EQ(r.format, "candump");
+  ASSERT_EQ(r.samples.size(), x_sent.size());
+  EXPECT_NEAR(r.gate_seconds, 0.01, 1e-4);
+  EXPECT_EQ(r.gaps, 1u);
+  for (std::size_t i = 0; i < r.samples.size(); ++i) {
+    ASSERT_EQ(r.samples[i].counts[0], x_sent[i]);
+    EXPECT_EQ(r.samples[i].counts[2], 131071);
+    EXPECT_NEAR(r.samples[i].interval_us, 10000.0, 20.0);  // the median step, jitter and all
+  }
+  // Through the 1023 -> 0 wrap without a gap, one gap where frame 500 was lost.
+  EXPECT_EQ(r.samples[10].sequence, r.samples[0].sequence + 10);
+  EXPECT_EQ(r.samples[500].sequence, r.samples[499].sequence + 2);
+  EXPECT_EQ(r.samples.back().sequence, r.samples[0].sequence + 1099);
+}
+
+TEST(Acquisition, SimulatedCandumpLogCalibrates) {
+  const StreamConfig config = pulse_stream();
+  const Stream stream = generate_stream(config, schedule(), 5);
+  std::ostringstream log;
+  std::uint32_t gate = 0;
+  for (const StreamSample& s : stream.samples) {
+    protocol::PulseFrame p;
+    for (int axis = 0; axis < 3; ++axis) p.counts[axis] = static_cast<std::int32_t>(s.counts(axis));
+    p.sequence = static_cast<std::uint16_t>(gate++ % 1024);
+    log << candump_line(1700000000.0 + s.time_s, protocol::encode(p, 0)) << "\n";
+  }
+  std::istringstream in(log.str());
+  const AcquisitionReport r = acquire_and_calibrate(read_candump(in, 0), pulse_settings());
+  ASSERT_EQ(r.status, Status::kOk) << r.error;
+  EXPECT_EQ(r.poses.size(), 12u);
+  EXPECT_TRUE(r.quality.pass());
+  expect_within_sigma(r, config.truth, 5.0);
+}
+
+Status status_of_reading(const std::string& text) {
+  std::istringstream in(text);
+  try {
+    read_columns(in);
+  } catch (const RecordingError& e) {
+    return e.status();
+  }
+  return Status::kOk;
+}
+
+TEST(Acquisition, MalformedRecordingsNameTheLineAndTheStatus) {
+  EXPECT_EQ(status_of_reading("time x y z\n0 1 2 3\n0.01, 1, 2, 3\n"), Status::kOk);
+  EXPECT_EQ(status_of_reading("0 1 2 3\n0.01 1 2 oops\n"), Status::kInvalidArgument);
+  EXPECT_EQ(status_of_reading("0 1 2 3\n0.01 1 2\n"), Status::kInvalidArgument);
+  EXPECT_EQ(status_of_reading("0 1 2 3\n0.01 1 nan 3\n"), Status::kNonFiniteInput);
+  EXPECT_EQ(status_of_reading("0 1 2 3\n0 1 2 3\n"), Status::kInvalidArgument);  // time stalls
+  EXPECT_EQ(status_of_reading("# nothing\n"), Status::kInvalidArgument);
+  std::istringstream in("0 1 2 3\n0.01 1 2 3\n\n0.02 1 2 x\n");
+  try {
+    read_columns(in);
+    FAIL() << "no error";
+  } catch (const RecordingError& e) {
+    EXPECT_NE(std::string(e.what()).find("line 4"), std::string::npos) << e.what();
+  }
+  std::istringstream dump("(1.0) vcan0 100#00\n");
+  EXPECT_THROW(read_candump(dump, 0), RecordingError);  // a pulse frame must be 8 bytes
+}
+
+TEST(Acquisition, ColumnMapsPickAndReorderColumns) {
+  const ColumnMap map = parse_column_map("t,_,z,y,x");
+  std::istringstream in("0 9 3 2 1\n0.5 9 6 5 4\n");
+  const Recording r = read_columns(in, map);
+  ASSERT_EQ(r.samples.size(), 2u);
+  EXPECT_EQ(r.samples[1].counts[0], 4);
+  EXPECT_EQ(r.samples[1].counts[2], 6);
+  EXPECT_THROW(parse_column_map("t,x,y"), RecordingError);
+  EXPECT_THROW(parse_column_map("t,x,x,z"), RecordingError);
+  EXPECT_THROW(parse_column_map("t,x,y,w"), RecordingError);
+}
+
+TEST(Acquisition, TooFewOrCoplanarPosesAreRefused) {
+  StreamConfig config = pulse_stream();
+  const std::vector<Vec3<double>> all = schedule();
+  const std::vector<Vec3<double>> three(all.begin(), all.begin() + 3);
+  AcquisitionReport r =
+      acquire_and_calibrate(through_file(generate_stream(config, three, 1), config),
+                            pulse_settings());
+  EXPECT_EQ(r.status, Status::kTooFewPoses);
+  EXPECT_EQ(r.poses.size(), 3u);
+
+  // Ten distinct directions, all in the x-y plane: z is never observed.
+  std::vector<Vec3<double>> flat;
+  for (int k = 0; k < 10; ++k) {
+    const double a = k * 2.0 * 3.14159265358979323846 / 10.0;
+    flat.emplace_back(std::cos(a), std::sin(a), 0.0);
+  }
+  r = acquire_and_calibrate(through_file(generate_stream(config, flat, 1), config),
+                            pulse_settings());
+  EXPECT_EQ(r.poses.size(), 10u);
+  EXPECT_EQ(r.status, Status::kDegeneratePoses);
+}
+
+}  // namespace
+}  // namespace psocal::sim

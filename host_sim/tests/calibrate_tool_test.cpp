@@ -1,0 +1,201 @@
+// psocal-sim stream and calibrate as a user runs them: the JSON report, the exit status and
+// the error messages; the real recording; and the gnuplot figures.
+#include <nlohmann/json.hpp>
+
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+
+namespace {
+
+using Json = nlohmann::json;
+namespace fs = std::filesystem;
+
+struct Outcome {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+std::string slurp(const fs::path& path) {
+  std::ifstream in(path);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+fs::path scratch(const std::string& name) {
+  const fs::path dir = fs::path(PSOCAL_TEST_OUTPUT) / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// Runs psocal-sim with `arguments`, stderr captured into `dir`.
+Outcome run(const std::string& arguments, const fs::path& dir) {
+  const fs::path err = dir / "stderr.txt";
+  const std::string command =
+      std::string(PSOCAL_SIM_EXECUTABLE) + " " + arguments + " 2> '" + err.string() + "'";
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) throw std::runtime_error("cannot run " + command);
+  Outcome r;
+  std::array<char, 4096> buffer{};
+  for (std::size_t n; (n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0;) {
+    r.out.append(buffer.data(), n);
+  }
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.err = slurp(err);
+  return r;
+}
+
+std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+
+void expect_model_keys(const Json& model) {
+  for (const char* key : {"Ka", "K"}) {
+    ASSERT_EQ(model.at(key).size(), 3u) << key;
+    for (const Json& row : model.at(key)) EXPECT_EQ(row.size(), 3u) << key;
+  }
+  EXPECT_EQ(model.at("Da").size(), 3u);
+  EXPECT_EQ(model.at("f0").size(), 3u);
+}
+
+TEST(CalibrateTool, StreamThenCalibrateReportsTheDocumentedJson) {
+  const fs::path dir = scratch("round_trip");
+  const fs::path file = dir / "stream.txt";
+  ASSERT_EQ(run("stream --out " + quoted(file) + " --seed 2", dir).exit_code, 0);
+  const Outcome r = run("calibrate " + quoted(file) + " --json", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json j = Json::parse(r.out);
+  EXPECT_EQ(j.at("status"), "ok");
+  EXPECT_EQ(j.at("verdict"), "pass");
+  EXPECT_EQ(j.at("intervals").size(), 12u);
+  ASSERT_EQ(j.at("poses").size(), 12u);
+  for (const Json& pose : j.at("poses")) {
+    EXPECT_EQ(pose.at("mean").size(), 3u);
+    EXPECT_EQ(pose.at("standard_error").size(), 3u);
+    EXPECT_GT(pose.at("duration_s").get<double>(), 1.0);
+  }
+  expect_model_keys(j.at("params"));
+  expect_model_keys(j.at("sigma"));
+  EXPECT_EQ(j["params"]["Ka"][2][0].get<double>(), 0.0);  // canonical gauge
+  EXPECT_LT(j.at("residual_rms_ug").get<double>(), 100.0);
+  EXPECT_GT(j.at("condition").get<double>(), 1.0);
+}
+
+TEST(CalibrateTool, AdcStreamWithDropsAlignsToTheFixture) {
+  const fs::path dir = scratch("adc_fixture");
+  const fs::path file = dir / "stream.txt";
+  ASSERT_EQ(run("stream --kind adc --drop 0.002 --dwell-s 8 --pose-error-deg 0.5 --out " +
+                    quoted(file),
+                dir)
+                .exit_code,
+            0);
+  const Outcome r = run("calibrate " + quoted(file) + " --kind adc --fixture-sigma-deg 0.5 --json",
+                    dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json j = Json::parse(r.out);
+  EXPECT_EQ(j.at("verdict"), "pass");
+  EXPECT_GT(j.at("recording").at("gaps").get<int>(), 0);
+  ASSERT_TRUE(j.contains("fixture"));
+  expect_model_keys(j["fixture"]["params"]);
+  EXPECT_LT(j["fixture"]["rms_angle_deg"].get<double>(), 1.0);
+  EXPECT_EQ(j["fixture"]["schedule_poses"].size(), 12u);
+}
+
+TEST(CalibrateTool, AnUnreadableFileFailsNamingTheStatus) {
+  const fs::path dir = scratch("missing");
+  const Outcome r = run("calibrate " + quoted(dir / "no-such-file.txt"), dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("cannot open"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("invalid_argument"), std::string::npos) << r.err;
+}
+
+TEST(CalibrateTool, AMalformedLineFailsNamingTheLine) {
+  const fs::path dir = scratch("malformed");
+  const fs::path file = dir / "bad.txt";
+  std::ofstream(file) << "# time x y z\n0.00 1 2 3\n0.01 1 2 3\n0.02 1 two 3\n";
+  const Outcome r = run("calibrate " + quoted(file) + " --json", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("line 4"), std::string::npos) << r.err;
+  EXPECT_EQ(Json::parse(r.out).at("status"), "invalid_argument");
+}
+
+TEST(CalibrateTool, OneStillPoseIsTooFewPoses) {
+  const fs::path dir = scratch("too_few");
+  const fs::path file = dir / "still.csv";
+  {
+    std::ofstream out(file);
+    out << "time,x,y,z\n";
+    for (int k = 0; k < 500; ++k) out << k * 0.01 << ",32768," << 32768 + (k % 2) << ",36768\n";
+  }
+  const Outcome r = run("calibrate " + quoted(file) + " --kind adc --json", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("too_few_poses"), std::string::npos) << r.err;
+  const Json j = Json::parse(r.out);
+  EXPECT_EQ(j.at("status"), "too_few_poses");
+  EXPECT_EQ(j.at("poses").size(), 1u);
+}
+
+TEST(RealRecording, XsensRecordingPassesWithTheDocumentedCommand) {
+  const fs::path data = PSOCAL_XSENS_RECORDING;
+  if (!fs::exists(data)) {
+    GTEST_SKIP() << "this test reads the real recording " << data.string()
+                 << " (../shared/data/xsens_acc.mat from the repository root), which is absent";
+  }
+  const fs::path dir = scratch("xsens");
+  const Outcome r = run("calibrate " + quoted(data) + " --kind adc --scale 4000 --zero-g 32768 --json",
+                    dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json j = Json::parse(r.out);
+  EXPECT_EQ(j.at("verdict"), "pass");
+  const std::size_t intervals = j.at("intervals").size();
+  EXPECT_GE(intervals, 30u);
+  EXPECT_LE(intervals, 45u);
+  EXPECT_GE(j.at("poses").size(), 12u);
+  EXPECT_LE(j.at("poses").size(), 20u);
+  EXPECT_LT(j.at("residual_rms_ug").get<double>(), 200.0);
+}
+
+bool have_gnuplot() { return std::system("gnuplot --version > /dev/null 2>&1") == 0; }
+
+void expect_png(const fs::path& png) {
+  ASSERT_TRUE(fs::exists(png)) << png;
+  EXPECT_GT(fs::file_size(png), 1000u);
+  EXPECT_EQ(slurp(png).substr(1, 3), "PNG");
+}
+
+TEST(Plot, CalibrateRendersTheStreamWithItsIntervals) {
+  if (!have_gnuplot()) GTEST_SKIP() << "gnuplot is not installed";
+  const fs::path dir = scratch("plot_calibrate");
+  const fs::path file = dir / "stream.txt";
+  ASSERT_EQ(run("stream --dwell-s 3 --out " + quoted(file), dir).exit_code, 0);
+  const Outcome r = run("calibrate " + quoted(file) + " --plot " + quoted(dir / "figures"), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  expect_png(dir / "figures" / "acquisition.png");
+  EXPECT_TRUE(fs::exists(dir / "figures" / "acquisition.gp"));
+}
+
+TEST(Plot, Table2RendersTheCostTraces) {
+  if (!have_gnuplot()) GTEST_SKIP() << "gnuplot is not installed";
+  const fs::path dir = scratch("plot_table2");
+  const Outcome r = run("table2 --noise 10 --repeat 1 --plot " + quoted(dir), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  expect_png(dir / "table2_cost.png");
+}
+
+TEST(Plot, MontecarloRendersTheErrorHistograms) {
+  if (!have_gnuplot()) GTEST_SKIP() << "gnuplot is not installed";
+  const fs::path dir = scratch("plot_montecarlo");
+  const Outcome r = run("montecarlo --trials 30 --threads 1 --plot " + quoted(dir), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  expect_png(dir / "montecarlo_errors.png");
+}
+
+}  // namespace
