@@ -1,3 +1,8 @@
 # firmware: the application that runs on the IMU board, HAL-agnostic.
 add_subdirectory(protocol)
 add_subdirectory(app)
+
+# The Linux board's daemon and host client.
+if(PSOCAL_BUILD_HOST AND CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  add_subdirectory(linux)
+endif()

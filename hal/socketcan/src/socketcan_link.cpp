@@ -70,6 +70,15 @@ std::unique_ptr<SocketCanLink> SocketCanLink::open(const SocketCanConfig& config
   }
   const int on = 1;
   if (::setsockopt(fd, SOL_SOCKET, SO_TIMESTAMP, &on, sizeof on) < 0) return fail("SO_TIMESTAMP");
+  if (config.receive_buffer_bytes > 0) {
+    // A burst of frames waits here while the application is busy; FORCE passes rmem_max
+    // when the daemon may (CAP_NET_ADMIN), plain SO_RCVBUF otherwise.
+    const int bytes = config.receive_buffer_bytes;
+    if (::setsockopt(fd, SOL_SOCKET, SO_RCVBUFFORCE, &bytes, sizeof bytes) < 0 &&
+        ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &bytes, sizeof bytes) < 0) {
+      return fail("SO_RCVBUF");
+    }
+  }
   // Not essential: the kernel's count of frames dropped for this socket, when it has one.
   (void)::setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &on, sizeof on);
 

@@ -29,6 +29,7 @@ struct SocketCanConfig {
   std::size_t queue_capacity = 64;  ///< Frames kept for retry when the kernel is busy.
   bool receive_own = false;         ///< Also receive frames this socket sent (for tools).
   bool fd_frames = false;           ///< Accept CAN FD frames of <= 8 bytes when the MTU allows.
+  int receive_buffer_bytes = 0;     ///< Socket receive buffer; 0 keeps the kernel's default.
 };
 
 /// Counters beyond CanErrors; they only grow.

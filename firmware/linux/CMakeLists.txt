@@ -1,0 +1,18 @@
+# The Linux board: the psocald daemon (composition root over SocketCAN, libgpiod, files and
+# mbedTLS) and psocalctl, the host-side client over SocketCAN.
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+add_library(psocal_linux_common STATIC common/src/protocol_text.cpp common/src/key_file.cpp)
+target_include_directories(psocal_linux_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common/include)
+target_link_libraries(psocal_linux_common PUBLIC psocal::protocol psocal::hal PRIVATE psocal_warnings)
+
+add_executable(psocald psocald/main.cpp psocald/daemon_config.cpp)
+target_link_libraries(psocald PRIVATE
+  psocal::firmware psocal::hal_linux psocal::hal_socketcan psocal::hal_gpiod psocal::hal_mbedtls
+  psocal_linux_common CLI11::CLI11 nlohmann_json::nlohmann_json psocal_warnings)
+
+add_executable(psocalctl psocalctl/main.cpp)
+target_link_libraries(psocalctl PRIVATE
+  psocal::core psocal::hal_socketcan psocal::hal_mbedtls psocal_linux_common
+  CLI11::CLI11 nlohmann_json::nlohmann_json psocal_warnings)

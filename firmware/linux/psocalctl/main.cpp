@@ -1,0 +1,555 @@
+// psocalctl: the host-side client of a psocal unit over SocketCAN, with the unit's codec.
+//
+// Exit codes (docs/linux.md): 0 success; 1 bad usage; 2 CAN interface unusable; 3 no answer
+// in time (unit silent, or a calibration that stopped progressing); 4 the unit refused the
+// command (ack code other than ok); 5 a calibration ended without a passing result.
+#include "psocal/hal/mbedtls/hmac_authenticator.hpp"
+#include "psocal/hal/socketcan/socketcan_link.hpp"
+#include "psocal/linux/key_file.hpp"
+#include "psocal/linux/protocol_text.hpp"
+#include "psocal/schedule.hpp"
+#include "psocal/status.hpp"
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <poll.h>
+#include <signal.h>
+#include <unistd.h>
+
+namespace {
+
+using namespace psocal;
+using namespace psocal::linux_board;
+using nlohmann::json;
+using protocol::AckCode;
+using protocol::Function;
+using protocol::Opcode;
+
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitUsage = 1,
+  kExitInterface = 2,
+  kExitTimeout = 3,
+  kExitRefused = 4,
+  kExitCalibrationFailed = 5,
+};
+
+volatile sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
+
+std::uint64_t now_ms() {
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                        std::chrono::steady_clock::now().time_since_epoch())
+                                        .count());
+}
+
+struct Options {
+  std::string interface = "can0";
+  int node = 0;
+  bool json_output = false;
+  double timeout_s = 2.0;
+};
+
+class Client {
+ public:
+  Client(std::unique_ptr<hal::SocketCanLink> link, const Options& options)
+      : link_(std::move(link)), node_(static_cast<std::uint8_t>(options.node)),
+        timeout_ms_(static_cast<std::uint64_t>(options.timeout_s * 1000)) {}
+
+  std::uint8_t node() const { return node_; }
+  std::uint64_t timeout_ms() const { return timeout_ms_; }
+
+  /// Waits up to `ms` for the next frame from the unit; false on timeout or a signal.
+  bool next(hal::CanFrame& out, std::uint64_t ms) {
+    const std::uint64_t deadline = now_ms() + ms;
+    for (;;) {
+      if (link_->receive(out)) return true;
+      const std::uint64_t now = now_ms();
+      if (now >= deadline || g_stop) return false;
+      pollfd p{link_->fd(), POLLIN, 0};
+      ::poll(&p, 1, static_cast<int>(std::min<std::uint64_t>(deadline - now, 100)));
+    }
+  }
+
+  /// Sends a command and waits for its ack (matched by opcode and tag).
+  std::optional<protocol::AckFrame> command(Opcode opcode, const std::uint8_t* args = nullptr) {
+    protocol::CommandFrame c;
+    c.opcode = opcode;
+    c.tag = ++tag_;
+    if (args) for (int i = 0; i < 6; ++i) c.arg[i] = args[i];
+    link_->send(to_link(protocol::encode(c, node_)));
+    link_->flush();
+    const std::uint64_t deadline = now_ms() + timeout_ms_;
+    hal::CanFrame frame;
+    while (now_ms() < deadline && next(frame, deadline - now_ms())) {
+      remember(frame);
+      protocol::AckFrame ack;
+      if (protocol::node_of(frame.id) == node_ &&
+          protocol::decode(to_protocol(frame), ack) == protocol::DecodeError::kOk &&
+          ack.tag == c.tag && ack.opcode == opcode) {
+        return ack;
+      }
+    }
+    return std::nullopt;
+  }
+
+  /// Frames that arrived while waiting for an ack, oldest first (results follow acks).
+  std::vector<hal::CanFrame> backlog;
+
+ private:
+  void remember(const hal::CanFrame& frame) {
+    if (backlog.size() < 256) backlog.push_back(frame);
+  }
+  std::unique_ptr<hal::SocketCanLink> link_;
+  std::uint8_t node_;
+  std::uint64_t timeout_ms_;
+  std::uint8_t tag_ = static_cast<std::uint8_t>(::getpid());
+};
+
+// Prints a message (text mode) or adds it to the JSON document.
+void report_error(const Options& o, const std::string& message, int code) {
+  if (o.json_output) {
+    std::cout << json{{"error", message}, {"exit_code", code}}.dump() << "\n";
+  } else {
+    std::cerr << "psocalctl: " << message << "\n";
+  }
+}
+
+json status_json(const protocol::StatusFrame& s) {
+  json j{{"state", state_name(s.state)},
+         {"poses_seen", s.poses_seen},
+         {"poses_accepted", s.poses_accepted},
+         {"progress", s.progress},
+         {"last_error", to_string(static_cast<Status>(s.last_error))},
+         {"flags", flags_text(s.flags)},
+         {"counter", s.counter}};
+  if (s.next_pose != 0xFF) {
+    j["next_pose"] = s.next_pose;
+    j["next_pose_name"] = schedule_pose_name(s.next_pose);
+  }
+  return j;
+}
+
+bool decode_status(const hal::CanFrame& frame, std::uint8_t node, protocol::StatusFrame& out) {
+  return protocol::node_of(frame.id) == node &&
+         protocol::decode(to_protocol(frame), out) == protocol::DecodeError::kOk;
+}
+
+// Collects the ten result frames of one result, from `first` frames then the bus.
+bool collect_results(Client& client, std::vector<hal::CanFrame> first,
+                     protocol::ResultFrame (&items)[protocol::kResultItems]) {
+  bool seen[protocol::kResultItems] = {};
+  int count = 0;
+  auto take = [&](const hal::CanFrame& frame) {
+    protocol::ResultFrame r;
+    if (protocol::node_of(frame.id) != client.node() ||
+        protocol::decode(to_protocol(frame), r) != protocol::DecodeError::kOk) {
+      return;
+    }
+    const auto i = static_cast<std::size_t>(r.item);
+    if (!seen[i]) ++count;
+    seen[i] = true;
+    items[i] = r;
+  };
+  for (const auto& f : first) take(f);
+  const std::uint64_t deadline = now_ms() + client.timeout_ms();
+  hal::CanFrame frame;
+  while (count < protocol::kResultItems && now_ms() < deadline &&
+         client.next(frame, deadline - now_ms())) {
+    take(frame);
+  }
+  return count == protocol::kResultItems;
+}
+
+json results_json(const protocol::ResultFrame (&items)[protocol::kResultItems]) {
+  json parameters = json::object();
+  for (std::size_t i = 0; i < 9; ++i) {
+    parameters[result_item_name(items[i].item)] = {{"value", items[i].value},
+                                                   {"sigma", items[i].sigma}};
+  }
+  const auto& q = items[9];
+  return {{"parameters", parameters},
+          {"residual_rms_ug", q.value},
+          {"poses", q.poses},
+          {"verdict", verdict_text(q.verdict)},
+          {"pass", q.verdict == 0}};
+}
+
+void print_results(const json& r) {
+  for (auto it = r["parameters"].begin(); it != r["parameters"].end(); ++it) {
+    std::printf("  %-5s %16.3f +- %.3f\n", it.key().c_str(), it.value()["value"].get<double>(),
+                it.value()["sigma"].get<double>());
+  }
+  std::printf("  residual %.2f micro-g over %d poses, verdict %s\n",
+              r["residual_rms_ug"].get<double>(), r["poses"].get<int>(),
+              r["verdict"].get<std::string>().c_str());
+}
+
+int refused(const Options& o, const char* what, const protocol::AckFrame& ack) {
+  std::string message = std::string(what) + " refused: " + ack_code_name(ack.code);
+  if (ack.detail != 0) message += std::string(" (") + to_string(static_cast<Status>(ack.detail)) + ")";
+  report_error(o, message, kExitRefused);
+  return kExitRefused;
+}
+
+int cmd_status(Client& client, const Options& o) {
+  auto ack = client.command(Opcode::kStatusRequest);
+  if (!ack) {
+    report_error(o, "no answer from node " + std::to_string(client.node()), kExitTimeout);
+    return kExitTimeout;
+  }
+  if (ack->code != AckCode::kOk) return refused(o, "status_request", *ack);
+  protocol::StatusFrame status;
+  bool found = false;
+  for (const auto& f : client.backlog) found = found || decode_status(f, client.node(), status);
+  hal::CanFrame frame;
+  const std::uint64_t deadline = now_ms() + client.timeout_ms();
+  while (!found && now_ms() < deadline && client.next(frame, deadline - now_ms())) {
+    found = decode_status(frame, client.node(), status);
+  }
+  if (!found) {
+    report_error(o, "no status frame after the ack", kExitTimeout);
+    return kExitTimeout;
+  }
+  const json j = status_json(status);
+  if (o.json_output) {
+    std::cout << j.dump() << "\n";
+  } else {
+    std::printf("node %u: %s, flags [%s], last error %s\n", client.node(),
+                j["state"].get<std::string>().c_str(), j["flags"].get<std::string>().c_str(),
+                j["last_error"].get<std::string>().c_str());
+    if (status.state == protocol::UnitState::kCollecting) {
+      std::printf("  poses %u of 12, next: %s\n", status.poses_accepted,
+                  schedule_pose_name(status.next_pose));
+    }
+  }
+  return kExitOk;
+}
+
+int cmd_params(Client& client, const Options& o) {
+  auto ack = client.command(Opcode::kReadParameters);
+  if (!ack) {
+    report_error(o, "no answer from node " + std::to_string(client.node()), kExitTimeout);
+    return kExitTimeout;
+  }
+  if (ack->code != AckCode::kOk) return refused(o, "read_parameters", *ack);
+  protocol::ResultFrame items[protocol::kResultItems];
+  if (!collect_results(client, client.backlog, items)) {
+    report_error(o, "incomplete result frames", kExitTimeout);
+    return kExitTimeout;
+  }
+  const json r = results_json(items);
+  if (o.json_output) std::cout << r.dump() << "\n";
+  else print_results(r);
+  return kExitOk;
+}
+
+// Unlocks by challenge-response with the device key; 0 or an exit code.
+int unlock(Client& client, const Options& o, const std::string& key_file) {
+  std::vector<std::uint8_t> key;
+  std::string error;
+  if (!read_key_file(key_file, key, error)) {
+    report_error(o, error, kExitUsage);
+    return kExitUsage;
+  }
+  auto ack = client.command(Opcode::kAuthChallenge);
+  if (!ack) return report_error(o, "no answer to auth_challenge", kExitTimeout), kExitTimeout;
+  if (ack->code != AckCode::kOk) return refused(o, "auth_challenge", *ack);
+  std::uint8_t message[16] = {'p', 's', 'o', 'c', 'a', 'l', '-', 'a', 'u', 't', 'h'};
+  message[11] = client.node();
+  for (int i = 0; i < 4; ++i) message[12 + i] = static_cast<std::uint8_t>(ack->detail >> (8 * i));
+  hal::HmacAuthenticator mac(key.data(), key.size());
+  std::uint8_t digest[hal::kMacSize];
+  if (mac.mac(message, sizeof message, digest) != hal::Result::kOk) {
+    report_error(o, "cannot compute the response", kExitUsage);
+    return kExitUsage;
+  }
+  ack = client.command(Opcode::kAuthResponse, digest);
+  if (!ack) return report_error(o, "no answer to auth_response", kExitTimeout), kExitTimeout;
+  if (ack->code != AckCode::kOk) return refused(o, "auth_response", *ack);
+  return kExitOk;
+}
+
+int cmd_changing(Client& client, const Options& o, Opcode opcode, const std::string& key_file) {
+  if (!key_file.empty()) {
+    if (const int rc = unlock(client, o, key_file); rc != kExitOk) return rc;
+  }
+  auto ack = client.command(opcode);
+  if (!ack) return report_error(o, "no answer", kExitTimeout), kExitTimeout;
+  if (ack->code != AckCode::kOk) return refused(o, opcode_name(opcode), *ack);
+  if (o.json_output) std::cout << json{{"command", opcode_name(opcode)}, {"result", "ok"}}.dump() << "\n";
+  else std::printf("%s: ok\n", opcode_name(opcode));
+  return kExitOk;
+}
+
+void draw_progress(const protocol::StatusFrame& s) {
+  const int width = 30;
+  const int filled = s.progress * width / 100;
+  std::fprintf(stderr, "\r[%.*s%.*s] %3u%% %-15s poses %2u", filled,
+               "##############################", width - filled,
+               "                              ", s.progress, state_name(s.state),
+               s.poses_accepted);
+  std::fflush(stderr);
+}
+
+int cmd_calibrate(Client& client, const Options& o, bool auto_commit, double stall_s) {
+  const std::uint8_t args[6] = {static_cast<std::uint8_t>(auto_commit ? protocol::kStartAutoCommit : 0)};
+  auto ack = client.command(Opcode::kStartCalibration, args);
+  if (!ack) return report_error(o, "no answer to start_calibration", kExitTimeout), kExitTimeout;
+  if (ack->code != AckCode::kOk) return refused(o, "start_calibration", *ack);
+  if (!o.json_output) std::fprintf(stderr, "calibration started on node %u\n", client.node());
+
+  std::uint8_t last_pose = 0xFE;
+  std::uint64_t last_progress_ms = now_ms();
+  std::uint8_t last_accepted = 0;
+  std::vector<hal::CanFrame> after;  // result frames may arrive right after the last status
+  protocol::StatusFrame status;
+  bool finished = false;
+  hal::CanFrame frame;
+  while (!g_stop) {
+    if (!client.next(frame, 500)) {
+      if (now_ms() - last_progress_ms > static_cast<std::uint64_t>(stall_s * 1000)) break;
+      continue;
+    }
+    if (protocol::function_of(frame.id) >= static_cast<std::uint8_t>(Function::kResult) &&
+        protocol::function_of(frame.id) < static_cast<std::uint8_t>(Function::kForce)) {
+      after.push_back(frame);
+    }
+    protocol::HeartbeatFrame heartbeat;
+    const bool is_heartbeat = protocol::node_of(frame.id) == client.node() &&
+                              protocol::decode(to_protocol(frame), heartbeat) ==
+                                  protocol::DecodeError::kOk;
+    if (is_heartbeat) {  // idle again: the calibration ended (stored, failed or aborted)
+      status.state = heartbeat.state;
+      status.flags = heartbeat.flags;
+      finished = true;
+      break;
+    }
+    if (!decode_status(frame, client.node(), status)) continue;
+    if (status.poses_accepted != last_accepted || status.state != protocol::UnitState::kCollecting) {
+      last_accepted = status.poses_accepted;
+      last_progress_ms = now_ms();
+    }
+    if (now_ms() - last_progress_ms > static_cast<std::uint64_t>(stall_s * 1000)) break;
+    if (!o.json_output) {
+      if (status.state == protocol::UnitState::kCollecting && status.next_pose != last_pose) {
+        last_pose = status.next_pose;
+        if (status.next_pose != 0xFF) {
+          std::fprintf(stderr, "\nturn the unit: %s\n", schedule_pose_name(status.next_pose));
+        }
+      }
+      draw_progress(status);
+    }
+    if (status.state == protocol::UnitState::kAwaitingCommit) {
+      finished = true;
+      break;
+    }
+  }
+  if (!o.json_output) std::fprintf(stderr, "\n");
+  if (!finished) {
+    report_error(o, g_stop ? "interrupted" : "calibration stalled (no progress, unit or front-end silent)",
+                 kExitTimeout);
+    return kExitTimeout;
+  }
+  protocol::ResultFrame items[protocol::kResultItems];
+  const bool have_results = collect_results(client, after, items);
+  // The unit's last error tells whether an ended calibration failed.
+  protocol::StatusFrame final_status = status;
+  if (auto a = client.command(Opcode::kStatusRequest); a && a->code == AckCode::kOk) {
+    for (const auto& f : client.backlog) decode_status(f, client.node(), final_status);
+    client.backlog.clear();
+    const std::uint64_t deadline = now_ms() + client.timeout_ms();
+    protocol::StatusFrame s;
+    while (now_ms() < deadline && client.next(frame, deadline - now_ms())) {
+      if (decode_status(frame, client.node(), s)) {
+        final_status = s;
+        break;
+      }
+    }
+  }
+  const bool pass = have_results && items[9].verdict == 0 &&
+                    (final_status.state == protocol::UnitState::kAwaitingCommit ||
+                     (final_status.flags & protocol::kFlagCalibrationValid));
+  json out{{"state", state_name(final_status.state)},
+           {"last_error", to_string(static_cast<Status>(final_status.last_error))},
+           {"flags", flags_text(final_status.flags)},
+           {"pass", pass}};
+  if (have_results) out["result"] = results_json(items);
+  if (o.json_output) {
+    std::cout << out.dump() << "\n";
+  } else {
+    std::printf("calibration ended: %s, last error %s\n", state_name(final_status.state),
+                out["last_error"].get<std::string>().c_str());
+    if (have_results) print_results(out["result"]);
+    std::printf("verdict: %s%s\n", pass ? "pass" : "FAIL",
+                final_status.state == protocol::UnitState::kAwaitingCommit
+                    ? " (awaiting commit: psocalctl commit)"
+                    : "");
+  }
+  return pass ? kExitOk : kExitCalibrationFailed;
+}
+
+json decode_any(const hal::CanFrame& frame) {
+  const protocol::Frame f = to_protocol(frame);
+  const std::uint8_t function = protocol::function_of(frame.id);
+  json j{{"id", frame.id}, {"node", protocol::node_of(frame.id)}};
+  protocol::PulseFrame p;
+  protocol::CommandFrame c;
+  protocol::AckFrame a;
+  protocol::StatusFrame s;
+  protocol::HeartbeatFrame h;
+  protocol::ResultFrame r;
+  protocol::ForceFrame fo;
+  if (protocol::decode(f, p) == protocol::DecodeError::kOk) {
+    j["type"] = "pulse";
+    j["counts"] = {p.counts[0], p.counts[1], p.counts[2]};
+    j["sequence"] = p.sequence;
+  } else if (protocol::decode(f, c) == protocol::DecodeError::kOk) {
+    j["type"] = "command";
+    j["opcode"] = opcode_name(c.opcode);
+    j["tag"] = c.tag;
+  } else if (protocol::decode(f, a) == protocol::DecodeError::kOk) {
+    j["type"] = "ack";
+    j["opcode"] = opcode_name(a.opcode);
+    j["tag"] = a.tag;
+    j["code"] = ack_code_name(a.code);
+    j["detail"] = a.detail;
+  } else if (protocol::decode(f, s) == protocol::DecodeError::kOk) {
+    j["type"] = "status";
+    j.update(status_json(s));
+  } else if (protocol::decode(f, h) == protocol::DecodeError::kOk) {
+    j["type"] = "heartbeat";
+    j["state"] = state_name(h.state);
+    j["flags"] = flags_text(h.flags);
+    j["uptime_s"] = h.uptime_s;
+    j["record_counter"] = h.record_counter;
+  } else if (protocol::decode(f, r) == protocol::DecodeError::kOk) {
+    j["type"] = "result";
+    j["item"] = result_item_name(r.item);
+    j["value"] = r.value;
+    if (r.item == protocol::ResultItem::kQuality) {
+      j["verdict"] = verdict_text(r.verdict);
+      j["poses"] = r.poses;
+    } else {
+      j["sigma"] = r.sigma;
+    }
+  } else if (protocol::decode(f, fo) == protocol::DecodeError::kOk) {
+    j["type"] = "force";
+    j["f_g"] = {fo.f[0], fo.f[1], fo.f[2]};
+    j["sequence"] = fo.sequence;
+  } else {
+    j["type"] = "undecodable";
+    j["function"] = function;
+  }
+  return j;
+}
+
+int cmd_monitor(Client& client, const Options& o, bool all_nodes, long max_frames, double seconds) {
+  long shown = 0;
+  const std::uint64_t end = seconds > 0 ? now_ms() + static_cast<std::uint64_t>(seconds * 1000) : 0;
+  hal::CanFrame frame;
+  while (!g_stop && (max_frames <= 0 || shown < max_frames) && (end == 0 || now_ms() < end)) {
+    if (!client.next(frame, 200)) continue;
+    if (!all_nodes && protocol::node_of(frame.id) != client.node()) continue;
+    json j = decode_any(frame);
+    j["timestamp_us"] = frame.timestamp_us;
+    if (o.json_output) {
+      std::cout << j.dump() << std::endl;
+    } else {
+      std::string line;
+      for (auto it = j.begin(); it != j.end(); ++it) {
+        if (it.key() == "type" || it.key() == "timestamp_us") continue;
+        line += " " + it.key() + "=" + (it->is_string() ? it->get<std::string>() : it->dump());
+      }
+      std::printf("%.6f %03X %-10s%s\n", static_cast<double>(frame.timestamp_us) * 1e-6, frame.id,
+                  j["type"].get<std::string>().c_str(), line.c_str());
+      std::fflush(stdout);
+    }
+    ++shown;
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  CLI::App cli{"psocalctl: command a psocal unit over SocketCAN"};
+  cli.require_subcommand(1);
+  cli.add_option("-i,--interface", o.interface, "CAN interface")->capture_default_str();
+  cli.add_option("-n,--node", o.node, "unit node id")->check(CLI::Range(0, 15))->capture_default_str();
+  cli.add_flag("--json", o.json_output, "machine-readable output, one JSON document per line");
+  cli.add_option("--timeout", o.timeout_s, "seconds to wait for each answer")->capture_default_str();
+
+  auto* status = cli.add_subcommand("status", "state, flags, poses and last error");
+  auto* params = cli.add_subcommand("params", "the active calibration with its uncertainties");
+  auto* calibrate = cli.add_subcommand("calibrate", "run a guided calibration to its result");
+  bool auto_commit = false;
+  double stall_s = 150;
+  calibrate->add_flag("--auto-commit", auto_commit, "store a passing result without a commit");
+  calibrate->add_option("--stall", stall_s, "give up after this many seconds without progress")
+      ->capture_default_str();
+  std::string key_file;
+  auto* commit = cli.add_subcommand("commit", "store the result awaiting commit");
+  commit->add_option("--key-file", key_file, "device key (hex) for challenge-response; "
+                                             "without it the service interlock must be set");
+  auto* revert = cli.add_subcommand("revert", "make the previous stored calibration active");
+  revert->add_option("--key-file", key_file, "device key (hex) for challenge-response");
+  auto* abort_cmd = cli.add_subcommand("abort", "abort a running calibration");
+  auto* monitor = cli.add_subcommand("monitor", "decode live traffic");
+  bool all_nodes = false;
+  long max_frames = 0;
+  double seconds = 0;
+  monitor->add_flag("--all-nodes", all_nodes, "every node's frames, not only --node's");
+  monitor->add_option("--count", max_frames, "stop after this many frames");
+  monitor->add_option("--duration", seconds, "stop after this many seconds");
+  try {
+    cli.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = cli.exit(e);
+    return rc == 0 ? kExitOk : kExitUsage;
+  }
+
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  hal::SocketCanConfig config;
+  config.interface = o.interface;
+  config.queue_capacity = 16;
+  const auto node = static_cast<std::uint32_t>(o.node);
+  if (monitor->parsed()) {
+    // Everything to and from the node (or the whole bus).
+    if (!all_nodes) config.filters.push_back({node, 0x00F});
+  } else {
+    // Only what the unit sends: ack, status and heartbeat, results, force.
+    config.filters.push_back({0x210u | node, 0x7FF});
+    config.filters.push_back({0x300u | node, 0x7EF});
+    config.filters.push_back({0x400u | node, 0x70F});
+    config.filters.push_back({0x500u | node, 0x7FF});
+    config.receive_buffer_bytes = 1 << 18;
+  }
+  std::string error;
+  auto link = hal::SocketCanLink::open(config, error);
+  if (!link) {
+    report_error(o, "CAN: " + error, kExitInterface);
+    return kExitInterface;
+  }
+  Client client(std::move(link), o);
+  if (status->parsed()) return cmd_status(client, o);
+  if (params->parsed()) return cmd_params(client, o);
+  if (calibrate->parsed()) return cmd_calibrate(client, o, auto_commit, stall_s);
+  if (commit->parsed()) return cmd_changing(client, o, Opcode::kCommit, key_file);
+  if (revert->parsed()) return cmd_changing(client, o, Opcode::kRevert, key_file);
+  if (abort_cmd->parsed()) return cmd_changing(client, o, Opcode::kAbort, "");
+  if (monitor->parsed()) return cmd_monitor(client, o, all_nodes, max_frames, seconds);
+  return kExitUsage;
+}

@@ -1,0 +1,228 @@
+// psocald: the psocal unit on a Linux board. The composition root: it picks the backends
+// (SocketCAN, libgpiod, files, mbedTLS, CLOCK_MONOTONIC), hands them to the firmware
+// application and runs its poll loop until SIGTERM or SIGINT.
+#include "daemon_config.hpp"
+
+#include "psocal/firmware/application.hpp"
+#include "psocal/hal/linux/file_storage.hpp"
+#include "psocal/hal/linux/monotonic_clock.hpp"
+#include "psocal/hal/mbedtls/hmac_authenticator.hpp"
+#include "psocal/hal/socketcan/socketcan_link.hpp"
+#include "psocal/linux/key_file.hpp"
+#include "psocal/linux/protocol_text.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <cerrno>
+#include <cstdarg>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <vector>
+
+#include <poll.h>
+#include <signal.h>
+#include <sys/signalfd.h>
+#include <unistd.h>
+
+namespace {
+
+using namespace psocal;
+using linux_board::DaemonConfig;
+
+// journald reads a "<N>" prefix on each stderr line as the syslog priority.
+enum Priority { kError = 3, kWarning = 4, kNotice = 5, kInfo = 6, kDebug = 7 };
+
+void log(Priority priority, const char* format, ...) __attribute__((format(printf, 2, 3)));
+void log(Priority priority, const char* format, ...) {
+  char text[512];
+  va_list args;
+  va_start(args, format);
+  std::vsnprintf(text, sizeof text, format, args);
+  va_end(args);
+  std::fprintf(stderr, "<%d>psocald: %s\n", static_cast<int>(priority), text);
+}
+
+// A board without GPIO lines: no LED, no strap, no interlock.
+class NoDigitalIo final : public hal::DigitalIo {
+ public:
+  hal::Result write(hal::LineRole role, bool) override {
+    return role == hal::LineRole::kStatusLed ? hal::Result::kUnavailable
+                                             : hal::Result::kInvalidArgument;
+  }
+  hal::Result read(hal::LineRole, bool&) override { return hal::Result::kUnavailable; }
+};
+
+// Filters of the unit's own inbound frames: its pulse and command identifiers.
+std::vector<hal::CanFilter> unit_filters(std::uint8_t node) {
+  return {{protocol::frame_id(protocol::Function::kPulse, node), 0x7FF},
+          {protocol::frame_id(protocol::Function::kCommand, node), 0x7FF}};
+}
+
+int blocked_signal_fd() {
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  if (sigprocmask(SIG_BLOCK, &signals, nullptr) != 0) return -1;
+  return signalfd(-1, &signals, SFD_NONBLOCK | SFD_CLOEXEC);
+}
+
+void log_counters(const firmware::AppCounters& c, const hal::SocketCanLink& can) {
+  const hal::CanErrors& e = can.errors();
+  log(kInfo,
+      "counters: frames %u ignored %u commands %u nacks %u samples %u poses %u pulse_gaps %u "
+      "pulse_overruns %u storage_failures %u",
+      c.frames_received, c.frames_ignored, c.commands, c.nacks, c.samples, c.poses,
+      c.pulse_gaps, c.pulse_overruns, c.storage_failures);
+  log(kInfo,
+      "can: bus_off %u controller %u restarted %u retried %u dropped %u malformed %u "
+      "link_down %u lost_in_kernel %u",
+      e.bus_off, e.controller, e.restarted, e.retried, e.dropped, e.malformed,
+      can.counters().link_down, can.counters().lost_in_kernel);
+}
+
+int run(const DaemonConfig& config) {
+  std::string error;
+  hal::SocketCanConfig can_config;
+  can_config.interface = config.can_interface;
+  can_config.filters = unit_filters(config.app.node_id);
+  can_config.receive_buffer_bytes = 1 << 20;  // about 2 s of a saturated 1 Mbit/s bus
+  auto can = hal::SocketCanLink::open(can_config, error);
+  if (!can) {
+    log(kError, "CAN: %s", error.c_str());
+    return 2;
+  }
+
+  NoDigitalIo no_io;
+  std::unique_ptr<hal::GpiodIo> gpio_io;
+  if (config.use_gpio_io) {
+    gpio_io = hal::GpiodIo::open(config.gpio_io, error);
+    if (!gpio_io) {
+      log(kError, "GPIO: %s", error.c_str());
+      return 2;
+    }
+  }
+  std::unique_ptr<hal::GpiodPulseSource> gpio_pulses;
+  if (config.use_gpio_pulses) {
+    gpio_pulses = hal::GpiodPulseSource::open(config.gpio_pulses, error);
+    if (!gpio_pulses) {
+      log(kError, "GPIO pulses: %s", error.c_str());
+      return 2;
+    }
+  }
+  std::unique_ptr<hal::HmacAuthenticator> mac;
+  if (!config.device_key_file.empty()) {
+    std::vector<std::uint8_t> key;
+    if (!linux_board::read_key_file(config.device_key_file, key, error)) {
+      log(kError, "%s", error.c_str());
+      return 2;
+    }
+    mac = std::make_unique<hal::HmacAuthenticator>(key.data(), key.size());
+    std::fill(key.begin(), key.end(), std::uint8_t{0});
+  }
+
+  hal::MonotonicClock clock;
+  hal::FileStorage storage(config.storage_dir);
+  hal::DigitalIo& io = gpio_io ? static_cast<hal::DigitalIo&>(*gpio_io) : no_io;
+  firmware::Application<double> app(
+      firmware::Platform{clock, *can, io, storage, gpio_pulses.get(), mac.get()});
+
+  const int signal_fd = blocked_signal_fd();
+  if (signal_fd < 0) {
+    log(kError, "signalfd: %s", std::strerror(errno));
+    return 2;
+  }
+
+  const Status started = app.start(config.app);
+  if (started != Status::kOk) {
+    log(kError, "configuration refused by the firmware: %s", to_string(started));
+    return 2;
+  }
+  log(kNotice, "started: node %u on %s, pulses from %s, storage %s, %s", config.app.node_id,
+      config.can_interface.c_str(), config.use_gpio_pulses ? "GPIO" : "CAN",
+      config.storage_dir.c_str(), mac ? "challenge-response key loaded" : "no device key");
+
+  std::vector<pollfd> fds;
+  fds.push_back({signal_fd, POLLIN, 0});
+  fds.push_back({can->fd(), POLLIN, 0});
+  if (gpio_pulses) {
+    for (int fd : gpio_pulses->fds()) fds.push_back({fd, POLLIN, 0});
+  }
+
+  protocol::UnitState last_state = app.state();
+  Status last_error = app.last_error();
+  hal::BusState last_bus = can->state();
+  std::uint32_t last_gaps = 0;
+  log(kInfo, "state %s", linux_board::state_name(last_state));
+  for (;;) {
+    fds[1].events = static_cast<short>(POLLIN | (can->queued() > 0 ? POLLOUT : 0));
+    const bool busy = app.state() == protocol::UnitState::kSolving;
+    const int ready = ::poll(fds.data(), fds.size(),
+                             busy ? 0 : static_cast<int>(config.poll_timeout_ms));
+    if (ready < 0 && errno != EINTR) {
+      log(kError, "poll: %s", std::strerror(errno));
+      break;
+    }
+    if (fds[0].revents & POLLIN) {
+      signalfd_siginfo info{};
+      if (::read(signal_fd, &info, sizeof info) == static_cast<ssize_t>(sizeof info)) {
+        log(kNotice, "signal %u: shutting down", info.ssi_signo);
+        break;
+      }
+    }
+    // Each poll() handles a bounded number of frames; keep slicing while frames arrive so a
+    // burst is drained, but bounded so the signal and the solver still get their turn.
+    for (int slice = 0; slice < 64; ++slice) {
+      const std::uint32_t before = app.counters().frames_received;
+      app.poll();
+      if (slice >= 1 && app.counters().frames_received == before) break;
+    }
+    can->flush();
+
+    if (app.state() != last_state) {
+      last_state = app.state();
+      log(kInfo, "state %s (flags %s)", linux_board::state_name(last_state),
+          linux_board::flags_text(app.flags()).c_str());
+    }
+    if (app.last_error() != last_error) {
+      last_error = app.last_error();
+      if (last_error != Status::kOk) log(kWarning, "failure: %s", to_string(last_error));
+    }
+    if (can->state() != last_bus) {
+      last_bus = can->state();
+      static const char* const kBus[] = {"error-active", "error-warning", "error-passive",
+                                         "bus-off"};
+      log(kWarning, "CAN controller %s", kBus[static_cast<int>(last_bus)]);
+    }
+    if (app.counters().pulse_gaps != last_gaps) {
+      if (last_gaps == 0) log(kWarning, "lost or out-of-order pulse frames");
+      last_gaps = app.counters().pulse_gaps;
+    }
+  }
+  can->flush();
+  log_counters(app.counters(), *can);
+  log(kNotice, "stopped in state %s", linux_board::state_name(app.state()));
+  ::close(signal_fd);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App cli{"psocal unit daemon: in-field accelerometer calibration over CAN"};
+  std::string config_path = "/etc/psocal/psocald.json";
+  std::string interface_override;
+  cli.add_option("-c,--config", config_path, "configuration file (JSON)")->capture_default_str();
+  cli.add_option("-i,--interface", interface_override, "CAN interface, overriding the file");
+  CLI11_PARSE(cli, argc, argv);
+
+  DaemonConfig config;
+  std::string error;
+  if (!linux_board::load_daemon_config(config_path, config, error)) {
+    log(kError, "%s", error.c_str());
+    return 2;
+  }
+  if (!interface_override.empty()) config.can_interface = interface_override;
+  return run(config);
+}

@@ -1,0 +1,16 @@
+# Rig tests against a real kernel's CAN stack (vcan): natively when the kernel has vcan,
+# otherwise inside User-Mode Linux. Not under sanitizers: the rig tests the binaries as built
+# for the board, and AddressSanitizer's shadow memory does not fit a small UML guest.
+find_package(CLI11 CONFIG REQUIRED)
+add_executable(psocal-frontend-log frontend_log.cpp)
+target_link_libraries(psocal-frontend-log PRIVATE psocal::core psocal::protocol CLI11::CLI11 psocal_warnings)
+
+if(NOT PSOCAL_SANITIZE)
+  foreach(scenario recalibration faults)
+    add_test(NAME rig.can_${scenario}
+             COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run.sh ${scenario}
+                     ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_CURRENT_BINARY_DIR}/${scenario})
+    set_tests_properties(rig.can_${scenario} PROPERTIES
+      LABELS "rig" TIMEOUT 600 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+  endforeach()
+endif()

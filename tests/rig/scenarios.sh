@@ -1,0 +1,221 @@
+#!/bin/sh
+# The rig's scenarios, run on a kernel with a vcan interface $RIG_IF: psocald is the unit,
+# psocalctl the host, canplayer replays a simulated front-end, candump records the bus.
+#
+#   scenarios.sh recalibration | faults
+set -u
+IF=$RIG_IF
+BIN=$RIG_BIN
+W=$RIG_WORK
+NODE=3
+failures=0
+
+say() { echo "rig: $*"; }
+check() {  # check DESCRIPTION COMMAND...: records a failure, carries on
+  what=$1; shift
+  if "$@"; then say "ok   $what"; else say "FAIL $what"; failures=$((failures + 1)); fi
+}
+ctl() { "$BIN/psocalctl" -i "$IF" -n $NODE "$@"; }
+now() { date +%s.%N; }
+elapsed() { awk "BEGIN{printf \"%.2f\", $(now) - $1}"; }
+
+json_field() {  # json_field FILE JQ-FILTER
+  jq -r "$2" "$1"
+}
+
+setup() {  # setup POSE_TIMEOUT_MS
+  mkdir -p "$W/store"
+  echo 000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f > "$W/device.key"
+  cat > "$W/psocald.json" <<JSON
+{
+  "can": {"interface": "$IF", "node_id": $NODE},
+  "storage_dir": "$W/store",
+  "device_key_file": "$W/device.key",
+  "pulses": {"source": "can", "gate_us": 10000},
+  "sensor": {"scale": [560000, 560000, 560000]},
+  "thresholds": {"max_dwell_s": 2.5},
+  "calibration": {"pose_timeout_ms": $1, "calibration_timeout_ms": 120000},
+  "auth": {"modes": ["interlock", "challenge"]}
+}
+JSON
+  "$BIN/psocal-frontend-log" -n $NODE -i "$IF" -o "$W/poses.log"
+  "$BIN/psocal-frontend-log" -n $NODE -i "$IF" -o "$W/aged.log" --scale-change 0.01
+  candump -L "$IF" > "$W/traffic.log" 2>/dev/null &
+  CANDUMP=$!
+}
+
+start_daemon() {
+  "$BIN/psocald" -c "$W/psocald.json" 2>> "$W/psocald.log" &
+  DAEMON=$!
+  sleep 0.3
+}
+
+stop_daemon() {
+  kill -TERM "$DAEMON" 2>/dev/null
+  wait "$DAEMON"
+  DAEMON_RC=$?
+}
+
+replay() {  # replay LOG [fast]: paced by the log's timestamps, or as fast as canplayer can
+  frames=$(grep -c '^(' "$1")
+  t0=$(now)
+  if [ "${2:-}" = fast ]; then
+    canplayer -I "$1" -t -g 0 "$IF=$IF"
+  else
+    canplayer -I "$1" "$IF=$IF"
+  fi
+  awk "BEGIN{printf \"%.0f\", $frames / ($(now) - $t0)}"
+}
+
+wait_for_state() {  # wait_for_state STATE SECONDS
+  i=0
+  while [ $i -lt $(($2 * 5)) ]; do
+    ctl --json status > "$W/status.json" 2>/dev/null && \
+      [ "$(json_field "$W/status.json" .state)" = "$1" ] && return 0
+    sleep 0.2
+    i=$((i + 1))
+  done
+  return 1
+}
+
+self_calibrate() {
+  check "empty storage: the unit self-calibrates at power-up" wait_for_state collecting 5
+  rate=$(replay "$W/poses.log")
+  say "self-calibration poses replayed at $rate frames/s"
+  check "self-calibration stored" wait_for_state idle 30
+  check "calibration_valid after self-calibration" \
+    grep -q calibration_valid "$W/status.json"
+}
+
+scenario_recalibration() {
+  setup 20000
+  start_daemon
+  self_calibrate
+
+  t0=$(now)
+  ctl --json calibrate > "$W/calibrate.json" &
+  CAL=$!
+  sleep 0.5
+  rate=$(replay "$W/aged.log")
+  wait $CAL
+  cal_rc=$?
+  say "CAN-triggered recalibration: $(elapsed "$t0") s, poses replayed at $rate frames/s"
+  check "psocalctl calibrate exits 0" [ $cal_rc -eq 0 ]
+  check "result passes" [ "$(json_field "$W/calibrate.json" .pass)" = true ]
+  check "unit awaits commit" [ "$(json_field "$W/calibrate.json" .state)" = awaiting_commit ]
+
+  ctl commit > /dev/null 2>&1
+  check "commit without unlock refused (exit 4)" [ $? -eq 4 ]
+  ctl commit --key-file "$W/wrong.key" > /dev/null 2>&1
+  check "commit with an unreadable key file is a usage error (exit 1)" [ $? -eq 1 ]
+  ctl commit --key-file "$W/device.key"
+  check "commit with challenge-response" [ $? -eq 0 ]
+
+  ctl --json params > "$W/params.json"
+  check "params read back" [ $? -eq 0 ]
+  ka11=$(json_field "$W/params.json" .parameters.Ka11.value)
+  say "Ka11 = $ka11 (aged sensor: 569559.2)"
+  check "Ka11 matches the aged sensor within 60 counts/g" \
+    awk "BEGIN{d = $ka11 - 569559.2; exit !(d < 60 && d > -60)}"
+
+  stop_daemon
+  check "psocald stops cleanly on SIGTERM" [ "$DAEMON_RC" -eq 0 ]
+  start_daemon  # power cycle
+  check "after restart the unit is idle" wait_for_state idle 5
+  ctl --json params > "$W/params2.json"
+  check "the committed calibration survived the restart" \
+    [ "$(json_field "$W/params2.json" .parameters.Ka11.value)" = "$ka11" ]
+  ctl revert --key-file "$W/device.key" > /dev/null
+  check "revert with challenge-response" [ $? -eq 0 ]
+  ctl --json params > "$W/params3.json"
+  check "revert restores the self-calibration" \
+    [ "$(json_field "$W/params3.json" .parameters.Ka11.value)" != "$ka11" ]
+  stop_daemon
+
+  kill "$CANDUMP" 2>/dev/null
+  check "candump saw pulse frames" grep -q " 103#" "$W/traffic.log"
+  check "candump saw acks" grep -q " 213#" "$W/traffic.log"
+  check "candump saw status frames" grep -q " 303#" "$W/traffic.log"
+  check "candump saw heartbeats" grep -q " 313#" "$W/traffic.log"
+  check "candump saw all ten result items" \
+    [ "$(grep -o ' 4[0-9]3#' "$W/traffic.log" | sort -u | wc -l)" -eq 10 ]
+  check "journald priorities on stderr" grep -q '^<6>psocald: ' "$W/psocald.log"
+}
+
+scenario_faults() {
+  setup 3000
+  start_daemon
+  self_calibrate
+
+  # A flood on another identifier must not disturb a calibration.
+  cangen "$IF" -I 555 -L 8 -D i -g 0 -p 1 > /dev/null 2>&1 &
+  FLOOD=$!
+  sleep 0.3
+  ctl --json calibrate > "$W/flood.json" &
+  CAL=$!
+  sleep 0.5
+  rate=$(replay "$W/aged.log")
+  wait $CAL
+  cal_rc=$?
+  kill "$FLOOD" 2>/dev/null
+  wait "$FLOOD" 2>/dev/null
+  flood_frames=$(grep -c ' 555#' "$W/traffic.log")
+  say "flood: $flood_frames frames of 0x555 logged; poses replayed at $rate frames/s"
+  check "calibration under a cangen flood passes" [ $cal_rc -eq 0 ]
+  ctl abort > /dev/null
+  check "abort of the result awaiting commit" [ $? -eq 0 ]
+
+  # Pulse frames at the fastest rate canplayer sends.
+  ctl --json calibrate > "$W/fast.json" &
+  CAL=$!
+  sleep 0.5
+  rate=$(replay "$W/aged.log" fast)
+  wait $CAL
+  say "unpaced replay: $rate frames/s, calibrate exit $?"
+  ctl abort > /dev/null 2>&1
+
+  # Lost and reordered pulse frames are seen and reported.
+  "$BIN/psocal-frontend-log" -n $NODE -i "$IF" -o "$W/lossy.log" --drop-every 40 --swap-every 97
+  ctl --json calibrate > "$W/lossy.json" &
+  CAL=$!
+  sleep 0.5
+  replay "$W/lossy.log" > /dev/null
+  wait $CAL
+  ctl abort > /dev/null 2>&1
+  check "lost / out-of-order pulse frames logged" \
+    grep -q 'lost or out-of-order pulse frames' "$W/psocald.log"
+
+  # The interface goes down and comes back: the daemon carries on.
+  ip link set "$IF" down
+  sleep 1
+  ip link set "$IF" up
+  sleep 0.3
+  check "daemon survives interface down/up" kill -0 "$DAEMON"
+  check "unit answers after interface down/up" wait_for_state idle 5
+
+  # The front-end stops mid-calibration: the pose timeout ends it, reported as timeout.
+  "$BIN/psocal-frontend-log" -n $NODE -i "$IF" -o "$W/short.log" --poses 3
+  ctl --json calibrate --stall 20 > "$W/stopped.json" &
+  CAL=$!
+  sleep 0.5
+  replay "$W/short.log" > /dev/null
+  wait $CAL
+  stopped_rc=$?
+  check "stopped front-end: calibrate exits 5" [ $stopped_rc -eq 5 ]
+  check "stopped front-end reported as timeout" \
+    [ "$(json_field "$W/stopped.json" .last_error)" = timeout ]
+
+  stop_daemon
+  kill "$CANDUMP" 2>/dev/null
+  check "psocald stops cleanly" [ "$DAEMON_RC" -eq 0 ]
+  grep 'counters\|can:' "$W/psocald.log" | tail -n 2
+  check "pulse gaps counted" grep -q 'pulse_gaps [1-9]' "$W/psocald.log"
+}
+
+case "$1" in
+  recalibration) scenario_recalibration ;;
+  faults) scenario_faults ;;
+  *) echo "unknown scenario $1"; exit 2 ;;
+esac
+say "$failures failure(s)"
+[ $failures -eq 0 ]
