@@ -7,6 +7,9 @@ PACKAGES := cmake ninja-build g++ pkg-config \
 	libcli11-dev nlohmann-json3-dev gnuplot-nox libmbedtls-dev \
 	gcc-arm-none-eabi binutils-arm-none-eabi libnewlib-arm-none-eabi \
 	libstdc++-arm-none-eabi-newlib
+# The Linux board (hal/socketcan, hal/gpiod, psocald) and its real-kernel rig (tests/rig):
+# libgpiod, CAN tools, and User-Mode Linux with busybox's insmod for the CAN modules.
+PACKAGES += libgpiod-dev gpiod can-utils iproute2 user-mode-linux busybox-static jq
 
 .PHONY: all deps build sim test bench size clean
 

@@ -5,3 +5,7 @@ add_subdirectory(bench)
 add_subdirectory(acquisition)
 add_subdirectory(protocol)
 add_subdirectory(firmware)
+# Real-kernel tests of the Linux board (label "rig"); they run the host's own binaries.
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND NOT CMAKE_CROSSCOMPILING)
+  add_subdirectory(rig)
+endif()
