@@ -25,6 +25,13 @@ target_link_libraries(psocal-sim PRIVATE
 
 add_subdirectory(tests)
 
+# The firmware on the simulated HAL backends: psocal-sim firmware, and its tests.
+add_subdirectory(backends)
+target_sources(psocal-sim PRIVATE tools/firmware_command.cpp)
+target_link_libraries(psocal-sim PRIVATE
+  psocal_sim_backends psocal::firmware psocal::hal_mbedtls)
+include(tests/firmware_sim_tests.cmake)
+
 # Continuous count streams, recordings (columns, candump logs), their calibration, and
 # gnuplot figures: psocal-sim stream, calibrate and the --plot options.
 target_sources(psocal_host_sim PRIVATE

@@ -31,7 +31,19 @@ struct MonteCarloOptions {
   std::string plot_dir;         ///< Non-empty: render the error histograms into this directory.
 };
 
+/// psocal-sim firmware: the firmware application end to end on the simulated HAL.
+struct FirmwareOptions {
+  unsigned node = 3;            ///< The unit's node id, 0..15.
+  std::uint64_t seed = 1;       ///< Seeds the sensor noise, the counter phases and the unit.
+  double noise_ug = 100.0;      ///< White noise of each 10 ms gate reading, micro-g.
+  std::string log_path;         ///< Non-empty: every frame in candump -l format to this file.
+  bool json = false;            ///< A JSON summary instead of the bus traffic.
+  bool quiet_pulses = false;    ///< Leave out the summaries of pulse frames.
+  bool all_frames = false;      ///< Show every frame, pulse, status and heartbeat included.
+};
+
 int run_table2(const Table2Options& options, std::ostream& out);
 int run_montecarlo(const MonteCarloOptions& options, std::ostream& out);
+int run_firmware(const FirmwareOptions& options, std::ostream& out);
 
 }  // namespace psocal::sim::tool

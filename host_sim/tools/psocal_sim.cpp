@@ -72,8 +72,33 @@ int main(int argc, char** argv) {
 
   AcquisitionCommands acquisition(app);
 
+  FirmwareOptions firmware;
+  CLI::App* firmware_cmd = app.add_subcommand(
+      "firmware",
+      "The firmware application end to end on the simulated HAL: boot on blank storage "
+      "(power-up self-calibration), a CAN-triggered recalibration with challenge-response "
+      "authorisation and commit, then a power cycle. Prints the bus traffic as candump does; "
+      "exit status 0 only when every step succeeded.");
+  firmware_cmd->add_option("--node", firmware.node, "The unit's node id")
+      ->check(CLI::Range(0u, 15u))
+      ->capture_default_str();
+  firmware_cmd->add_option("--seed", firmware.seed, "Seed of the sensor noise and the unit")
+      ->capture_default_str();
+  firmware_cmd->add_option("--noise-ug", firmware.noise_ug,
+                           "White noise of each 10 ms gate reading, micro-g")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  firmware_cmd->add_option("--log", firmware.log_path,
+                           "Write every frame to FILE in candump -l format (canplayer replays it)");
+  firmware_cmd->add_flag("--json", firmware.json, "Print a JSON summary instead of the traffic");
+  firmware_cmd->add_flag("--quiet-pulses", firmware.quiet_pulses,
+                         "Leave out the summary lines of pulse frames");
+  firmware_cmd->add_flag("--all-frames", firmware.all_frames,
+                         "Show every frame (pulse, status and heartbeat frames included)");
+
   CLI11_PARSE(app, argc, argv);
   try {
+    if (firmware_cmd->parsed()) return run_firmware(firmware, std::cout);
     if (table2_cmd->parsed()) return run_table2(table2, std::cout);
     if (acquisition.parsed()) return acquisition.run(std::cout);
     return run_montecarlo(montecarlo, std::cout);

@@ -1,0 +1,56 @@
+// Simulated non-volatile storage: two slots in memory, optionally mirrored to a file so that
+// a calibration survives the process (a simulated power cycle across runs). Fault knobs: a
+// write torn at a chosen byte offset (power lost mid-write: the bytes before the offset
+// landed, the rest of the slot is as it was), failing writes, failing reads.
+#pragma once
+
+#include "psocal/hal/storage.hpp"
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace psocal::sim {
+
+class SimStorage final : public hal::Storage {
+ public:
+  static constexpr std::size_t kDefaultSlotSize = 256;
+
+  /// Both slots erased (0xFF), in memory only. Throws std::invalid_argument for size 0.
+  explicit SimStorage(std::size_t slot_size = kDefaultSlotSize);
+  /// Backed by the file at `path`: its contents (slot 0 then slot 1) when it exists, erased
+  /// slots otherwise; each successful or torn write is saved to it. Throws
+  /// std::runtime_error when the file exists with another size or cannot be read.
+  SimStorage(std::string path, std::size_t slot_size = kDefaultSlotSize);
+
+  std::size_t slot_size() const override { return slot_size_; }
+  hal::Result read(std::size_t slot, std::uint8_t* data, std::size_t length) override;
+  hal::Result write(std::size_t slot, const std::uint8_t* data, std::size_t length) override;
+
+  /// The next write stops after `offset` bytes and fails with kIoError, as at power loss.
+  void tear_next_write_at(std::size_t offset) { tear_at_ = offset; }
+  /// Every write fails without touching the slot.
+  void set_fail_writes(bool fail) { fail_writes_ = fail; }
+  /// Every read fails.
+  void set_fail_reads(bool fail) { fail_reads_ = fail; }
+  /// Writes attempted, torn and failed ones included; only grows.
+  std::uint32_t writes() const { return writes_; }
+  /// The bytes of a slot (slot < hal::kStorageSlots).
+  const std::vector<std::uint8_t>& slot(std::size_t slot) const { return slots_.at(slot); }
+
+ private:
+  bool save();
+
+  std::size_t slot_size_;
+  std::array<std::vector<std::uint8_t>, hal::kStorageSlots> slots_;
+  std::string path_;  // empty: memory only
+  std::optional<std::size_t> tear_at_;
+  bool fail_writes_ = false;
+  bool fail_reads_ = false;
+  std::uint32_t writes_ = 0;
+};
+
+}  // namespace psocal::sim

@@ -1,0 +1,247 @@
+#include "psocal/sim/backends/candump.hpp"
+
+#include "psocal/protocol/codec.hpp"
+#include "psocal/schedule.hpp"
+#include "psocal/status.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
+#include <cstdlib>
+
+namespace psocal::sim {
+namespace {
+
+using protocol::Function;
+
+protocol::Frame to_protocol(const hal::CanFrame& frame) {
+  protocol::Frame f;
+  f.id = frame.id;
+  f.length = frame.length > 8 ? 8 : frame.length;
+  std::copy(frame.data, frame.data + 8, f.data);
+  return f;
+}
+
+const char* state_name(protocol::UnitState state) {
+  switch (state) {
+    case protocol::UnitState::kBoot: return "boot";
+    case protocol::UnitState::kIdle: return "idle";
+    case protocol::UnitState::kCollecting: return "collecting";
+    case protocol::UnitState::kSolving: return "solving";
+    case protocol::UnitState::kAwaitingCommit: return "awaiting commit";
+    case protocol::UnitState::kStoring: return "storing";
+    case protocol::UnitState::kFault: return "fault";
+  }
+  return "?";
+}
+
+const char* opcode_name(protocol::Opcode opcode) {
+  switch (opcode) {
+    case protocol::Opcode::kStartCalibration: return "start_calibration";
+    case protocol::Opcode::kAbort: return "abort";
+    case protocol::Opcode::kStatusRequest: return "status_request";
+    case protocol::Opcode::kReadParameters: return "read_parameters";
+    case protocol::Opcode::kCommit: return "commit";
+    case protocol::Opcode::kRevert: return "revert";
+    case protocol::Opcode::kFactoryReset: return "factory_reset";
+    case protocol::Opcode::kAuthChallenge: return "auth_challenge";
+    case protocol::Opcode::kAuthResponse: return "auth_response";
+  }
+  return "unknown opcode";
+}
+
+const char* ack_name(protocol::AckCode code) {
+  switch (code) {
+    case protocol::AckCode::kOk: return "ok";
+    case protocol::AckCode::kBusy: return "busy";
+    case protocol::AckCode::kBadState: return "bad_state";
+    case protocol::AckCode::kBadArgument: return "bad_argument";
+    case protocol::AckCode::kNotAuthorised: return "not_authorised";
+    case protocol::AckCode::kUnknownCommand: return "unknown_command";
+    case protocol::AckCode::kBadLength: return "bad_length";
+    case protocol::AckCode::kRateLimited: return "rate_limited";
+    case protocol::AckCode::kStorageError: return "storage_error";
+    case protocol::AckCode::kNoCalibration: return "no_calibration";
+  }
+  return "?";
+}
+
+const char* item_name(protocol::ResultItem item) {
+  static constexpr const char* kNames[protocol::kResultItems] = {
+      "Ka11", "Ka12", "Ka13", "Ka22", "Ka23", "Ka33", "Dax", "Day", "Daz", "quality"};
+  const auto i = static_cast<std::size_t>(item);
+  return i < protocol::kResultItems ? kNames[i] : "?";
+}
+
+std::string flags_text(std::uint8_t flags) {
+  std::string s;
+  auto add = [&](std::uint8_t bit, const char* name) {
+    if (!(flags & bit)) return;
+    if (!s.empty()) s += ",";
+    s += name;
+  };
+  add(protocol::kFlagCalibrationValid, "valid");
+  add(protocol::kFlagSuspect, "suspect");
+  add(protocol::kFlagUnlocked, "unlocked");
+  add(protocol::kFlagCandidateReady, "candidate");
+  add(protocol::kFlagResultPending, "pending");
+  return s.empty() ? "-" : s;
+}
+
+template <typename... Args>
+std::string format(const char* pattern, Args... args) {
+  char buffer[160];
+  std::snprintf(buffer, sizeof buffer, pattern, args...);
+  return buffer;
+}
+
+int hex_value(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  return -1;
+}
+
+}  // namespace
+
+std::string candump_line(const hal::CanFrame& frame, const std::string& interface) {
+  std::string line = "  " + interface + format("  %03X   [%u] ", static_cast<unsigned>(frame.id),
+                                               static_cast<unsigned>(frame.length));
+  for (std::uint8_t i = 0; i < frame.length && i < 8; ++i) {
+    line += format(" %02X", static_cast<unsigned>(frame.data[i]));
+  }
+  return line;
+}
+
+std::string candump_log_line(const hal::CanFrame& frame, std::uint64_t time_us,
+                             const std::string& interface) {
+  const unsigned long long seconds = kLogEpochSeconds + time_us / 1000000u;
+  const unsigned long micro = static_cast<unsigned long>(time_us % 1000000u);
+  std::string line = format("(%llu.%06lu) ", seconds, micro) + interface +
+                     format(" %03X#", static_cast<unsigned>(frame.id));
+  for (std::uint8_t i = 0; i < frame.length && i < 8; ++i) {
+    line += format("%02X", static_cast<unsigned>(frame.data[i]));
+  }
+  return line;
+}
+
+std::optional<LoggedFrame> parse_candump_log_line(const std::string& line) {
+  // (seconds.micro) interface id#data
+  LoggedFrame out;
+  if (line.size() < 4 || line[0] != '(') return std::nullopt;
+  const std::size_t dot = line.find('.');
+  const std::size_t close = line.find(')');
+  if (dot == std::string::npos || close == std::string::npos || dot > close) return std::nullopt;
+  const std::string seconds = line.substr(1, dot - 1);
+  const std::string micro = line.substr(dot + 1, close - dot - 1);
+  auto digits = [](const std::string& s) {
+    return !s.empty() && std::all_of(s.begin(), s.end(), [](unsigned char c) { return std::isdigit(c); });
+  };
+  if (!digits(seconds) || !digits(micro) || micro.size() != 6) return std::nullopt;
+  out.seconds = std::strtoull(seconds.c_str(), nullptr, 10);
+  out.microseconds = static_cast<std::uint32_t>(std::strtoul(micro.c_str(), nullptr, 10));
+  if (close + 1 >= line.size() || line[close + 1] != ' ') return std::nullopt;
+  const std::size_t space = line.find(' ', close + 2);
+  if (space == std::string::npos) return std::nullopt;
+  out.interface = line.substr(close + 2, space - close - 2);
+  const std::string frame = line.substr(space + 1);
+  const std::size_t hash = frame.find('#');
+  if (hash != 3) return std::nullopt;  // standard identifiers are three hex digits
+  std::uint32_t id = 0;
+  for (std::size_t i = 0; i < hash; ++i) {
+    const int v = hex_value(frame[i]);
+    if (v < 0) return std::nullopt;
+    id = (id << 4) | static_cast<std::uint32_t>(v);
+  }
+  const std::string data = frame.substr(hash + 1);
+  if (data.size() % 2 != 0 || data.size() > 16 || id > 0x7FFu) return std::nullopt;
+  out.frame.id = id;
+  out.frame.length = static_cast<std::uint8_t>(data.size() / 2);
+  for (std::size_t i = 0; i < data.size() / 2; ++i) {
+    const int hi = hex_value(data[2 * i]);
+    const int lo = hex_value(data[2 * i + 1]);
+    if (hi < 0 || lo < 0) return std::nullopt;
+    out.frame.data[i] = static_cast<std::uint8_t>(hi * 16 + lo);
+  }
+  return out;
+}
+
+bool is_psocal_id(std::uint32_t id) {
+  if (id > 0x7FFu) return false;
+  const std::uint8_t function = protocol::function_of(id);
+  return function == static_cast<std::uint8_t>(Function::kPulse) ||
+         function == static_cast<std::uint8_t>(Function::kCommand) ||
+         function == static_cast<std::uint8_t>(Function::kAck) ||
+         function == static_cast<std::uint8_t>(Function::kStatus) ||
+         function == static_cast<std::uint8_t>(Function::kHeartbeat) ||
+         (function >= static_cast<std::uint8_t>(Function::kResult) &&
+          function < static_cast<std::uint8_t>(Function::kResult) + protocol::kResultItems) ||
+         function == static_cast<std::uint8_t>(Function::kForce);
+}
+
+std::string describe_frame(const hal::CanFrame& frame) {
+  const protocol::Frame f = to_protocol(frame);
+  if (!is_psocal_id(f.id)) return "";
+  protocol::PulseFrame pulse;
+  if (protocol::decode(f, pulse) == protocol::DecodeError::kOk) {
+    return format("pulse: %d %d %d counts, seq %u", pulse.counts[0], pulse.counts[1],
+                  pulse.counts[2], static_cast<unsigned>(pulse.sequence));
+  }
+  protocol::CommandFrame command;
+  if (protocol::decode(f, command) == protocol::DecodeError::kOk) {
+    std::string s = format("command %s, tag %u", opcode_name(command.opcode),
+                           static_cast<unsigned>(command.tag));
+    if (command.opcode == protocol::Opcode::kReadParameters) {
+      s += command.arg[0] == 1 ? ", pending result" : ", active calibration";
+    }
+    return s;
+  }
+  protocol::AckFrame ack;
+  if (protocol::decode(f, ack) == protocol::DecodeError::kOk) {
+    std::string s = format("ack %s, tag %u: %s", opcode_name(ack.opcode),
+                           static_cast<unsigned>(ack.tag), ack_name(ack.code));
+    if (ack.opcode == protocol::Opcode::kAuthChallenge && ack.code == protocol::AckCode::kOk) {
+      s += format(", challenge 0x%08X", static_cast<unsigned>(ack.detail));
+    } else if (ack.detail != 0) {
+      s += format(" (%s)", to_string(static_cast<Status>(ack.detail)));
+    }
+    return s;
+  }
+  protocol::StatusFrame status;
+  if (protocol::decode(f, status) == protocol::DecodeError::kOk) {
+    std::string s = format("status: %s, %u/%u poses, %u %%", state_name(status.state),
+                           static_cast<unsigned>(status.poses_accepted),
+                           static_cast<unsigned>(status.poses_seen),
+                           static_cast<unsigned>(status.progress));
+    if (status.next_pose < kSchedulePoses) {
+      s += std::string(", next: ") + schedule_pose_name(status.next_pose);
+    }
+    s += ", flags " + flags_text(status.flags);
+    if (status.last_error != 0) {
+      s += std::string(", last error ") + to_string(static_cast<Status>(status.last_error));
+    }
+    return s;
+  }
+  protocol::HeartbeatFrame heartbeat;
+  if (protocol::decode(f, heartbeat) == protocol::DecodeError::kOk) {
+    return format("heartbeat: %s, flags %s, up %u s, record %u", state_name(heartbeat.state),
+                  flags_text(heartbeat.flags).c_str(), static_cast<unsigned>(heartbeat.uptime_s),
+                  static_cast<unsigned>(heartbeat.record_counter));
+  }
+  protocol::ResultFrame result;
+  if (protocol::decode(f, result) == protocol::DecodeError::kOk) {
+    if (result.item == protocol::ResultItem::kQuality) {
+      return format("result quality: residual %.2f ug, %u poses, verdict %s", result.value,
+                    static_cast<unsigned>(result.poses), result.verdict == 0 ? "pass" : "FAIL");
+    }
+    return format("result %s = %.3f +- %.3f", item_name(result.item), result.value,
+                  result.sigma);
+  }
+  protocol::ForceFrame force;
+  if (protocol::decode(f, force) == protocol::DecodeError::kOk) {
+    return format("force: %.4f %.4f %.4f g", force.f[0], force.f[1], force.f[2]);
+  }
+  return "";
+}
+
+}  // namespace psocal::sim
