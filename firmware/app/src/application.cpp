@@ -505,7 +505,7 @@ void Application<Scalar>::send_status() {
   std::uint32_t progress = 0;
   if (state_ == UnitState::kCollecting) {
     // Collecting is the first half: covered schedule poses against the twelve.
-    progress = 50u * pose_set_.covered_count() / kSchedulePoses;
+    progress = 50u * pose_set_.covered_count() / static_cast<std::uint32_t>(kSchedulePoses);
   } else if (state_ == UnitState::kSolving) {
     progress = 50u + calibrator_.progress_percent() / 2u;
   } else if (state_ == UnitState::kAwaitingCommit) {
