@@ -38,6 +38,7 @@ template <typename Scalar>
 void PoseSet<Scalar>::clear() {
   count_ = 0;
   coverage_ = 0;
+  next_valid_ = false;
 }
 
 template <typename Scalar>
@@ -81,6 +82,7 @@ Status PoseSet<Scalar>::add(const PoseObservation<Scalar>& pose, PoseAdded* what
 
 template <typename Scalar>
 void PoseSet<Scalar>::update_coverage() {
+  next_valid_ = false;  // every change of the set passes through here
   const auto schedule = twelve_position_schedule<Scalar>();
   const Scalar within = cos_deg(config_.coverage_deg);
   coverage_ = 0;
@@ -103,20 +105,24 @@ std::uint32_t PoseSet<Scalar>::covered_count() const {
 
 template <typename Scalar>
 std::size_t PoseSet<Scalar>::next_pose() const {
+  if (next_valid_) return next_;
   const auto schedule = twelve_position_schedule<Scalar>();
-  const FisherReport<Scalar> current =
-      score_schedule(Span<Vec3<Scalar>>{directions_.data(), count_}, config_.gravity);
+  const NormalisedModel<Scalar> nominal;
+  Vec<Scalar, 9> row;
   // A small ridge keeps the determinant informative while the set is still rank-deficient
   // (regularised D-optimal design).
-  const Information<Scalar> ridge =
-      current.information + Scalar(1e-3) * Information<Scalar>::Identity();
+  Information<Scalar> ridge = Scalar(1e-3) * Information<Scalar>::Identity();
+  for (std::size_t i = 0; i < count_; ++i) {
+    residual_row(ResidualKind::kNorm, Parameterization::kGaugeFixed9, nominal,
+                 Vec3<Scalar>(config_.gravity * directions_[i]), config_.gravity, row.data());
+    ridge.noalias() += row * row.transpose();
+  }
   const bool all_covered = covered_count() == kSchedulePoses;
   std::size_t best = 0;
   Scalar best_log_det = -std::numeric_limits<Scalar>::infinity();
-  Vec<Scalar, 9> row;
   for (std::size_t k = 0; k < kSchedulePoses; ++k) {
     if (!all_covered && ((coverage_ >> k) & 1u)) continue;
-    residual_row(ResidualKind::kNorm, Parameterization::kGaugeFixed9, NormalisedModel<Scalar>{},
+    residual_row(ResidualKind::kNorm, Parameterization::kGaugeFixed9, nominal,
                  Vec3<Scalar>(config_.gravity * schedule[k]), config_.gravity, row.data());
     Information<Scalar> factor = ridge + row * row.transpose();
     if (!cholesky<Scalar, 9>(factor)) continue;  // cannot happen: the ridge keeps it definite
@@ -126,6 +132,8 @@ std::size_t PoseSet<Scalar>::next_pose() const {
       best = k;
     }
   }
+  next_ = best;
+  next_valid_ = true;
   return best;
 }
 

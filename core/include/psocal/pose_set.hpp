@@ -50,7 +50,8 @@ class PoseSet {
   /// Schedule poses covered, 0..12.
   std::uint32_t covered_count() const;
   /// The schedule pose (index into twelve_position_schedule) that most increases the
-  /// determinant of the Fisher information; uncovered poses first.
+  /// determinant of the Fisher information; uncovered poses first. Computed once per change
+  /// of the set, so asking often (every status frame) costs nothing.
   std::size_t next_pose() const;
   /// Enough poses, and well enough conditioned, to calibrate.
   bool sufficient() const;
@@ -65,6 +66,9 @@ class PoseSet {
   std::array<Vec3<Scalar>, kMaxPoses> directions_{};
   std::size_t count_ = 0;
   std::uint16_t coverage_ = 0;
+  // Cache of next_pose(): a pure function of the held poses.
+  mutable bool next_valid_ = false;
+  mutable std::size_t next_ = 0;
 };
 
 }  // namespace psocal
