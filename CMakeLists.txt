@@ -33,3 +33,6 @@ endif()
 if(NOT PSOCAL_BUILD_HOST)
   include(cmake/size.cmake)
 endif()
+
+# The Cortex-M4F image for QEMU's mps2-an386 (bare-metal builds) and its host test.
+add_subdirectory(firmware/mcu)

@@ -10,12 +10,24 @@ PACKAGES := cmake ninja-build g++ pkg-config \
 # The Linux board (hal/socketcan, hal/gpiod, psocald) and its real-kernel rig (tests/rig):
 # libgpiod, CAN tools, and User-Mode Linux with busybox's insmod for the CAN modules.
 PACKAGES += libgpiod-dev gpiod can-utils iproute2 user-mode-linux busybox-static jq
+# The Cortex-M4 image under emulation, and the ARM Linux cross builds (Debian multiarch: the
+# target's libraries as <package>:<arch>; header-only packages serve every architecture).
+CROSS_ARCHS := arm64 armhf
+CROSS_LIBS := libgtest-dev libgmock-dev libbenchmark-dev libmbedtls-dev libgpiod-dev
+PACKAGES += qemu-system-arm qemu-user python3 \
+	g++-aarch64-linux-gnu g++-arm-linux-gnueabihf \
+	$(foreach a,$(CROSS_ARCHS),$(addsuffix :$(a),$(CROSS_LIBS)))
 
-.PHONY: all deps build sim test bench size clean
+.PHONY: all deps build sim test bench size footprint clean
 
 all: build
 
 deps:
+	@for a in $(CROSS_ARCHS); do \
+	  dpkg --print-foreign-architectures | grep -qx $$a && continue; \
+	  if [ "$$(id -u)" -eq 0 ]; then sudo=; else sudo=sudo; fi; \
+	  echo "adding architecture $$a"; $$sudo dpkg --add-architecture $$a; \
+	done
 	@missing=$$(for p in $(PACKAGES); do \
 	    dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; \
 	  done); \
@@ -47,6 +59,8 @@ test: deps
 	cmake --workflow --preset sanitize
 	cmake --workflow --preset cortex-m4f
 	cmake --build --preset cortex-m4f --target size
+	cmake --workflow --preset aarch64
+	cmake --workflow --preset armhf
 
 bench: build
 	./build/host/bin/psocal-bench
@@ -54,6 +68,14 @@ bench: build
 size: deps
 	cmake --workflow --preset cortex-m4f
 	cmake --build --preset cortex-m4f --target size
+
+# docs/footprint.md: the Cortex-M4F image's flash, RAM, stack and instruction counts, with its
+# float result against the host's double reference.
+footprint: deps
+	cmake --preset host
+	cmake --build --preset host --target psocal-mcu-reference
+	cmake --preset cortex-m4f -DPSOCAL_MCU_REFERENCE=$(CURDIR)/build/host/bin/psocal-mcu-reference
+	cmake --build --preset cortex-m4f --target footprint
 
 clean:
 	rm -rf build

@@ -1,0 +1,77 @@
+# The images, in the Cortex-M4F configuration (included by CMakeLists.txt here).
+find_package(Python3 COMPONENTS Interpreter)
+
+# The size tool sits next to the nm that CMake found for the cross toolchain.
+get_filename_component(_mcu_binutils_dir "${CMAKE_NM}" DIRECTORY)
+string(REGEX REPLACE "nm$" "" _mcu_binutils_prefix "${CMAKE_NM}")
+find_program(PSOCAL_MCU_SIZE NAMES ${_mcu_binutils_prefix}size arm-none-eabi-size
+             HINTS ${_mcu_binutils_dir})
+find_program(PSOCAL_MCU_OBJDUMP NAMES ${_mcu_binutils_prefix}objdump arm-none-eabi-objdump
+             HINTS ${_mcu_binutils_dir})
+find_program(PSOCAL_QEMU_SYSTEM_ARM qemu-system-arm)
+
+# Per-function stack frames (.su) and the call graph with them (.ci), for the footprint's
+# worst-case stack analysis. They change no code.
+set(_mcu_stack_flags -fstack-usage -fcallgraph-info=su)
+target_compile_options(psocal_core PRIVATE ${_mcu_stack_flags})
+
+# Every allocator entry point becomes an undefined __wrap_<name>: a use of the heap fails the
+# link and names the function that asked for it. The image links no system-call stubs
+# (no nosys.specs), so _sbrk is undefined too; check_no_heap.cmake scans what is left.
+set(_mcu_heap_entry_points
+  malloc free calloc realloc memalign aligned_alloc posix_memalign
+  _malloc_r _free_r _calloc_r _realloc_r _memalign_r
+  _Znwj _Znaj _ZnwjRKSt9nothrow_t _ZnajRKSt9nothrow_t
+  _ZdlPv _ZdaPv _ZdlPvj _ZdaPvj)
+set(_mcu_heap_trap)
+foreach(_symbol IN LISTS _mcu_heap_entry_points)
+  list(APPEND _mcu_heap_trap "LINKER:--wrap=${_symbol}")
+endforeach()
+
+set(_mcu_linker_script ${CMAKE_CURRENT_SOURCE_DIR}/mps2_an386.ld)
+foreach(_image IN ITEMS psocal-mcu-table2 psocal-mcu-baseline)
+  add_executable(${_image} EXCLUDE_FROM_ALL
+    ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp ${CMAKE_CURRENT_SOURCE_DIR}/startup.c)
+  target_link_libraries(${_image} PRIVATE psocal::core psocal_warnings psocal_embedded_rules)
+  target_compile_options(${_image} PRIVATE ${_mcu_stack_flags})
+  target_link_options(${_image} PRIVATE
+    -nostartfiles -specs=nano.specs -T${_mcu_linker_script}
+    LINKER:--gc-sections ${_mcu_heap_trap}
+    "LINKER:-Map=$<TARGET_FILE:${_image}>.map")
+  set_target_properties(${_image} PROPERTIES SUFFIX .elf LINK_DEPENDS ${_mcu_linker_script})
+  add_custom_command(TARGET ${_image} POST_BUILD
+    COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DIMAGE=$<TARGET_FILE:${_image}>
+            -P ${PROJECT_SOURCE_DIR}/tests/bench/check_no_heap.cmake
+    VERBATIM)
+endforeach()
+target_compile_definitions(psocal-mcu-baseline PRIVATE PSOCAL_MCU_BASELINE)
+
+# `cmake --build --preset cortex-m4f --target footprint` (`make footprint`): measures the
+# image (size, stack, instructions under QEMU) and writes docs/footprint.md.
+set(PSOCAL_MCU_REFERENCE "" CACHE FILEPATH
+    "The host's psocal-mcu-reference, for footprint's float-against-double table (optional)")
+string(TOUPPER "${CMAKE_BUILD_TYPE}" _mcu_build_type)
+set(_mcu_cxx_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_mcu_build_type}}")
+if(Python3_FOUND)
+  add_custom_target(footprint
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/footprint.py
+            --size ${PSOCAL_MCU_SIZE}
+            --objdump ${PSOCAL_MCU_OBJDUMP}
+            --qemu "${PSOCAL_QEMU_SYSTEM_ARM}"
+            --image $<TARGET_FILE:psocal-mcu-table2>
+            --baseline $<TARGET_FILE:psocal-mcu-baseline>
+            --core-library $<TARGET_FILE:psocal_core>
+            --build-dir ${CMAKE_BINARY_DIR}
+            --compiler "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
+            --flags "${_mcu_cxx_flags}"
+            --build-type "${CMAKE_BUILD_TYPE}"
+            --reference "${PSOCAL_MCU_REFERENCE}"
+            --output ${PROJECT_SOURCE_DIR}/docs/footprint.md
+    DEPENDS psocal-mcu-table2 psocal-mcu-baseline psocal_core
+    VERBATIM
+    USES_TERMINAL)
+else()
+  add_custom_target(footprint
+    COMMAND ${CMAKE_COMMAND} -E echo "footprint needs python3 (Debian python3)"
+    COMMAND ${CMAKE_COMMAND} -E false)
+endif()

@@ -1,0 +1,212 @@
+// The Cortex-M4F image: one complete Calibrator<float> calibration of the seed paper's
+// Table 2 scenario (twelve noise-free poses held in flash), its canonical result printed over
+// semihosting, and QEMU's exit status saying whether it succeeded.
+//
+// Output, one `key value` pair per line, read by check_table2.py and footprint.py:
+//   status ok|<status number>
+//   ka11 .. ka33, da1 .. da3   canonical Ka (upper triangle) and Da: the float's bits in hex,
+//                              then a decimal rendering (for people; the bits are exact)
+//   cost, swarm_iterations, polish_iterations, evaluations
+//   ticks_spin <ticks of 2 * spin_iterations instructions>, spin_iterations
+//   ticks_setup, ticks_swarm, ticks_polish   SysTick ticks of each phase
+//   stack_used, stack_size     bytes
+// Under QEMU's -icount shift=0 every instruction advances virtual time by the same amount, so
+// ticks_spin turns ticks into instructions. Exit status: 0 for a calibration with status kOk,
+// 1 otherwise (3 for a fault).
+
+#include "board.h"
+#include "table2_poses.hpp"
+
+#ifndef PSOCAL_MCU_BASELINE
+#include "psocal/calibrator.hpp"
+#endif
+
+#include <array>
+#include <cstdint>
+#include <cstring>
+
+namespace {
+
+using psocal::mcu::kTable2PoseCount;
+using psocal::mcu::kTable2Poses;
+
+constexpr std::uint32_t kSpinIterations = 1000000u;
+
+// ---- Output without stdio (newlib's printf would bring in the heap). ----
+
+class Line {
+ public:
+  Line& text(const char* s) {
+    while (*s && length_ + 1 < sizeof buffer_) buffer_[length_++] = *s++;
+    buffer_[length_] = '\0';
+    return *this;
+  }
+  Line& unsigned_decimal(std::uint64_t value) {
+    char digits[21];
+    int n = 0;
+    do {
+      digits[n++] = static_cast<char>('0' + static_cast<int>(value % 10u));
+      value /= 10u;
+    } while (value != 0u);
+    char out[22];
+    for (int i = 0; i < n; ++i) out[i] = digits[n - 1 - i];
+    out[n] = '\0';
+    return text(out);
+  }
+  Line& hex32(std::uint32_t value) {
+    char out[11] = "0x";
+    for (int i = 0; i < 8; ++i) {
+      const unsigned nibble = (value >> (28 - 4 * i)) & 0xFu;
+      out[2 + i] = static_cast<char>(nibble < 10u ? '0' + nibble : 'a' + nibble - 10u);
+    }
+    out[10] = '\0';
+    return text(out);
+  }
+  // Decimal with eight significant digits, computed in float: for reading, not for parsing.
+  Line& approximate(float value) {
+    if (value != value) return text("nan");
+    if (value < 0.0f) {
+      text("-");
+      value = -value;
+    }
+    int exponent = 0;
+    if (value != 0.0f) {
+      while (value >= 10.0f) {
+        value /= 10.0f;
+        ++exponent;
+      }
+      while (value < 1.0f) {
+        value *= 10.0f;
+        --exponent;
+      }
+    }
+    char out[16];
+    int n = 0;
+    for (int digit = 0; digit < 8; ++digit) {
+      int d = static_cast<int>(value);
+      if (d > 9) d = 9;
+      out[n++] = static_cast<char>('0' + d);
+      if (digit == 0) out[n++] = '.';
+      value = (value - static_cast<float>(d)) * 10.0f;
+    }
+    out[n] = '\0';
+    text(out).text("e");
+    if (exponent < 0) {
+      text("-");
+      exponent = -exponent;
+    } else {
+      text("+");
+    }
+    return unsigned_decimal(static_cast<std::uint64_t>(exponent));
+  }
+  Line& real(float value) {
+    std::uint32_t bits;
+    std::memcpy(&bits, &value, sizeof bits);
+    return hex32(bits).text(" ").approximate(value);
+  }
+  void emit() {
+    text("\n");
+    board_write(buffer_);
+    length_ = 0;
+    buffer_[0] = '\0';
+  }
+
+ private:
+  char buffer_[96] = {};
+  std::size_t length_ = 0;
+};
+
+void print_count(const char* key, std::uint64_t value) {
+  Line line;
+  line.text(key).text(" ").unsigned_decimal(value).emit();
+}
+
+void print_real(const char* key, float value) {
+  Line line;
+  line.text(key).text(" ").real(value).emit();
+}
+
+#ifdef PSOCAL_MCU_BASELINE
+// The same program without the calibration (its footprint baseline): startup, semihosting
+// output, the time base, the pose table and the stack measurement.
+volatile float g_sink[3];
+
+int calibrate() {
+  board_write("psocal mcu: baseline image, no calibration\n");
+  board_timer_start();
+  print_count("ticks_spin", board_ticks_of_spin(kSpinIterations));
+  for (std::size_t j = 0; j < kTable2PoseCount; ++j) {
+    for (int i = 0; i < 3; ++i) g_sink[i] = kTable2Poses[j][i];
+  }
+  print_real("da1", g_sink[0]);
+  print_count("stack_used", board_stack_used());
+  return 0;
+}
+#else
+// Static, as firmware holds them: their size shows in .bss rather than on the stack.
+psocal::CalibrationProblem<float> g_problem;
+psocal::Calibrator<float> g_calibrator;
+
+int calibrate() {
+  board_write("psocal mcu: Table 2 calibration, Calibrator<float>, Cortex-M4F\n");
+  board_timer_start();
+  const std::uint64_t ticks_spin = board_ticks_of_spin(kSpinIterations);
+
+  const std::uint64_t t0 = board_ticks();
+  std::array<psocal::Vec3<float>, kTable2PoseCount> poses;
+  for (std::size_t j = 0; j < kTable2PoseCount; ++j) {
+    poses[j] = psocal::Vec3<float>(kTable2Poses[j][0], kTable2Poses[j][1], kTable2Poses[j][2]);
+  }
+  psocal::NominalSensor<float> nominal;  // the Table 2 data sheet: 5.6e5 pulses/s per g
+  nominal.scale.setConstant(5.6e5f);
+  psocal::Status status = g_problem.set({poses.data(), poses.size()}, nominal);
+  if (status == psocal::Status::kOk) {
+    status = g_calibrator.start(g_problem, psocal::CalibratorConfig<float>{},
+                                psocal::mcu::kTable2Seed);
+  }
+  const std::uint64_t t1 = board_ticks();
+  while (status == psocal::Status::kOk &&
+         g_calibrator.phase() == psocal::CalibrationPhase::kSwarm) {
+    g_calibrator.step();
+  }
+  const std::uint64_t t2 = board_ticks();
+  while (status == psocal::Status::kOk &&
+         g_calibrator.phase() == psocal::CalibrationPhase::kPolish) {
+    g_calibrator.step();
+  }
+  const std::uint64_t t3 = board_ticks();
+  if (status == psocal::Status::kOk) status = g_calibrator.result().status;
+
+  Line line;
+  if (status == psocal::Status::kOk) {
+    line.text("status ok").emit();
+  } else {
+    line.text("status ").unsigned_decimal(static_cast<std::uint64_t>(status)).emit();
+  }
+  const psocal::CalibrationResult<float>& result = g_calibrator.result();
+  const char* const ka_keys[3][3] = {
+      {"ka11", "ka12", "ka13"}, {nullptr, "ka22", "ka23"}, {nullptr, nullptr, "ka33"}};
+  for (int i = 0; i < 3; ++i) {
+    for (int k = i; k < 3; ++k) print_real(ka_keys[i][k], result.forward.Ka(i, k));
+  }
+  print_real("da1", result.forward.Da(0));
+  print_real("da2", result.forward.Da(1));
+  print_real("da3", result.forward.Da(2));
+  print_real("cost", result.cost);
+  print_count("swarm_iterations", result.swarm_iterations);
+  print_count("polish_iterations", result.polish_iterations);
+  print_count("evaluations", result.evaluations);
+  print_count("spin_iterations", kSpinIterations);
+  print_count("ticks_spin", ticks_spin);
+  print_count("ticks_setup", t1 - t0);
+  print_count("ticks_swarm", t2 - t1);
+  print_count("ticks_polish", t3 - t2);
+  print_count("stack_used", board_stack_used());
+  print_count("stack_size", board_stack_size());
+  return status == psocal::Status::kOk ? 0 : 1;
+}
+#endif
+
+}  // namespace
+
+int main() { return calibrate(); }
