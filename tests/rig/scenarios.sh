@@ -143,12 +143,13 @@ scenario_recalibration() {
 }
 
 scenario_faults() {
-  setup 3000
+  setup 5000
   start_daemon
   self_calibrate
 
-  # A flood on another identifier must not disturb a calibration.
-  cangen "$IF" -I 555 -L 8 -D i -g 0 -p 1 > /dev/null 2>&1 &
+  # A flood on another identifier must not disturb a calibration. The flooding node is another
+  # board on a real bus; here it shares the unit's CPU, so it runs at the lowest priority.
+  nice -n 19 cangen "$IF" -I 555 -L 8 -D i -g 0 -p 1 > /dev/null 2>&1 &
   FLOOD=$!
   sleep 0.3
   ctl --json calibrate > "$W/flood.json" &

@@ -87,7 +87,7 @@ int run(const DaemonConfig& config) {
   hal::SocketCanConfig can_config;
   can_config.interface = config.can_interface;
   can_config.filters = unit_filters(config.app.node_id);
-  can_config.receive_buffer_bytes = 1 << 20;  // about 2 s of a saturated 1 Mbit/s bus
+  can_config.receive_buffer_bytes = 4 << 20;  // seconds of frames while the CPU is busy
   auto can = hal::SocketCanLink::open(can_config, error);
   if (!can) {
     log(kError, "CAN: %s", error.c_str());
