@@ -8,5 +8,5 @@ add_library(psocal_firmware STATIC
 add_library(psocal::firmware ALIAS psocal_firmware)
 target_include_directories(psocal_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(psocal_firmware
-  PUBLIC psocal::core psocal::hal psocal::protocol
+  PUBLIC psocal::core psocal::hal psocal::protocol psocal::protocol_hal
   PRIVATE psocal_warnings psocal_embedded_rules)

@@ -1,6 +1,8 @@
 #include "psocal/fixture_alignment.hpp"
 #include "psocal/schedule.hpp"
 
+#include "psocal/sim/table2.hpp"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -12,14 +14,6 @@
 namespace psocal {
 namespace {
 
-ForwardModel<double> table2_sensor() {
-  ForwardModel<double> m;
-  m.Ka << 5.6392e5, -2.3575e2, -6.9285e2, -2.8895e2, 5.6698e5, -2.6772e2, 4.2258e2, -4.4782e2,
-      5.6779e5;
-  m.Da << -3.0832e3, 1.1723e4, 6.0155e3;
-  return m;
-}
-
 struct AlignedRun {
   CalibrationProblem<double> problem;
   Calibrator<double> calibrator;
@@ -30,7 +24,7 @@ struct AlignedRun {
 
 // Poses on a fixture whose orientations are off by `fixture_sigma` per axis, counts noisy.
 Status calibrate_on_fixture(double fixture_sigma, double noise_g, std::mt19937_64& rng, AlignedRun& run) {
-  const ForwardModel<double> truth = table2_sensor();
+  const ForwardModel<double> truth = sim::table2_truth();
   std::normal_distribution<double> angle(0.0, fixture_sigma);
   std::normal_distribution<double> noise(0.0, noise_g * 5.6e5);
   std::vector<Vec3<double>> poses;
@@ -64,7 +58,7 @@ TEST(FixtureAlignment, RecoversAllTwelveParametersOnAPreciseFixture) {
   std::mt19937_64 rng(11);
   auto run = std::make_unique<AlignedRun>();
   ASSERT_EQ(calibrate_on_fixture(1e-7, 0.0, rng, *run), Status::kOk);
-  const ForwardModel<double> truth = table2_sensor();
+  const ForwardModel<double> truth = sim::table2_truth();
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) {
       EXPECT_NEAR(run->alignment.forward.Ka(i, j), truth.Ka(i, j), 0.2) << i << j;
@@ -79,7 +73,7 @@ TEST(FixtureAlignment, UncertaintyIncludesTheFixturePrecision) {
   std::mt19937_64 rng(12);
   auto run = std::make_unique<AlignedRun>();
   const int trials = 300;
-  const ForwardModel<double> truth = table2_sensor();
+  const ForwardModel<double> truth = sim::table2_truth();
   double sum_sq = 0.0, reported_sq = 0.0;
   for (int t = 0; t < trials; ++t) {
     ASSERT_EQ(calibrate_on_fixture(fixture_sigma, 50e-6, rng, *run), Status::kOk);

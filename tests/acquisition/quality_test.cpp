@@ -2,6 +2,8 @@
 #include "psocal/quality.hpp"
 #include "psocal/schedule.hpp"
 
+#include "psocal/sim/table2.hpp"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -14,14 +16,6 @@ namespace psocal {
 namespace {
 
 constexpr double kScale = 5.6e5;
-
-ForwardModel<double> sensor() {
-  ForwardModel<double> m;
-  m.Ka << 5.6392e5, -2.3575e2, -6.9285e2, -2.8895e2, 5.6698e5, -2.6772e2, 4.2258e2, -4.4782e2,
-      5.6779e5;
-  m.Da << -3.0832e3, 1.1723e4, 6.0155e3;
-  return m;
-}
 
 NominalSensor<double> nominal() {
   NominalSensor<double> n;
@@ -67,7 +61,7 @@ void solve(const std::vector<Vec3<double>>& poses, const NominalSensor<double>& 
 // standard deviation of each canonical parameter matches the mean reported sigma, and the
 // total error matches the Cramer-Rao bound computed independently at the truth.
 TEST(QualityHeavy, UncertaintyIsCalibratedAndErrorsReachTheCramerRaoBound) {
-  const ForwardModel<double> truth = sensor();
+  const ForwardModel<double> truth = sim::table2_truth();
   InverseModel<double> canonical_truth;
   ASSERT_EQ(to_inverse(truth, canonical_truth), Status::kOk);
   ASSERT_EQ(canonicalise(canonical_truth, canonical_truth), Status::kOk);
@@ -109,7 +103,7 @@ TEST(QualityHeavy, UncertaintyIsCalibratedAndErrorsReachTheCramerRaoBound) {
 TEST(Quality, CleanCalibrationPasses) {
   std::mt19937_64 rng(5);
   Solved s;
-  solve(noisy_poses(sensor(), schedule_times(1), 100e-6 * kScale, rng), nominal(), s);
+  solve(noisy_poses(sim::table2_truth(), schedule_times(1), 100e-6 * kScale, rng), nominal(), s);
   EXPECT_TRUE(s.quality.pass()) << verdict_name(s.quality.failures);
   EXPECT_GT(s.quality.residual_rms_ug, 5.0);
   EXPECT_LT(s.quality.residual_rms_ug, 300.0);
@@ -125,7 +119,7 @@ TEST(Quality, CleanCalibrationPasses) {
 
 TEST(Quality, APoseTakenWhileMovingFailsTheResidualCheck) {
   std::mt19937_64 rng(6);
-  auto poses = noisy_poses(sensor(), schedule_times(1), 50e-6 * kScale, rng);
+  auto poses = noisy_poses(sim::table2_truth(), schedule_times(1), 50e-6 * kScale, rng);
   poses[7] *= 1.03;  // 3 % extra specific force: the unit was not at rest
   Solved s;
   solve(poses, nominal(), s);
@@ -143,12 +137,12 @@ TEST(Quality, AClusteredPoseSetIsPoorlyConditioned) {
   }
   std::mt19937_64 rng(7);
   Solved s;
-  solve(noisy_poses(sensor(), ups, 0.0, rng), nominal(), s);
+  solve(noisy_poses(sim::table2_truth(), ups, 0.0, rng), nominal(), s);
   EXPECT_TRUE(s.quality.failures & kPoorlyConditioned) << s.quality.condition;
 }
 
 TEST(Quality, ABiasBeyondTheDataSheetIsOutOfBounds) {
-  ForwardModel<double> biased = sensor();
+  ForwardModel<double> biased = sim::table2_truth();
   biased.Da = biased.Ka * Vec3<double>(0.0, 0.15, 0.0);  // 150 mg against a 100 mg bound
   std::mt19937_64 rng(8);
   Solved s;
@@ -161,7 +155,7 @@ TEST(Quality, TooFewPosesForAResidualCheck) {
   auto ups = schedule_times(1);
   ups.resize(11);
   Solved s;
-  solve(noisy_poses(sensor(), ups, 20e-6 * kScale, rng), nominal(), s);
+  solve(noisy_poses(sim::table2_truth(), ups, 20e-6 * kScale, rng), nominal(), s);
   EXPECT_TRUE(s.quality.failures & kTooFewPosesForQuality);
   EXPECT_STREQ(verdict_name(s.quality.failures), "too_few_poses");
 }

@@ -9,6 +9,8 @@
 #include "psocal/hal/mbedtls/hmac_authenticator.hpp"
 #include "psocal/schedule.hpp"
 
+#include "psocal/sim/table2.hpp"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -27,14 +29,6 @@ using protocol::UnitState;
 constexpr std::uint8_t kNode = 3;
 const std::uint8_t kKey[] = {'k', 'e', 'y'};
 
-ForwardModel<double> table2_sensor() {
-  ForwardModel<double> m;
-  m.Ka << 5.6392e5, -2.3575e2, -6.9285e2, -2.8895e2, 5.6698e5, -2.6772e2, 4.2258e2, -4.4782e2,
-      5.6779e5;
-  m.Da << -3.0832e3, 1.1723e4, 6.0155e3;
-  return m;
-}
-
 struct FirmwareRig {
   hal::ClockStub clock;
   hal::CanLinkSpy can;
@@ -43,7 +37,7 @@ struct FirmwareRig {
   hal::HmacAuthenticator mac{kKey, sizeof kKey};
   AppConfig<double> config;
   std::unique_ptr<Application<double>> app;
-  ForwardModel<double> sensor = table2_sensor();
+  ForwardModel<double> sensor = sim::table2_truth();
   Eigen::Vector3d up{0, 0, 1};
   double carry[3] = {0, 0, 0};
   std::uint16_t sequence = 0;

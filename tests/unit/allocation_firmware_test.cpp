@@ -7,6 +7,7 @@
 #include "psocal/hal/doubles/digital_io_stub.hpp"
 #include "psocal/hal/doubles/storage_fake.hpp"
 #include "psocal/schedule.hpp"
+#include "psocal/sim/table2.hpp"
 
 #include <gtest/gtest.h>
 
@@ -66,17 +67,12 @@ struct LoopRig {
   hal::DigitalIoStub io;
   hal::StorageFake storage;
   Application<Scalar> app{firmware::Platform{clock, can, io, storage, nullptr, nullptr}};
-  Mat3<double> Ka;
-  Vec3<double> Da;
+  Mat3<double> Ka = sim::table2_truth().Ka;
+  Vec3<double> Da = sim::table2_truth().Da;
   Vec3<double> up{0, 0, 1};
   double carry[3] = {0, 0, 0};
   std::uint16_t sequence = 0;
 
-  LoopRig() {
-    Ka << 5.6392e5, -2.3575e2, -6.9285e2, -2.8895e2, 5.6698e5, -2.6772e2, 4.2258e2, -4.4782e2,
-        5.6779e5;
-    Da << -3.0832e3, 1.1723e4, 6.0155e3;
-  }
   void gate(const Vec3<double>& direction) {
     const Vec3<double> rate = Ka * direction.normalized() + Da;
     protocol::PulseFrame p;

@@ -1,5 +1,6 @@
 #include "psocal/firmware/application.hpp"
 
+#include "psocal/protocol/hal_frames.hpp"
 #include "psocal/schedule.hpp"
 
 namespace psocal::firmware {
@@ -7,6 +8,8 @@ namespace psocal::firmware {
 using protocol::AckCode;
 using protocol::Opcode;
 using protocol::UnitState;
+using protocol::to_hal;
+using protocol::to_protocol;
 
 namespace {
 
@@ -14,22 +17,6 @@ namespace {
 // a slow loop still returns in bounded time.
 constexpr int kFramesPerPoll = 16;
 constexpr int kSamplesPerPoll = 8;
-
-protocol::Frame to_protocol(const hal::CanFrame& f) {
-  protocol::Frame out;
-  out.id = f.id;
-  out.length = f.length > 8 ? 8 : f.length;
-  for (int i = 0; i < 8; ++i) out.data[i] = f.data[i];
-  return out;
-}
-
-hal::CanFrame to_hal(const protocol::Frame& f) {
-  hal::CanFrame out;
-  out.id = f.id;
-  out.length = f.length;
-  for (int i = 0; i < 8; ++i) out.data[i] = f.data[i];
-  return out;
-}
 
 std::uint64_t ms(std::uint32_t milliseconds) { return std::uint64_t{milliseconds} * 1000u; }
 

@@ -9,18 +9,14 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "psocal/protocol/hal_frames.hpp"
+
 namespace psocal::sim {
 namespace {
 
 using protocol::Function;
 
-protocol::Frame to_protocol(const hal::CanFrame& frame) {
-  protocol::Frame f;
-  f.id = frame.id;
-  f.length = frame.length > 8 ? 8 : frame.length;
-  std::copy(frame.data, frame.data + 8, f.data);
-  return f;
-}
+using protocol::to_protocol;
 
 const char* state_name(protocol::UnitState state) {
   switch (state) {

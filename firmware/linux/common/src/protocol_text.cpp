@@ -81,20 +81,4 @@ const char* result_item_name(protocol::ResultItem item) {
   return index < 10 ? kItems[index] : "unknown";
 }
 
-protocol::Frame to_protocol(const hal::CanFrame& frame) {
-  protocol::Frame out;
-  out.id = frame.id;
-  out.length = frame.length;
-  for (int i = 0; i < 8; ++i) out.data[i] = frame.data[i];
-  return out;
-}
-
-hal::CanFrame to_link(const protocol::Frame& frame) {
-  hal::CanFrame out;
-  out.id = frame.id;
-  out.length = frame.length;
-  for (int i = 0; i < 8; ++i) out.data[i] = frame.data[i];
-  return out;
-}
-
 }  // namespace psocal::linux_board

@@ -2,6 +2,8 @@
 // between the HAL's CanFrame and the codec's Frame.
 #pragma once
 
+#include "psocal/protocol/hal_frames.hpp"
+
 #include "psocal/hal/can_link.hpp"
 #include "psocal/protocol/codec.hpp"
 
@@ -22,9 +24,8 @@ std::string flags_text(std::uint8_t flags);
 /// "Ka11", ..., "Daz", "quality".
 const char* result_item_name(protocol::ResultItem item);
 
-/// The codec's view of a link frame.
-protocol::Frame to_protocol(const hal::CanFrame& frame);
+using protocol::to_protocol;
 /// The link's view of a codec frame (no timestamp).
-hal::CanFrame to_link(const protocol::Frame& frame);
+inline hal::CanFrame to_link(const protocol::Frame& frame) { return protocol::to_hal(frame); }
 
 }  // namespace psocal::linux_board
