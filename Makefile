@@ -10,6 +10,9 @@ PACKAGES := cmake ninja-build g++ pkg-config \
 # The Linux board (hal/socketcan, hal/gpiod, psocald) and its real-kernel rig (tests/rig):
 # libgpiod, CAN tools, and User-Mode Linux with busybox's insmod for the CAN modules.
 PACKAGES += libgpiod-dev gpiod can-utils iproute2 user-mode-linux busybox-static jq
+# The rig's GPIO half (tests/rig/gpio-run.sh): Debian's kernel under qemu, with gpio-sim built
+# out of tree from the matching source against the matching headers.
+PACKAGES += qemu-system-x86 linux-image-amd64 linux-headers-amd64 linux-source-6.1 cpio xz-utils
 # The Cortex-M4 image under emulation, and the ARM Linux cross builds (Debian multiarch: the
 # target's libraries as <package>:<arch>; header-only packages serve every architecture).
 CROSS_ARCHS := arm64 armhf

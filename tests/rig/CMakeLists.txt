@@ -14,3 +14,8 @@ if(NOT PSOCAL_SANITIZE)
       LABELS "rig" TIMEOUT 600 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
   endforeach()
 endif()
+
+# GPIO half of the rig: Debian's kernel under qemu with gpio-sim (gpio-run.sh); the pulse
+# counter psocald uses, run on its own so edge counts can be compared with the pulses injected.
+add_executable(psocal-gpio-count gpio_count.cpp)
+target_link_libraries(psocal-gpio-count PRIVATE psocal::hal_gpiod CLI11::CLI11 psocal_warnings)
