@@ -10,9 +10,10 @@ PACKAGES := cmake ninja-build g++ pkg-config \
 # The Linux board (hal/socketcan, hal/gpiod, psocald) and its real-kernel rig (tests/rig):
 # libgpiod, CAN tools, and User-Mode Linux with busybox's insmod for the CAN modules.
 PACKAGES += libgpiod-dev gpiod can-utils iproute2 user-mode-linux busybox-static jq
-# The rig's GPIO half (tests/rig/gpio-run.sh): Debian's kernel under qemu, with gpio-sim built
-# out of tree from the matching source against the matching headers.
-PACKAGES += qemu-system-x86 linux-image-amd64 linux-headers-amd64 linux-source-6.1 cpio xz-utils
+# The rig's GPIO half (tests/rig/gpio-run.sh, not yet part of `make test`): Debian's kernel
+# under qemu, with gpio-sim built out of tree from the matching source and headers.
+GPIO_RIG_PACKAGES := qemu-system-x86 linux-image-amd64 linux-headers-amd64 linux-source-6.1 \
+	cpio xz-utils
 # The Cortex-M4 image under emulation, and the ARM Linux cross builds (Debian multiarch: the
 # target's libraries as <package>:<arch>; header-only packages serve every architecture).
 CROSS_ARCHS := arm64 armhf
@@ -21,7 +22,7 @@ PACKAGES += qemu-system-arm qemu-user python3 \
 	g++-aarch64-linux-gnu g++-arm-linux-gnueabihf \
 	$(foreach a,$(CROSS_ARCHS),$(addsuffix :$(a),$(CROSS_LIBS)))
 
-.PHONY: all deps build sim test bench size footprint clean
+.PHONY: all deps gpio-rig-deps build sim test bench size footprint figures clean
 
 all: build
 
@@ -48,6 +49,16 @@ deps:
 	fi
 	@if [ ! -d tests/protocol/dbc-check/node_modules/candied ]; then \
 	  npm ci --prefix tests/protocol/dbc-check --no-audit --no-fund --loglevel=error; \
+	fi
+
+gpio-rig-deps: deps
+	@missing=$$(for p in $(GPIO_RIG_PACKAGES); do \
+	    dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; \
+	  done); \
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" -eq 0 ]; then sudo=; else sudo=sudo; fi; \
+	  $$sudo apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive $$sudo apt-get install -y -qq --no-install-recommends $$missing; \
 	fi
 
 build: deps
@@ -79,6 +90,19 @@ footprint: deps
 	cmake --build --preset host --target psocal-mcu-reference
 	cmake --preset cortex-m4f -DPSOCAL_MCU_REFERENCE=$(CURDIR)/build/host/bin/psocal-mcu-reference
 	cmake --build --preset cortex-m4f --target footprint
+
+# The figures in docs/figures/, rendered by gnuplot from psocal-sim runs.
+figures: build
+	mkdir -p build/figures docs/figures
+	./build/host/bin/psocal-sim calibrate ../shared/data/xsens_acc.mat --kind adc --scale 4000 --zero-g 32768 --plot build/figures/xsens > /dev/null
+	./build/host/bin/psocal-sim stream --out build/figures/sim.txt --pose-error-deg 2 --drop 0.002 --seed 4
+	./build/host/bin/psocal-sim calibrate build/figures/sim.txt --plot build/figures/sim > /dev/null
+	./build/host/bin/psocal-sim table2 --noise 10 --quantise --repeat 1 --plot build/figures/table2 > /dev/null
+	./build/host/bin/psocal-sim montecarlo --trials 2000 --plot build/figures/montecarlo > /dev/null
+	cp build/figures/xsens/acquisition.png docs/figures/acquisition_xsens.png
+	cp build/figures/sim/acquisition.png docs/figures/acquisition_simulated.png
+	cp build/figures/table2/table2_cost.png docs/figures/table2_cost.png
+	cp build/figures/montecarlo/montecarlo_errors.png docs/figures/montecarlo_errors.png
 
 clean:
 	rm -rf build
