@@ -49,7 +49,9 @@ set(CMAKE_CXX_FLAGS_INIT "-Wno-psabi")
 # The target's dynamic loader and C library come from the cross sysroot (-L); the multiarch
 # libraries are on the loader's path through LD_LIBRARY_PATH. GoogleTest death tests do not
 # finish under qemu-user (the forked child spins), so the cross test presets leave out tests
-# named *DeathTest*, as well as the labels heavy, bench, plot, dbc (a host tool) and mcu.
+# named *DeathTest*, as well as the labels heavy, bench, plot, dbc (a host tool) and mcu, and
+# the tests that start psocal-sim themselves (PsocalSim*, CalibrateTool.*, RealRecording.*):
+# they exec a target binary directly, which needs binfmt_misc, not the emulator prefix.
 find_program(PSOCAL_QEMU_USER_EXECUTABLE ${PSOCAL_QEMU_USER})
 if(PSOCAL_QEMU_USER_EXECUTABLE)
   set(CMAKE_CROSSCOMPILING_EMULATOR
