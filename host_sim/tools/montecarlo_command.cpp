@@ -99,7 +99,7 @@ void draw_progress(std::uint64_t done, std::uint64_t total) {
 }
 
 std::vector<Trial> run_trials(const MonteCarloOptions& options) {
-  std::vector<Trial> trials(options.trials);
+  std::vector<Trial> trials(static_cast<std::size_t>(options.trials));
   std::atomic<std::uint64_t> next{0};
   std::atomic<std::uint64_t> done{0};
   std::atomic<bool> failed{false};
@@ -108,7 +108,7 @@ std::vector<Trial> run_trials(const MonteCarloOptions& options) {
   auto worker = [&] {
     try {
       for (std::uint64_t i = next++; i < options.trials; i = next++) {
-        trials[i] = run_trial(options, i);
+        trials[static_cast<std::size_t>(i)] = run_trial(options, i);
         ++done;
       }
     } catch (...) {
