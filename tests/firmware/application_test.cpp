@@ -390,3 +390,46 @@ TEST(Application, RefusesABadConfiguration) {
 
 }  // namespace
 }  // namespace psocal::firmware
+
+namespace psocal::firmware {
+namespace {
+
+// In-use mode: static poses seen by chance during normal operation build a candidate; it
+// replaces the active calibration only when it does better on poses it was not fitted to.
+TEST(Application, InUseModeCommitsACandidateThatWinsOnHeldOutPoses) {
+  FirmwareRig rig;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.dwell(3.0);
+  rig.follow_guidance();
+  ASSERT_TRUE(rig.app->store().has_active());
+
+  rig.config.in_use = true;
+  rig.config.in_use_auto_commit = true;
+  rig.config.in_use_holdout = 3;
+  rig.sensor.Ka(1, 1) *= 1.01;  // the sensor drifted: the stored calibration is 1 % off on y
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  ASSERT_EQ(rig.app->state(), UnitState::kIdle);
+  const auto schedule = twelve_position_schedule<double>();
+  for (std::size_t k = 0; k < kSchedulePoses && !(rig.app->flags() & protocol::kFlagCandidateReady);
+       ++k) {
+    rig.turn_to(schedule[k]);
+    rig.dwell(3.0);
+  }
+  rig.turn_to(Eigen::Vector3d(0.2, 0.3, 0.9));
+  rig.idle_ms(200);
+  ASSERT_TRUE(rig.app->flags() & protocol::kFlagCandidateReady);
+  EXPECT_EQ(rig.app->store().active().write_counter, 1u) << "not committed before judged";
+  // Held-out poses, away from the schedule's.
+  const Eigen::Vector3d held_out[] = {{0.6, 0.7, 0.4}, {-0.5, 0.8, -0.3}, {0.3, -0.9, 0.3}};
+  for (const auto& up : held_out) {
+    rig.turn_to(up);
+    rig.dwell(3.0);
+  }
+  rig.turn_to(Eigen::Vector3d(0, 0, 1));
+  EXPECT_EQ(rig.app->store().active().write_counter, 2u);
+  EXPECT_NEAR(rig.app->store().active().Ka[3], rig.sensor.Ka(1, 1), 300.0);
+  EXPECT_EQ(rig.app->state(), UnitState::kIdle);
+}
+
+}  // namespace
+}  // namespace psocal::firmware
