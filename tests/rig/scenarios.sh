@@ -194,6 +194,18 @@ scenario_faults() {
   check "daemon survives interface down/up" kill -0 "$DAEMON"
   check "unit answers after interface down/up" wait_for_state idle 5
 
+  # Controller error frames, as a CAN driver reports them (on vcan, sent by another socket):
+  # error-passive, bus-off, restarted. Each is logged as the bus state changes and counted.
+  for frame in 20000004#0020000000000000 20000040#0000000000000000 20000100#0000000000000000; do
+    cansend "$IF" "$frame"
+    sleep 0.3
+  done
+  check "error frame: error-passive logged" grep -q 'CAN controller error-passive' "$W/psocald.log"
+  check "error frame: bus-off logged" grep -q 'CAN controller bus-off' "$W/psocald.log"
+  check "error frame: restarted, error-active logged" \
+    grep -q 'CAN controller error-active' "$W/psocald.log"
+  check "unit answers after the error frames" wait_for_state idle 5
+
   # The front-end stops mid-calibration: the pose timeout ends it, reported as timeout.
   "$BIN/psocal-frontend-log" -n $NODE -i "$IF" -o "$W/short.log" --poses 3
   ctl --json calibrate --stall 20 > "$W/stopped.json" &
@@ -211,6 +223,8 @@ scenario_faults() {
   check "psocald stops cleanly" [ "$DAEMON_RC" -eq 0 ]
   grep 'counters\|can:' "$W/psocald.log" | tail -n 2
   check "pulse gaps counted" grep -q 'pulse_gaps [1-9]' "$W/psocald.log"
+  check "error frames counted: bus_off 1 controller 1 restarted 1" \
+    grep -q 'bus_off 1 controller 1 restarted 1 ' "$W/psocald.log"
 }
 
 case "$1" in
