@@ -5,6 +5,10 @@ add_subdirectory(bench)
 add_subdirectory(acquisition)
 add_subdirectory(protocol)
 add_subdirectory(firmware)
+# Host unit tests of the Linux board's storage and configuration (built where the board is).
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  add_subdirectory(linux)
+endif()
 # Real-kernel tests of the Linux board (label "rig"); they run the host's own binaries.
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND NOT CMAKE_CROSSCOMPILING)
   add_subdirectory(rig)

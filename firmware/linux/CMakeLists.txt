@@ -7,8 +7,16 @@ add_library(psocal_linux_common STATIC common/src/protocol_text.cpp common/src/k
 target_include_directories(psocal_linux_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common/include)
 target_link_libraries(psocal_linux_common PUBLIC psocal::protocol psocal::hal psocal::protocol_hal PRIVATE psocal_warnings)
 
-add_executable(psocald psocald/main.cpp psocald/daemon_config.cpp)
+# psocald's configuration parser, a library of its own so that tests/linux can test it.
+add_library(psocal_psocald_config STATIC psocald/daemon_config.cpp)
+target_include_directories(psocal_psocald_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/psocald)
+target_link_libraries(psocal_psocald_config
+  PUBLIC psocal::firmware psocal::hal_gpiod
+  PRIVATE nlohmann_json::nlohmann_json psocal_warnings)
+
+add_executable(psocald psocald/main.cpp)
 target_link_libraries(psocald PRIVATE
+  psocal_psocald_config
   psocal::firmware psocal::hal_linux psocal::hal_socketcan psocal::hal_gpiod psocal::hal_mbedtls
   psocal_linux_common CLI11::CLI11 nlohmann_json::nlohmann_json psocal_warnings)
 

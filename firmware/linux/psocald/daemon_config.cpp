@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <fstream>
 
 namespace psocal::linux_board {
@@ -9,29 +10,65 @@ namespace {
 
 using nlohmann::json;
 
+// A JSON object with its dotted name in the file ("" at the top, "gpio.status_led"), so that
+// every error names the full key as docs/linux.md spells it.
+struct Section {
+  const json& value;
+  std::string name;
+
+  std::string key(const char* member) const {
+    return name.empty() ? std::string(member) : name + "." + member;
+  }
+  bool contains(const char* member) const { return value.contains(member); }
+  const json& at(const char* member) const { return value.at(member); }
+};
+
 template <typename T>
-void take(const json& object, const char* key, T& out) {
-  if (object.contains(key)) out = object.at(key).get<T>();
+void take(const Section& section, const char* key, T& out) {
+  if (!section.contains(key)) return;
+  try {
+    out = section.at(key).get<T>();
+  } catch (const json::type_error& e) {
+    // nlohmann's message ("type must be string, but is number") does not say where.
+    throw std::runtime_error(section.key(key) + ": " + e.what());
+  }
 }
 
-void take_vec3(const json& object, const char* key, Vec3<double>& out) {
-  if (!object.contains(key)) return;
-  const json& a = object.at(key);
-  if (!a.is_array() || a.size() != 3) throw std::runtime_error(std::string(key) + ": need 3 numbers");
+void take_vec3(const Section& section, const char* key, Vec3<double>& out) {
+  if (!section.contains(key)) return;
+  const json& a = section.at(key);
+  const auto is_number = [](const json& element) { return element.is_number(); };
+  if (!a.is_array() || a.size() != 3 || !std::all_of(a.begin(), a.end(), is_number)) {
+    throw std::runtime_error(section.key(key) + ": need 3 numbers");
+  }
   for (int i = 0; i < 3; ++i) out(i) = a.at(static_cast<std::size_t>(i)).get<double>();
 }
 
-hal::GpioLineConfig line_of(const json& value) {
+// An object member; one of another type would otherwise read as empty, all defaults.
+Section object_in(const Section& parent, const char* key) {
+  const json& value = parent.at(key);
+  if (!value.is_object()) throw std::runtime_error(parent.key(key) + ": need an object");
+  return Section{value, parent.key(key)};
+}
+
+hal::GpioLineConfig line_of(const Section& parent, const char* key) {
+  const json& value = parent.at(key);
   hal::GpioLineConfig line;
   if (value.is_string()) {
     line.name = value.get<std::string>();
     return line;
   }
-  take(value, "name", line.name);
-  take(value, "active_low", line.active_low);
-  if (value.contains("bias") &&
-      !hal::parse_gpio_bias(value.at("bias").get<std::string>(), line.bias)) {
-    throw std::runtime_error("bias: one of as-is, disabled, pull-up, pull-down");
+  // Any other type would otherwise read as a line that is not fitted.
+  if (!value.is_object()) {
+    throw std::runtime_error(parent.key(key) + ": a name or {name, active_low, bias}");
+  }
+  const Section object{value, parent.key(key)};
+  take(object, "name", line.name);
+  take(object, "active_low", line.active_low);
+  std::string bias;
+  take(object, "bias", bias);
+  if (object.contains("bias") && !hal::parse_gpio_bias(bias, line.bias)) {
+    throw std::runtime_error(object.key("bias") + ": one of as-is, disabled, pull-up, pull-down");
   }
   return line;
 }
@@ -46,34 +83,43 @@ bool load_daemon_config(const std::string& path, DaemonConfig& out, std::string&
   }
   try {
     const json root = json::parse(in, nullptr, true, /*ignore_comments=*/true);
+    // Any other document would read as all defaults.
+    if (!root.is_object()) throw std::runtime_error("the configuration must be a JSON object");
+    const Section top{root, ""};
     auto& app = out.app;
     if (root.contains("can")) {
-      const json& can = root.at("can");
+      const Section can = object_in(top, "can");
       take(can, "interface", out.can_interface);
-      int node = app.node_id;
-      take(can, "node_id", node);
-      if (node < 0 || node > protocol::kMaxNodeId) throw std::runtime_error("can.node_id: 0..15");
-      app.node_id = static_cast<std::uint8_t>(node);
+      if (can.contains("node_id")) {
+        // Checked as a JSON integer before narrowing: get<int>() takes 2.5 as 2, true as 1
+        // and 4294967296 as 0.
+        const json& node = can.at("node_id");
+        if (!node.is_number_integer() || node.get<std::int64_t>() < 0 ||
+            node.get<std::int64_t>() > protocol::kMaxNodeId) {
+          throw std::runtime_error("can.node_id: 0..15");
+        }
+        app.node_id = static_cast<std::uint8_t>(node.get<std::int64_t>());
+      }
     }
-    take(root, "storage_dir", out.storage_dir);
-    take(root, "device_key_file", out.device_key_file);
-    take(root, "poll_timeout_ms", out.poll_timeout_ms);
+    take(top, "storage_dir", out.storage_dir);
+    take(top, "device_key_file", out.device_key_file);
+    take(top, "poll_timeout_ms", out.poll_timeout_ms);
 
     if (root.contains("gpio")) {
-      const json& gpio = root.at("gpio");
+      const Section gpio = object_in(top, "gpio");
       out.use_gpio_io = true;
       take(gpio, "chip", out.gpio_io.chip);
-      if (gpio.contains("status_led")) out.gpio_io.status_led = line_of(gpio.at("status_led"));
+      if (gpio.contains("status_led")) out.gpio_io.status_led = line_of(gpio, "status_led");
       if (gpio.contains("calibrate_strap")) {
-        out.gpio_io.calibrate_strap = line_of(gpio.at("calibrate_strap"));
+        out.gpio_io.calibrate_strap = line_of(gpio, "calibrate_strap");
       }
       if (gpio.contains("service_interlock")) {
-        out.gpio_io.service_interlock = line_of(gpio.at("service_interlock"));
+        out.gpio_io.service_interlock = line_of(gpio, "service_interlock");
       }
     }
 
     if (root.contains("pulses")) {
-      const json& pulses = root.at("pulses");
+      const Section pulses = object_in(top, "pulses");
       std::string source = "can";
       take(pulses, "source", source);
       take(pulses, "gate_us", app.can_gate_us);
@@ -87,10 +133,10 @@ bool load_daemon_config(const std::string& path, DaemonConfig& out, std::string&
         take(pulses, "grace_us", g.grace_us);
         static const char* const kUp[] = {"x+", "y+", "z+"};
         static const char* const kDown[] = {"x-", "y-", "z-"};
-        const json& lines = pulses.at("lines");
+        const Section lines = object_in(pulses, "lines");
         for (std::size_t a = 0; a < 3; ++a) {
-          g.up[a] = line_of(lines.at(kUp[a]));
-          if (lines.contains(kDown[a])) g.down[a] = line_of(lines.at(kDown[a]));
+          g.up[a] = line_of(lines, kUp[a]);
+          if (lines.contains(kDown[a])) g.down[a] = line_of(lines, kDown[a]);
         }
       } else if (source == "can") {
         std::string kind = "accumulated";
@@ -104,7 +150,7 @@ bool load_daemon_config(const std::string& path, DaemonConfig& out, std::string&
     }
 
     if (root.contains("sensor")) {
-      const json& sensor = root.at("sensor");
+      const Section sensor = object_in(top, "sensor");
       take_vec3(sensor, "scale", app.nominal.scale);
       take_vec3(sensor, "zero_g", app.nominal.zero_g);
       take(sensor, "scale_tolerance", app.nominal.scale_tolerance);
@@ -114,7 +160,7 @@ bool load_daemon_config(const std::string& path, DaemonConfig& out, std::string&
     }
 
     if (root.contains("thresholds")) {
-      const json& t = root.at("thresholds");
+      const Section t = object_in(top, "thresholds");
       take(t, "max_residual_rms_ug", app.quality.max_residual_rms_ug);
       take(t, "max_condition", app.quality.max_condition);
       take(t, "min_poses", app.quality.min_poses);
@@ -126,7 +172,7 @@ bool load_daemon_config(const std::string& path, DaemonConfig& out, std::string&
     }
 
     if (root.contains("calibration")) {
-      const json& c = root.at("calibration");
+      const Section c = object_in(top, "calibration");
       take(c, "auto_commit", app.auto_commit);
       take(c, "auto_commit_self_calibration", app.auto_commit_self_calibration);
       take(c, "pose_timeout_ms", app.pose_timeout_ms);
@@ -137,11 +183,11 @@ bool load_daemon_config(const std::string& path, DaemonConfig& out, std::string&
     }
 
     if (root.contains("auth")) {
-      const json& a = root.at("auth");
+      const Section a = object_in(top, "auth");
       if (a.contains("modes")) {
         std::uint8_t modes = 0;
         for (const auto& m : a.at("modes")) {
-          const std::string mode = m.get<std::string>();
+          const std::string mode = m.is_string() ? m.get<std::string>() : std::string();
           if (mode == "interlock") modes |= firmware::kAuthInterlock;
           else if (mode == "challenge") modes |= firmware::kAuthChallenge;
           else throw std::runtime_error("auth.modes: interlock, challenge");

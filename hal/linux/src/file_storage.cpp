@@ -6,6 +6,7 @@
 #include <vector>
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 namespace psocal::hal {
@@ -58,7 +59,15 @@ Result FileStorage::read(std::size_t slot, std::uint8_t* data, std::size_t lengt
   if (slot >= kStorageSlots || length > slot_size_) return Result::kInvalidArgument;
   std::memset(data, 0xFF, length);
   FileDescriptor fd(::open(slot_path(slot).c_str(), O_RDONLY | O_CLOEXEC));
-  if (fd.get() < 0) return errno == ENOENT ? Result::kOk : Result::kIoError;
+  if (fd.get() < 0) {
+    if (errno != ENOENT) return Result::kIoError;
+    // A slot never written is erased, but a missing directory is storage that is not there:
+    // reading it as erased would make a unit whose storage is gone look never calibrated.
+    struct stat directory_status {};
+    const bool directory_exists =
+        ::stat(directory_.c_str(), &directory_status) == 0 && S_ISDIR(directory_status.st_mode);
+    return directory_exists ? Result::kOk : Result::kIoError;
+  }
   std::size_t done = 0;
   while (done < length) {
     const ssize_t n = ::read(fd.get(), data + done, length - done);

@@ -21,7 +21,8 @@ class FileStorage final : public Storage {
   explicit FileStorage(std::string directory, std::size_t slot_size = kDefaultSlotSize);
 
   std::size_t slot_size() const override { return slot_size_; }
-  /// A missing slot file, and the part past a short file's end, read as erased (0xFF).
+  /// A missing slot file, and the part past a short file's end, read as erased (0xFF); a
+  /// missing directory is kIoError.
   Result read(std::size_t slot, std::uint8_t* data, std::size_t length) override;
   /// Replaces the slot's whole file with `length` bytes then 0xFF padding to the slot size.
   Result write(std::size_t slot, const std::uint8_t* data, std::size_t length) override;
