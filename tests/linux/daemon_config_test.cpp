@@ -22,6 +22,7 @@ using nlohmann::json;
 // Every field the parser can set, compared one by one so that a failure names the field.
 void expect_same_config(const DaemonConfig& actual, const DaemonConfig& expected) {
   EXPECT_EQ(actual.can_interface, expected.can_interface);
+  EXPECT_EQ(actual.can_fd, expected.can_fd);
   EXPECT_EQ(actual.storage_dir, expected.storage_dir);
   EXPECT_EQ(actual.device_key_file, expected.device_key_file);
   EXPECT_EQ(actual.poll_timeout_ms, expected.poll_timeout_ms);
@@ -235,7 +236,7 @@ TEST_F(DaemonConfigFile, AnEmptyObjectKeepsEveryDefault) {
 TEST_F(DaemonConfigFile, KeysMissingFromASectionKeepTheirDefaults) {
   ASSERT_TRUE(load(R"({
     // A comment, as docs/linux.md allows.
-    "can": {"node_id": 7},
+    "can": {"node_id": 7, "fd": true},
     "thresholds": {"min_poses": 15},
     "calibration": {"in_use": true},
     "auth": {"modes": ["interlock"]}
@@ -243,6 +244,7 @@ TEST_F(DaemonConfigFile, KeysMissingFromASectionKeepTheirDefaults) {
 
   DaemonConfig expected;
   expected.app.node_id = 7;
+  expected.can_fd = true;
   expected.app.quality.min_poses = 15;
   expected.app.in_use = true;
   expected.app.auth.modes = firmware::kAuthInterlock;
@@ -319,6 +321,7 @@ TEST_P(DaemonConfigRejects, TheFileWithAnErrorNamingTheKey) {
 const BadConfig kBadConfigs[] = {
     // Wrong types.
     {"interface_not_a_string", R"({"can": {"interface": 5}})", "can.interface"},
+    {"fd_not_a_bool", R"({"can": {"fd": "yes"}})", "can.fd"},
     {"storage_dir_not_a_string", R"({"storage_dir": ["/var/lib/psocal"]})", "storage_dir"},
     {"poll_timeout_not_a_number", R"({"poll_timeout_ms": "1"})", "poll_timeout_ms"},
     {"auto_commit_not_a_boolean", R"({"calibration": {"auto_commit": "yes"}})",

@@ -206,6 +206,26 @@ scenario_faults() {
     grep -q 'CAN controller error-active' "$W/psocald.log"
   check "unit answers after the error frames" wait_for_state idle 5
 
+  # CAN FD: with the interface's MTU at CANFD_MTU and "can": {"fd": true}, an FD pulse frame
+  # of 8 bytes is taken like a classic one and a 12-byte one is counted as malformed.
+  stop_daemon
+  ip link set "$IF" down && ip link set "$IF" mtu 72 && ip link set "$IF" up
+  jq '.can.fd = true' "$W/psocald.json" > "$W/psocald-fd.json"
+  "$BIN/psocald" -c "$W/psocald-fd.json" 2> "$W/psocald-fd.log" &
+  DAEMON=$!
+  sleep 0.3
+  check "CAN FD: psocald accepts FD frames on an FD interface" \
+    grep -q 'CAN FD frames accepted' "$W/psocald-fd.log"
+  cansend "$IF" 10$NODE##0DAFFCB01A0660100
+  cansend "$IF" 10$NODE##0DAFFCB01A0660100DAFFCB01
+  sleep 0.3
+  stop_daemon
+  check "CAN FD: the 8-byte FD frame received, the 12-byte one malformed" \
+    sh -c "grep -q 'counters: frames 1 ' '$W/psocald-fd.log' && grep -q ' malformed 1 ' '$W/psocald-fd.log'"
+  ip link set "$IF" down && ip link set "$IF" mtu 16 && ip link set "$IF" up
+  start_daemon
+  check "unit answers again on the classic interface" wait_for_state idle 5
+
   # The front-end stops mid-calibration: the pose timeout ends it, reported as timeout.
   "$BIN/psocal-frontend-log" -n $NODE -i "$IF" -o "$W/short.log" --poses 3
   ctl --json calibrate --stall 20 > "$W/stopped.json" &

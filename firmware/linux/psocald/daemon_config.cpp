@@ -90,6 +90,7 @@ bool load_daemon_config(const std::string& path, DaemonConfig& out, std::string&
     if (root.contains("can")) {
       const Section can = object_in(top, "can");
       take(can, "interface", out.can_interface);
+      take(can, "fd", out.can_fd);
       if (can.contains("node_id")) {
         // Checked as a JSON integer before narrowing: get<int>() takes 2.5 as 2, true as 1
         // and 4294967296 as 0.

@@ -12,6 +12,7 @@ namespace psocal::linux_board {
 
 struct DaemonConfig {
   std::string can_interface = "can0";
+  bool can_fd = false;  ///< Accept CAN FD frames (of <= 8 bytes) when the interface's MTU allows.
   std::string storage_dir = "/var/lib/psocal";
   std::string device_key_file;  ///< Empty: no challenge-response (interlock only).
   bool use_gpio_io = false;     ///< LED, strap and interlock on GPIO lines.

@@ -86,6 +86,7 @@ int run(const DaemonConfig& config) {
   std::string error;
   hal::SocketCanConfig can_config;
   can_config.interface = config.can_interface;
+  can_config.fd_frames = config.can_fd;
   can_config.filters = unit_filters(config.app.node_id);
   can_config.receive_buffer_bytes = 4 << 20;  // seconds of frames while the CPU is busy
   auto can = hal::SocketCanLink::open(can_config, error);
@@ -139,8 +140,9 @@ int run(const DaemonConfig& config) {
     log(kError, "configuration refused by the firmware: %s", to_string(started));
     return 2;
   }
-  log(kNotice, "started: node %u on %s, pulses from %s, storage %s, %s", config.app.node_id,
-      config.can_interface.c_str(), config.use_gpio_pulses ? "GPIO" : "CAN",
+  log(kNotice, "started: node %u on %s%s, pulses from %s, storage %s, %s", config.app.node_id,
+      config.can_interface.c_str(), can->fd_enabled() ? " (CAN FD frames accepted)" : "",
+      config.use_gpio_pulses ? "GPIO" : "CAN",
       config.storage_dir.c_str(), mac ? "challenge-response key loaded" : "no device key");
 
   std::vector<pollfd> fds;
