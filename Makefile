@@ -10,10 +10,10 @@ PACKAGES := cmake ninja-build g++ pkg-config \
 # The Linux board (hal/socketcan, hal/gpiod, psocald) and its real-kernel rig (tests/rig):
 # libgpiod, CAN tools, and User-Mode Linux with busybox's insmod for the CAN modules.
 PACKAGES += libgpiod-dev gpiod can-utils iproute2 user-mode-linux busybox-static jq
-# The rig's GPIO half (tests/rig/gpio-run.sh, not yet part of `make test`): Debian's kernel
-# under qemu, with gpio-sim built out of tree from the matching source and headers.
-GPIO_RIG_PACKAGES := qemu-system-x86 linux-image-amd64 linux-headers-amd64 linux-source-6.1 \
-	cpio xz-utils
+# The rig's GPIO half (tests/rig/gpio-run.sh): Debian's kernel under qemu, with gpio-sim built
+# out of tree from the matching source and headers (make, gcc: the kernel's module build).
+PACKAGES += qemu-system-x86 linux-image-amd64 linux-headers-amd64 linux-source-6.1 \
+	cpio xz-utils make gcc
 # The Cortex-M4 image under emulation, and the ARM Linux cross builds (Debian multiarch: the
 # target's libraries as <package>:<arch>; header-only packages serve every architecture).
 CROSS_ARCHS := arm64 armhf
@@ -22,7 +22,7 @@ PACKAGES += qemu-system-arm qemu-user python3 \
 	g++-aarch64-linux-gnu g++-arm-linux-gnueabihf \
 	$(foreach a,$(CROSS_ARCHS),$(addsuffix :$(a),$(CROSS_LIBS)))
 
-.PHONY: all deps gpio-rig-deps build sim test bench size footprint figures clean
+.PHONY: all deps build sim test bench size footprint figures clean
 
 all: build
 
@@ -49,16 +49,6 @@ deps:
 	fi
 	@if [ ! -d tests/protocol/dbc-check/node_modules/candied ]; then \
 	  npm ci --prefix tests/protocol/dbc-check --no-audit --no-fund --loglevel=error; \
-	fi
-
-gpio-rig-deps: deps
-	@missing=$$(for p in $(GPIO_RIG_PACKAGES); do \
-	    dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; \
-	  done); \
-	if [ -n "$$missing" ]; then \
-	  if [ "$$(id -u)" -eq 0 ]; then sudo=; else sudo=sudo; fi; \
-	  $$sudo apt-get update -qq && \
-	  DEBIAN_FRONTEND=noninteractive $$sudo apt-get install -y -qq --no-install-recommends $$missing; \
 	fi
 
 build: deps

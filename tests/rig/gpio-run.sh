@@ -10,6 +10,9 @@
 #
 #   gpio-run.sh SCENARIO BIN_DIR WORK_DIR CACHE_DIR
 #
+# Natively, when this kernel has gpio-sim and vcan and we are root, the scenarios run here
+# without qemu.
+#
 # Exit status: the scenario's (0 = passed); 77 when no such kernel, its headers and source,
 # or qemu can be had.
 set -eu
@@ -23,6 +26,22 @@ mkdir -p "$work_dir" "$cache"
 work_dir=$(cd "$work_dir" && pwd)
 cache=$(cd "$cache" && pwd)
 skip() { echo "rig: $*"; exit 77; }
+
+# Native: gpio-sim (configfs) and vcan in this kernel, and the right to use them.
+if [ "$(id -u)" -eq 0 ] && { [ -d /sys/kernel/config/gpio-sim ] || modprobe -q gpio-sim 2>/dev/null; } &&
+   [ -d /sys/kernel/config/gpio-sim ]; then
+  native_if=psocal$$
+  if ip link add dev "$native_if" type vcan 2>/dev/null; then
+    ip link set up "$native_if"
+    trap 'ip link del dev "$native_if" 2>/dev/null || true' EXIT
+    echo "rig: native kernel $(uname -r), interface $native_if"
+    # One CPU, and one edge per pause: gpio-sim drops an edge that arrives while the line's
+    # interrupt thread is still pending, which on several CPUs the injecting shell can outrun.
+    RIG_IF=$native_if RIG_BIN=$bin_dir RIG_WORK=$work_dir RIG_BURST=1 \
+      taskset -c 0 sh "$here/gpio-scenarios.sh" "$scenario"
+    exit $?
+  fi
+fi
 
 qemu=$(command -v qemu-system-x86_64 || true)
 [ -n "$qemu" ] || skip "qemu-system-x86_64 (Debian qemu-system-x86) is not installed"
@@ -95,7 +114,9 @@ if [ ! -f "$initrd" ]; then
   rm -rf "$tmp"
 fi
 
-# (b) boot; (c) the guest's init (gpio-init.sh) runs the scenario.
+# (b) boot; (c) the guest's init (gpio-init.sh) runs the scenario. One CPU: gpio-sim drops an
+# edge that arrives while the line's interrupt thread is still pending (the interrupt is
+# masked until that thread is done), and with a second CPU the injecting shell outruns it.
 start=$(date +%s.%N)
 # Unknown key=value words on the kernel command line become init's environment.
 timeout 300 "$qemu" -machine q35 -accel tcg -m 512M -smp 1 -nodefaults -no-reboot \

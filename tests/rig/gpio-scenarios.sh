@@ -4,13 +4,14 @@
 # writing pull-up / pull-down to a line's sim_gpioN/pull drives an input, sim_gpioN/value
 # reads an output. psocald and psocalctl talk over vcan0.
 #
-#   gpio-scenarios.sh lines | pulses
+#   gpio-scenarios.sh lines | strap | pulses
 set -u
 IF=$RIG_IF
 BIN=$RIG_BIN
 W=$RIG_WORK
 NODE=5
 failures=0
+PAUSE=/run/psocal-rig-pause-$$  # a FIFO nobody writes: busybox read -t on it is a short sleep
 
 say() { echo "rig: $*"; }
 check() {  # check DESCRIPTION COMMAND...: records a failure, carries on
@@ -26,7 +27,7 @@ LED=0 STRAP=1 INTERLOCK=2 XP=3 XM=4 YP=5 YM=6 ZP=7 ZM=8
 NAMES="psocal-led psocal-strap psocal-interlock psocal-x+ psocal-x- psocal-y+ psocal-y- psocal-z+ psocal-z-"
 
 make_chip() {
-  cfs=/sys/kernel/config/gpio-sim/psocal
+  cfs=/sys/kernel/config/gpio-sim/psocal-rig-$$
   mkdir "$cfs" "$cfs/bank0" || return 1
   echo 9 > "$cfs/bank0/num_lines"
   echo psocal-board > "$cfs/bank0/label"
@@ -40,17 +41,25 @@ make_chip() {
   SIM=/sys/devices/platform/$(cat "$cfs/dev_name")/$CHIP
   say "gpio-sim chip $CHIP ($SIM)"
 }
+remove_chip() {
+  rm -f "$PAUSE"
+  [ -d "$cfs" ] || return 0
+  echo 0 > "$cfs/live"
+  for line in "$cfs"/bank0/line*; do rmdir "$line"; done
+  rmdir "$cfs/bank0" "$cfs"
+}
 pull() { echo "pull-$2" > "$SIM/sim_gpio$1/pull"; }  # pull OFFSET up|down
 level() { cat "$SIM/sim_gpio$1/value"; }
 inject() {  # inject OFFSET N [BURST]: N rising edges; a 2 ms pause after every BURST of them
   if [ -n "${3:-}" ]; then
+    set -- "$1" "$2" "${RIG_BURST:-$3}"
     # busybox ash: its read -t takes fractions, a pause without a fork.
-    [ -p /run/rig-pause ] || mkfifo /run/rig-pause
-    busybox sh -c 'exec 3> "$1" 4<> /run/rig-pause; n=0 b=0
+    [ -p "$PAUSE" ] || mkfifo "$PAUSE"
+    busybox sh -c 'exec 3> "$1" 4<> "$4"; n=0 b=0
       while [ $n -lt "$2" ]; do
         echo pull-up >&3; echo pull-down >&3; n=$((n + 1)) b=$((b + 1))
         if [ $b -ge "$3" ]; then read -t 0.002 x <&4; b=0; fi
-      done' inject "$SIM/sim_gpio$1/pull" "$2" "$3"
+      done' inject "$SIM/sim_gpio$1/pull" "$2" "$3" "$PAUSE"
     return
   fi
   exec 3> "$SIM/sim_gpio$1/pull"
@@ -63,41 +72,46 @@ inject() {  # inject OFFSET N [BURST]: N rising edges; a 2 ms pause after every 
   exec 3>&-
 }
 
-# led_pattern SECONDS: samples the LED line (a clock read every 100 samples); prints
+# led_pattern SECONDS: samples the LED line every 10 ms (busybox ash: its read -t takes
+# fractions, so the pause costs no fork and the daemon keeps the CPU between samples); prints
 # "TRANSITIONS ON-PERCENT SAMPLES".
 led_pattern() {
-  end=$(awk "BEGIN{printf \"%.3f\", $(now) + $1}")
-  samples=0 on=0 changes=0 last=
-  while [ "$(awk "BEGIN{print ($(now) < $end)}")" = 1 ]; do
-    i=0
-    while [ $i -lt 100 ]; do
-      read -r v < "$SIM/sim_gpio$LED/value"
+  [ -p "$PAUSE" ] || mkfifo "$PAUSE"
+  busybox sh -c 'exec 4<> "$3"; n=0 on=0 changes=0 last=
+    while [ $n -lt "$2" ]; do
+      read -r v < "$1"
       [ "$v" = 1 ] && on=$((on + 1))
       [ -n "$last" ] && [ "$v" != "$last" ] && changes=$((changes + 1))
-      last=$v
-      i=$((i + 1))
+      last=$v n=$((n + 1))
+      read -t 0.01 x <&4
     done
-    samples=$((samples + 100))
-  done
-  echo "$changes $((on * 100 / samples)) $samples"
+    echo "$changes $((on * 100 / n)) $n"' led "$SIM/sim_gpio$LED/value" $(($1 * 100)) "$PAUSE"
 }
 
-write_config() {  # write_config FILE [STATUS_LED_NAME]
+# write_config FILE [STATUS_LED_NAME [STRAP_BIAS [PULSE_SOURCE]]]: the board's configuration;
+# pulses from the GPIO lines unless PULSE_SOURCE is can.
+write_config() {
+  if [ "${4:-gpio}" = can ]; then
+    pulses='{"source": "can", "gate_us": 10000}'
+  else
+    pulses='{"source": "gpio", "gate_us": 10000, "chip": "'$CHIP'",
+             "lines": {"x+": "psocal-x+", "x-": "psocal-x-", "y+": "psocal-y+",
+                       "y-": "psocal-y-", "z+": "psocal-z+", "z-": "psocal-z-"}}'
+  fi
   cat > "$1" <<JSON
 {
   "can": {"interface": "$IF", "node_id": $NODE},
   "storage_dir": "$W/store",
   "poll_timeout_ms": 1,
-  "pulses": {"source": "gpio", "gate_us": 10000, "chip": "$CHIP",
-             "lines": {"x+": "psocal-x+", "x-": "psocal-x-", "y+": "psocal-y+",
-                       "y-": "psocal-y-", "z+": "psocal-z+", "z-": "psocal-z-"}},
+  "pulses": $pulses,
   "gpio": {
     "chip": "$CHIP",
     "status_led": {"name": "${2:-psocal-led}"},
-    "calibrate_strap": {"name": "psocal-strap", "active_low": true, "bias": "pull-up"},
+    "calibrate_strap": {"name": "psocal-strap", "active_low": true, "bias": "${3:-pull-up}"},
     "service_interlock": {"name": "psocal-interlock", "active_low": true, "bias": "pull-up"}
   },
   "sensor": {"scale": [560000, 560000, 560000]},
+  "thresholds": {"max_dwell_s": 2.5},
   "auth": {"modes": ["interlock"]}
 }
 JSON
@@ -123,8 +137,7 @@ scenario_lines() {
   gpioinfo "$CHIP" > "$W/gpioinfo-before.txt"
   check "gpioinfo lists the board's named lines" grep -q '"psocal-interlock"' "$W/gpioinfo-before.txt"
 
-  # Empty storage: self-calibration at boot. (The strap cannot be shown asserted at boot here:
-  # the pull-up psocald requests sets gpio-sim's pull, which overrides one set beforehand.)
+  # Empty storage: self-calibration at boot (the strap at boot is the strap scenario's).
   t0=$(now)
   "$BIN/psocald" -c "$W/psocald.json" 2>> "$W/psocald.log" &
   daemon=$!
@@ -141,8 +154,8 @@ scenario_lines() {
   check "strap and interlock are requested with pull-up" \
     test "$(grep '"psocal-\(strap\|interlock\)"' "$W/gpioinfo-running.txt" | grep -c 'pull-up')" -eq 2
 
-  set -- $(led_pattern 2.5)
-  say "LED while collecting: $1 changes, on $2 % of $3 samples (fast blink: 4 changes/s, 50 %)"
+  set -- $(led_pattern 3)
+  say "LED while collecting: $1 changes, on $2 % of $3 samples (fast blink: 8 changes/s, 50 %)"
   check "the LED blinks fast while collecting" sh -c "[ $1 -ge 6 ] && [ $2 -ge 25 ] && [ $2 -le 75 ]"
 
   check "interlock released: not unlocked" flags_lack unlocked
@@ -179,6 +192,68 @@ scenario_lines() {
   "$BIN/psocald" -c "$W/missing.json" 2> "$W/psocald-missing.log"; rc=$?
   check "a missing line: exit 2" test $rc -eq 2
   check "a missing line: logged by name" grep -q "psocal-no-such-line' not found" "$W/psocald-missing.log"
+}
+
+start_daemon() {  # start_daemon CONFIG
+  "$BIN/psocald" -c "$1" 2>> "$W/psocald.log" &
+  daemon=$!
+}
+stop_daemon() { kill -TERM $daemon; wait $daemon; }
+replay_poses() {  # the twelve poses' pulse frames, paced by the log's timestamps
+  canplayer -I "$W/poses.log" "$IF=$IF"
+}
+calibration_stored() {
+  wait_for_state idle 30 && jq -r .flags "$W/status.json" | grep -q calibration_valid
+}
+
+scenario_strap() {
+  # The strap with bias as-is, as on a board with its own pull-up resistor: gpio-sim's pull,
+  # set before psocald starts, is then the level psocald reads at boot. (A bias psocald
+  # requests would replace it.) The poses' pulses come over CAN from a simulated front-end.
+  mkdir -p "$W/store"
+  write_config "$W/psocald.json" psocal-led as-is can
+  "$BIN/psocal-frontend-log" -n $NODE -i "$IF" -o "$W/poses.log"
+  pull $STRAP up
+
+  start_daemon "$W/psocald.json"
+  check "empty storage, strap released: self-calibration at boot" wait_for_state collecting 20
+  replay_poses
+  check "the self-calibration is stored" calibration_stored
+  stop_daemon
+  check "psocald stops on SIGTERM with status 0" test $? -eq 0
+
+  t0=$(now)
+  start_daemon "$W/psocald.json"
+  check "stored calibration, strap released: idle at boot" wait_for_state idle 20
+  say "boot to idle with a stored calibration: $(elapsed "$t0") s"
+  check "  with the stored calibration valid" flags_have calibration_valid
+  check "the strap is requested as-is (no bias)" \
+    sh -c "gpioinfo $CHIP | grep '\"psocal-strap\"' | grep -q 'active-low' &&
+           ! gpioinfo $CHIP | grep '\"psocal-strap\"' | grep -q 'pull-'"
+  set -- $(led_pattern 2)
+  say "LED when calibrated: $1 changes, on $2 % of $3 samples (solid)"
+  check "the LED is solid on when calibrated" sh -c "[ $1 -eq 0 ] && [ $2 -eq 100 ]"
+  stop_daemon
+
+  stored_before=$(cat "$W"/store/* | md5sum)
+  pull $STRAP down  # asserted: the line is active-low
+  t0=$(now)
+  start_daemon "$W/psocald.json"
+  check "stored calibration, strap asserted at boot: self-calibration" wait_for_state collecting 20
+  say "boot to collecting with the strap asserted: $(elapsed "$t0") s"
+  check "  the stored calibration stays active meanwhile" flags_have calibration_valid
+  set -- $(led_pattern 2)
+  say "LED while self-calibrating: $1 changes, on $2 % of $3 samples (fast blink: 8 changes/s)"
+  check "the LED blinks fast while self-calibrating" sh -c "[ $1 -ge 6 ] && [ $2 -ge 25 ] && [ $2 -le 75 ]"
+  pull $STRAP up  # released again: the calibration it started carries on
+  replay_poses
+  check "the strap's self-calibration is stored" calibration_stored
+  check "  as a new record beside the first (two slots)" \
+    sh -c "[ \"\$(cat '$W'/store/* | md5sum)\" != '$stored_before' ] && [ \$(ls '$W/store' | wc -l) -eq 2 ]"
+  stop_daemon
+  check "  and psocald stops with status 0" test $? -eq 0
+  say "$(grep counters "$W/psocald.log" | tail -n 1)"
+  check "no storage failures" sh -c "! grep counters '$W/psocald.log' | grep -qv 'storage_failures 0'"
 }
 
 start_counter() {
@@ -253,9 +328,11 @@ scenario_pulses() {
     test "$(field stalled '.net | map(tostring) | join(",")')" = "16,10,0"
 }
 
+trap remove_chip EXIT
 make_chip || { say "FAIL cannot create the gpio-sim chip"; exit 1; }
 case ${1:-} in
   lines) scenario_lines ;;
+  strap) scenario_strap ;;
   pulses) scenario_pulses ;;
   *) say "unknown scenario ${1:-}"; exit 1 ;;
 esac
