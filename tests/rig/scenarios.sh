@@ -206,9 +206,20 @@ scenario_faults() {
     grep -q 'CAN controller error-active' "$W/psocald.log"
   check "unit answers after the error frames" wait_for_state idle 5
 
+  # A slow bus: a token bucket on the interface passes about 150 frames/s and holds a few, so the
+  # unit's burst of ten result frames (params) meets ENOBUFS; the frames wait in its bounded
+  # queue and are retried, none dropped.
+  tc qdisc add dev "$IF" root tbf rate 20kbit burst 80 limit 32
+  ctl --json params > "$W/params-slow.json"
+  slow_rc=$?
+  tc qdisc del dev "$IF" root
+  check "slow bus: params read back in full" \
+    sh -c "[ $slow_rc -eq 0 ] && [ \"\$(jq '.parameters | length' '$W/params-slow.json')\" -ge 9 ]"
+
   # CAN FD: with the interface's MTU at CANFD_MTU and "can": {"fd": true}, an FD pulse frame
   # of 8 bytes is taken like a classic one and a 12-byte one is counted as malformed.
   stop_daemon
+  mtu=$(cat "/sys/class/net/$IF/mtu")
   ip link set "$IF" down && ip link set "$IF" mtu 72 && ip link set "$IF" up
   jq '.can.fd = true' "$W/psocald.json" > "$W/psocald-fd.json"
   "$BIN/psocald" -c "$W/psocald-fd.json" 2> "$W/psocald-fd.log" &
@@ -223,8 +234,16 @@ scenario_faults() {
   check "CAN FD: the 8-byte FD frame received, the 12-byte one malformed" \
     sh -c "grep -q 'counters: frames 1 ' '$W/psocald-fd.log' && grep -q ' malformed 1 ' '$W/psocald-fd.log'"
   ip link set "$IF" down && ip link set "$IF" mtu 16 && ip link set "$IF" up
+  "$BIN/psocald" -c "$W/psocald-fd.json" 2> "$W/psocald-classic.log" &
+  DAEMON=$!
+  sleep 0.3
+  stop_daemon
+  check "CAN FD asked for on a classic interface: not enabled" \
+    sh -c "grep -q 'started: node' '$W/psocald-classic.log' &&
+           ! grep -q 'CAN FD frames accepted' '$W/psocald-classic.log'"
+  ip link set "$IF" down && ip link set "$IF" mtu "$mtu" && ip link set "$IF" up
   start_daemon
-  check "unit answers again on the classic interface" wait_for_state idle 5
+  check "unit answers again after the MTU changes" wait_for_state idle 5
 
   # The front-end stops mid-calibration: the pose timeout ends it, reported as timeout.
   "$BIN/psocal-frontend-log" -n $NODE -i "$IF" -o "$W/short.log" --poses 3
@@ -243,6 +262,7 @@ scenario_faults() {
   check "psocald stops cleanly" [ "$DAEMON_RC" -eq 0 ]
   grep 'counters\|can:' "$W/psocald.log" | tail -n 2
   check "pulse gaps counted" grep -q 'pulse_gaps [1-9]' "$W/psocald.log"
+  check "ENOBUFS on the slow bus: frames retried" grep -q ' retried [1-9]' "$W/psocald.log"
   check "error frames counted: bus_off 1 controller 1 restarted 1" \
     grep -q 'bus_off 1 controller 1 restarted 1 ' "$W/psocald.log"
 }
