@@ -356,6 +356,14 @@ const BadConfig kBadConfigs[] = {
     {"node_id_wrapping_to_0", R"({"can": {"node_id": 4294967296}})", "can.node_id"},
     {"node_id_fraction", R"({"can": {"node_id": 2.5}})", "can.node_id"},
     {"node_id_boolean", R"({"can": {"node_id": true}})", "can.node_id"},
+    // Other integers: negative, boolean, fractional or too large for the field.
+    {"poll_timeout_negative", R"({"poll_timeout_ms": -1})", "poll_timeout_ms"},
+    {"poll_timeout_boolean", R"({"poll_timeout_ms": true})", "poll_timeout_ms"},
+    {"pose_timeout_fraction", R"({"calibration": {"pose_timeout_ms": 2.5}})",
+     "calibration.pose_timeout_ms"},
+    {"gate_beyond_32_bits", R"({"pulses": {"gate_us": 4294967296}})", "pulses.gate_us"},
+    {"residual_threshold_boolean", R"({"thresholds": {"max_residual_rms_ug": false}})",
+     "thresholds.max_residual_rms_ug"},
 };
 
 INSTANTIATE_TEST_SUITE_P(BadFiles, DaemonConfigRejects, ::testing::ValuesIn(kBadConfigs),

@@ -3,7 +3,11 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cstdint>
 #include <fstream>
+#include <limits>
+#include <string>
+#include <type_traits>
 
 namespace psocal::linux_board {
 namespace {
@@ -23,9 +27,31 @@ struct Section {
   const json& at(const char* member) const { return value.at(member); }
 };
 
+// nlohmann converts -1 to 4294967295, true to 1 and 2.5 to 2 for an integer member; a
+// configuration with such a value is refused instead.
+template <typename T>
+void check_range(const Section& section, const char* key, const json& value) {
+  if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+    if (!value.is_number_integer()) throw std::runtime_error(section.key(key) + ": need an integer");
+    const bool fits = std::is_unsigned_v<T>
+                          ? value.is_number_unsigned() &&
+                                value.get<std::uint64_t>() <= std::numeric_limits<T>::max()
+                          : value.get<std::int64_t>() >= std::numeric_limits<T>::min() &&
+                                value.get<std::int64_t>() <= std::numeric_limits<T>::max();
+    if (!fits) {
+      throw std::runtime_error(section.key(key) + ": out of range " +
+                               std::to_string(std::numeric_limits<T>::min()) + ".." +
+                               std::to_string(std::numeric_limits<T>::max()));
+    }
+  } else if constexpr (std::is_floating_point_v<T>) {
+    if (!value.is_number()) throw std::runtime_error(section.key(key) + ": need a number");
+  }
+}
+
 template <typename T>
 void take(const Section& section, const char* key, T& out) {
   if (!section.contains(key)) return;
+  check_range<T>(section, key, section.at(key));
   try {
     out = section.at(key).get<T>();
   } catch (const json::type_error& e) {
