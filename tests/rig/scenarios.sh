@@ -96,13 +96,26 @@ scenario_recalibration() {
   ctl --json calibrate > "$W/calibrate.json" &
   CAL=$!
   sleep 0.5
+  ctl --json monitor --duration 2 > "$W/monitor.json" &
+  MONITOR=$!
   rate=$(replay "$W/aged.log")
+  wait $MONITOR
   wait $CAL
   cal_rc=$?
   say "CAN-triggered recalibration: $(elapsed "$t0") s, poses replayed at $rate frames/s"
   check "psocalctl calibrate exits 0" [ $cal_rc -eq 0 ]
   check "result passes" [ "$(json_field "$W/calibrate.json" .pass)" = true ]
   check "unit awaits commit" [ "$(json_field "$W/calibrate.json" .state)" = awaiting_commit ]
+
+  # monitor: decoded frames, kernel receive timestamps (SO_TIMESTAMP) in order and on the
+  # wall clock.
+  check "monitor decoded the replayed pulse frames and the unit's status frames" \
+    sh -c "jq -r .type '$W/monitor.json' | grep -qx pulse && jq -r .type '$W/monitor.json' | grep -qx status"
+  check "monitor: every frame decoded" sh -c "! jq -r .type '$W/monitor.json' | grep -qx undecodable"
+  check "monitor: kernel timestamps non-decreasing, within a minute of the wall clock" \
+    jq -se --argjson now "$(date +%s)" \
+      '[.[].timestamp_us / 1e6] | (. == sort) and all(. > $now - 60 and . < $now + 1)' \
+      "$W/monitor.json" > /dev/null
 
   ctl commit > /dev/null 2>&1
   check "commit without unlock refused (exit 4)" [ $? -eq 4 ]
