@@ -11,3 +11,29 @@ target_link_libraries(psocal-linux-tests PRIVATE
   psocal::hal_linux psocal_psocald_config nlohmann_json::nlohmann_json
   GTest::gtest_main psocal_warnings)
 gtest_discover_tests(psocal-linux-tests TEST_PREFIX "linux." PROPERTIES LABELS "unit")
+
+# The command lines as a technician or a script meets them: --help, and the documented exit
+# codes for a configuration that cannot be read (2), an unusable CAN interface (2) and a
+# missing subcommand (1). Run directly, so host builds only.
+if(NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME linux.psocald_help COMMAND psocald --help)
+  set_tests_properties(linux.psocald_help PROPERTIES LABELS "unit"
+    PASS_REGULAR_EXPRESSION "--config.*configuration file")
+  add_test(NAME linux.psocalctl_help COMMAND psocalctl --help)
+  set_tests_properties(linux.psocalctl_help PROPERTIES LABELS "unit"
+    PASS_REGULAR_EXPRESSION "calibrate.*commit.*revert.*abort.*monitor")
+  foreach(check
+      "psocald_unreadable_config_exits_2|2|<3>psocald: cannot read|$<TARGET_FILE:psocald> -c ${CMAKE_CURRENT_BINARY_DIR}/no-such.json"
+      "psocalctl_unusable_interface_exits_2|2|psocalctl: CAN: |$<TARGET_FILE:psocalctl> -i psocal-none0 status"
+      "psocalctl_without_subcommand_exits_1|1|subcommand is required|$<TARGET_FILE:psocalctl>")
+    string(REPLACE "|" ";" parts "${check}")
+    list(GET parts 0 name)
+    list(GET parts 1 code)
+    list(GET parts 2 message)
+    list(GET parts 3 command)
+    add_test(NAME linux.${name}
+             COMMAND sh -c "${command} 2>&1; rc=$?; echo \"exit $rc\"; [ $rc -eq ${code} ]")
+    set_tests_properties(linux.${name} PROPERTIES LABELS "unit"
+      PASS_REGULAR_EXPRESSION "${message}.*exit ${code}")
+  endforeach()
+endif()
