@@ -179,13 +179,18 @@ scenario_faults() {
   ctl abort > /dev/null
   check "abort of the result awaiting commit" [ $? -eq 0 ]
 
-  # Pulse frames at the fastest rate canplayer sends.
-  ctl --json calibrate > "$W/fast.json" &
+  # Pulse frames at the fastest rate canplayer sends; psocalctl as a technician sees it.
+  ctl calibrate > "$W/fast.txt" 2>&1 &
   CAL=$!
   sleep 0.5
   rate=$(replay "$W/aged.log" fast)
   wait $CAL
-  say "unpaced replay: $rate frames/s, calibrate exit $?"
+  fast_rc=$?
+  say "unpaced replay: $rate frames/s, calibrate exit $fast_rc"
+  check "unpaced replay: the calibration passes" [ $fast_rc -eq 0 ]
+  check "calibrate: a progress bar, the poses to take in words, the verdict" \
+    sh -c "grep -q '\] 100%' '$W/fast.txt' && grep -q '^turn the unit: z axis up' '$W/fast.txt' &&
+           grep -q '^verdict: pass' '$W/fast.txt'"
   ctl abort > /dev/null 2>&1
 
   # Lost and reordered pulse frames are seen and reported.
