@@ -13,8 +13,11 @@
 #include <limits>
 #include <ostream>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include <linux/capability.h>
+#include <sys/syscall.h>
 #include <unistd.h>
 
 namespace psocal::hal {
@@ -263,22 +266,48 @@ TEST_F(FileStorageTest, ADirectoryPathNamingARegularFileIsAnIoError) {
   EXPECT_EQ(raw_file(not_a_directory), record_bytes(4, 16));
 }
 
+// What the read-only check found (root runs it on a thread without capabilities).
+enum ReadOnlyOutcome : int {
+  kReadOnlyHeld = 0,
+  kSlot0Written = 1,
+  kSlot1Written = 2,
+  kRecordLost = 3,
+  kCannotDropPrivileges = 10,
+};
+
+int check_read_only_directory(const std::string& directory, const Bytes& good, const Bytes& next) {
+  FileStorage storage(directory);
+  if (storage.write(0, next.data(), next.size()) != Result::kIoError) return kSlot0Written;
+  if (storage.write(1, next.data(), next.size()) != Result::kIoError) return kSlot1Written;
+  const ReadBack back = read_slot(storage, 0, good.size());
+  if (back.result != Result::kOk || back.bytes != good) return kRecordLost;
+  return kReadOnlyHeld;
+}
+
 TEST_F(FileStorageTest, AReadOnlyDirectoryFailsWritesAndKeepsTheStoredRecord) {
   FileStorage storage(directory().string());
   const Bytes good = record_bytes(storage.slot_size(), 18);
   ASSERT_EQ(storage.write(0, good.data(), good.size()), Result::kOk);
-  fs::permissions(directory(), fs::perms::owner_read | fs::perms::owner_exec);
-  if (::access(directory().c_str(), W_OK) == 0) {
-    GTEST_SKIP() << "permission bits do not stop this user (root?); "
-                    "UnwritableTempFileFailsTheWriteAndKeepsTheStoredRecord covers it without them";
-  }
-
   const Bytes next = record_bytes(storage.slot_size(), 19);
-  EXPECT_EQ(storage.write(0, next.data(), next.size()), Result::kIoError);
-  EXPECT_EQ(storage.write(1, next.data(), next.size()), Result::kIoError);
-  const ReadBack back = read_slot(storage, 0, good.size());
-  EXPECT_EQ(back.result, Result::kOk);
-  EXPECT_EQ(back.bytes, good);
+  fs::permissions(directory(), fs::perms::owner_read | fs::perms::owner_exec);
+  if (::geteuid() != 0) {
+    EXPECT_EQ(check_read_only_directory(directory().string(), good, next), kReadOnlyHeld);
+    return;
+  }
+  // Permission bits do not stop root, whose capabilities override them: the check runs on a
+  // thread that has dropped every capability, as a confined daemon would run. A raw capset
+  // changes the calling thread only (and needs no libcap), so the rest of the test process
+  // keeps its rights.
+  int outcome = kCannotDropPrivileges;
+  std::thread confined([&] {
+    __user_cap_header_struct header{_LINUX_CAPABILITY_VERSION_3, 0};
+    __user_cap_data_struct none[_LINUX_CAPABILITY_U32S_3] = {};
+    if (::syscall(SYS_capset, &header, none) != 0) return;
+    outcome = check_read_only_directory(directory().string(), good, next);
+  });
+  confined.join();
+  if (outcome == kCannotDropPrivileges) GTEST_SKIP() << "cannot drop capabilities here";
+  EXPECT_EQ(outcome, kReadOnlyHeld);
 }
 
 TEST_F(FileStorageTest, UnwritableTempFileFailsTheWriteAndKeepsTheStoredRecord) {
