@@ -117,16 +117,8 @@ bool load_daemon_config(const std::string& path, DaemonConfig& out, std::string&
       const Section can = object_in(top, "can");
       take(can, "interface", out.can_interface);
       take(can, "fd", out.can_fd);
-      if (can.contains("node_id")) {
-        // Checked as a JSON integer before narrowing: get<int>() takes 2.5 as 2, true as 1
-        // and 4294967296 as 0.
-        const json& node = can.at("node_id");
-        if (!node.is_number_integer() || node.get<std::int64_t>() < 0 ||
-            node.get<std::int64_t>() > protocol::kMaxNodeId) {
-          throw std::runtime_error("can.node_id: 0..15");
-        }
-        app.node_id = static_cast<std::uint8_t>(node.get<std::int64_t>());
-      }
+      take(can, "node_id", app.node_id);  // an integer of 0..255, checked by take()
+      if (app.node_id > protocol::kMaxNodeId) throw std::runtime_error("can.node_id: 0..15");
     }
     take(top, "storage_dir", out.storage_dir);
     take(top, "device_key_file", out.device_key_file);
