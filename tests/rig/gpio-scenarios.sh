@@ -10,17 +10,8 @@ IF=$RIG_IF
 BIN=$RIG_BIN
 W=$RIG_WORK
 NODE=5
-failures=0
 PAUSE=/run/psocal-rig-pause-$$  # a FIFO nobody writes: busybox read -t on it is a short sleep
-
-say() { echo "rig: $*"; }
-check() {  # check DESCRIPTION COMMAND...: records a failure, carries on
-  what=$1; shift
-  if "$@"; then say "ok   $what"; else say "FAIL $what"; failures=$((failures + 1)); fi
-}
-now() { date +%s.%N; }
-elapsed() { awk "BEGIN{printf \"%.2f\", $(now) - $1}"; }
-ctl() { "$BIN/psocalctl" -i "$IF" -n $NODE "$@"; }
+. "$(dirname "$0")/common.sh"
 
 # Offsets on the simulated chip.
 LED=0 STRAP=1 INTERLOCK=2 XP=3 XM=4 YP=5 YM=6 ZP=7 ZM=8
@@ -43,40 +34,27 @@ make_chip() {
 }
 remove_chip() {
   rm -f "$PAUSE"
-  [ -d "$cfs" ] || return 0
+  [ -d "${cfs:-}" ] || return 0
   echo 0 > "$cfs/live"
   for line in "$cfs"/bank0/line*; do rmdir "$line"; done
   rmdir "$cfs/bank0" "$cfs"
 }
 pull() { echo "pull-$2" > "$SIM/sim_gpio$1/pull"; }  # pull OFFSET up|down
-level() { cat "$SIM/sim_gpio$1/value"; }
 inject() {  # inject OFFSET N [BURST]: N rising edges; a 2 ms pause after every BURST of them
-  if [ -n "${3:-}" ]; then
-    set -- "$1" "$2" "${RIG_BURST:-$3}"
-    # busybox ash: its read -t takes fractions, a pause without a fork.
-    [ -p "$PAUSE" ] || mkfifo "$PAUSE"
-    busybox sh -c 'exec 3> "$1" 4<> "$4"; n=0 b=0
-      while [ $n -lt "$2" ]; do
-        echo pull-up >&3; echo pull-down >&3; n=$((n + 1)) b=$((b + 1))
-        if [ $b -ge "$3" ]; then read -t 0.002 x <&4; b=0; fi
-      done' inject "$SIM/sim_gpio$1/pull" "$2" "$3" "$PAUSE"
-    return
-  fi
-  exec 3> "$SIM/sim_gpio$1/pull"
-  n=0
-  while [ $n -lt "$2" ]; do
-    echo pull-up >&3
-    echo pull-down >&3
-    n=$((n + 1))
-  done
-  exec 3>&-
+  burst=0
+  [ -n "${3:-}" ] && burst=${RIG_BURST:-$3}
+  # busybox ash: its read -t takes fractions, a pause without a fork.
+  busybox sh -c 'exec 3> "$1" 4<> "$4"; n=0 b=0
+    while [ $n -lt "$2" ]; do
+      echo pull-up >&3; echo pull-down >&3; n=$((n + 1)) b=$((b + 1))
+      if [ "$3" -gt 0 ] && [ $b -ge "$3" ]; then read -t 0.002 x <&4; b=0; fi
+    done' inject "$SIM/sim_gpio$1/pull" "$2" "$burst" "$PAUSE"
 }
 
 # led_pattern SECONDS: samples the LED line every 10 ms (busybox ash: its read -t takes
 # fractions, so the pause costs no fork and the daemon keeps the CPU between samples); prints
 # "TRANSITIONS ON-PERCENT SAMPLES".
 led_pattern() {
-  [ -p "$PAUSE" ] || mkfifo "$PAUSE"
   busybox sh -c 'exec 4<> "$3"; n=0 on=0 changes=0 last=
     while [ $n -lt "$2" ]; do
       read -r v < "$1"
@@ -87,6 +65,13 @@ led_pattern() {
     done
     echo "$changes $((on * 100 / n)) $n"' led "$SIM/sim_gpio$LED/value" $(($1 * 100)) "$PAUSE"
 }
+
+start_daemon() {  # start_daemon CONFIG
+  "$BIN/psocald" -c "$1" 2>> "$W/psocald.log" &
+  daemon=$!
+}
+stop_daemon() { kill -TERM $daemon; wait $daemon; }
+blinks_fast() { [ $1 -ge 6 ] && [ $2 -ge 25 ] && [ $2 -le 75 ]; }  # blinks_fast CHANGES ON-%
 
 # write_config FILE [STATUS_LED_NAME [STRAP_BIAS [PULSE_SOURCE]]]: the board's configuration;
 # pulses from the GPIO lines unless PULSE_SOURCE is can.
@@ -117,19 +102,8 @@ write_config() {
 JSON
 }
 
-wait_for_state() {  # wait_for_state STATE SECONDS
-  i=0
-  while [ $i -lt $(($2 * 4)) ]; do
-    ctl --json status > "$W/status.json" 2>/dev/null &&
-      [ "$(jq -r .state "$W/status.json")" = "$1" ] && return 0
-    sleep 0.25
-    i=$((i + 1))
-  done
-  return 1
-}
 flags_have() { ctl --json status > "$W/status.json" 2>/dev/null && jq -r .flags "$W/status.json" | grep -q "$1"; }
 flags_lack() { ctl --json status > "$W/status.json" 2>/dev/null && ! jq -r .flags "$W/status.json" | grep -q "$1"; }
-in_range() { awk "BEGIN{exit !($1 >= $2 && $1 <= $3)}"; }  # in_range VALUE LOW HIGH
 
 scenario_lines() {
   mkdir -p "$W/store"
@@ -139,8 +113,7 @@ scenario_lines() {
 
   # Empty storage: self-calibration at boot (the strap at boot is the strap scenario's).
   t0=$(now)
-  "$BIN/psocald" -c "$W/psocald.json" 2>> "$W/psocald.log" &
-  daemon=$!
+  start_daemon "$W/psocald.json"
   check "self-calibration starts at boot (state collecting over CAN)" wait_for_state collecting 20
   say "psocald up and answering in $(elapsed "$t0") s"
   check "psocald logged its GPIO pulse source" grep -q 'pulses from GPIO' "$W/psocald.log"
@@ -156,7 +129,7 @@ scenario_lines() {
 
   set -- $(led_pattern 3)
   say "LED while collecting: $1 changes, on $2 % of $3 samples (fast blink: 8 changes/s, 50 %)"
-  check "the LED blinks fast while collecting" sh -c "[ $1 -ge 6 ] && [ $2 -ge 25 ] && [ $2 -le 75 ]"
+  check "the LED blinks fast while collecting" blinks_fast $1 $2
 
   check "interlock released: not unlocked" flags_lack unlocked
   pull $INTERLOCK down
@@ -172,8 +145,8 @@ scenario_lines() {
   check "the LED flashes briefly once a second when idle and uncalibrated" \
     sh -c "[ $1 -ge 2 ] && [ $2 -ge 2 ] && [ $2 -le 25 ]"
 
-  kill -TERM $daemon; wait $daemon; rc=$?
-  check "psocald stops on SIGTERM with status 0" test $rc -eq 0
+  stop_daemon
+  check "psocald stops on SIGTERM with status 0" test $? -eq 0
   say "$(grep counters "$W/psocald.log")"
   samples=$(sed -n 's/.*counters:.* samples \([0-9]*\) .*/\1/p' "$W/psocald.log")
   check "psocald took pulse samples from the GPIO source" test "${samples:-0}" -gt 100
@@ -194,11 +167,6 @@ scenario_lines() {
   check "a missing line: logged by name" grep -q "psocal-no-such-line' not found" "$W/psocald-missing.log"
 }
 
-start_daemon() {  # start_daemon CONFIG
-  "$BIN/psocald" -c "$1" 2>> "$W/psocald.log" &
-  daemon=$!
-}
-stop_daemon() { kill -TERM $daemon; wait $daemon; }
 replay_poses() {  # the twelve poses' pulse frames, paced by the log's timestamps
   canplayer -I "$W/poses.log" "$IF=$IF"
 }
@@ -244,7 +212,7 @@ scenario_strap() {
   check "  the stored calibration stays active meanwhile" flags_have calibration_valid
   set -- $(led_pattern 2)
   say "LED while self-calibrating: $1 changes, on $2 % of $3 samples (fast blink: 8 changes/s)"
-  check "the LED blinks fast while self-calibrating" sh -c "[ $1 -ge 6 ] && [ $2 -ge 25 ] && [ $2 -le 75 ]"
+  check "the LED blinks fast while self-calibrating" blinks_fast $1 $2
   pull $STRAP up  # released again: the calibration it started carries on
   replay_poses
   check "the strap's self-calibration is stored" calibration_stored
@@ -329,6 +297,7 @@ scenario_pulses() {
 }
 
 trap remove_chip EXIT
+mkfifo "$PAUSE"
 make_chip || { say "FAIL cannot create the gpio-sim chip"; exit 1; }
 case ${1:-} in
   lines) scenario_lines ;;
@@ -336,5 +305,4 @@ case ${1:-} in
   pulses) scenario_pulses ;;
   *) say "unknown scenario ${1:-}"; exit 1 ;;
 esac
-say "$failures failure(s)"
-[ $failures -eq 0 ]
+finish

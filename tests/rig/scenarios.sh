@@ -8,16 +8,7 @@ IF=$RIG_IF
 BIN=$RIG_BIN
 W=$RIG_WORK
 NODE=3
-failures=0
-
-say() { echo "rig: $*"; }
-check() {  # check DESCRIPTION COMMAND...: records a failure, carries on
-  what=$1; shift
-  if "$@"; then say "ok   $what"; else say "FAIL $what"; failures=$((failures + 1)); fi
-}
-ctl() { "$BIN/psocalctl" -i "$IF" -n $NODE "$@"; }
-now() { date +%s.%N; }
-elapsed() { awk "BEGIN{printf \"%.2f\", $(now) - $1}"; }
+. "$(dirname "$0")/common.sh"
 
 json_field() {  # json_field FILE JQ-FILTER
   jq -r "$2" "$1"
@@ -65,17 +56,6 @@ replay() {  # replay LOG [fast]: paced by the log's timestamps, or as fast as ca
     canplayer -I "$1" "$IF=$IF"
   fi
   awk "BEGIN{printf \"%.0f\", $frames / ($(now) - $t0)}"
-}
-
-wait_for_state() {  # wait_for_state STATE SECONDS
-  i=0
-  while [ $i -lt $(($2 * 5)) ]; do
-    ctl --json status > "$W/status.json" 2>/dev/null && \
-      [ "$(json_field "$W/status.json" .state)" = "$1" ] && return 0
-    sleep 0.2
-    i=$((i + 1))
-  done
-  return 1
 }
 
 self_calibrate() {
@@ -290,5 +270,4 @@ case "$1" in
   faults) scenario_faults ;;
   *) echo "unknown scenario $1"; exit 2 ;;
 esac
-say "$failures failure(s)"
-[ $failures -eq 0 ]
+finish
