@@ -43,8 +43,9 @@ pull() { echo "pull-$2" > "$SIM/sim_gpio$1/pull"; }  # pull OFFSET up|down
 inject() {  # inject OFFSET N [BURST]: N rising edges; a 2 ms pause after every BURST of them
   burst=0
   [ -n "${3:-}" ] && burst=${RIG_BURST:-$3}
-  # busybox ash: its read -t takes fractions, a pause without a fork.
-  busybox sh -c 'exec 3> "$1" 4<> "$4"; n=0 b=0
+  # busybox ash: its read -t takes fractions, a pause without a fork. At nice 19: real edges
+  # do not take the reader's CPU, and six injectors at normal priority can starve it.
+  nice -n 19 busybox sh -c 'exec 3> "$1" 4<> "$4"; n=0 b=0
     while [ $n -lt "$2" ]; do
       echo pull-up >&3; echo pull-down >&3; n=$((n + 1)) b=$((b + 1))
       if [ "$3" -gt 0 ] && [ $b -ge "$3" ]; then read -t 0.002 x <&4; b=0; fi
