@@ -9,6 +9,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 # Bare-metal targets build the core alone; hosted ones build everything.
 option(PSOCAL_BUILD_HOST "Build host tools, simulator, tests and benchmarks" ON)
 option(PSOCAL_SANITIZE "Sanitizer build: skip the heavy statistical tests" OFF)
+option(PSOCAL_FUZZ "Also build the libFuzzer targets of tests/fuzz (clang, the fuzz preset)" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)

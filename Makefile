@@ -22,7 +22,12 @@ PACKAGES += qemu-system-arm qemu-user python3 \
 	g++-aarch64-linux-gnu g++-arm-linux-gnueabihf \
 	$(foreach a,$(CROSS_ARCHS),$(addsuffix :$(a),$(CROSS_LIBS)))
 
-.PHONY: all deps build sim test bench size footprint figures clean
+# The fuzz preset (tests/fuzz): Debian's clang with libFuzzer (in libclang-rt-14-dev).
+PACKAGES += clang-14 libclang-rt-14-dev
+# How long `make fuzz` runs each target, seconds.
+FUZZ_SECONDS ?= 600
+
+.PHONY: all deps build sim test bench size footprint figures fuzz clean
 
 all: build
 
@@ -93,6 +98,12 @@ figures: build
 	cp build/figures/sim/acquisition.png docs/figures/acquisition_simulated.png
 	cp build/figures/table2/table2_cost.png docs/figures/table2_cost.png
 	cp build/figures/montecarlo/montecarlo_errors.png docs/figures/montecarlo_errors.png
+
+# Long fuzz runs (docs/reliability.md): every target for FUZZ_SECONDS at nice 19.
+fuzz: deps
+	cmake --preset fuzz
+	cmake --build --preset fuzz
+	tests/fuzz/run.sh build/fuzz $(FUZZ_SECONDS)
 
 clean:
 	rm -rf build

@@ -5,6 +5,8 @@ add_subdirectory(bench)
 add_subdirectory(acquisition)
 add_subdirectory(protocol)
 add_subdirectory(firmware)
+# Fuzz targets: replayed on their corpora here; libFuzzer binaries in the fuzz preset.
+add_subdirectory(fuzz)
 # Host unit tests of the Linux board's storage and configuration (built where the board is).
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   add_subdirectory(linux)

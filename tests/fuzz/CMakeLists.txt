@@ -1,0 +1,39 @@
+# Fuzz targets (docs/reliability.md). Each *_fuzz.cpp defines LLVMFuzzerTestOneInput and
+# checks invariants with PSOCAL_FUZZ_CHECK. Built two ways from the same source:
+# - every build: psocal-fuzz-replay-<name>, the ordinary compiler with replay_main.cpp, and
+#   the test fuzz.<name> that feeds it corpus/<name> and regressions/<name> (`make test`);
+# - the fuzz preset (clang, -fsanitize=fuzzer): psocal-fuzz-<name>, a libFuzzer binary
+#   (`make fuzz` runs each for a bounded time).
+find_package(nlohmann_json 3 REQUIRED)
+
+add_custom_target(psocal-fuzzers)
+
+function(psocal_fuzz_target name)
+  set(source ${CMAKE_CURRENT_SOURCE_DIR}/${name}_fuzz.cpp)
+  set(replay psocal-fuzz-replay-${name})
+  add_executable(${replay} ${source} replay_main.cpp)
+  target_include_directories(${replay} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${replay} PRIVATE ${ARGN} psocal_warnings)
+  set(inputs ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name})
+    list(APPEND inputs ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name})
+  endif()
+  add_test(NAME fuzz.${name} COMMAND ${replay} ${inputs})
+  set_tests_properties(fuzz.${name} PROPERTIES LABELS "fuzz")
+  if(PSOCAL_FUZZ)
+    add_executable(psocal-fuzz-${name} ${source})
+    target_include_directories(psocal-fuzz-${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_link_libraries(psocal-fuzz-${name} PRIVATE ${ARGN} psocal_warnings)
+    target_link_options(psocal-fuzz-${name} PRIVATE -fsanitize=fuzzer)
+    add_dependencies(psocal-fuzzers psocal-fuzz-${name})
+  endif()
+endfunction()
+
+psocal_fuzz_target(codec psocal::protocol)
+psocal_fuzz_target(storage psocal::firmware psocal::hal_doubles)
+psocal_fuzz_target(app psocal::firmware psocal::hal_doubles psocal::hal_mbedtls
+  psocal::sim_backends psocal::host_sim)
+psocal_fuzz_target(candump psocal::sim_backends psocal::host_sim)
+psocal_fuzz_target(recording psocal::host_sim)
+psocal_fuzz_target(daemon_config psocal_psocald_config psocal::hal_doubles)
+psocal_fuzz_target(calibrator psocal::core)
