@@ -23,3 +23,19 @@ add_test(NAME protocol.dbc_check
     -DDBC=${PROJECT_SOURCE_DIR}/dbc/psocal.dbc
     -P ${CMAKE_CURRENT_SOURCE_DIR}/dbc_check.cmake)
 set_tests_properties(protocol.dbc_check PROPERTIES LABELS "dbc")
+
+# The DBC of other nodes, generated from psocal.dbc by dbc/for-node.mjs, checked the same way
+# against the vectors addressed to that node.
+foreach(unit 1 7 15)
+  add_test(NAME protocol.dbc_check_node${unit}
+    COMMAND ${CMAKE_COMMAND}
+      -DVECTORS=$<TARGET_FILE:psocal-dbc-vectors>
+      -DNODE=${PSOCAL_NODE_EXECUTABLE}
+      -DCHECK_DIR=${CMAKE_CURRENT_SOURCE_DIR}/dbc-check
+      -DDBC=${PROJECT_SOURCE_DIR}/dbc/psocal.dbc
+      -DUNIT=${unit}
+      -DGENERATOR=${PROJECT_SOURCE_DIR}/dbc/for-node.mjs
+      -DOUT=${CMAKE_CURRENT_BINARY_DIR}/psocal_node${unit}.dbc
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/dbc_check.cmake)
+  set_tests_properties(protocol.dbc_check_node${unit} PROPERTIES LABELS "dbc")
+endforeach()

@@ -1,6 +1,9 @@
 # Runs the DBC check: the codec's vectors piped into dbc-check/check.mjs.
 # cmake -DVECTORS=<psocal-dbc-vectors> -DNODE=<node> -DCHECK_DIR=<dbc-check> -DDBC=<psocal.dbc>
+#       [-DUNIT=<node id> -DGENERATOR=<dbc/for-node.mjs> -DOUT=<generated.dbc>]
 #       -P dbc_check.cmake
+# With UNIT, the DBC checked is the one GENERATOR writes for that node, against the vectors
+# addressed to it.
 foreach(var VECTORS CHECK_DIR DBC)
   if(NOT DEFINED ${var} OR "${${var}}" STREQUAL "")
     message(FATAL_ERROR "dbc_check.cmake: -D${var}=... is required")
@@ -18,8 +21,19 @@ if(NOT EXISTS "${CHECK_DIR}/node_modules/candied/package.json")
     "${CHECK_DIR}/node_modules is missing (candied is not installed): run ${install_hint}.")
 endif()
 
+set(unit_args "")
+if(DEFINED UNIT)
+  execute_process(COMMAND "${NODE}" "${GENERATOR}" "${UNIT}" "${DBC}"
+    OUTPUT_FILE "${OUT}" RESULT_VARIABLE generated)
+  if(NOT generated EQUAL 0)
+    message(FATAL_ERROR "${GENERATOR} ${UNIT} failed: ${generated}")
+  endif()
+  set(DBC "${OUT}")
+  set(unit_args "${UNIT}")
+endif()
+
 execute_process(
-  COMMAND "${VECTORS}"
+  COMMAND "${VECTORS}" ${unit_args}
   COMMAND "${NODE}" "${CHECK_DIR}/check.mjs" "${DBC}"
   RESULTS_VARIABLE results)
 list(GET results 0 vectors_result)

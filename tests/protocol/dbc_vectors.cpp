@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
+#include <cstdlib>
 #include <iostream>
 #include <string>
 #include <utility>
@@ -279,8 +280,17 @@ std::vector<Vector> all_vectors() {
 
 }  // namespace
 
-/// Prints every vector as one JSON line on stdout.
-int main() {
-  for (const Vector& v : all_vectors()) std::cout << to_json(v).dump() << '\n';
+/// Prints every vector as one JSON line on stdout, addressed to node argv[1] (default 0: the
+/// payloads do not depend on the node, only the identifiers' low four bits do).
+int main(int argc, char** argv) {
+  const unsigned long node = argc > 1 ? std::strtoul(argv[1], nullptr, 10) : 0;
+  if (node > kMaxNodeId) {
+    std::cerr << "usage: psocal-dbc-vectors [NODE 0-15]\n";
+    return 2;
+  }
+  for (Vector v : all_vectors()) {
+    v.frame.id = (v.frame.id & ~0x0Fu) | static_cast<std::uint32_t>(node);
+    std::cout << to_json(v).dump() << '\n';
+  }
   return 0;
 }
