@@ -2,6 +2,7 @@
 # interfaces for the host, with fault knobs, plus the simulated nodes on the bus (pulse
 # front-end, pose fixture, host) and candump formatting. Host only.
 add_library(psocal_sim_backends STATIC
+  src/bus_model.cpp
   src/candump.cpp
   src/front_end.cpp
   src/host_node.cpp

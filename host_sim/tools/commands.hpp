@@ -42,8 +42,19 @@ struct FirmwareOptions {
   bool all_frames = false;      ///< Show every frame, pulse, status and heartbeat included.
 };
 
+/// psocal-sim bus: many units calibrating at once on one simulated bus, and the bus load.
+struct BusOptions {
+  unsigned units = 16;          ///< Units (node ids 0..units-1), 1..16.
+  std::uint32_t gate_us = 10000;  ///< Gate of every front-end (pulse frames per second: 1e6/gate).
+  std::uint64_t seed = 1;       ///< Seeds the sensors, their noise and the units.
+  double noise_ug = 100.0;      ///< White noise of each gate reading (10 ms gate), micro-g.
+  double timeout_s = 600.0;     ///< Simulated time allowed for every unit to finish.
+  bool json = false;            ///< A JSON report instead of the text.
+};
+
 int run_table2(const Table2Options& options, std::ostream& out);
 int run_montecarlo(const MonteCarloOptions& options, std::ostream& out);
 int run_firmware(const FirmwareOptions& options, std::ostream& out);
+int run_bus(const BusOptions& options, std::ostream& out);
 
 }  // namespace psocal::sim::tool

@@ -96,9 +96,28 @@ int main(int argc, char** argv) {
   firmware_cmd->add_flag("--all-frames", firmware.all_frames,
                          "Show every frame (pulse, status and heartbeat frames included)");
 
+  BusOptions bus;
+  CLI::App* bus_cmd = app.add_subcommand(
+      "bus",
+      "Sixteen units (or --units) calibrating at once on one simulated CAN bus, each with its "
+      "own front-end and fixture: every result checked, frames lost counted, the exact bus "
+      "load (stuff bits included) at 500 kbit/s and 1 Mbit/s, and units per bus by pulse rate.");
+  bus_cmd->add_option("--units", bus.units, "Units, node ids 0..units-1")
+      ->check(CLI::Range(1u, 16u))
+      ->capture_default_str();
+  bus_cmd->add_option("--gate-us", bus.gate_us, "Gate of every front-end, microseconds")
+      ->check(CLI::Range(500u, 1000000u))
+      ->capture_default_str();
+  bus_cmd->add_option("--seed", bus.seed, "Seed of the sensors and their noise")->capture_default_str();
+  bus_cmd->add_option("--noise-ug", bus.noise_ug, "White noise of each 10 ms gate reading, micro-g")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  bus_cmd->add_flag("--json", bus.json, "Print a JSON report");
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (firmware_cmd->parsed()) return run_firmware(firmware, std::cout);
+    if (bus_cmd->parsed()) return run_bus(bus, std::cout);
     if (table2_cmd->parsed()) return run_table2(table2, std::cout);
     if (acquisition.parsed()) return acquisition.run(std::cout);
     return run_montecarlo(montecarlo, std::cout);

@@ -1,5 +1,7 @@
 #include "psocal/sim/backends/sim_can_bus.hpp"
 
+#include <algorithm>
+
 namespace psocal::sim {
 
 SimCanEndpoint::SimCanEndpoint(SimCanBus& bus, std::string name, const SimCanConfig& config)
@@ -76,6 +78,12 @@ void SimCanEndpoint::reset() {
 void SimCanEndpoint::deliver(const hal::CanFrame& frame) {
   if (bus_off_ && recover_at_us_ != 0 && bus_.clock().now_us() >= recover_at_us_) recover();
   if (!on_bus()) return;  // a bus-off controller hears nothing
+  if (!filters_.empty() &&
+      std::none_of(filters_.begin(), filters_.end(), [&](const SimCanFilter& f) {
+        return (frame.id & f.mask) == (f.id & f.mask);
+      })) {
+    return;  // not for this controller
+  }
   if (receive_queue_.size() >= config_.receive_capacity) {
     ++errors_.controller;  // receive overrun: the frame is lost to this endpoint only
     return;

@@ -25,6 +25,12 @@ struct SimCanConfig {
 
 class SimCanBus;
 
+/// An acceptance filter: a frame passes when (id & mask) == (filter id & mask).
+struct SimCanFilter {
+  std::uint32_t id = 0;
+  std::uint32_t mask = 0;
+};
+
 class SimCanEndpoint final : public hal::CanLink {
  public:
   /// Puts the frame on the bus now (kSent), or queues it while the endpoint cannot transmit
@@ -51,6 +57,9 @@ class SimCanEndpoint final : public hal::CanLink {
   void set_error_state(hal::BusState state);
   /// A controller reset, as at power-up: both queues are emptied; the counters keep growing.
   void reset();
+  /// Acceptance filters, as a controller's (or SocketCAN's CAN_RAW_FILTER): with any set,
+  /// only frames that pass one of them are received; none set receives everything.
+  void set_filters(std::vector<SimCanFilter> filters) { filters_ = std::move(filters); }
   /// Frames waiting to be read.
   std::size_t pending_receive() const { return receive_queue_.size(); }
   /// Frames waiting to be sent.
@@ -73,6 +82,7 @@ class SimCanEndpoint final : public hal::CanLink {
   std::uint64_t recover_at_us_ = 0;  // 0: no automatic recovery
   bool transmit_blocked_ = false;
   hal::BusState error_state_ = hal::BusState::kActive;
+  std::vector<SimCanFilter> filters_;
 };
 
 class SimCanBus {
