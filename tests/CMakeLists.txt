@@ -7,6 +7,8 @@ add_subdirectory(protocol)
 add_subdirectory(firmware)
 # Fuzz targets: replayed on their corpora here; libFuzzer binaries in the fuzz preset.
 add_subdirectory(fuzz)
+# The soak of the firmware application in simulated time.
+add_subdirectory(soak)
 # Host unit tests of the Linux board's storage and configuration (built where the board is).
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   add_subdirectory(linux)

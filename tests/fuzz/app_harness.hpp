@@ -1,0 +1,443 @@
+// The application harness of the app fuzz target and the soak: the whole firmware
+// application on the HAL test doubles, driven by actions (pulse frames of a simulated sensor
+// at the schedule poses, commands, raw frames, clock steps, interlock, authorisation, storage
+// faults, power cycles), with the invariants checked after every poll (see app_fuzz.cpp).
+#pragma once
+
+#include "fuzz_support.hpp"
+
+#include "psocal/firmware/application.hpp"
+#include "psocal/hal/doubles/can_link_spy.hpp"
+#include "psocal/hal/doubles/clock_stub.hpp"
+#include "psocal/hal/doubles/digital_io_stub.hpp"
+#include "psocal/hal/doubles/storage_fake.hpp"
+#include "psocal/hal/mbedtls/hmac_authenticator.hpp"
+#include "psocal/protocol/hal_frames.hpp"
+#include "psocal/schedule.hpp"
+#include "psocal/sim/backends/host_node.hpp"
+#include "psocal/sim/table2.hpp"
+
+#include <cmath>
+#include <deque>
+#include <optional>
+#include <utility>
+
+namespace psocal::firmware {
+namespace fuzz_app {
+
+using protocol::AckCode;
+using protocol::Opcode;
+using protocol::UnitState;
+
+constexpr std::uint8_t kNode = 3;
+constexpr std::uint32_t kGateUs = 10000;
+const std::uint8_t kKey[] = {'f', 'u', 'z', 'z', '-', 'k', 'e', 'y'};
+// Work bounds of one poll (application.cpp reads at most 16 frames per poll; each command
+// may answer with an ack and up to ten result frames; a finished solve sends ten results).
+constexpr std::size_t kMaxFramesRead = 16;
+constexpr std::size_t kMaxFramesSent = kMaxFramesRead * (1 + protocol::kResultItems) +
+                                       protocol::kResultItems + 2;
+
+AppConfig<double> fuzz_config() {
+  AppConfig<double> c;
+  c.node_id = kNode;
+  c.can_gate_us = kGateUs;
+  c.nominal.scale.setConstant(5.6e5);
+  c.detector.window = 3;
+  c.detector.min_dwell_s = 0.02;
+  c.detector.max_dwell_s = 0.05;
+  c.calibrator.swarm.max_iterations = 25;
+  c.calibrator.swarm.schedule_iterations = 20;
+  c.calibrator.swarm.stagnation_iterations = 8;
+  c.calibrator.polish_config.max_iterations = 40;
+  c.pose_timeout_ms = 3000;
+  c.calibration_timeout_ms = 30000;
+  c.status_period_ms = 100;
+  c.heartbeat_period_ms = 1000;
+  c.auth.unlock_ms = 5000;
+  c.auth.challenge_ms = 2000;
+  c.auth.backoff_ms = 200;
+  c.auth.max_backoff_ms = 1600;
+  return c;
+}
+constexpr std::uint32_t kMaxSolvingPolls = 25 + 40 + 2;  // swarm + polish budgets
+
+struct Snapshot {
+  bool stored = false;
+  std::uint8_t record[kRecordSize] = {};
+  bool applied = false;
+  double model[12] = {};
+  bool operator==(const Snapshot& o) const {
+    return stored == o.stored && std::memcmp(record, o.record, kRecordSize) == 0 &&
+           applied == o.applied && std::memcmp(model, o.model, sizeof model) == 0;
+  }
+};
+
+bool counters_grew(const AppCounters& a, const AppCounters& b) {  // b is later
+  return b.frames_received >= a.frames_received && b.frames_ignored >= a.frames_ignored &&
+         b.commands >= a.commands && b.nacks >= a.nacks && b.pulse_gaps >= a.pulse_gaps &&
+         b.pulse_overruns >= a.pulse_overruns && b.samples >= a.samples && b.poses >= a.poses &&
+         b.storage_failures >= a.storage_failures;
+}
+
+bool is_command_for_us(const hal::CanFrame& f) {
+  return f.id <= 0x7FFu && protocol::function_of(f.id) ==
+                               static_cast<std::uint8_t>(protocol::Function::kCommand) &&
+         protocol::node_of(f.id) == kNode;
+}
+
+class Harness {
+ public:
+  explicit Harness(fuzz::ByteReader& in) : in_(in) {}
+
+  void boot() {
+    can_.inbox.clear();
+    // A power cycle loses the commands still queued: they are never answered.
+    while (queued_commands_ > 0 && !expected_.empty()) {
+      expected_.pop_back();
+      --queued_commands_;
+    }
+    queued_commands_ = 0;
+    app_.reset();
+    app_.emplace(Platform{clock_, can_, io_, storage_, nullptr, &mac_});
+    PSOCAL_FUZZ_CHECK(app_->start(config_) == Status::kOk, "start() refused the configuration");
+    self_run_ = app_->state() == UnitState::kCollecting;
+    unlocked_until_us_ = 0;
+    challenge_.reset();
+    const bool reads_ok = !storage_.fail_reads;
+    if (reads_ok && expected_store_known_) {
+      PSOCAL_FUZZ_CHECK(app_->store().has_active() == expected_store_.stored,
+                        "after a power cycle the stored calibration is lost (or reappeared)");
+      if (expected_store_.stored) {
+        std::uint8_t bytes[kRecordSize];
+        serialise(app_->store().active(), bytes);
+        PSOCAL_FUZZ_CHECK(std::memcmp(bytes, expected_store_.record, kRecordSize) == 0,
+                          "after a power cycle another record is active (rolled back)");
+      }
+    }
+    if (app_->calibrated()) check_applied_in_bounds();
+    last_ = snapshot();
+    if (reads_ok) remember_store(last_);
+    counters_ = app_->counters();
+  }
+
+  /// Any slot contents before the first boot: erased, or raw bytes with a matching CRC.
+  void fill_slots() {
+    const std::uint8_t how = in_.u8();
+    for (std::size_t slot = 0; slot < hal::kStorageSlots; ++slot) {
+      if ((how >> slot & 1u) == 0) continue;
+      std::uint8_t bytes[kRecordSize];
+      in_.bytes(bytes, kRecordSize);
+      const std::uint32_t crc = crc32(bytes, kRecordSize - 4);
+      for (std::size_t i = 0; i < 4; ++i) bytes[kRecordSize - 4 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
+      std::memcpy(storage_.slots[slot].data(), bytes, kRecordSize);
+    }
+  }
+
+  void run() {
+    for (int step = 0; step < 400 && !in_.empty(); ++step) action(in_.u8());
+    drain();
+  }
+
+  /// One action of a fuzz input: its first byte says which, the next ones its arguments.
+  void action(std::uint8_t code) {
+    switch (code % 12) {
+      case 0:
+      case 1:
+      case 2: {  // gates at schedule pose k (the common case, so poses are easy to reach)
+        const std::uint8_t arg = in_.u8();
+        const int gates = 1 + (arg >> 4);
+        for (int g = 0; g < gates; ++g) gate(arg % kSchedulePoses);
+        break;
+      }
+      case 3: {  // a pulse frame with any counts and sequence
+        protocol::PulseFrame p;
+        for (auto& c : p.counts) c = static_cast<std::int32_t>(in_.u32() % (1u << 18)) - (1 << 17);
+        p.sequence = static_cast<std::uint16_t>(in_.u16() & 0x3FFu);
+        deliver(protocol::encode(p, kNode));
+        poll(kGateUs / 1000u);
+        break;
+      }
+      case 4: {  // a command with any opcode and arguments
+        protocol::CommandFrame c;
+        c.opcode = static_cast<Opcode>(in_.u8() % 12u);
+        c.tag = in_.u8();
+        c.arg[0] = in_.u8();
+        if (c.opcode == Opcode::kAuthResponse) in_.bytes(c.arg, 6);
+        deliver(protocol::encode(c, kNode));
+        if ((in_.u8() & 1) == 0) poll(1);
+        break;
+      }
+      case 5: {  // a raw frame: any identifier (some of ours), length and payload
+        hal::CanFrame f;
+        const std::uint8_t kind = in_.u8();
+        f.id = (kind & 1) ? (static_cast<std::uint32_t>(in_.u8() & 0x7Fu) << 4) | kNode
+                          : static_cast<std::uint32_t>(in_.u16() & 0x1FFFu);
+        f.length = static_cast<std::uint8_t>(in_.u8() % 9u);
+        in_.bytes(f.data, f.length);
+        deliver(f);
+        if ((kind & 2) == 0) poll(1);
+        break;
+      }
+      case 6:  // a clock step, up to about a minute, then a poll
+        poll(static_cast<std::uint32_t>(in_.u16()));
+        break;
+      case 7:
+        io_.interlock = !io_.interlock;
+        poll(1);
+        break;
+      case 8:
+        authorise();
+        break;
+      case 9: {  // storage faults for what follows
+        const std::uint8_t f = in_.u8();
+        storage_.fail_writes = (f & 1) != 0;
+        storage_.tear_at = (f & 2) ? static_cast<int>(in_.u8() % kRecordSize) : -1;
+        storage_.fail_reads = (f & 4) != 0;
+        break;
+      }
+      case 10:
+        io_.strap = (in_.u8() & 1) != 0;
+        boot();
+        break;
+      case 11: {  // a command the operator would send, with its arguments
+        static constexpr Opcode kUseful[] = {Opcode::kStartCalibration, Opcode::kCommit,
+                                             Opcode::kAbort, Opcode::kReadParameters,
+                                             Opcode::kRevert, Opcode::kFactoryReset};
+        const std::uint8_t which = in_.u8();
+        command(kUseful[which % 6], static_cast<std::uint8_t>((which >> 4) & 1));
+        break;
+      }
+    }
+  }
+
+  void gate(std::size_t pose) {
+    const auto schedule = twelve_position_schedule<double>();
+    const Vec3<double> rate = predict(truth_, schedule[pose]);
+    protocol::PulseFrame p;
+    for (int a = 0; a < 3; ++a) {
+      const double pulses = rate(a) * 1e-6 * kGateUs + carry_[a];
+      const double whole = std::floor(pulses);
+      carry_[a] = pulses - whole;
+      p.counts[a] = static_cast<std::int32_t>(whole);
+    }
+    p.sequence = static_cast<std::uint16_t>(sequence_++ & 0x3FFu);
+    deliver(protocol::encode(p, kNode));
+    poll(kGateUs / 1000u);
+  }
+
+  void deliver(const protocol::Frame& f) { deliver(protocol::to_hal(f)); }
+  void deliver(const hal::CanFrame& f) {
+    can_.inbox.push_back(f);
+    if (is_command_for_us(f)) {
+      expected_.emplace_back(f.length > 0 ? f.data[0] : 0, f.length > 1 ? f.data[1] : 0);
+      ++queued_commands_;
+    }
+  }
+
+  // Challenge, then the right response: the one way the harness itself unlocks the unit.
+  void authorise() {
+    protocol::CommandFrame c;
+    c.opcode = Opcode::kAuthChallenge;
+    c.tag = ++tag_;
+    deliver(protocol::encode(c, kNode));
+    poll(1);
+    if (!challenge_) return;
+    protocol::CommandFrame r;
+    r.opcode = Opcode::kAuthResponse;
+    r.tag = ++tag_;
+    std::uint8_t response[6];
+    PSOCAL_FUZZ_CHECK(sim::auth_response(mac_, kNode, *challenge_, response), "no key");
+    std::memcpy(r.arg, response, 6);
+    own_response_tag_ = r.tag;
+    deliver(protocol::encode(r, kNode));
+    poll(1);
+    own_response_tag_.reset();
+  }
+
+  Snapshot snapshot() const {
+    Snapshot s;
+    s.stored = app_->store().has_active();
+    if (s.stored) serialise(app_->store().active(), s.record);
+    s.applied = app_->calibrated();
+    if (s.applied) {
+      const auto& m = app_->active();
+      for (int i = 0; i < 9; ++i) s.model[i] = m.K(i / 3, i % 3);
+      for (int i = 0; i < 3; ++i) s.model[9 + i] = m.f0(i);
+    }
+    return s;
+  }
+  void remember_store(const Snapshot& s) {
+    expected_store_known_ = true;
+    expected_store_.stored = s.stored;
+    std::memcpy(expected_store_.record, s.record, kRecordSize);
+  }
+
+  void check_applied_in_bounds() const {
+    const auto& r = app_->store().active();
+    const auto& n = config_.nominal;
+    const double diag[3] = {r.Ka[0], r.Ka[3], r.Ka[5]};
+    const double off[3] = {r.Ka[1], r.Ka[2], r.Ka[4]};
+    bool ok = true;
+    for (int a = 0; a < 3; ++a) {
+      const double scale = n.scale(a);
+      ok = ok && std::abs(diag[a] / scale - 1.0) <= 2 * n.scale_tolerance;
+      ok = ok && std::abs(off[a]) <= 2 * n.cross_axis_bound * scale;
+      ok = ok && std::abs(r.Da[a] - n.zero_g(a)) <= 2 * n.bias_bound * scale * (1 + n.scale_tolerance);
+    }
+    for (float s : r.sigma_Ka) ok = ok && std::isfinite(s) && s >= 0;
+    for (float s : r.sigma_Da) ok = ok && std::isfinite(s) && s >= 0;
+    ok = ok && std::isfinite(r.residual_rms_ug) && std::isfinite(r.condition);
+    PSOCAL_FUZZ_CHECK(ok, "applied a stored record outside the nominal sensor's bounds");
+  }
+
+  void poll(std::uint32_t advance_ms) {
+    clock_.advance_ms(advance_ms);
+    const bool self_run = self_run_;
+    const std::size_t inbox_before = can_.inbox.size();
+    std::size_t commands_read = 0;
+    for (std::size_t i = 0; i < inbox_before && i < kMaxFramesRead; ++i) {
+      if (is_command_for_us(can_.inbox[i])) ++commands_read;
+    }
+    const std::size_t sent_before = can_.sent.size();
+    app_->poll();
+    const std::uint64_t now = clock_.now;
+
+    // Work bound.
+    const std::size_t read = inbox_before - can_.inbox.size();
+    PSOCAL_FUZZ_CHECK(read <= kMaxFramesRead, "one poll read more frames than its bound");
+    PSOCAL_FUZZ_CHECK(can_.sent.size() - sent_before <= kMaxFramesSent,
+                      "one poll sent more frames than its bound");
+    solving_polls_ = app_->state() == UnitState::kSolving ? solving_polls_ + 1 : 0;
+    PSOCAL_FUZZ_CHECK(solving_polls_ <= kMaxSolvingPolls, "solving did not end in its poll bound");
+    queued_commands_ -= commands_read;
+
+    // Counters only grow, and count what was read.
+    const AppCounters& c = app_->counters();
+    PSOCAL_FUZZ_CHECK(counters_grew(counters_, c), "a counter decreased");
+    PSOCAL_FUZZ_CHECK(c.frames_received - counters_.frames_received == read,
+                      "frames_received does not count the frames read");
+    counters_ = c;
+
+    // Answers: one per command, in order.
+    bool change_acked = false, reset_run = false;
+    for (std::size_t i = sent_before; i < can_.sent.size(); ++i) {
+      const protocol::Frame f = protocol::to_protocol(can_.sent[i]);
+      PSOCAL_FUZZ_CHECK(f.id <= 0x7FFu && protocol::node_of(f.id) == kNode,
+                        "sent a frame for another node");
+      protocol::AckFrame ack;
+      if (protocol::decode(f, ack) != protocol::DecodeError::kOk) continue;
+      PSOCAL_FUZZ_CHECK(!expected_.empty(), "an answer without a command");
+      const auto want = expected_.front();
+      expected_.pop_front();
+      PSOCAL_FUZZ_CHECK(static_cast<std::uint8_t>(ack.opcode) == want.first && ack.tag == want.second,
+                        "an answer to another command (opcode or tag)");
+      if (ack.tag == tag_) last_ack_ = ack.code;
+      if (ack.code != AckCode::kOk) continue;
+      switch (ack.opcode) {
+        case Opcode::kAuthChallenge: challenge_ = ack.detail; break;
+        case Opcode::kAuthResponse:
+          PSOCAL_FUZZ_CHECK(own_response_tag_ && ack.tag == *own_response_tag_,
+                            "accepted a response the harness did not compute");
+          unlocked_until_us_ = now + std::uint64_t{config_.auth.unlock_ms} * 1000u;
+          challenge_.reset();
+          break;
+        case Opcode::kCommit:
+        case Opcode::kRevert:
+        case Opcode::kFactoryReset:
+          PSOCAL_FUZZ_CHECK(io_.interlock || unlocked_until_us_ > now,
+                            "ok to a calibration change without authorisation");
+          unlocked_until_us_ = 0;  // a response unlocks one change
+          change_acked = true;
+          break;
+        case Opcode::kStartCalibration:
+        case Opcode::kAbort: reset_run = true; break;
+        default: break;
+      }
+    }
+
+    // What is stored and applied changes only when authorised.
+    const Snapshot now_state = snapshot();
+    if (!(now_state == last_)) {
+      const bool self_commit = self_run && !reset_run && now_state.stored;
+      PSOCAL_FUZZ_CHECK(change_acked || self_commit,
+                        "what is stored or applied changed without an authorised command");
+    }
+    if (now_state.stored != last_.stored ||
+        std::memcmp(now_state.record, last_.record, kRecordSize) != 0) {
+      remember_store(now_state);
+      if (now_state.stored) ++commits_seen_;
+    }
+    can_.sent.clear();  // checked; a long run keeps no history
+    last_ = now_state;
+    if (reset_run || (app_->state() != UnitState::kCollecting &&
+                      app_->state() != UnitState::kSolving)) {
+      self_run_ = false;
+    }
+  }
+
+  // Lets the unit read what is queued, then every command must have had its answer.
+  void drain() {
+    for (int i = 0; i < 64 && !can_.inbox.empty(); ++i) poll(1);
+    PSOCAL_FUZZ_CHECK(can_.inbox.empty(), "frames left unread");
+    PSOCAL_FUZZ_CHECK(expected_.empty(), "a command without an answer");
+    if (std::getenv("PSOCAL_FUZZ_TRACE") != nullptr) {
+      const AppCounters& c = app_->counters();
+      std::fprintf(stderr, "state %d, stored %d (write %u), applied %d, poses %u, commands %u, "
+                   "nacks %u, storage failures %u\n", static_cast<int>(app_->state()),
+                   app_->store().has_active() ? 1 : 0,
+                   app_->store().has_active() ? app_->store().active().write_counter : 0u,
+                   app_->calibrated() ? 1 : 0, c.poses, c.commands, c.nacks, c.storage_failures);
+    }
+  }
+
+  /// An operator's command with the next tag; polls once.
+  void command(Opcode opcode, std::uint8_t arg0 = 0) {
+    protocol::CommandFrame c;
+    c.opcode = opcode;
+    c.arg[0] = arg0;
+    c.tag = ++tag_;
+    deliver(protocol::encode(c, kNode));
+    poll(1);
+  }
+  /// The answer the unit gave to the newest command the harness sent through command().
+  std::optional<AckCode> last_ack() const { return last_ack_; }
+
+  Application<double>& app() { return *app_; }
+  hal::DigitalIoStub& io() { return io_; }
+  hal::StorageFake& storage() { return storage_; }
+  hal::ClockStub& clock() { return clock_; }
+  /// Records the harness saw committed (the store's active record changing to a new one).
+  std::uint32_t commits_seen() const { return commits_seen_; }
+
+ private:
+  fuzz::ByteReader& in_;
+  hal::ClockStub clock_;
+  hal::CanLinkSpy can_;
+  hal::DigitalIoStub io_;
+  hal::StorageFake storage_;
+  hal::HmacAuthenticator mac_{kKey, sizeof kKey};
+  AppConfig<double> config_ = fuzz_config();
+  ForwardModel<double> truth_ = sim::table2_truth();
+  std::optional<Application<double>> app_;
+  AppCounters counters_{};
+  Snapshot last_{};
+  bool expected_store_known_ = false;
+  Snapshot expected_store_{};
+  std::deque<std::pair<std::uint8_t, std::uint8_t>> expected_;
+  std::size_t queued_commands_ = 0;
+  bool self_run_ = false;
+  std::uint64_t unlocked_until_us_ = 0;
+  std::optional<std::uint32_t> challenge_;
+  std::optional<std::uint8_t> own_response_tag_;
+  std::uint32_t solving_polls_ = 0;
+  double carry_[3] = {0, 0, 0};
+  std::uint16_t sequence_ = 0;
+  std::uint8_t tag_ = 0;
+  std::optional<AckCode> last_ack_;
+  std::uint32_t commits_seen_ = 0;
+};
+
+}  // namespace fuzz_app
+}  // namespace psocal::firmware
+
