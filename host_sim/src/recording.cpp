@@ -135,6 +135,7 @@ Recording read_columns(std::istream& in, const ColumnMap& map) {
     ++r.lines;
     if (skippable(line)) continue;
     const std::vector<std::string> tokens = split(line);
+    if (tokens.empty()) continue;  // only separators: as empty as an empty line
     double first = 0.0;
     if (r.samples.empty() && !parse_number(tokens.front(), first)) continue;  // a header
     if (tokens.size() < static_cast<std::size_t>(map.columns)) {
@@ -175,6 +176,7 @@ Recording read_candump(std::istream& in, std::uint8_t node) {
     ++r.lines;
     if (skippable(line)) continue;
     const std::vector<std::string> tokens = split(line);
+    if (tokens.empty()) continue;  // only separators: as empty as an empty line
     const std::string& stamp = tokens.front();
     double time = 0.0;
     if (tokens.size() < 3 || stamp.size() < 3 || stamp.front() != '(' || stamp.back() != ')' ||

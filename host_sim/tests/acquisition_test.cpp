@@ -205,6 +205,9 @@ TEST(Acquisition, MalformedRecordingsNameTheLineAndTheStatus) {
   EXPECT_EQ(status_of_reading("0 1 2 3\n0.01 1 nan 3\n"), Status::kNonFiniteInput);
   EXPECT_EQ(status_of_reading("0 1 2 3\n0 1 2 3\n"), Status::kInvalidArgument);  // time stalls
   EXPECT_EQ(status_of_reading("# nothing\n"), Status::kInvalidArgument);
+  // Lines of separators only are skipped like empty lines (found by the recording fuzz target).
+  EXPECT_EQ(status_of_reading(";;\n0 1 2 3\n , ,\n0.01 1 2 3\n"), Status::kOk);
+  EXPECT_EQ(status_of_reading(",,,\n"), Status::kInvalidArgument);  // no samples
   std::istringstream in("0 1 2 3\n0.01 1 2 3\n\n0.02 1 2 x\n");
   try {
     read_columns(in);
