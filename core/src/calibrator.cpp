@@ -2,6 +2,8 @@
 
 #include "psocal/gauge.hpp"
 
+#include <cmath>
+
 namespace psocal {
 namespace {
 
@@ -54,6 +56,8 @@ void Calibrator<Scalar>::finish(const NormalisedModel<Scalar>& model,
   if (status != Status::kOk) return fail(status);
   result_.forward.Ka.template triangularView<Eigen::StrictlyLower>().setZero();
   result_.cost = problem_->cost(canonical);
+  // Poses of enormous counts can overflow the cost: never ok without a finite one.
+  if (!std::isfinite(result_.cost)) return fail(Status::kDiverged);
   result_.evaluations = swarm_.evaluations() + polish_evaluations;
   result_.status = Status::kOk;
   phase_ = CalibrationPhase::kDone;

@@ -232,6 +232,21 @@ TEST(Calibrator, RefusesAnEmptyProblem) {
   EXPECT_EQ(calibrator.start(refused, CalibratorConfig<double>{}, 0), Status::kBadState);
 }
 
+// Found by the calibrator fuzz target: with the polish off, one pose of enormous (finite)
+// counts made the cost overflow, and the result was still ok.
+TEST(Calibrator, NeverOkWithANonFiniteCost) {
+  auto counts = test::table2_counts<double>();
+  counts[3] = Vec3<double>(1e200, 0, 0);
+  CalibrationProblem<double> problem;
+  ASSERT_EQ(problem.set(test::span_of(counts), sim::table2_nominal()), Status::kOk);
+  CalibratorConfig<double> config;
+  config.polish = false;
+  Calibrator<double> calibrator;
+  ASSERT_EQ(calibrator.start(problem, config, 1), Status::kOk);
+  EXPECT_EQ(calibrator.run(), Status::kDiverged);
+  EXPECT_EQ(calibrator.phase(), CalibrationPhase::kFailed);
+}
+
 TEST_F(Table2, RefusesBadConfigurations) {
   Calibrator<double> calibrator;
   CalibratorConfig<double> config;
