@@ -20,6 +20,16 @@ function(psocal_fuzz_target name)
   endif()
   add_test(NAME fuzz.${name} COMMAND ${replay} ${inputs})
   set_tests_properties(fuzz.${name} PROPERTIES LABELS "fuzz")
+  # Open findings: inputs of known bugs being fixed elsewhere. Each must still fail its
+  # invariant; once one passes, its fix has landed: move it to regressions/<name>.
+  file(GLOB open_inputs ${CMAKE_CURRENT_SOURCE_DIR}/open/${name}/*)
+  foreach(input ${open_inputs})
+    get_filename_component(finding ${input} NAME)
+    add_test(NAME fuzz.open.${name}.${finding}
+             COMMAND sh -c "\"$0\" \"$1\" 2>&1; [ $? -ne 0 ]" $<TARGET_FILE:${replay}> ${input})
+    set_tests_properties(fuzz.open.${name}.${finding} PROPERTIES LABELS "fuzz"
+      PASS_REGULAR_EXPRESSION "invariant violated")
+  endforeach()
   if(PSOCAL_FUZZ)
     add_executable(psocal-fuzz-${name} ${source})
     target_include_directories(psocal-fuzz-${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
