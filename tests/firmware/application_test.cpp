@@ -365,6 +365,66 @@ TEST(Application, ATornCommitKeepsTheCalibrationAndTheResult) {
   EXPECT_NEAR(rig.app->store().active().Ka[0], rig.sensor.Ka(0, 0), 300.0);
 }
 
+// Rollback path 2: the storage cannot be read at boot, so the unit self-calibrates; its
+// auto-commit must land above the records the medium holds, not over the active one.
+TEST(Application, AReadErrorAtBootThenAnAutoCommittedSelfCalibrationDoesNotRollBack) {
+  FirmwareRig rig;
+  {
+    CalibrationStore seed(rig.storage);
+    ASSERT_EQ(seed.load(), Status::kOk);
+    for (int i = 0; i < 5; ++i) {  // counters 1..5; 5 (active) in slot 0, 4 in slot 1
+      CalibrationRecord r;
+      const double ka[6] = {5.6e5 * (1.0 + 0.001 * i), 0, 0, 5.6e5, 0, 5.6e5};
+      for (int k = 0; k < 6; ++k) r.Ka[k] = ka[k];
+      ASSERT_EQ(seed.store(r), Status::kOk);
+    }
+  }
+  rig.storage.fail_reads = true;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  EXPECT_EQ(rig.app->last_error(), Status::kStorageFailed);
+  EXPECT_EQ(rig.app->state(), UnitState::kCollecting);
+  rig.dwell(3.0);
+  rig.follow_guidance();
+  EXPECT_EQ(rig.app->state(), UnitState::kAwaitingCommit) << "the unreadable store refuses";
+  EXPECT_EQ(rig.app->counters().storage_failures, 1u);
+  ASSERT_EQ(rig.boot(), Status::kOk);  // unreadable again at boot...
+  rig.storage.fail_reads = false;      // ...but readable by the time the result commits
+  rig.dwell(3.0);
+  rig.follow_guidance();
+  EXPECT_EQ(rig.app->state(), UnitState::kIdle) << to_string(rig.app->last_error());
+
+  CalibrationStore after_reboot(rig.storage);
+  ASSERT_EQ(after_reboot.load(), Status::kOk);
+  ASSERT_TRUE(after_reboot.has_active());
+  EXPECT_EQ(after_reboot.active().write_counter, 6u);
+  expect_calibration_of(after_reboot.active(), rig.sensor);
+  ASSERT_TRUE(after_reboot.has_previous());
+  EXPECT_EQ(after_reboot.previous().write_counter, 5u) << "the record active before is kept";
+}
+
+TEST(Application, ARecordOutsideTheNominalSensorIsNeitherStoredNorApplied) {
+  FirmwareRig rig;
+  {
+    CalibrationStore seed(rig.storage);
+    ASSERT_EQ(seed.load(), Status::kOk);
+    CalibrationRecord r;  // valid bytes, but a sensor twice as sensitive as configured
+    const double ka[6] = {1.12e6, 0, 0, 1.12e6, 0, 1.12e6};
+    for (int k = 0; k < 6; ++k) r.Ka[k] = ka[k];
+    ASSERT_EQ(seed.store(r), Status::kOk);
+  }
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  EXPECT_FALSE(rig.app->calibrated());
+  EXPECT_EQ(rig.app->state(), UnitState::kCollecting) << "it self-calibrates instead";
+  rig.dwell(3.0);
+  rig.follow_guidance();
+  EXPECT_TRUE(rig.app->calibrated());
+  EXPECT_EQ(rig.app->store().active().write_counter, 2u);
+
+  rig.config.nominal.scale.setConstant(2.8e5);  // now the real sensor is out of bounds
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  EXPECT_FALSE(rig.app->calibrated());
+}
+
 TEST(Application, LostPulseFramesAreCountedAsGaps) {
   FirmwareRig rig;
   ASSERT_EQ(rig.boot(), Status::kOk);

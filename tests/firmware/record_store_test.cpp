@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 namespace psocal::firmware {
 namespace {
@@ -181,6 +182,79 @@ TEST(CalibrationStore, EraseLeavesNothingAndFailedWritesReport) {
   EXPECT_FALSE(reloaded.has_active());
   storage.fail_reads = true;
   EXPECT_EQ(reloaded.load(), Status::kStorageFailed);
+}
+
+TEST(CalibrationRecord, OneValidationForStoreAndLoad) {
+  EXPECT_EQ(validate(sample_record(5.6e5)), Status::kOk);
+  CalibrationRecord bad[5] = {sample_record(5.6e5), sample_record(5.6e5), sample_record(5.6e5),
+                              sample_record(5.6e5), sample_record(5.6e5)};
+  bad[0].condition = std::nanf("");
+  bad[1].sigma_Ka[2] = -1.0f;
+  bad[2].sigma_Da[0] = -0.5f;
+  bad[3].Ka[3] = -5.6e5;
+  bad[4].residual_rms_ug = std::numeric_limits<float>::infinity();
+  for (const CalibrationRecord& record : bad) {
+    EXPECT_EQ(validate(record), Status::kCorruptRecord);
+    std::uint8_t bytes[kRecordSize];
+    serialise(record, bytes);
+    CalibrationRecord out;
+    EXPECT_EQ(deserialise(bytes, out), Status::kCorruptRecord) << "load refuses it";
+    hal::StorageFake storage;
+    CalibrationStore store(storage);
+    ASSERT_EQ(store.load(), Status::kOk);
+    EXPECT_EQ(store.store(record), Status::kCorruptRecord) << "and so does store";
+    EXPECT_EQ(storage.writes, 0);
+  }
+}
+
+// A load that fails part-way keeps what the store knew, and the store writes nothing until a
+// load succeeds.
+TEST(CalibrationStore, AFailedLoadKeepsWhatTheStoreKnewAndBlocksWrites) {
+  hal::StorageFake storage;
+  CalibrationStore store(storage);
+  ASSERT_EQ(store.load(), Status::kOk);
+  ASSERT_EQ(store.store(sample_record(1.0e5)), Status::kOk);
+  ASSERT_EQ(store.store(sample_record(2.0e5)), Status::kOk);
+  storage.fail_reads = true;
+  EXPECT_EQ(store.load(), Status::kStorageFailed);
+  EXPECT_FALSE(store.known());
+  ASSERT_TRUE(store.has_active());
+  EXPECT_EQ(store.active().Ka[0], 2.0e5);
+  ASSERT_TRUE(store.has_previous());
+  EXPECT_EQ(store.previous().Ka[0], 1.0e5);
+  const int writes = storage.writes;
+  EXPECT_EQ(store.store(sample_record(3.0e5)), Status::kStorageFailed);
+  EXPECT_EQ(store.revert(), Status::kStorageFailed);
+  EXPECT_EQ(storage.writes, writes) << "nothing written while the slots are unknown";
+  storage.fail_reads = false;
+  ASSERT_EQ(store.store(sample_record(3.0e5)), Status::kOk);
+  EXPECT_EQ(store.active().write_counter, 3u);
+}
+
+// Rollback path 1: a write fails and the read that should recover the slots fails too; the
+// retry must neither reuse a counter nor land on the active record.
+TEST(CalibrationStore, AFailedWriteAndFailedRecoveryReadThenARetryDoesNotRollBack) {
+  hal::StorageFake storage;
+  {
+    CalibrationStore store(storage);
+    ASSERT_EQ(store.load(), Status::kOk);
+    ASSERT_EQ(store.store(sample_record(1.0e5)), Status::kOk);  // slot 0, counter 1
+    ASSERT_EQ(store.store(sample_record(2.0e5)), Status::kOk);  // slot 1, counter 2
+    storage.tear_at = 30;       // the write to slot 0 is torn...
+    storage.fail_reads = true;  // ...and the recovery read fails
+    EXPECT_EQ(store.store(sample_record(3.0e5)), Status::kStorageFailed);
+    ASSERT_TRUE(store.has_active());
+    EXPECT_EQ(store.active().Ka[0], 2.0e5);
+    storage.fail_reads = false;
+    ASSERT_EQ(store.store(sample_record(4.0e5)), Status::kOk);  // the retry
+    EXPECT_EQ(store.active().write_counter, 3u);
+  }
+  CalibrationStore after_reboot(storage);
+  ASSERT_EQ(after_reboot.load(), Status::kOk);
+  ASSERT_TRUE(after_reboot.has_active());
+  EXPECT_EQ(after_reboot.active().Ka[0], 4.0e5) << "the newest calibration wins after a reboot";
+  ASSERT_TRUE(after_reboot.has_previous());
+  EXPECT_EQ(after_reboot.previous().Ka[0], 2.0e5) << "the record active before is kept";
 }
 
 }  // namespace

@@ -3,6 +3,8 @@
 #include "psocal/protocol/hal_frames.hpp"
 #include "psocal/schedule.hpp"
 
+#include <cmath>
+
 namespace psocal::firmware {
 
 using protocol::AckCode;
@@ -19,6 +21,28 @@ constexpr int kFramesPerPoll = 16;
 constexpr int kSamplesPerPoll = 8;
 
 std::uint64_t ms(std::uint32_t milliseconds) { return std::uint64_t{milliseconds} * 1000u; }
+
+// A record is applied only when it describes the sensor the unit was configured for: every
+// deviation from the data sheet within twice the swarm's search box (calibration_problem.cpp),
+// so a polished result at the box's edge passes, a record for another sensor does not.
+template <typename Scalar>
+bool within_nominal(const CalibrationRecord& r, const NominalSensor<Scalar>& n) {
+  const double tolerance = 2.0 * static_cast<double>(n.scale_tolerance);
+  const double cross = 2.0 * static_cast<double>(n.cross_axis_bound);
+  const double bias = 2.0 * static_cast<double>(n.bias_bound);
+  const int diagonal[3] = {0, 3, 5};
+  const int row_of[6] = {0, 0, 0, 1, 1, 2};
+  bool inside = true;
+  for (int a = 0; a < 3; ++a) {
+    const double scale = static_cast<double>(n.scale(a));
+    inside = inside && std::abs(r.Ka[diagonal[a]] / scale - 1.0) <= tolerance &&
+             std::abs(r.Da[a] - static_cast<double>(n.zero_g(a))) <= bias * scale;
+  }
+  for (int k : {1, 2, 4}) {
+    inside = inside && std::abs(r.Ka[k]) <= cross * static_cast<double>(n.scale(row_of[k]));
+  }
+  return inside;
+}
 
 }  // namespace
 
@@ -420,6 +444,7 @@ void Application<Scalar>::fail(Status status) {
 
 template <typename Scalar>
 AckCode Application<Scalar>::commit(const CalibrationRecord& record) {
+  if (!within_nominal(record, config_.nominal)) return AckCode::kBadArgument;
   state_ = UnitState::kStoring;
   const Status status = store_.store(record);
   if (status != Status::kOk) {
@@ -439,6 +464,11 @@ AckCode Application<Scalar>::commit(const CalibrationRecord& record) {
 
 template <typename Scalar>
 void Application<Scalar>::activate(const CalibrationRecord& record) {
+  if (!within_nominal(record, config_.nominal)) {
+    has_active_ = false;
+    last_error_ = Status::kCorruptRecord;
+    return;
+  }
   ForwardModel<Scalar> forward;
   forward.Ka << static_cast<Scalar>(record.Ka[0]), static_cast<Scalar>(record.Ka[1]),
       static_cast<Scalar>(record.Ka[2]), Scalar(0), static_cast<Scalar>(record.Ka[3]),

@@ -99,6 +99,19 @@ void serialise(const CalibrationRecord& r, std::uint8_t (&out)[kRecordSize]) {
   put_u32(out + kCrcAt, crc32(out, kCrcAt));
 }
 
+Status validate(const CalibrationRecord& r) {
+  bool sane = std::isfinite(r.residual_rms_ug) && std::isfinite(r.condition);
+  for (int i = 0; i < 6; ++i) {
+    sane = sane && std::isfinite(r.Ka[i]) && std::isfinite(r.sigma_Ka[i]) && r.sigma_Ka[i] >= 0;
+  }
+  for (int i = 0; i < 3; ++i) {
+    sane = sane && std::isfinite(r.Da[i]) && std::isfinite(r.sigma_Da[i]) && r.sigma_Da[i] >= 0;
+  }
+  // A record with NaN parameters or a sign-flipped scale was written by a broken writer.
+  sane = sane && r.Ka[0] > 0 && r.Ka[3] > 0 && r.Ka[5] > 0;
+  return sane ? Status::kOk : Status::kCorruptRecord;
+}
+
 Status deserialise(const std::uint8_t (&in)[kRecordSize], CalibrationRecord& out) {
   if (get_u32(in + kMagicAt) != kRecordMagic || get_u16(in + kVersionAt) != kRecordVersion ||
       get_u16(in + kLengthAt) != kRecordSize || get_u32(in + kCrcAt) != crc32(in, kCrcAt)) {
@@ -106,23 +119,19 @@ Status deserialise(const std::uint8_t (&in)[kRecordSize], CalibrationRecord& out
   }
   CalibrationRecord r;
   r.write_counter = get_u32(in + kCounterAt);
-  bool finite = true;
   for (int i = 0; i < 6; ++i) {
     r.Ka[i] = get_f64(in + kKaAt + 8 * i);
     r.sigma_Ka[i] = get_f32(in + kSigmaKaAt + 4 * i);
-    finite = finite && std::isfinite(r.Ka[i]) && std::isfinite(r.sigma_Ka[i]);
   }
   for (int i = 0; i < 3; ++i) {
     r.Da[i] = get_f64(in + kDaAt + 8 * i);
     r.sigma_Da[i] = get_f32(in + kSigmaDaAt + 4 * i);
-    finite = finite && std::isfinite(r.Da[i]) && std::isfinite(r.sigma_Da[i]);
   }
   r.residual_rms_ug = get_f32(in + kResidualAt);
   r.condition = get_f32(in + kConditionAt);
   r.verdict = in[kVerdictAt];
   r.poses = in[kPosesAt];
-  // A CRC-valid record with NaN parameters was written by a broken writer: refuse it too.
-  if (!finite || !(r.Ka[0] > 0 && r.Ka[3] > 0 && r.Ka[5] > 0)) return Status::kCorruptRecord;
+  if (validate(r) != Status::kOk) return Status::kCorruptRecord;
   out = r;
   return Status::kOk;
 }

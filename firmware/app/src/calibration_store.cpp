@@ -15,17 +15,24 @@ bool erased(const std::uint8_t (&bytes)[kRecordSize]) {
 }  // namespace
 
 Status CalibrationStore::load() {
-  active_slot_ = -1;
-  previous_slot_ = -1;
-  corrupt_slots_ = 0;
   if (storage_.slot_size() < kRecordSize) return Status::kStorageFailed;
+  // Both slots are read into locals first: a read failing part-way changes nothing.
+  CalibrationRecord records[hal::kStorageSlots]{};
   bool valid[hal::kStorageSlots] = {false, false};
+  std::uint32_t corrupt = 0;
   for (std::size_t slot = 0; slot < hal::kStorageSlots; ++slot) {
     std::uint8_t bytes[kRecordSize];
-    if (storage_.read(slot, bytes, kRecordSize) != hal::Result::kOk) return Status::kStorageFailed;
-    valid[slot] = deserialise(bytes, records_[slot]) == Status::kOk;
-    if (!valid[slot] && !erased(bytes)) ++corrupt_slots_;
+    if (storage_.read(slot, bytes, kRecordSize) != hal::Result::kOk) {
+      known_ = false;
+      return Status::kStorageFailed;
+    }
+    valid[slot] = deserialise(bytes, records[slot]) == Status::kOk;
+    if (!valid[slot] && !erased(bytes)) ++corrupt;
   }
+  active_slot_ = -1;
+  previous_slot_ = -1;
+  corrupt_slots_ = corrupt;
+  for (std::size_t slot = 0; slot < hal::kStorageSlots; ++slot) records_[slot] = records[slot];
   if (valid[0] && valid[1]) {
     // Serial-number comparison, so the counter may wrap.
     const bool first_newer =
@@ -35,7 +42,15 @@ Status CalibrationStore::load() {
   } else if (valid[0] || valid[1]) {
     active_slot_ = valid[0] ? 0 : 1;
   }
+  known_ = true;
   return Status::kOk;
+}
+
+void CalibrationStore::recover(int slot) {
+  if (previous_slot_ == slot) previous_slot_ = -1;
+  if (active_slot_ == slot) active_slot_ = -1;
+  known_ = false;
+  load();  // whatever the medium holds now; on failure known_ stays false and writes wait
 }
 
 Status CalibrationStore::write_slot(int slot, const CalibrationRecord& record) {
@@ -52,12 +67,14 @@ Status CalibrationStore::write_slot(int slot, const CalibrationRecord& record) {
 }
 
 Status CalibrationStore::store(CalibrationRecord record) {
+  if (validate(record) != Status::kOk) return Status::kCorruptRecord;
+  if (!known_ && load() != Status::kOk) return Status::kStorageFailed;
   const int target = active_slot_ == 0 ? 1 : 0;
   record.write_counter = has_active() ? active().write_counter + 1u : 1u;
   const Status status = write_slot(target, record);
   if (status != Status::kOk) {
     // The target slot is now unknown, the other is untouched: re-read what the medium holds.
-    load();
+    recover(target);
     return status;
   }
   records_[target] = record;
@@ -67,6 +84,7 @@ Status CalibrationStore::store(CalibrationRecord record) {
 }
 
 Status CalibrationStore::revert() {
+  if (!known_ && load() != Status::kOk) return Status::kStorageFailed;
   if (!has_previous()) return Status::kBadState;
   // Overwrite the active slot: if this write is torn, the previous record (the one we are
   // reverting to) is the newest valid one left, which is the outcome asked for.
@@ -75,7 +93,7 @@ Status CalibrationStore::revert() {
   const int target = active_slot_;
   const Status status = write_slot(target, record);
   if (status != Status::kOk) {
-    load();
+    recover(target);
     return status;
   }
   records_[target] = record;
@@ -89,12 +107,13 @@ Status CalibrationStore::erase() {
   const int order[2] = {active_slot_ == 0 ? 1 : 0, active_slot_ == 0 ? 0 : 1};
   for (int slot : order) {
     if (storage_.write(static_cast<std::size_t>(slot), blank, kRecordSize) != hal::Result::kOk) {
-      load();  // whatever survived is what is there now
+      recover(slot);  // whatever survived is what is there now
       return Status::kStorageFailed;
     }
   }
   active_slot_ = -1;
   previous_slot_ = -1;
+  known_ = true;  // both slots were just written erased
   return Status::kOk;
 }
 

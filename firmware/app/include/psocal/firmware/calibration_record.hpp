@@ -31,8 +31,12 @@ std::uint32_t crc32(const std::uint8_t* data, std::size_t length);
 /// Writes `record` as kRecordSize bytes (magic, version, length, fields, CRC).
 void serialise(const CalibrationRecord& record, std::uint8_t (&out)[kRecordSize]);
 
-/// Reads a record. kCorruptRecord when magic, version, length or CRC do not match, or a value
-/// is not finite; `out` is untouched then.
+/// The checks every record passes before it is stored or after it is read: every field finite,
+/// every sigma >= 0, and the scale diagonal (Ka 11, 22, 33) > 0. kOk or kCorruptRecord.
+Status validate(const CalibrationRecord& record);
+
+/// Reads a record. kCorruptRecord when magic, version, length or CRC do not match, or the
+/// record fails validate(); `out` is untouched then.
 Status deserialise(const std::uint8_t (&in)[kRecordSize], CalibrationRecord& out);
 
 }  // namespace psocal::firmware
