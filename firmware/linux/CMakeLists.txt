@@ -20,7 +20,7 @@ target_link_libraries(psocald PRIVATE
   psocal::firmware psocal::hal_linux psocal::hal_socketcan psocal::hal_gpiod psocal::hal_mbedtls
   psocal_linux_common CLI11::CLI11 nlohmann_json::nlohmann_json psocal_warnings)
 
-add_executable(psocalctl psocalctl/main.cpp)
+add_executable(psocalctl psocalctl/main.cpp psocalctl/fleet.cpp)
 target_link_libraries(psocalctl PRIVATE
   psocal::core psocal::hal_socketcan psocal::hal_mbedtls psocal_linux_common
   CLI11::CLI11 nlohmann_json::nlohmann_json psocal_warnings)

@@ -13,6 +13,7 @@
 #include "psocal/gauge.hpp"
 #include "psocal/protocol/codec.hpp"
 #include "psocal/sim/backends/bus_model.hpp"
+#include "psocal/sim/backends/candump.hpp"
 #include "psocal/sim/backends/front_end.hpp"
 #include "psocal/sim/backends/pose_fixture.hpp"
 #include "psocal/sim/backends/sim_can_bus.hpp"
@@ -25,6 +26,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -278,6 +280,34 @@ int run_bus(const BusOptions& options, std::ostream& out) {
   }
   out << (ok ? "ok\n" : "FAILED\n");
   return ok ? 0 : 1;
+}
+
+int run_busload(const std::string& log_path, std::ostream& out) {
+  std::ifstream in(log_path);
+  if (!in) throw std::runtime_error("cannot read " + log_path);
+  BusLoadMeter meter;
+  std::uint64_t first_us = 0, last_us = 0;
+  std::string line;
+  while (std::getline(in, line)) {
+    const auto logged = parse_candump_log_line(line);
+    if (!logged) continue;
+    const std::uint64_t t = logged->seconds * 1000000u + logged->microseconds;
+    if (meter.frames() == 0) first_us = t;
+    last_us = std::max(last_us, t);
+    meter.add(logged->frame, t);
+  }
+  if (meter.frames() == 0) throw std::runtime_error(log_path + ": no frames");
+  const double seconds = static_cast<double>(last_us - first_us) * 1e-6;
+  out << meter.frames() << " frames in " << text("%.2f", seconds) << " s, "
+      << text("%.1f", static_cast<double>(meter.bits()) / static_cast<double>(meter.frames()))
+      << " bits each on average";
+  for (double rate : kBitRates) {
+    out << "; load at " << text("%.0f", rate / 1000) << " kbit/s: mean "
+        << text("%.1f", 100 * meter.mean_load(rate, last_us + 1)) << " %, peak (100 ms) "
+        << text("%.1f", 100 * meter.peak_load(rate)) << " %";
+  }
+  out << '\n';
+  return 0;
 }
 
 }  // namespace psocal::sim::tool

@@ -56,5 +56,7 @@ int run_table2(const Table2Options& options, std::ostream& out);
 int run_montecarlo(const MonteCarloOptions& options, std::ostream& out);
 int run_firmware(const FirmwareOptions& options, std::ostream& out);
 int run_bus(const BusOptions& options, std::ostream& out);
+/// psocal-sim busload LOG: the bus load a candump -l log records (exact frame lengths).
+int run_busload(const std::string& log_path, std::ostream& out);
 
 }  // namespace psocal::sim::tool

@@ -114,10 +114,17 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   bus_cmd->add_flag("--json", bus.json, "Print a JSON report");
 
+  std::string busload_log;
+  CLI::App* busload_cmd = app.add_subcommand(
+      "busload", "The bus load a candump -l log records, at 500 kbit/s and 1 Mbit/s (exact "
+                 "frame lengths, stuff bits included)");
+  busload_cmd->add_option("log", busload_log, "candump -l log")->required();
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (firmware_cmd->parsed()) return run_firmware(firmware, std::cout);
     if (bus_cmd->parsed()) return run_bus(bus, std::cout);
+    if (busload_cmd->parsed()) return run_busload(busload_log, std::cout);
     if (table2_cmd->parsed()) return run_table2(table2, std::cout);
     if (acquisition.parsed()) return acquisition.run(std::cout);
     return run_montecarlo(montecarlo, std::cout);

@@ -3,6 +3,7 @@
 // Exit codes (docs/linux.md): 0 success; 1 bad usage; 2 CAN interface unusable; 3 no answer
 // in time (unit silent, or a calibration that stopped progressing); 4 the unit refused the
 // command (ack code other than ok); 5 a calibration ended without a passing result.
+#include "fleet.hpp"
 #include "psocal/hal/mbedtls/hmac_authenticator.hpp"
 #include "psocal/hal/socketcan/socketcan_link.hpp"
 #include "psocal/linux/key_file.hpp"
@@ -513,6 +514,13 @@ int main(int argc, char** argv) {
   monitor->add_flag("--all-nodes", all_nodes, "every node's frames, not only --node's");
   monitor->add_option("--count", max_frames, "stop after this many frames");
   monitor->add_option("--duration", seconds, "stop after this many seconds");
+  FleetOptions fleet_options;
+  std::string fleet_nodes;
+  auto* fleet = cli.add_subcommand("fleet", "calibrate many units at once, with a summary");
+  fleet->add_option("--nodes", fleet_nodes, "units, e.g. 0-15 or 1,4,7")->required();
+  fleet->add_flag("--auto-commit", fleet_options.auto_commit, "each unit stores a passing result");
+  fleet->add_option("--stall", fleet_options.stall_s, "give up on a unit after this many seconds "
+                                                      "without progress")->capture_default_str();
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -520,6 +528,16 @@ int main(int argc, char** argv) {
     return rc == 0 ? kExitOk : kExitUsage;
   }
 
+  if (fleet->parsed()) {
+    if (!parse_node_list(fleet_nodes, fleet_options.nodes)) {
+      report_error(o, "--nodes: not a list of node ids 0-15 such as 0-15 or 1,4,7", kExitUsage);
+      return kExitUsage;
+    }
+    fleet_options.interface = o.interface;
+    fleet_options.timeout_s = o.timeout_s;
+    fleet_options.json_output = o.json_output;
+    return run_fleet(fleet_options);
+  }
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   hal::SocketCanConfig config;

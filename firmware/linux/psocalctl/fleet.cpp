@@ -1,0 +1,222 @@
+#include "fleet.hpp"
+
+#include "psocal/hal/socketcan/socketcan_link.hpp"
+#include "psocal/linux/protocol_text.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <optional>
+
+#include <poll.h>
+
+namespace psocal::linux_board {
+namespace {
+
+using nlohmann::json;
+using protocol::AckCode;
+using protocol::Opcode;
+using protocol::UnitState;
+
+constexpr int kExitOk = 0, kExitInterface = 2, kExitTimeout = 3, kExitRefused = 4,
+              kExitFailed = 5;
+
+double now_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+struct UnitProgress {
+  std::uint8_t node = 0;
+  std::uint8_t tag = 0;
+  std::optional<protocol::AckFrame> ack;
+  std::optional<protocol::StatusFrame> status;
+  std::array<std::optional<protocol::ResultFrame>, protocol::kResultItems> results{};
+  std::uint32_t frames = 0;
+  double started_s = 0, progress_s = 0, done_s = 0;
+  std::uint8_t last_progress = 0;
+  bool stalled = false;
+
+  bool results_complete() const {
+    return std::all_of(results.begin(), results.end(), [](const auto& r) { return r.has_value(); });
+  }
+  bool finished() const {
+    return stalled || (ack && ack->code != AckCode::kOk) || done_s > 0;
+  }
+  bool passed() const {
+    const auto& q = results[static_cast<std::size_t>(protocol::ResultItem::kQuality)];
+    return results_complete() && q && q->verdict == 0;
+  }
+};
+
+void take(UnitProgress& u, const protocol::Frame& f, double now) {
+  ++u.frames;
+  protocol::AckFrame ack;
+  protocol::StatusFrame status;
+  protocol::ResultFrame result;
+  if (protocol::decode(f, ack) == protocol::DecodeError::kOk) {
+    if (ack.tag == u.tag && ack.opcode == Opcode::kStartCalibration) u.ack = ack;
+  } else if (protocol::decode(f, status) == protocol::DecodeError::kOk) {
+    if (!u.status || status.progress != u.last_progress || status.state != u.status->state) {
+      u.progress_s = now;
+      u.last_progress = status.progress;
+    }
+    u.status = status;
+  } else if (protocol::decode(f, result) == protocol::DecodeError::kOk && u.ack) {
+    u.results[static_cast<std::size_t>(result.item)] = result;
+    u.progress_s = now;
+  }
+  if (u.done_s == 0 && u.results_complete()) u.done_s = now;
+}
+
+json unit_json(const UnitProgress& u) {
+  json j{{"node", u.node}, {"frames", u.frames}};
+  j["ack"] = u.ack ? ack_code_name(u.ack->code) : "none";
+  j["state"] = u.status ? state_name(u.status->state) : "unknown";
+  j["stalled"] = u.stalled;
+  j["pass"] = u.passed();
+  if (u.done_s > 0) j["seconds"] = u.done_s - u.started_s;
+  json params = json::object();
+  for (std::uint8_t i = 0; i < protocol::kResultItems; ++i) {
+    const auto& r = u.results[i];
+    if (!r) continue;
+    json p{{"value", r->value}};
+    if (r->item == protocol::ResultItem::kQuality) {
+      p["verdict"] = verdict_text(r->verdict);
+      p["poses"] = r->poses;
+    } else {
+      p["sigma"] = r->sigma;
+    }
+    params[result_item_name(r->item)] = p;
+  }
+  j["parameters"] = params;
+  return j;
+}
+
+}  // namespace
+
+bool parse_node_list(const std::string& spec, std::vector<std::uint8_t>& out) {
+  out.clear();
+  std::size_t at = 0;
+  while (at <= spec.size()) {
+    const std::size_t comma = std::min(spec.find(',', at), spec.size());
+    const std::string part = spec.substr(at, comma - at);
+    unsigned first = 0, last = 0;
+    char tail = 0;
+    if (std::sscanf(part.c_str(), "%u-%u%c", &first, &last, &tail) == 2) {
+    } else if (std::sscanf(part.c_str(), "%u%c", &first, &tail) == 1) {
+      last = first;
+    } else {
+      return false;
+    }
+    if (first > last || last > 15) return false;
+    for (unsigned n = first; n <= last; ++n) {
+      if (std::find(out.begin(), out.end(), n) != out.end()) return false;
+      out.push_back(static_cast<std::uint8_t>(n));
+    }
+    at = comma + 1;
+  }
+  return !out.empty();
+}
+
+int run_fleet(const FleetOptions& o) {
+  hal::SocketCanConfig config;
+  config.interface = o.interface;
+  config.queue_capacity = 64;
+  // What any unit sends: acks, status and heartbeats, results.
+  config.filters.push_back({0x210u, 0x7F0});
+  config.filters.push_back({0x300u, 0x7E0});
+  config.filters.push_back({0x400u, 0x700});
+  config.receive_buffer_bytes = 1 << 20;
+  std::string error;
+  auto link = hal::SocketCanLink::open(config, error);
+  if (!link) {
+    std::cerr << "psocalctl: CAN: " << error << "\n";
+    return kExitInterface;
+  }
+  std::array<std::optional<UnitProgress>, 16> units;
+  const double t0 = now_s();
+  std::uint8_t tag = 0x80;
+  for (std::uint8_t node : o.nodes) {
+    UnitProgress u;
+    u.node = node;
+    u.tag = ++tag;
+    u.started_s = u.progress_s = t0;
+    protocol::CommandFrame c;
+    c.opcode = Opcode::kStartCalibration;
+    c.tag = u.tag;
+    c.arg[0] = o.auto_commit ? protocol::kStartAutoCommit : 0;
+    link->send(to_link(protocol::encode(c, node)));
+    units[node] = u;
+  }
+  link->flush();
+  for (;;) {
+    hal::CanFrame frame;
+    const double now = now_s();
+    while (link->receive(frame)) {
+      auto& u = units[protocol::node_of(frame.id)];
+      if (u) take(*u, to_protocol(frame), now);
+    }
+    bool all = true;
+    for (auto& u : units) {
+      if (!u || u->finished()) continue;
+      if ((!u->ack && now - u->started_s > o.timeout_s) || now - u->progress_s > o.stall_s) {
+        u->stalled = true;
+        continue;
+      }
+      all = false;
+    }
+    if (all) break;
+    link->flush();
+    pollfd p{link->fd(), POLLIN, 0};
+    ::poll(&p, 1, 50);
+  }
+
+  int rc = kExitOk;
+  std::size_t passed = 0;
+  json summary = json::array();
+  for (const auto& u : units) {
+    if (!u) continue;
+    if (u->passed()) {
+      ++passed;
+    } else if (u->stalled) {
+      rc = std::max(rc, kExitTimeout);
+    } else if (u->ack && u->ack->code != AckCode::kOk) {
+      rc = std::max(rc, kExitRefused);
+    } else {
+      rc = std::max(rc, kExitFailed);
+    }
+    const json j = unit_json(*u);
+    if (o.json_output) {
+      std::cout << j.dump() << "\n";
+    } else {
+      std::printf("node %2u: %-8s %s", u->node, u->passed() ? "pass" : "FAIL",
+                  j["state"].get<std::string>().c_str());
+      if (u->results_complete()) {
+        std::printf("  Ka11 %.2f  Ka22 %.2f  Ka33 %.2f  residual %.1f ug  in %.1f s",
+                    u->results[0]->value, u->results[3]->value, u->results[5]->value,
+                    u->results[9]->value, u->done_s - u->started_s);
+      } else if (u->stalled) {
+        std::printf("  no progress for %.0f s", o.stall_s);
+      }
+      std::printf("\n");
+    }
+    summary.push_back(u->node);
+  }
+  const hal::CanErrors& e = link->errors();
+  const json total{{"units", o.nodes.size()},           {"passed", passed},
+                   {"seconds", now_s() - t0},           {"lost_in_kernel", link->counters().lost_in_kernel},
+                   {"dropped", e.dropped},              {"exit_code", rc}};
+  if (o.json_output) {
+    std::cout << json{{"summary", total}}.dump() << "\n";
+  } else {
+    std::printf("%zu of %zu units passed in %.1f s; frames lost in the kernel %u, dropped %u\n",
+                passed, o.nodes.size(), now_s() - t0, link->counters().lost_in_kernel, e.dropped);
+  }
+  return rc;
+}
+
+}  // namespace psocal::linux_board
