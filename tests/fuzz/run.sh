@@ -2,9 +2,12 @@
 # Runs every libFuzzer target of the fuzz preset for a bounded time, at the lowest priority:
 #   tests/fuzz/run.sh BUILD_DIR SECONDS [TARGET...]
 # Each target starts from its seed corpus (tests/fuzz/corpus/<name>) and its regression
-# inputs, grows a working corpus in BUILD_DIR/fuzz-corpus/<name>, and leaves any failing
-# input in BUILD_DIR/fuzz-findings/<name>/. Prints executions and findings per target; exits
-# 1 when any target found something (copy the input to tests/fuzz/regressions/<name>/).
+# inputs, grows a working corpus in BUILD_DIR/fuzz-corpus/<name>, and leaves every failing
+# input in BUILD_DIR/fuzz-findings/<name>/: libFuzzer runs in fork mode and carries on after
+# a finding, so one known open finding does not end the run. The timeout per input is
+# generous (60 s) because the runs are at nice 19 on a shared machine. Prints executions and
+# findings per target; exits 1 when any target found something (triage each input: a fixed
+# bug's goes to tests/fuzz/regressions/<name>/, an open one's to tests/fuzz/open/<name>/).
 set -u
 build=$1; seconds=$2; shift 2
 here=$(cd "$(dirname "$0")" && pwd)
@@ -19,11 +22,13 @@ for t in $targets; do
   regressions=$here/regressions/$t
   [ -d "$regressions" ] || regressions=
   log=$build/fuzz-$t.log
-  nice -n 19 "$bin" -max_total_time="$seconds" -print_final_stats=1 -rss_limit_mb=2048 \
-    -timeout=10 -artifact_prefix="$findings/" "$work" "$seeds" $regressions >"$log" 2>&1
+  nice -n 19 "$bin" -fork=1 -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1 \
+    -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=60 \
+    -artifact_prefix="$findings/" "$work" "$seeds" $regressions >"$log" 2>&1
   rc=$?
-  runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
-  rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1)
+  # Fork mode's status lines: "#RUNS: cov: .. exec/s RATE .. crash: ..".
+  runs=$(sed -n 's/^#\([0-9]*\): cov.*/\1/p' "$log" | tail -1)
+  rate=$(sed -n 's/^#[0-9]*: cov.* exec\/s \([0-9]*\).*/\1/p' "$log" | tail -1)
   found=$(find "$findings" -type f | wc -l)
   echo "$t: ${runs:-?} executions, ${rate:-?}/s, $found finding(s), exit $rc (log $log)"
   [ "$rc" -eq 0 ] && [ "$found" -eq 0 ] || status=1

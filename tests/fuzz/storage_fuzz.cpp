@@ -30,6 +30,15 @@ void check_loaded(const CalibrationRecord& r) {
                 r.residual_rms_ug >= 0 && r.condition >= 0;
   for (int i = 0; i < 6; ++i) finite = finite && std::isfinite(r.Ka[i]) && r.sigma_Ka[i] >= 0;
   for (int i = 0; i < 3; ++i) finite = finite && std::isfinite(r.Da[i]) && r.sigma_Da[i] >= 0;
+  if (!finite) {
+    std::fprintf(stderr, "record: residual %g condition %g sigma_Ka %g %g %g %g %g %g sigma_Da %g %g %g\n",
+                 static_cast<double>(r.residual_rms_ug), static_cast<double>(r.condition),
+                 static_cast<double>(r.sigma_Ka[0]), static_cast<double>(r.sigma_Ka[1]),
+                 static_cast<double>(r.sigma_Ka[2]), static_cast<double>(r.sigma_Ka[3]),
+                 static_cast<double>(r.sigma_Ka[4]), static_cast<double>(r.sigma_Ka[5]),
+                 static_cast<double>(r.sigma_Da[0]), static_cast<double>(r.sigma_Da[1]),
+                 static_cast<double>(r.sigma_Da[2]));
+  }
   PSOCAL_FUZZ_CHECK(finite, "load() activated a record with a non-finite or negative field");
   PSOCAL_FUZZ_CHECK(r.Ka[0] > 0 && r.Ka[3] > 0 && r.Ka[5] > 0,
                     "load() activated a record with a non-positive diagonal");

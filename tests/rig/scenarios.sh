@@ -265,9 +265,77 @@ scenario_faults() {
     grep -q 'bus_off 1 controller 1 restarted 1 ' "$W/psocald.log"
 }
 
+scenario_fleet() {
+  # A production line: sixteen units, node ids 0-15, on one bus. Each psocald has its own
+  # configuration and storage; each unit its own front-end's pulse frames (the sixteen logs
+  # merged by time); psocalctl fleet calibrates all sixteen at once.
+  units=$(seq 0 15)
+  mkdir -p "$W"
+  for n in $units; do
+    mkdir -p "$W/store$n"
+    cat > "$W/psocald$n.json" <<JSON
+{
+  "can": {"interface": "$IF", "node_id": $n},
+  "storage_dir": "$W/store$n",
+  "pulses": {"source": "can", "gate_us": 10000},
+  "sensor": {"scale": [560000, 560000, 560000]},
+  "thresholds": {"max_dwell_s": 2.5},
+  "calibration": {"pose_timeout_ms": 120000, "calibration_timeout_ms": 300000},
+  "auth": {"modes": ["interlock"]}
+}
+JSON
+    "$BIN/psocal-frontend-log" -n $n -i "$IF" -o "$W/poses$n.log"
+  done
+  sort -s -k1,1 "$W"/poses*.log > "$W/fleet.log"
+  candump -L "$IF" > "$W/traffic.log" 2>/dev/null &
+  CANDUMP=$!
+  pids=""
+  for n in $units; do
+    "$BIN/psocald" -c "$W/psocald$n.json" 2>> "$W/psocald$n.log" &
+    pids="$pids $!"
+  done
+  sleep 1
+  # Blank storage: each unit starts its power-up self-calibration; the line aborts them and
+  # calibrates all sixteen at once instead.
+  aborted=0
+  for n in $units; do
+    "$BIN/psocalctl" -i "$IF" -n $n abort > /dev/null 2>&1 && aborted=$((aborted + 1))
+  done
+  check "all sixteen units answer (self-calibrations aborted)" [ $aborted -eq 16 ]
+
+  t0=$(now)
+  "$BIN/psocalctl" -i "$IF" --json fleet --nodes 0-15 --stall 120 > "$W/fleet.json" &
+  FLEET=$!
+  sleep 0.5
+  rate=$(replay "$W/fleet.log" fast)
+  wait $FLEET
+  fleet_rc=$?
+  say "sixteen units calibrated at once in $(elapsed "$t0") s; $(grep -c '^(' "$W/fleet.log") pulse frames replayed at $rate frames/s"
+  check "psocalctl fleet exits 0" [ $fleet_rc -eq 0 ]
+  check "sixteen results, all passing" \
+    [ "$(jq -s '[.[] | select(.node != null and .pass)] | length' "$W/fleet.json")" -eq 16 ]
+  check "every unit's Ka11 within 60 counts/g of the sensor's 563920" \
+    jq -se '[.[] | select(.node != null) | .parameters.Ka11.value - 563920 |
+             (if . < 0 then -. else . end) < 60] | length == 16 and all' "$W/fleet.json"
+  check "psocalctl lost no frame in the kernel" \
+    [ "$(jq -s '.[] | select(.summary) | .summary.lost_in_kernel' "$W/fleet.json")" -eq 0 ]
+
+  for pid in $pids; do kill -TERM "$pid" 2>/dev/null; done
+  for pid in $pids; do wait "$pid"; done
+  kill "$CANDUMP" 2>/dev/null
+  gaps=0
+  for n in $units; do
+    grep -q 'pulse_gaps 0 ' "$W/psocald$n.log" || gaps=$((gaps + 1))
+    grep -q 'lost_in_kernel 0' "$W/psocald$n.log" || gaps=$((gaps + 1))
+  done
+  check "no unit saw a lost pulse frame or lost one in the kernel" [ $gaps -eq 0 ]
+  say "bus: $("$BIN/psocal-sim" busload "$W/traffic.log")"
+}
+
 case "$1" in
   recalibration) scenario_recalibration ;;
   faults) scenario_faults ;;
+  fleet) scenario_fleet ;;
   *) echo "unknown scenario $1"; exit 2 ;;
 esac
 finish
