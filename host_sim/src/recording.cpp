@@ -69,6 +69,16 @@ std::uint32_t to_interval_us(double seconds) {
   return static_cast<std::uint32_t>(us);
 }
 
+// `sequence` advanced by `steps` gates; a jump the 32-bit sequence cannot count (a time stamp
+// far off) is refused rather than wrapped.
+std::uint32_t advanced(std::uint32_t sequence, double steps) {
+  if (!(steps < static_cast<double>(std::numeric_limits<std::uint32_t>::max() - sequence))) {
+    throw RecordingError(Status::kInvalidArgument,
+                         "time jumps by more gates than a 32-bit sequence counts");
+  }
+  return sequence + static_cast<std::uint32_t>(steps);
+}
+
 // Sequence numbers from time stamps: each step advances by its length in whole gates (at
 // least one), so a lost sample leaves a gap while jitter of the time stamps does not.
 void assign_sequence_from_time(Recording& r) {
@@ -80,9 +90,9 @@ void assign_sequence_from_time(Recording& r) {
   for (std::size_t i = 0; i < r.samples.size(); ++i) {
     if (i > 0) {
       const double gates = std::round(steps[i - 1] / r.gate_seconds);
-      const std::uint32_t advance = gates > 1.0 ? static_cast<std::uint32_t>(gates) : 1u;
-      if (advance > 1) ++r.gaps;
-      sequence += advance;
+      const double advance = gates > 1.0 ? gates : 1.0;
+      if (advance > 1.0) ++r.gaps;
+      sequence = advanced(sequence, advance);
     }
     r.samples[i].sequence = sequence;
     r.samples[i].interval_us = interval;
@@ -247,10 +257,10 @@ Recording read_candump(std::istream& in, std::uint8_t node) {
       // A repeated sequence (advance 0) is a whole wrap lost or a duplicate; the time says which.
       const double gates = (r.time_s[i] - r.time_s[i - 1]) / r.gate_seconds;
       const double wraps = std::round((gates - advance[i]) / kWrap);
-      std::uint32_t step = advance[i] + kWrap * static_cast<std::uint32_t>(std::max(0.0, wraps));
+      double step = advance[i] + kWrap * std::max(0.0, wraps);
       if (step == 0) step = kWrap;
       if (step > 1) ++r.gaps;
-      sequence += step;
+      sequence = advanced(sequence, step);
     }
     r.samples[i].sequence = sequence;
     r.samples[i].interval_us = interval;

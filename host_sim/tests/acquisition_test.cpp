@@ -208,6 +208,10 @@ TEST(Acquisition, MalformedRecordingsNameTheLineAndTheStatus) {
   // Lines of separators only are skipped like empty lines (found by the recording fuzz target).
   EXPECT_EQ(status_of_reading(";;\n0 1 2 3\n , ,\n0.01 1 2 3\n"), Status::kOk);
   EXPECT_EQ(status_of_reading(",,,\n"), Status::kInvalidArgument);  // no samples
+  // A time step of more gates than the 32-bit sequence counts is refused, not wrapped
+  // (found by the recording fuzz target: the sequence went backwards).
+  EXPECT_EQ(status_of_reading("0 1 2 3\n0.01 1 2 3\n0.02 1 2 3\n1e30 1 2 3\n"),
+            Status::kInvalidArgument);
   std::istringstream in("0 1 2 3\n0.01 1 2 3\n\n0.02 1 2 x\n");
   try {
     read_columns(in);
