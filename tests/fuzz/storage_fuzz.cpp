@@ -128,6 +128,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const std::uint8_t code = in.u8();
     const std::uint8_t mode = in.u8();
     const std::uint8_t at = in.u8();
+    if (std::getenv("PSOCAL_FUZZ_TRACE") != nullptr) {
+      std::fprintf(stderr, "op %d mode %d at %d; before: active %d (write %u) previous %d known %d\n",
+                   code % 4, mode, at, store->has_active() ? 1 : 0,
+                   store->has_active() ? store->active().write_counter : 0u,
+                   store->has_previous() ? 1 : 0, store->known() ? 1 : 0);
+    }
     switch (code % 4) {
       case 0: {  // store
         const CalibrationRecord record = record_from(in);
@@ -151,6 +157,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         break;
       }
       case 1: {  // revert
+        // A store that could not read the medium re-reads it first (revert() does the same).
+        if (!store->known()) (void)store->load();
         const bool had_previous = store->has_previous();
         const std::optional<CalibrationRecord> active =
             store->has_active() ? std::optional<CalibrationRecord>(store->active()) : std::nullopt;
@@ -173,6 +181,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         break;
       }
       case 2: {  // erase
+        if (!store->known()) (void)store->load();
         const std::optional<CalibrationRecord> active =
             store->has_active() ? std::optional<CalibrationRecord>(store->active()) : std::nullopt;
         arm_write_faults(storage, mode, at);
