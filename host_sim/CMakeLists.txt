@@ -29,7 +29,7 @@ add_subdirectory(tests)
 add_subdirectory(backends)
 target_sources(psocal-sim PRIVATE tools/firmware_command.cpp)
 target_link_libraries(psocal-sim PRIVATE
-  psocal_sim_backends psocal::firmware psocal::hal_mbedtls)
+  psocal_sim_backends psocal::firmware psocal::hal_mbedtls psocal::hal_doubles)
 include(tests/firmware_sim_tests.cmake)
 
 # Continuous count streams, recordings (columns, candump logs), their calibration, and

@@ -10,6 +10,7 @@
 
 #include "psocal/firmware/application.hpp"
 #include "psocal/gauge.hpp"
+#include "psocal/hal/doubles/entropy_stub.hpp"
 #include "psocal/hal/mbedtls/hmac_authenticator.hpp"
 #include "psocal/schedule.hpp"
 #include "psocal/sim/backends/candump.hpp"
@@ -231,6 +232,7 @@ class World {
         host_link_(bus_.attach("host")),
         io_(clock_),
         device_key_(key_bytes(), sizeof kDemoDeviceKey - 1),
+        entropy_(options.seed ^ 0x5EC5EC5EC5EC5EC5ull),
         front_end_(front_link_, clock_, front_end_config(options)),
         fixture_(fixture_link_, clock_, front_end_, fixture_config(options)),
         host_(host_link_, static_cast<std::uint8_t>(options.node)) {
@@ -258,7 +260,7 @@ class World {
     app_.reset();
     unit_link_.reset();
     app_ = std::make_unique<firmware::Application<double>>(
-        firmware::Platform{clock_, unit_link_, io_, storage_, nullptr, &device_key_});
+        firmware::Platform{clock_, unit_link_, io_, storage_, nullptr, &device_key_, &entropy_});
     const Status started = app_->start(config_);
     if (started != Status::kOk) {
       throw std::runtime_error(std::string("the unit refused to start: ") + to_string(started));
@@ -317,6 +319,37 @@ class World {
     return ack;
   }
 
+  /// Asks for a challenge bound to `opcode` and answers it with the service key, so the unit
+  /// runs that command; throws unless it is acknowledged ok. A commit is bound to the result
+  /// frames the host received last (read_parameters 1 first).
+  protocol::AckFrame authorised(Opcode opcode, std::uint8_t arg0 = 0) {
+    protocol::AuthRequest request;
+    request.opcode = opcode;
+    request.args[0] = arg0;
+    if (opcode == Opcode::kCommit && !host_.results().subject(request.subject)) {
+      throw std::runtime_error("no complete result to bind the commit to");
+    }
+    const std::uint8_t tag = host_.send(Opcode::kAuthChallenge,
+                                        {static_cast<std::uint8_t>(opcode), arg0, 0, 0, 0, 0});
+    run_until([&] { return host_.ack(tag).has_value(); }, 1.0, "the challenge's ack");
+    const protocol::AckFrame ack = *host_.ack(tag);
+    if (ack.code != AckCode::kOk) throw std::runtime_error("challenge refused: " + describe_ack(ack));
+    const auto challenge = host_.challenge(tag);
+    if (!challenge) throw std::runtime_error("no single challenge answered the request");
+    request.node_id = config_.node_id;
+    request.unit_id = config_.unit_id;
+    request.record_counter = ack.detail;
+    std::copy(challenge->challenge, challenge->challenge + protocol::kChallengeBytes,
+              request.challenge);
+    hal::HmacAuthenticator service_key(key_bytes(), sizeof kDemoDeviceKey - 1);
+    const auto response_tag = host_.respond(request, service_key);
+    if (!response_tag) throw std::runtime_error("the service key cannot compute a response");
+    run_until([&] { return host_.ack(*response_tag).has_value(); }, 1.0, "the response's ack");
+    const protocol::AckFrame done = *host_.ack(*response_tag);
+    if (done.code != AckCode::kOk) throw std::runtime_error("refused: " + describe_ack(done));
+    return done;
+  }
+
   double seconds() const { return static_cast<double>(clock_.now_us() - epoch_us()) * 1e-6; }
   static std::uint64_t epoch_us() { return SimClock().now_us(); }
 
@@ -368,6 +401,7 @@ class World {
   SimDigitalIo io_;
   SimStorage storage_;
   hal::HmacAuthenticator device_key_;
+  hal::EntropyStub entropy_;  // seeded from --seed: a run is reproducible, never a product source
   SimFrontEnd front_end_;
   PoseFixture fixture_;
   HostNode host_;
@@ -500,17 +534,9 @@ void run_sequence(World& world, TrafficMonitor& monitor, RunReport& report) {
   monitor.note(summary("pending result", host.results()));
   if (!passed(host.results())) throw std::runtime_error("the recalibration did not pass");
 
-  monitor.note("host authenticates: HMAC-SHA-256(\"psocal-auth\" || node || challenge)[0..5]");
-  const protocol::AckFrame challenge = world.command(Opcode::kAuthChallenge);
-  hal::HmacAuthenticator service_key(reinterpret_cast<const std::uint8_t*>(kDemoDeviceKey),
-                                     sizeof kDemoDeviceKey - 1);
-  std::uint8_t response[6];
-  if (!auth_response(service_key, world.node(), challenge.detail, response)) {
-    throw std::runtime_error("the service key cannot compute a response");
-  }
-  world.command(Opcode::kAuthResponse, {response[0], response[1], response[2], response[3],
-                                        response[4], response[5]});
-  world.command(Opcode::kCommit);
+  monitor.note("host authorises the commit of the result it read: a challenge for commit, "
+               "answered with HMAC-SHA-256 over it, the unit and the result frames");
+  world.authorised(Opcode::kCommit);
   world.run_until([&] { return heartbeat_says(2); }, 5.0, "a heartbeat with record 2");
   report.recalibration.record_counter = 2;
 

@@ -5,8 +5,10 @@
 #include "psocal/hal/doubles/can_link_spy.hpp"
 #include "psocal/hal/doubles/clock_stub.hpp"
 #include "psocal/hal/doubles/digital_io_stub.hpp"
+#include "psocal/hal/doubles/entropy_stub.hpp"
 #include "psocal/hal/doubles/storage_fake.hpp"
 #include "psocal/hal/mbedtls/hmac_authenticator.hpp"
+#include "psocal/protocol/auth_message.hpp"
 #include "psocal/schedule.hpp"
 
 #include "psocal/sim/table2.hpp"
@@ -16,6 +18,7 @@
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <cstring>
 #include <memory>
 #include <optional>
 
@@ -35,6 +38,8 @@ struct FirmwareRig {
   hal::DigitalIoStub io;
   hal::StorageFake storage;
   hal::HmacAuthenticator mac{kKey, sizeof kKey};
+  hal::EntropyStub entropy{0xC0FFEE};  // kept across boots, as a hardware source is
+  hal::EntropySource* entropy_fitted = &entropy;
   AppConfig<double> config;
   std::unique_ptr<Application<double>> app;
   ForwardModel<double> sensor = sim::table2_truth();
@@ -44,14 +49,32 @@ struct FirmwareRig {
 
   FirmwareRig() {
     config.node_id = kNode;
+    config.unit_id = 0x00C0FFEEu;
     config.nominal.scale.setConstant(5.6e5);
     config.pose_timeout_ms = 30000;
     config.detector.max_dwell_s = 2.5;  // a pose taken while still is reported anyway
   }
 
+  // A recalibration started under the interlock (released after), left awaiting its commit.
+  void recalibrate_to_pending() {
+    io.interlock = true;
+    ASSERT_EQ(command(Opcode::kStartCalibration)->code, AckCode::kOk);
+    io.interlock = false;
+    dwell(3.0);
+    follow_guidance();
+    ASSERT_EQ(app->state(), UnitState::kAwaitingCommit);
+  }
+  // Boots on blank storage and follows the power-up self-calibration to its stored record.
+  void boot_self_calibrated() {
+    ASSERT_EQ(boot(), Status::kOk);
+    dwell(3.0);
+    follow_guidance();
+    ASSERT_TRUE(app->store().has_active());
+  }
+
   Status boot() {
     app = std::make_unique<Application<double>>(
-        Platform{clock, can, io, storage, nullptr, &mac});
+        Platform{clock, can, io, storage, nullptr, &mac, entropy_fitted});
     return app->start(config);
   }
 
@@ -118,6 +141,72 @@ struct FirmwareRig {
       if (protocol::decode(out, ack) == protocol::DecodeError::kOk) return ack;
     }
     return std::nullopt;
+  }
+  protocol::Frame sent_frame(std::size_t i) const {
+    protocol::Frame out;
+    out.id = can.sent[i].id;
+    out.length = can.sent[i].length;
+    for (int b = 0; b < 8; ++b) out.data[b] = can.sent[i].data[b];
+    return out;
+  }
+  // The subject a host computes for a commit: the result frames read_parameters 1 returns.
+  void pending_subject(std::uint8_t (&subject)[protocol::kAuthSubjectSize]) {
+    const std::size_t mark = can.sent.size();
+    const auto ack = command(Opcode::kReadParameters, 1);
+    ASSERT_TRUE(ack && ack->code == AckCode::kOk);
+    protocol::Frame frames[protocol::kResultItems];
+    int seen = 0;
+    for (std::size_t i = mark; i < can.sent.size(); ++i) {
+      protocol::ResultFrame r;
+      if (protocol::decode(sent_frame(i), r) != protocol::DecodeError::kOk) continue;
+      frames[static_cast<int>(r.item)] = sent_frame(i);
+      ++seen;
+    }
+    ASSERT_EQ(seen, protocol::kResultItems);
+    protocol::result_subject(frames, subject);
+  }
+  // The host's side of challenge-response: asks for a challenge bound to `opcode` (with
+  // `arg0`), answers it under `key` and returns the ack of the command it ran, or of the
+  // refused challenge. `response_out` receives the response frame sent.
+  std::optional<protocol::AckFrame> authorised(Opcode opcode, std::uint8_t arg0 = 0,
+                                               const std::uint8_t* key = kKey,
+                                               std::size_t key_size = sizeof kKey,
+                                               protocol::Frame* response_out = nullptr) {
+    protocol::AuthRequest request;
+    request.opcode = opcode;
+    request.args[0] = arg0;
+    if (opcode == Opcode::kCommit) pending_subject(request.subject);
+    const std::uint8_t args[6] = {static_cast<std::uint8_t>(opcode), arg0};
+    const std::size_t mark = can.sent.size();
+    const auto ack = command(Opcode::kAuthChallenge, 0, args);
+    if (!ack || ack->code != AckCode::kOk) return ack;
+    protocol::AuthChallengeFrame challenge;
+    bool found = false;
+    for (std::size_t i = mark; i < can.sent.size() && !found; ++i) {
+      found = protocol::decode(sent_frame(i), challenge) == protocol::DecodeError::kOk &&
+              challenge.tag == static_cast<std::uint8_t>(sequence);
+    }
+    EXPECT_TRUE(found);
+    request.node_id = kNode;
+    request.unit_id = config.unit_id;
+    request.record_counter = ack->detail;
+    for (std::size_t i = 0; i < protocol::kChallengeBytes; ++i) request.challenge[i] = challenge.challenge[i];
+    return respond(request, key, key_size, response_out);
+  }
+  std::optional<protocol::AckFrame> respond(const protocol::AuthRequest& request,
+                                            const std::uint8_t* key, std::size_t key_size,
+                                            protocol::Frame* response_out = nullptr) {
+    std::uint8_t message[protocol::kAuthMessageSize];
+    protocol::authorisation_message(request, message);
+    hal::HmacAuthenticator host(key, key_size);
+    std::uint8_t digest[hal::kMacSize];
+    EXPECT_EQ(host.mac(message, sizeof message, digest), hal::Result::kOk);
+    protocol::AuthResponseFrame response;
+    response.tag = 0x5A;
+    for (std::size_t i = 0; i < protocol::kResponseBytes; ++i) response.mac[i] = digest[i];
+    const protocol::Frame frame = protocol::encode(response, kNode);
+    if (response_out) *response_out = frame;
+    return raw_command(frame);
   }
   // The newest status frame the unit sent.
   std::optional<protocol::StatusFrame> last_status() const {
@@ -232,7 +321,13 @@ TEST(Application, AbortWorksInEveryCalibratingStateAndIsRefusedWhenIdle) {
   ASSERT_EQ(rig.boot(), Status::kOk);
   auto ack = rig.command(Opcode::kAbort);  // collecting (power-up self-calibration)
   ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->code, AckCode::kNotAuthorised) << "the power-up self-calibration is kept";
+  EXPECT_EQ(rig.app->state(), UnitState::kCollecting);
+  rig.io.interlock = true;
+  ack = rig.command(Opcode::kAbort);
+  ASSERT_TRUE(ack);
   EXPECT_EQ(ack->code, AckCode::kOk);
+  rig.io.interlock = false;
   EXPECT_EQ(rig.app->state(), UnitState::kIdle);
   ack = rig.command(Opcode::kAbort);  // idle
   ASSERT_TRUE(ack);
@@ -269,6 +364,11 @@ TEST(Application, AbortWorksInEveryCalibratingStateAndIsRefusedWhenIdle) {
   ASSERT_EQ(rig.app->state(), UnitState::kAwaitingCommit);
   ack = rig.command(Opcode::kAbort);
   ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->code, AckCode::kNotAuthorised) << "the pending result is kept";
+  EXPECT_EQ(rig.app->state(), UnitState::kAwaitingCommit);
+  ack = rig.authorised(Opcode::kAbort);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->opcode, Opcode::kAbort);
   EXPECT_EQ(ack->code, AckCode::kOk);
   EXPECT_EQ(rig.app->state(), UnitState::kIdle);
   EXPECT_FALSE(rig.app->store().has_active());
@@ -288,7 +388,9 @@ TEST(Application, AStoppedFrontEndIsATimeoutNotAHang) {
 TEST(Application, MalformedCommandsAreRefusedWithTheirCodeAndChangeNothing) {
   FirmwareRig rig;
   ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.io.interlock = true;
   ASSERT_TRUE(rig.command(Opcode::kAbort)->code == AckCode::kOk);
+  rig.io.interlock = false;
   const UnitState before = rig.app->state();
 
   protocol::Frame short_frame;
@@ -320,27 +422,169 @@ TEST(Application, MalformedCommandsAreRefusedWithTheirCodeAndChangeNothing) {
   EXPECT_EQ(rig.app->counters().nacks, 5u);
 }
 
-TEST(Application, ChallengeResponseUnlocksFactoryReset) {
+TEST(Application, ChallengeResponseAuthorisesFactoryReset) {
   FirmwareRig rig;
-  ASSERT_EQ(rig.boot(), Status::kOk);
-  rig.dwell(3.0);
-  rig.follow_guidance();
+  rig.boot_self_calibrated();
   ASSERT_TRUE(rig.app->store().has_active());
   EXPECT_EQ(rig.command(Opcode::kFactoryReset)->code, AckCode::kNotAuthorised);
-
-  const auto challenge = rig.command(Opcode::kAuthChallenge);
-  ASSERT_TRUE(challenge && challenge->code == AckCode::kOk);
-  std::uint8_t message[16] = {'p', 's', 'o', 'c', 'a', 'l', '-', 'a', 'u', 't', 'h', kNode};
-  for (int i = 0; i < 4; ++i) {
-    message[12 + i] = static_cast<std::uint8_t>(challenge->detail >> (8 * i));
-  }
-  hal::HmacAuthenticator host(kKey, sizeof kKey);
-  std::uint8_t mac[hal::kMacSize];
-  ASSERT_EQ(host.mac(message, sizeof message, mac), hal::Result::kOk);
-  EXPECT_EQ(rig.command(Opcode::kAuthResponse, 0, mac)->code, AckCode::kOk);
-  EXPECT_EQ(rig.command(Opcode::kFactoryReset)->code, AckCode::kOk);
+  const std::uint8_t wrong_key[] = {'y', 'e', 'k'};
+  auto ack = rig.authorised(Opcode::kFactoryReset, 0, wrong_key, sizeof wrong_key);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->code, AckCode::kNotAuthorised);
+  EXPECT_TRUE(rig.app->store().has_active());
+  rig.clock.advance_ms(1100);  // the back-off after the failure
+  ack = rig.authorised(Opcode::kFactoryReset);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->opcode, Opcode::kFactoryReset);
+  EXPECT_EQ(ack->tag, 0x5A);
+  EXPECT_EQ(ack->code, AckCode::kOk);
   EXPECT_FALSE(rig.app->store().has_active());
   EXPECT_FALSE(rig.app->calibrated());
+  EXPECT_EQ(rig.command(Opcode::kAuthChallenge, 0x03)->code, AckCode::kBadArgument)
+      << "status_request needs no authorisation, so none is issued for it";
+}
+
+// Scenario "forged auto-commit": a locked unit, pulse frames forged on the bus, and a start
+// with the auto-commit flag from any node. Nothing may be committed without authorisation.
+TEST(Application, AForgedAutoCommitOnALockedUnitCommitsNothing) {
+  FirmwareRig rig;
+  rig.boot_self_calibrated();
+  ASSERT_EQ(rig.app->store().active().write_counter, 1u);
+
+  rig.sensor.Ka(0, 0) *= 1.05;  // the forger's sensor
+  auto ack = rig.command(Opcode::kStartCalibration, protocol::kStartAutoCommit);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->code, AckCode::kNotAuthorised);
+  EXPECT_EQ(rig.app->state(), UnitState::kIdle);
+
+  // Configured to auto-commit: a start nobody authorised still only yields a pending result.
+  rig.config.auto_commit = true;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  ASSERT_EQ(rig.command(Opcode::kStartCalibration)->code, AckCode::kOk);
+  rig.dwell(3.0);
+  rig.follow_guidance();
+  ASSERT_EQ(rig.app->state(), UnitState::kAwaitingCommit) << to_string(rig.app->last_error());
+  EXPECT_EQ(rig.app->store().active().write_counter, 1u);
+  EXPECT_EQ(rig.command(Opcode::kStartCalibration)->code, AckCode::kNotAuthorised)
+      << "a new start may not discard the pending result";
+  EXPECT_EQ(rig.command(Opcode::kCommit)->code, AckCode::kNotAuthorised);
+  ASSERT_EQ(rig.boot(), Status::kOk);  // survives a reboot: the old calibration
+  EXPECT_EQ(rig.app->store().active().write_counter, 1u);
+  EXPECT_NEAR(1.0 / rig.app->active().K(0, 0), rig.sensor.Ka(0, 0) / 1.05, 300.0);
+
+  // Authorised, the same start commits by itself.
+  ack = rig.authorised(Opcode::kStartCalibration, protocol::kStartAutoCommit);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->code, AckCode::kOk);
+  rig.dwell(3.0);
+  rig.follow_guidance();
+  EXPECT_EQ(rig.app->state(), UnitState::kIdle);
+  EXPECT_EQ(rig.app->store().active().write_counter, 2u);
+}
+
+// Scenario "predicted challenge": the configured seed and a clock that reads the same at
+// every start must not let anyone know the next challenge, nor replay a recorded response.
+TEST(Application, ARecordedResponseDoesNotReplayAfterAResetWithTheSameClock) {
+  FirmwareRig rig;
+  rig.boot_self_calibrated();
+  ASSERT_TRUE(rig.app->store().has_active());
+  const std::uint64_t boot_time = rig.clock.now;
+
+  // The operator's exchange, recorded by an eavesdropper: answered, authorised the reset.
+  // (Not sent here: the unit reboots first, as a board with a fixed start time does.)
+  const std::uint8_t args[6] = {static_cast<std::uint8_t>(Opcode::kFactoryReset)};
+  std::size_t mark = rig.can.sent.size();
+  ASSERT_EQ(rig.command(Opcode::kAuthChallenge, 0, args)->code, AckCode::kOk);
+  protocol::AuthChallengeFrame first;
+  for (std::size_t i = mark; i < rig.can.sent.size(); ++i) protocol::decode(rig.sent_frame(i), first);
+  protocol::AuthRequest recorded;
+  recorded.node_id = kNode;
+  recorded.unit_id = rig.config.unit_id;
+  recorded.opcode = Opcode::kFactoryReset;
+  recorded.record_counter = 2;
+  std::memcpy(recorded.challenge, first.challenge, sizeof recorded.challenge);
+
+  for (int reset = 0; reset < 3; ++reset) {
+    rig.clock.now = boot_time;  // the same clock reading at every start, the same seed
+    ASSERT_EQ(rig.boot(), Status::kOk);
+    mark = rig.can.sent.size();
+    ASSERT_EQ(rig.command(Opcode::kAuthChallenge, 0, args)->code, AckCode::kOk);
+    protocol::AuthChallengeFrame again;
+    for (std::size_t i = mark; i < rig.can.sent.size(); ++i) protocol::decode(rig.sent_frame(i), again);
+    EXPECT_NE(std::memcmp(again.challenge, first.challenge, sizeof first.challenge), 0)
+        << "a challenge repeated after reset " << reset;
+    const auto ack = rig.respond(recorded, kKey, sizeof kKey);  // the replay
+    ASSERT_TRUE(ack);
+    EXPECT_EQ(ack->code, AckCode::kNotAuthorised);
+    EXPECT_TRUE(rig.app->store().has_active());
+    rig.clock.advance_ms(70000);  // past any back-off
+  }
+
+  // No entropy source fitted: no challenge at all, never one from a seeded generator; the
+  // interlock still works.
+  rig.entropy_fitted = nullptr;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  EXPECT_EQ(rig.command(Opcode::kAuthChallenge, 0, args)->code, AckCode::kEntropyUnavailable);
+  rig.entropy.fail = hal::Result::kIoError;
+  rig.entropy_fitted = &rig.entropy;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  EXPECT_EQ(rig.command(Opcode::kAuthChallenge, 0, args)->code, AckCode::kEntropyUnavailable);
+  rig.io.interlock = true;
+  EXPECT_EQ(rig.command(Opcode::kFactoryReset)->code, AckCode::kOk);
+}
+
+// Scenario "reused unlock": one good response for one command, then another node tries a
+// factory reset, a replay of the response, and the response against a new challenge.
+TEST(Application, AGoodResponseForOneCommandAuthorisesNothingElse) {
+  FirmwareRig rig;
+  rig.boot_self_calibrated();
+  rig.sensor.Ka(0, 0) *= 1.01;
+  rig.recalibrate_to_pending();
+
+  protocol::Frame response;
+  auto ack = rig.authorised(Opcode::kCommit, 0, kKey, sizeof kKey, &response);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->opcode, Opcode::kCommit);
+  EXPECT_EQ(ack->code, AckCode::kOk);
+  EXPECT_EQ(rig.app->store().active().write_counter, 2u);
+
+  rig.clock.advance_ms(30000);
+  EXPECT_EQ(rig.command(Opcode::kFactoryReset)->code, AckCode::kNotAuthorised);
+  EXPECT_EQ(rig.command(Opcode::kRevert)->code, AckCode::kNotAuthorised);
+  EXPECT_EQ(rig.raw_command(response)->code, AckCode::kBadState) << "replayed: nothing open";
+  const std::uint8_t args[6] = {static_cast<std::uint8_t>(Opcode::kFactoryReset)};
+  ASSERT_EQ(rig.command(Opcode::kAuthChallenge, 0, args)->code, AckCode::kOk);
+  EXPECT_EQ(rig.raw_command(response)->code, AckCode::kNotAuthorised);
+  EXPECT_TRUE(rig.app->store().has_active());
+  EXPECT_EQ(rig.app->store().active().write_counter, 2u);
+  EXPECT_FALSE(rig.app->flags() & protocol::kFlagUnlocked);
+}
+
+// A commit is bound to the result reviewed: a response over other result bytes (a forged
+// result frame on the bus, say) stores nothing.
+TEST(Application, ACommitResponseForAnotherResultStoresNothing) {
+  FirmwareRig rig;
+  rig.boot_self_calibrated();
+  rig.recalibrate_to_pending();
+
+  protocol::AuthRequest request;
+  request.opcode = Opcode::kCommit;
+  rig.pending_subject(request.subject);
+  request.subject[3] ^= 0x01;  // Ka11 as the host saw it differs in one bit
+  const std::uint8_t args[6] = {static_cast<std::uint8_t>(Opcode::kCommit)};
+  const std::size_t mark = rig.can.sent.size();
+  const auto challenge_ack = rig.command(Opcode::kAuthChallenge, 0, args);
+  ASSERT_TRUE(challenge_ack && challenge_ack->code == AckCode::kOk);
+  EXPECT_EQ(challenge_ack->detail, 2u) << "the record counter the commit is bound to";
+  protocol::AuthChallengeFrame challenge;
+  for (std::size_t i = mark; i < rig.can.sent.size(); ++i) protocol::decode(rig.sent_frame(i), challenge);
+  request.node_id = kNode;
+  request.unit_id = rig.config.unit_id;
+  request.record_counter = challenge_ack->detail;
+  std::memcpy(request.challenge, challenge.challenge, sizeof request.challenge);
+  EXPECT_EQ(rig.respond(request, kKey, sizeof kKey)->code, AckCode::kNotAuthorised);
+  EXPECT_EQ(rig.app->store().active().write_counter, 1u);
+  EXPECT_EQ(rig.app->state(), UnitState::kAwaitingCommit);
 }
 
 TEST(Application, ATornCommitKeepsTheCalibrationAndTheResult) {
@@ -486,6 +730,13 @@ TEST(Application, InUseModeCommitsACandidateThatWinsOnHeldOutPoses) {
     rig.dwell(3.0);
   }
   rig.turn_to(Eigen::Vector3d(0, 0, 1));
+  // Counts from the bus could be forged: the winner waits for an authorised commit.
+  EXPECT_EQ(rig.app->store().active().write_counter, 1u);
+  ASSERT_TRUE(rig.app->flags() & protocol::kFlagCandidateReady);
+  EXPECT_EQ(rig.command(Opcode::kCommit)->code, AckCode::kNotAuthorised);
+  const auto ack = rig.authorised(Opcode::kCommit);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->code, AckCode::kOk);
   EXPECT_EQ(rig.app->store().active().write_counter, 2u);
   EXPECT_NEAR(rig.app->store().active().Ka[3], rig.sensor.Ka(1, 1), 300.0);
   EXPECT_EQ(rig.app->state(), UnitState::kIdle);

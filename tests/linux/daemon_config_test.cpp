@@ -84,7 +84,7 @@ void expect_same_config(const DaemonConfig& actual, const DaemonConfig& expected
   EXPECT_EQ(app.in_use, want.in_use);
   EXPECT_EQ(app.seed, want.seed);
   EXPECT_EQ(app.auth.modes, want.auth.modes);
-  EXPECT_EQ(app.auth.unlock_ms, want.auth.unlock_ms);
+  EXPECT_EQ(app.unit_id, want.unit_id);
   EXPECT_EQ(app.auth.challenge_ms, want.auth.challenge_ms);
   EXPECT_EQ(app.auth.backoff_ms, want.auth.backoff_ms);
   EXPECT_EQ(app.auth.max_backoff_ms, want.auth.max_backoff_ms);

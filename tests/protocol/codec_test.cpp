@@ -132,7 +132,7 @@ TEST(ProtocolPulse, DecodesHandMadeFrameWithNegativeCounts) {
 // Command and ack
 
 TEST(ProtocolCommand, RoundTripsEveryOpcode) {
-  for (std::uint8_t op = 1; op <= 9; ++op) {
+  for (std::uint8_t op = 1; op <= 8; ++op) {
     CommandFrame m;
     m.opcode = static_cast<Opcode>(op);
     m.tag = static_cast<std::uint8_t>(0xF0 + op);
@@ -156,7 +156,7 @@ TEST(ProtocolCommand, HandComputedBytes) {
 }
 
 TEST(ProtocolCommand, UnknownOpcodesAreOutOfRange) {
-  const std::uint8_t unknown_opcodes[] = {0, 10, 255};
+  const std::uint8_t unknown_opcodes[] = {0, 9, 10, 255};  // 9: the retired auth_response
   for (std::uint8_t op : unknown_opcodes) {
     CommandFrame out;
     out.tag = 0x77;
@@ -205,10 +205,39 @@ TEST(ProtocolAck, EchoesAnUnknownOpcodeRaw) {
 
 TEST(ProtocolAck, UnknownCodeIsOutOfRangeAndReservedByteIgnored) {
   AckFrame out;
-  EXPECT_EQ(decode(frame_with(0x210, {1, 0, 10, 0, 0, 0, 0, 0}), out),
+  EXPECT_EQ(decode(frame_with(0x210, {1, 0, 12, 0, 0, 0, 0, 0}), out),
             DecodeError::kOutOfRange);
-  ASSERT_EQ(decode(frame_with(0x210, {1, 0, 9, 0, 0, 0, 0, 0xAA}), out), DecodeError::kOk);
-  EXPECT_EQ(out.code, AckCode::kNoCalibration);
+  ASSERT_EQ(decode(frame_with(0x210, {1, 0, 11, 0, 0, 0, 0, 0xAA}), out), DecodeError::kOk);
+  EXPECT_EQ(out.code, AckCode::kStale);
+}
+
+// ---------------------------------------------------------------------------------------
+// Auth challenge and response
+
+TEST(ProtocolAuth, ChallengeAndResponseHandComputedBytesAndRoundTrip) {
+  AuthChallengeFrame c;
+  c.tag = 0x42;
+  for (unsigned i = 0; i < kChallengeBytes; ++i) c.challenge[i] = static_cast<std::uint8_t>(0xA0 + i);
+  const Frame cf = encode(c, 5);
+  EXPECT_EQ(cf.id, 0x225u);
+  EXPECT_EQ(bytes_of(cf), (Bytes{0x42, 0xA0, 0xA1, 0xA2, 0xA3, 0xA4, 0xA5, 0xA6}));
+  AuthChallengeFrame c_back;
+  ASSERT_EQ(decode(cf, c_back), DecodeError::kOk);
+  EXPECT_EQ(c_back.tag, 0x42);
+  EXPECT_EQ(c_back.challenge[6], 0xA6);
+
+  AuthResponseFrame r;
+  r.tag = 0x07;
+  for (unsigned i = 0; i < kResponseBytes; ++i) r.mac[i] = static_cast<std::uint8_t>(0x10 * i);
+  const Frame rf = encode(r, 15);
+  EXPECT_EQ(rf.id, 0x23Fu);
+  EXPECT_EQ(bytes_of(rf), (Bytes{0x07, 0x00, 0x10, 0x20, 0x30, 0x40, 0x50, 0x60}));
+  AuthResponseFrame r_back;
+  ASSERT_EQ(decode(rf, r_back), DecodeError::kOk);
+  EXPECT_EQ(r_back.mac[6], 0x60);
+
+  EXPECT_EQ(decode(rf, c_back), DecodeError::kWrongFunction);
+  EXPECT_EQ(decode(frame_with(0x230, {1, 2, 3, 0, 0, 0, 0, 0}, 3), r_back), DecodeError::kBadLength);
 }
 
 // ---------------------------------------------------------------------------------------

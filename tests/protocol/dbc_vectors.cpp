@@ -24,10 +24,11 @@ constexpr std::uint8_t kNode = 0;  // The DBC describes node 0.
 
 const char* const kOpcodeNames[] = {"", "start_calibration", "abort", "status_request",
                                     "read_parameters", "commit", "revert", "factory_reset",
-                                    "auth_challenge", "auth_response"};
+                                    "auth_challenge"};
 const char* const kAckCodeNames[] = {"ok", "busy", "bad_state", "bad_argument",
                                      "not_authorised", "unknown_command", "bad_length",
-                                     "rate_limited", "storage_error", "no_calibration"};
+                                     "rate_limited", "storage_error", "no_calibration",
+                                     "entropy_unavailable", "stale"};
 const char* const kUnitStateNames[] = {"boot",     "idle",          "collecting", "solving",
                                        "awaiting_commit", "storing", "fault"};
 const char* const kItemNames[] = {"Ka11", "Ka12", "Ka13", "Ka22", "Ka23",
@@ -97,8 +98,33 @@ Vector ack(std::uint8_t opcode, std::uint8_t tag, AckCode code, std::uint32_t de
               {"tag", tag},
               {"code", static_cast<int>(code)},
               {"detail", detail}};
-  if (opcode >= 1 && opcode <= 9) v.labels["opcode"] = kOpcodeNames[opcode];
+  if (opcode >= 1 && opcode <= 8) v.labels["opcode"] = kOpcodeNames[opcode];
   v.labels["code"] = kAckCodeNames[static_cast<int>(code)];
+  return v;
+}
+
+/// An auth challenge or response: a tag and seven bytes, split low 4 / high 3 in the DBC.
+Vector tagged(bool challenge, std::uint8_t tag, std::vector<std::uint8_t> bytes) {
+  std::uint8_t seven[7] = {};
+  for (unsigned i = 0; i < bytes.size() && i < 7; ++i) seven[i] = bytes[i];
+  Frame f;
+  if (challenge) {
+    AuthChallengeFrame m;
+    m.tag = tag;
+    for (unsigned i = 0; i < 7; ++i) m.challenge[i] = seven[i];
+    f = encode(m, kNode);
+  } else {
+    AuthResponseFrame m;
+    m.tag = tag;
+    for (unsigned i = 0; i < 7; ++i) m.mac[i] = seven[i];
+    f = encode(m, kNode);
+  }
+  Vector v{challenge ? "psocal_auth_challenge" : "psocal_auth_response", f};
+  std::uint64_t low = 0, high = 0;
+  for (unsigned i = 0; i < 4; ++i) low |= std::uint64_t{seven[i]} << (8 * i);
+  for (unsigned i = 0; i < 3; ++i) high |= std::uint64_t{seven[4 + i]} << (8 * i);
+  const std::string name = challenge ? "challenge" : "mac";
+  v.expect = {{"tag", tag}, {name + "_low", low}, {name + "_high", high}};
   return v;
 }
 
@@ -210,8 +236,16 @@ std::vector<Vector> all_vectors() {
   v.push_back(command(Opcode::kCommit, 200, {}));
   v.push_back(command(Opcode::kRevert, 254, {}));
   v.push_back(command(Opcode::kFactoryReset, 255, {}));
-  v.push_back(command(Opcode::kAuthChallenge, 17, {}));
-  v.push_back(command(Opcode::kAuthResponse, 18, {0xDE, 0xAD, 0x00, 0x7F, 0x80, 0xFF}));
+  v.push_back(command(Opcode::kAuthChallenge, 17, {static_cast<std::uint8_t>(Opcode::kCommit)}));
+  v.push_back(command(Opcode::kAuthChallenge, 18, {1, 1, 0xDE, 0x00, 0x7F, 0xFF}));
+
+  // Auth challenge and response: zero, all ones, and mixed bytes on both sides of the split.
+  v.push_back(tagged(true, 0, {}));
+  v.push_back(tagged(true, 255, {0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF}));
+  v.push_back(tagged(true, 17, {0x01, 0x23, 0x45, 0x67, 0x89, 0xAB, 0xCD}));
+  v.push_back(tagged(false, 0, {}));
+  v.push_back(tagged(false, 255, {0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF}));
+  v.push_back(tagged(false, 90, {0xDE, 0xAD, 0x00, 0x7F, 0x80, 0xFF, 0x01}));
 
   // Ack: every code, detail extremes, an unknown opcode echoed raw.
   v.push_back(ack(1, 0, AckCode::kOk, 0));
@@ -221,9 +255,11 @@ std::vector<Vector> all_vectors() {
   v.push_back(ack(7, 4, AckCode::kNotAuthorised, 0));
   v.push_back(ack(0xC3, 5, AckCode::kUnknownCommand, 0));
   v.push_back(ack(9, 6, AckCode::kBadLength, 0x80000000u));
-  v.push_back(ack(9, 7, AckCode::kRateLimited, 1));
+  v.push_back(ack(8, 7, AckCode::kRateLimited, 1));
   v.push_back(ack(5, 8, AckCode::kStorageError, 0xFFFFFFFFu));
   v.push_back(ack(6, 9, AckCode::kNoCalibration, 12));
+  v.push_back(ack(8, 10, AckCode::kEntropyUnavailable, 0));
+  v.push_back(ack(5, 11, AckCode::kStale, 0));
   v.push_back(ack(8, 250, AckCode::kOk, 0xDEADBEEFu));
 
   // Status: every state, every flag alone and together, counter and progress extremes.

@@ -17,6 +17,7 @@ json_field() {  # json_field FILE JQ-FILTER
 setup() {  # setup POSE_TIMEOUT_MS
   mkdir -p "$W/store"
   echo 000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f > "$W/device.key"
+  chmod 600 "$W/device.key"  # group- or world-readable key files are refused
   cat > "$W/psocald.json" <<JSON
 {
   "can": {"interface": "$IF", "node_id": $NODE},
@@ -98,7 +99,17 @@ scenario_recalibration() {
       "$W/monitor.json" > /dev/null
 
   ctl commit > /dev/null 2>&1
-  check "commit without unlock refused (exit 4)" [ $? -eq 4 ]
+  check "commit without authorisation refused (exit 4)" [ $? -eq 4 ]
+  ctl factory-reset > /dev/null 2>&1
+  check "factory reset without authorisation refused (exit 4)" [ $? -eq 4 ]
+  ctl abort > /dev/null 2>&1
+  check "abort of the pending result without authorisation refused (exit 4)" [ $? -eq 4 ]
+  ctl calibrate --auto-commit > /dev/null 2>&1
+  check "an auto-committing start without authorisation refused (exit 4)" [ $? -eq 4 ]
+  chmod 644 "$W/device.key"
+  ctl commit --key-file "$W/device.key" > /dev/null 2>&1
+  check "a world-readable key file is refused (exit 1)" [ $? -eq 1 ]
+  chmod 600 "$W/device.key"
   ctl commit --key-file "$W/wrong.key" > /dev/null 2>&1
   check "commit with an unreadable key file is a usage error (exit 1)" [ $? -eq 1 ]
   ctl commit --key-file "$W/device.key"
@@ -156,8 +167,8 @@ scenario_faults() {
   flood_frames=$(grep -c ' 555#' "$W/traffic.log")
   say "flood: $flood_frames frames of 0x555 logged; poses replayed at $rate frames/s"
   check "calibration under a cangen flood passes" [ $cal_rc -eq 0 ]
-  ctl abort > /dev/null
-  check "abort of the result awaiting commit" [ $? -eq 0 ]
+  ctl abort --key-file "$W/device.key" > /dev/null
+  check "authorised abort of the result awaiting commit" [ $? -eq 0 ]
 
   # Pulse frames at the fastest rate canplayer sends; psocalctl as a technician sees it.
   ctl calibrate > "$W/fast.txt" 2>&1 &
@@ -171,7 +182,7 @@ scenario_faults() {
   check "calibrate: a progress bar, the poses to take in words, the verdict" \
     sh -c "grep -q '\] 100%' '$W/fast.txt' && grep -q '^turn the unit: z axis up' '$W/fast.txt' &&
            grep -q '^verdict: pass' '$W/fast.txt'"
-  ctl abort > /dev/null 2>&1
+  ctl abort --key-file "$W/device.key" > /dev/null 2>&1
 
   # Lost and reordered pulse frames are seen and reported.
   "$BIN/psocal-frontend-log" -n $NODE -i "$IF" -o "$W/lossy.log" --drop-every 40 --swap-every 97
@@ -180,7 +191,7 @@ scenario_faults() {
   sleep 0.5
   replay "$W/lossy.log" > /dev/null
   wait $CAL
-  ctl abort > /dev/null 2>&1
+  ctl abort --key-file "$W/device.key" > /dev/null 2>&1
   check "lost / out-of-order pulse frames logged" \
     grep -q 'lost or out-of-order pulse frames' "$W/psocald.log"
 

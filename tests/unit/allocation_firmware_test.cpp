@@ -1,11 +1,14 @@
 // Proof that the firmware application's poll loop never touches the heap: a whole power-up
-// self-calibration (collecting, solving, storing) and a CAN-triggered one with commit run
-// under the allocation counter, in float (the MCU's scalar) and double.
+// self-calibration (collecting, solving, storing) and a CAN-triggered one committed by
+// challenge-response (challenge, response, verification, store) run under the allocation
+// counter, in float (the MCU's scalar) and double.
 #include "heap_watch.hpp"
 #include "psocal/firmware/application.hpp"
 #include "psocal/hal/doubles/clock_stub.hpp"
 #include "psocal/hal/doubles/digital_io_stub.hpp"
+#include "psocal/hal/doubles/entropy_stub.hpp"
 #include "psocal/hal/doubles/storage_fake.hpp"
+#include "psocal/protocol/auth_message.hpp"
 #include "psocal/schedule.hpp"
 #include "psocal/sim/table2.hpp"
 
@@ -31,7 +34,13 @@ class FixedCanLink final : public hal::CanLink {
     f.length = frame.length;
     for (int i = 0; i < 8; ++i) f.data[i] = frame.data[i];
     protocol::StatusFrame status;
+    protocol::ResultFrame result;
     if (protocol::decode(f, status) == protocol::DecodeError::kOk) last_status = status;
+    if (protocol::decode(f, result) == protocol::DecodeError::kOk) {
+      results[static_cast<std::size_t>(result.item)] = f;
+    }
+    protocol::decode(f, last_challenge);
+    protocol::decode(f, last_ack);
     ++sent;
     return hal::CanSend::kSent;
   }
@@ -54,9 +63,28 @@ class FixedCanLink final : public hal::CanLink {
   std::array<hal::CanFrame, 64> inbox{};
   std::size_t head = 0, tail = 0;
   protocol::StatusFrame last_status{};
+  protocol::Frame results[protocol::kResultItems]{};
+  protocol::AuthChallengeFrame last_challenge{};
+  protocol::AckFrame last_ack{};
   bool last_status_valid_ = false;
   long sent = 0;
   hal::CanErrors counters{};
+};
+
+// A keyed MAC without mbedTLS (whose HMAC context setup allocates on the host build): the
+// firmware's side of the handshake is what is measured, and it only needs a fixed function.
+class FixedMac final : public hal::MessageAuthenticator {
+ public:
+  hal::Result mac(const std::uint8_t* message, std::size_t length,
+                  std::uint8_t (&out)[hal::kMacSize]) override {
+    std::uint32_t h = 2166136261u;  // FNV-1a, spread over the output
+    for (std::size_t i = 0; i < length; ++i) h = (h ^ message[i]) * 16777619u;
+    for (std::size_t i = 0; i < hal::kMacSize; ++i) {
+      h = (h ^ static_cast<std::uint32_t>(i)) * 16777619u;
+      out[i] = static_cast<std::uint8_t>(h >> 24);
+    }
+    return hal::Result::kOk;
+  }
 };
 
 // Drives a guided calibration from a simulated front-end, allocation-free itself.
@@ -66,7 +94,9 @@ struct LoopRig {
   FixedCanLink can;
   hal::DigitalIoStub io;
   hal::StorageFake storage;
-  Application<Scalar> app{firmware::Platform{clock, can, io, storage, nullptr, nullptr}};
+  FixedMac mac;
+  hal::EntropyStub entropy{99};
+  Application<Scalar> app{firmware::Platform{clock, can, io, storage, nullptr, &mac, &entropy}};
   Mat3<double> Ka = sim::table2_truth().Ka;
   Vec3<double> Da = sim::table2_truth().Da;
   Vec3<double> up{0, 0, 1};
@@ -122,7 +152,8 @@ void expect_heap_free_loop() {
   EXPECT_EQ(during_self_calibration, 0);
   ASSERT_TRUE(rig->app.store().has_active()) << to_string(rig->app.last_error());
 
-  // A CAN-triggered recalibration, auto-committed, and the periodic traffic in between.
+  // A CAN-triggered recalibration (not authorised, so it awaits its commit), the periodic
+  // traffic in between, and the commit by challenge-response.
   protocol::CommandFrame start;
   start.opcode = protocol::Opcode::kStartCalibration;
   const long during_recalibration = test::allocations_during([&] {
@@ -131,6 +162,37 @@ void expect_heap_free_loop() {
     rig->calibrate();
   });
   EXPECT_EQ(during_recalibration, 0);
+  ASSERT_EQ(rig->app.state(), UnitState::kAwaitingCommit);
+  const long during_commit = test::allocations_during([&] {
+    protocol::CommandFrame read;
+    read.opcode = protocol::Opcode::kReadParameters;
+    read.arg[0] = 1;
+    rig->can.push(protocol::encode(read, 0));
+    rig->gate(rig->up);
+    protocol::CommandFrame ask;
+    ask.opcode = protocol::Opcode::kAuthChallenge;
+    ask.tag = 5;
+    ask.arg[0] = static_cast<std::uint8_t>(protocol::Opcode::kCommit);
+    rig->can.push(protocol::encode(ask, 0));
+    rig->gate(rig->up);
+    protocol::AuthRequest request;
+    request.opcode = protocol::Opcode::kCommit;
+    request.record_counter = rig->can.last_ack.detail;
+    for (std::size_t i = 0; i < protocol::kChallengeBytes; ++i) {
+      request.challenge[i] = rig->can.last_challenge.challenge[i];
+    }
+    protocol::result_subject(rig->can.results, request.subject);
+    std::uint8_t message[protocol::kAuthMessageSize];
+    protocol::authorisation_message(request, message);
+    std::uint8_t digest[hal::kMacSize];
+    rig->mac.mac(message, sizeof message, digest);
+    protocol::AuthResponseFrame response;
+    for (std::size_t i = 0; i < protocol::kResponseBytes; ++i) response.mac[i] = digest[i];
+    rig->can.push(protocol::encode(response, 0));
+    rig->gate(rig->up);
+  });
+  EXPECT_EQ(during_commit, 0);
+  EXPECT_EQ(rig->can.last_ack.code, protocol::AckCode::kOk);
   EXPECT_EQ(rig->app.store().active().write_counter, 2u);
   EXPECT_GT(rig->can.sent, 100);
 }

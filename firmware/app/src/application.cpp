@@ -48,7 +48,9 @@ bool within_nominal(const CalibrationRecord& r, const NominalSensor<Scalar>& n) 
 
 template <typename Scalar>
 Application<Scalar>::Application(const Platform& platform)
-    : platform_(platform), store_(platform.storage), auth_(platform.io, platform.mac) {}
+    : platform_(platform),
+      store_(platform.storage),
+      auth_(platform.io, platform.mac, platform.entropy) {}
 
 template <typename Scalar>
 Status Application<Scalar>::start(const AppConfig<Scalar>& config) {
@@ -77,12 +79,11 @@ Status Application<Scalar>::start(const AppConfig<Scalar>& config) {
   if (status != Status::kOk) return last_error_ = status;
   status = validate(config.calibrator.swarm);
   if (status != Status::kOk) return last_error_ = status;
-  auth_.configure(config.auth, config.node_id);
+  auth_.configure(config.auth, config.node_id, config.unit_id);
 
   now_us_ = platform_.clock.now_us();
   boot_us_ = now_us_;
   next_periodic_us_ = now_us_;
-  random_.reseed(config.seed ^ static_cast<std::uint32_t>(now_us_));
   last_error_ = Status::kOk;
   state_ = UnitState::kBoot;
 
@@ -114,7 +115,7 @@ std::uint8_t Application<Scalar>::flags() {
   std::uint8_t f = 0;
   if (has_active_) f |= protocol::kFlagCalibrationValid;
   if (suspect_) f |= protocol::kFlagSuspect;
-  if (auth_.unlocked(now_us_)) f |= protocol::kFlagUnlocked;
+  if (auth_.interlocked()) f |= protocol::kFlagUnlocked;
   if (has_candidate_) f |= protocol::kFlagCandidateReady;
   if (has_pending_) f |= protocol::kFlagResultPending;
   return f;
@@ -164,6 +165,8 @@ void Application<Scalar>::handle_frame(const hal::CanFrame& frame) {
   const std::uint8_t function = protocol::function_of(f.id);
   if (function == static_cast<std::uint8_t>(protocol::Function::kCommand)) {
     handle_command(f);
+  } else if (function == static_cast<std::uint8_t>(protocol::Function::kAuthResponse)) {
+    handle_response(f);
   } else if (function == static_cast<std::uint8_t>(protocol::Function::kPulse) &&
              config_.pulse_input == PulseInput::kCanFrames) {
     protocol::PulseFrame pulse;
@@ -205,7 +208,7 @@ void Application<Scalar>::handle_command(const protocol::Frame& f) {
   } else if (error != protocol::DecodeError::kOk) {
     ack.code = AckCode::kUnknownCommand;
   } else {
-    ack.code = execute(command, detail);
+    ack.code = execute(command, auth_.interlocked(), detail);
   }
   ack.detail = detail;
   if (ack.code != AckCode::kOk) ++counters_.nacks;
@@ -213,17 +216,73 @@ void Application<Scalar>::handle_command(const protocol::Frame& f) {
 }
 
 template <typename Scalar>
-AckCode Application<Scalar>::execute(const protocol::CommandFrame& c, std::uint32_t& detail) {
+void Application<Scalar>::handle_response(const protocol::Frame& f) {
+  ++counters_.commands;
+  protocol::AckFrame ack;
+  ack.opcode = Opcode::kAuthChallenge;
+  ack.tag = f.length > 0 ? f.data[0] : 0;
+  protocol::AuthResponseFrame response;
+  Opcode bound = Opcode::kAuthChallenge;
+  std::uint32_t detail = 0;
+  if (protocol::decode(f, response) != protocol::DecodeError::kOk) {
+    ack.code = AckCode::kBadLength;
+  } else if (!auth_.open(bound)) {
+    ack.code = AckCode::kBadState;  // nothing was challenged, or it was answered already
+  } else {
+    ack.opcode = bound;
+    std::uint8_t subject[protocol::kAuthSubjectSize];
+    subject_of(bound, subject);
+    protocol::CommandFrame command;
+    ack.code = auth_.respond(now_us_, response, next_record_counter(), subject, command);
+    if (ack.code == AckCode::kOk) ack.code = execute(command, true, detail);
+  }
+  ack.detail = detail;
+  if (ack.code != AckCode::kOk) ++counters_.nacks;
+  send(protocol::encode(ack, config_.node_id));
+}
+
+template <typename Scalar>
+const CalibrationRecord* Application<Scalar>::commit_target() const {
+  if (state_ == UnitState::kAwaitingCommit && has_pending_) return &pending_;
+  if (state_ == UnitState::kIdle && has_candidate_) return &candidate_;
+  return nullptr;
+}
+
+template <typename Scalar>
+void Application<Scalar>::subject_of(Opcode opcode,
+                                     std::uint8_t (&out)[protocol::kAuthSubjectSize]) const {
+  for (std::uint8_t& b : out) b = 0;
+  const CalibrationRecord* record = opcode == Opcode::kCommit ? commit_target() : nullptr;
+  if (record == nullptr) return;
+  protocol::Frame frames[protocol::kResultItems];
+  for (std::uint8_t item = 0; item < protocol::kResultItems; ++item) {
+    frames[item] = result_frame(*record, item);
+  }
+  protocol::result_subject(frames, out);
+}
+
+template <typename Scalar>
+std::uint32_t Application<Scalar>::next_record_counter() const {
+  return store_.has_active() ? store_.active().write_counter + 1u : 1u;
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::execute(const protocol::CommandFrame& c, bool authorised,
+                                     std::uint32_t& detail) {
   const bool busy = state_ == UnitState::kCollecting || state_ == UnitState::kSolving;
   switch (c.opcode) {
     case Opcode::kStartCalibration: {
       if ((c.arg[0] & ~protocol::kStartAutoCommit) != 0) return AckCode::kBadArgument;
       if (busy) return AckCode::kBusy;
-      begin_collecting(false, config_.auto_commit || (c.arg[0] & protocol::kStartAutoCommit));
+      const bool auto_requested = (c.arg[0] & protocol::kStartAutoCommit) != 0;
+      // An auto-commit is a commit decided now; a new run discards the result awaiting one.
+      if ((auto_requested || has_pending_) && !authorised) return AckCode::kNotAuthorised;
+      begin_collecting(false, authorised && (config_.auto_commit || auto_requested));
       return AckCode::kOk;
     }
     case Opcode::kAbort: {
       if (!calibrating()) return AckCode::kBadState;
+      if ((has_pending_ || self_calibration_) && !authorised) return AckCode::kNotAuthorised;
       calibrator_.abort();
       has_pending_ = false;
       pose_set_.clear();
@@ -235,9 +294,10 @@ AckCode Application<Scalar>::execute(const protocol::CommandFrame& c, std::uint3
       return AckCode::kOk;
     case Opcode::kReadParameters: {
       if (c.arg[0] > 1) return AckCode::kBadArgument;
-      if (c.arg[0] == 1) {  // the result awaiting commit
-        if (!has_pending_) return AckCode::kNoCalibration;
-        send_results(pending_);
+      if (c.arg[0] == 1) {  // what a commit would store: the pending result or the candidate
+        const CalibrationRecord* target = commit_target();
+        if (target == nullptr) return AckCode::kNoCalibration;
+        send_results(*target);
         return AckCode::kOk;
       }
       if (!store_.has_active()) return AckCode::kNoCalibration;
@@ -245,32 +305,23 @@ AckCode Application<Scalar>::execute(const protocol::CommandFrame& c, std::uint3
       return AckCode::kOk;
     }
     case Opcode::kCommit: {
-      const CalibrationRecord* record = nullptr;
-      if (state_ == UnitState::kAwaitingCommit && has_pending_) {
-        record = &pending_;
-      } else if (state_ == UnitState::kIdle && has_candidate_) {
-        record = &candidate_;
-      } else {
-        return busy ? AckCode::kBusy : AckCode::kNoCalibration;
-      }
-      if (!auth_.unlocked(now_us_)) return AckCode::kNotAuthorised;
+      const CalibrationRecord* record = commit_target();
+      if (record == nullptr) return busy ? AckCode::kBusy : AckCode::kNoCalibration;
+      if (!authorised) return AckCode::kNotAuthorised;
       const CalibrationRecord chosen = *record;
-      const AckCode code = commit(chosen);
-      if (code == AckCode::kOk) auth_.relock();
-      return code;
+      return commit(chosen);
     }
     case Opcode::kRevert:
     case Opcode::kFactoryReset: {
       if (state_ != UnitState::kIdle) return AckCode::kBusy;
       if (c.opcode == Opcode::kRevert && !store_.has_previous()) return AckCode::kNoCalibration;
-      if (!auth_.unlocked(now_us_)) return AckCode::kNotAuthorised;
+      if (!authorised) return AckCode::kNotAuthorised;
       const Status status = c.opcode == Opcode::kRevert ? store_.revert() : store_.erase();
       if (status != Status::kOk) {
         ++counters_.storage_failures;
         last_error_ = status;
         return AckCode::kStorageError;
       }
-      auth_.relock();
       has_candidate_ = false;
       if (c.opcode == Opcode::kRevert) {
         activate(store_.active());
@@ -280,12 +331,27 @@ AckCode Application<Scalar>::execute(const protocol::CommandFrame& c, std::uint3
       }
       return AckCode::kOk;
     }
-    case Opcode::kAuthChallenge:
-      return auth_.challenge(now_us_, random_.next(), detail);
-    case Opcode::kAuthResponse: {
-      std::uint8_t response[6];
-      for (int i = 0; i < 6; ++i) response[i] = c.arg[i];
-      return auth_.respond(now_us_, response);
+    case Opcode::kAuthChallenge: {
+      protocol::AuthRequest request;
+      request.opcode = static_cast<Opcode>(c.arg[0]);
+      switch (request.opcode) {
+        case Opcode::kStartCalibration:
+        case Opcode::kAbort:
+        case Opcode::kCommit:
+        case Opcode::kRevert:
+        case Opcode::kFactoryReset: break;
+        default: return AckCode::kBadArgument;  // nothing else needs (or gets) authorising
+      }
+      for (std::size_t i = 0; i < protocol::kAuthArgBytes; ++i) request.args[i] = c.arg[1 + i];
+      request.record_counter = next_record_counter();
+      subject_of(request.opcode, request.subject);
+      protocol::AuthChallengeFrame challenge;
+      challenge.tag = c.tag;
+      const AckCode code = auth_.challenge(now_us_, request, challenge);
+      if (code != AckCode::kOk) return code;
+      send(protocol::encode(challenge, config_.node_id));
+      detail = request.record_counter;
+      return AckCode::kOk;
     }
   }
   return AckCode::kUnknownCommand;
@@ -358,7 +424,11 @@ void Application<Scalar>::handle_in_use_pose(const PoseObservation<Scalar>& pose
     if (++holdout_seen_ >= config_.in_use_holdout && config_.in_use_auto_commit) {
       const Scalar ratio2 = config_.in_use_improvement * config_.in_use_improvement;
       if (holdout_candidate_sq_ < ratio2 * holdout_active_sq_) {
-        commit(candidate_);
+        // Counts from the bus may be forged: then only the interlock lets it commit itself,
+        // otherwise the winner waits for an authorised kCommit.
+        if (config_.pulse_input == PulseInput::kPulseSource || auth_.interlocked()) {
+          commit(candidate_);
+        }
       } else {
         has_candidate_ = false;  // not better: start over
         pose_set_.clear();
@@ -536,22 +606,28 @@ void Application<Scalar>::send_status() {
 }
 
 template <typename Scalar>
+protocol::Frame Application<Scalar>::result_frame(const CalibrationRecord& record,
+                                                  std::uint8_t item) const {
+  protocol::ResultFrame r;
+  r.item = static_cast<protocol::ResultItem>(item);
+  if (item < 6) {
+    r.value = record.Ka[item];
+    r.sigma = static_cast<double>(record.sigma_Ka[item]);
+  } else if (item < 9) {
+    r.value = record.Da[item - 6];
+    r.sigma = static_cast<double>(record.sigma_Da[item - 6]);
+  } else {
+    r.value = static_cast<double>(record.residual_rms_ug);
+    r.verdict = record.verdict;
+    r.poses = record.poses;
+  }
+  return protocol::encode(r, config_.node_id);
+}
+
+template <typename Scalar>
 void Application<Scalar>::send_results(const CalibrationRecord& record) {
   for (std::uint8_t item = 0; item < protocol::kResultItems; ++item) {
-    protocol::ResultFrame r;
-    r.item = static_cast<protocol::ResultItem>(item);
-    if (item < 6) {
-      r.value = record.Ka[item];
-      r.sigma = static_cast<double>(record.sigma_Ka[item]);
-    } else if (item < 9) {
-      r.value = record.Da[item - 6];
-      r.sigma = static_cast<double>(record.sigma_Da[item - 6]);
-    } else {
-      r.value = static_cast<double>(record.residual_rms_ug);
-      r.verdict = record.verdict;
-      r.poses = record.poses;
-    }
-    send(protocol::encode(r, config_.node_id));
+    send(result_frame(record, item));
   }
 }
 

@@ -7,6 +7,7 @@
 #include "psocal/hal/socketcan/socketcan_link.hpp"
 #include "psocal/linux/key_file.hpp"
 #include "psocal/linux/protocol_text.hpp"
+#include "psocal/protocol/auth_message.hpp"
 #include "psocal/schedule.hpp"
 #include "psocal/status.hpp"
 
@@ -58,6 +59,7 @@ struct Options {
   int node = 0;
   bool json_output = false;
   double timeout_s = 2.0;
+  std::uint32_t unit_id = 0;
 };
 
 class Client {
@@ -85,10 +87,24 @@ class Client {
   std::optional<protocol::AckFrame> command(Opcode opcode, const std::uint8_t* args = nullptr) {
     protocol::CommandFrame c;
     c.opcode = opcode;
-    c.tag = ++tag_;
+    c.tag = next_tag();
     if (args) for (int i = 0; i < 6; ++i) c.arg[i] = args[i];
-    link_->send(to_link(protocol::encode(c, node_)));
+    send(protocol::encode(c, node_));
+    return wait_ack(c.tag, opcode);
+  }
+
+  /// Sends any frame to the unit.
+  void send(const protocol::Frame& frame) {
+    link_->send(to_link(frame));
     link_->flush();
+  }
+  /// A tag not used by this client before (until it wraps).
+  std::uint8_t next_tag() { return last_tag_ = ++tag_; }
+  /// The tag of the last command sent.
+  std::uint8_t last_tag() const { return last_tag_; }
+
+  /// Waits for the ack of `opcode` with `tag`, keeping what else arrives in the backlog.
+  std::optional<protocol::AckFrame> wait_ack(std::uint8_t tag, Opcode opcode) {
     const std::uint64_t deadline = now_ms() + timeout_ms_;
     hal::CanFrame frame;
     while (now_ms() < deadline && next(frame, deadline - now_ms())) {
@@ -96,24 +112,28 @@ class Client {
       protocol::AckFrame ack;
       if (protocol::node_of(frame.id) == node_ &&
           protocol::decode(to_protocol(frame), ack) == protocol::DecodeError::kOk &&
-          ack.tag == c.tag && ack.opcode == opcode) {
+          ack.tag == tag && ack.opcode == opcode) {
         return ack;
       }
     }
     return std::nullopt;
   }
 
-  /// Frames that arrived while waiting for an ack, oldest first (results follow acks).
+  /// Frames that arrived while waiting for an ack, oldest first (results follow acks); at
+  /// most kBacklog, the oldest dropped first.
   std::vector<hal::CanFrame> backlog;
+  static constexpr std::size_t kBacklog = 256;
 
  private:
   void remember(const hal::CanFrame& frame) {
-    if (backlog.size() < 256) backlog.push_back(frame);
+    if (backlog.size() >= kBacklog) backlog.erase(backlog.begin());
+    backlog.push_back(frame);
   }
   std::unique_ptr<hal::SocketCanLink> link_;
   std::uint8_t node_;
   std::uint64_t timeout_ms_;
   std::uint8_t tag_ = static_cast<std::uint8_t>(::getpid());
+  std::uint8_t last_tag_ = 0;
 };
 
 // Prints a message (text mode) or adds it to the JSON document.
@@ -145,9 +165,11 @@ bool decode_status(const hal::CanFrame& frame, std::uint8_t node, protocol::Stat
          protocol::decode(to_protocol(frame), out) == protocol::DecodeError::kOk;
 }
 
-// Collects the ten result frames of one result, from `first` frames then the bus.
+// Collects the ten result frames of one result, from `first` frames then the bus; `raw`, when
+// given, receives the frames as they arrived.
 bool collect_results(Client& client, std::vector<hal::CanFrame> first,
-                     protocol::ResultFrame (&items)[protocol::kResultItems]) {
+                     protocol::ResultFrame (&items)[protocol::kResultItems],
+                     protocol::Frame (*raw)[protocol::kResultItems] = nullptr) {
   bool seen[protocol::kResultItems] = {};
   int count = 0;
   auto take = [&](const hal::CanFrame& frame) {
@@ -160,6 +182,7 @@ bool collect_results(Client& client, std::vector<hal::CanFrame> first,
     if (!seen[i]) ++count;
     seen[i] = true;
     items[i] = r;
+    if (raw) (*raw)[i] = to_protocol(frame);
   };
   for (const auto& f : first) take(f);
   const std::uint64_t deadline = now_ms() + client.timeout_ms();
@@ -254,38 +277,100 @@ int cmd_params(Client& client, const Options& o) {
   return kExitOk;
 }
 
-// Unlocks by challenge-response with the device key; 0 or an exit code.
-int unlock(Client& client, const Options& o, const std::string& key_file) {
+// Runs `opcode` (with arg0) authorised by challenge-response with the device key: asks for a
+// challenge bound to it, checks that exactly one challenge answers this request, and sends
+// the response, which runs the command. A commit is bound to the pending result it reads and
+// shows first. Returns the ack of the command, or an exit code in `rc`.
+std::optional<protocol::AckFrame> authorised(Client& client, const Options& o, Opcode opcode,
+                                             std::uint8_t arg0, const std::string& key_file,
+                                             int& rc) {
+  rc = kExitOk;
   std::vector<std::uint8_t> key;
   std::string error;
   if (!read_key_file(key_file, key, error)) {
-    report_error(o, error, kExitUsage);
-    return kExitUsage;
+    report_error(o, error, rc = kExitUsage);
+    return std::nullopt;
   }
-  auto ack = client.command(Opcode::kAuthChallenge);
-  if (!ack) return report_error(o, "no answer to auth_challenge", kExitTimeout), kExitTimeout;
-  if (ack->code != AckCode::kOk) return refused(o, "auth_challenge", *ack);
-  std::uint8_t message[16] = {'p', 's', 'o', 'c', 'a', 'l', '-', 'a', 'u', 't', 'h'};
-  message[11] = client.node();
-  for (int i = 0; i < 4; ++i) message[12 + i] = static_cast<std::uint8_t>(ack->detail >> (8 * i));
   hal::HmacAuthenticator mac(key.data(), key.size());
+  wipe_key(key);  // the authenticator holds the only copy now, and wipes it when done
+
+  protocol::AuthRequest request;
+  request.node_id = client.node();
+  request.unit_id = o.unit_id;
+  request.opcode = opcode;
+  request.args[0] = arg0;
+  if (opcode == Opcode::kCommit) {
+    const std::uint8_t pending[6] = {1};
+    client.backlog.clear();
+    auto ack = client.command(Opcode::kReadParameters, pending);
+    if (!ack) return report_error(o, "no answer to read_parameters", rc = kExitTimeout), std::nullopt;
+    if (ack->code != AckCode::kOk) return rc = refused(o, "read_parameters", *ack), std::nullopt;
+    protocol::ResultFrame items[protocol::kResultItems];
+    protocol::Frame raw[protocol::kResultItems];
+    if (!collect_results(client, client.backlog, items, &raw)) {
+      return report_error(o, "incomplete result frames", rc = kExitTimeout), std::nullopt;
+    }
+    protocol::result_subject(raw, request.subject);
+    if (!o.json_output) {
+      std::printf("committing the pending result:\n");
+      print_results(results_json(items));
+    }
+  }
+
+  client.backlog.clear();
+  const std::uint8_t args[6] = {static_cast<std::uint8_t>(opcode), arg0};
+  auto ack = client.command(Opcode::kAuthChallenge, args);
+  if (!ack) return report_error(o, "no answer to auth_challenge", rc = kExitTimeout), std::nullopt;
+  if (ack->code != AckCode::kOk) return rc = refused(o, "auth_challenge", *ack), std::nullopt;
+  // Only a challenge answering this request is signed, and only when it is the only one:
+  // a second means someone else on the bus speaks for the unit.
+  int challenges = 0;
+  protocol::AuthChallengeFrame challenge;
+  for (const auto& frame : client.backlog) {
+    protocol::AuthChallengeFrame c;
+    if (protocol::node_of(frame.id) == client.node() &&
+        protocol::decode(to_protocol(frame), c) == protocol::DecodeError::kOk &&
+        c.tag == client.last_tag()) {
+      challenge = c;
+      ++challenges;
+    }
+  }
+  if (challenges != 1) {
+    report_error(o, challenges == 0 ? "no challenge answered the request"
+                                    : "more than one challenge answered the request; not signing",
+                 rc = kExitRefused);
+    return std::nullopt;
+  }
+  request.record_counter = ack->detail;
+  std::copy(challenge.challenge, challenge.challenge + protocol::kChallengeBytes, request.challenge);
+  std::uint8_t message[protocol::kAuthMessageSize];
+  protocol::authorisation_message(request, message);
   std::uint8_t digest[hal::kMacSize];
   if (mac.mac(message, sizeof message, digest) != hal::Result::kOk) {
-    report_error(o, "cannot compute the response", kExitUsage);
-    return kExitUsage;
+    report_error(o, "cannot compute the response", rc = kExitUsage);
+    return std::nullopt;
   }
-  ack = client.command(Opcode::kAuthResponse, digest);
-  if (!ack) return report_error(o, "no answer to auth_response", kExitTimeout), kExitTimeout;
-  if (ack->code != AckCode::kOk) return refused(o, "auth_response", *ack);
-  return kExitOk;
+  protocol::AuthResponseFrame response;
+  response.tag = client.next_tag();
+  std::copy(digest, digest + protocol::kResponseBytes, response.mac);
+  client.send(protocol::encode(response, client.node()));
+  ack = client.wait_ack(response.tag, opcode);
+  if (!ack) report_error(o, "no answer to the response", rc = kExitTimeout);
+  return ack;
 }
 
-int cmd_changing(Client& client, const Options& o, Opcode opcode, const std::string& key_file) {
-  if (!key_file.empty()) {
-    if (const int rc = unlock(client, o, key_file); rc != kExitOk) return rc;
+int cmd_changing(Client& client, const Options& o, Opcode opcode, const std::string& key_file,
+                 std::uint8_t arg0 = 0) {
+  std::optional<protocol::AckFrame> ack;
+  if (key_file.empty()) {  // the service interlock must be asserted
+    const std::uint8_t args[6] = {arg0};
+    ack = client.command(opcode, args);
+    if (!ack) return report_error(o, "no answer", kExitTimeout), kExitTimeout;
+  } else {
+    int rc = kExitOk;
+    ack = authorised(client, o, opcode, arg0, key_file, rc);
+    if (!ack) return rc;
   }
-  auto ack = client.command(opcode);
-  if (!ack) return report_error(o, "no answer", kExitTimeout), kExitTimeout;
   if (ack->code != AckCode::kOk) return refused(o, opcode_name(opcode), *ack);
   if (o.json_output) std::cout << json{{"command", opcode_name(opcode)}, {"result", "ok"}}.dump() << "\n";
   else std::printf("%s: ok\n", opcode_name(opcode));
@@ -302,9 +387,18 @@ void draw_progress(const protocol::StatusFrame& s) {
   std::fflush(stderr);
 }
 
-int cmd_calibrate(Client& client, const Options& o, bool auto_commit, double stall_s) {
-  const std::uint8_t args[6] = {static_cast<std::uint8_t>(auto_commit ? protocol::kStartAutoCommit : 0)};
-  auto ack = client.command(Opcode::kStartCalibration, args);
+int cmd_calibrate(Client& client, const Options& o, bool auto_commit, double stall_s,
+                  const std::string& key_file) {
+  const auto flags = static_cast<std::uint8_t>(auto_commit ? protocol::kStartAutoCommit : 0);
+  std::optional<protocol::AckFrame> ack;
+  if (key_file.empty()) {
+    const std::uint8_t args[6] = {flags};
+    ack = client.command(Opcode::kStartCalibration, args);
+  } else {  // authorised: an auto-commit, or a start that replaces a pending result
+    int rc = kExitOk;
+    ack = authorised(client, o, Opcode::kStartCalibration, flags, key_file, rc);
+    if (!ack && rc != kExitTimeout) return rc;
+  }
   if (!ack) return report_error(o, "no answer to start_calibration", kExitTimeout), kExitTimeout;
   if (ack->code != AckCode::kOk) return refused(o, "start_calibration", *ack);
   if (!o.json_output) std::fprintf(stderr, "calibration started on node %u\n", client.node());
@@ -490,22 +584,30 @@ int main(int argc, char** argv) {
   cli.add_option("-n,--node", o.node, "unit node id")->check(CLI::Range(0, 15))->capture_default_str();
   cli.add_flag("--json", o.json_output, "machine-readable output, one JSON document per line");
   cli.add_option("--timeout", o.timeout_s, "seconds to wait for each answer")->capture_default_str();
+  cli.add_option("--unit-id", o.unit_id, "the unit's configured unit_id, covered by every "
+                                         "authorisation")->capture_default_str();
 
   auto* status = cli.add_subcommand("status", "state, flags, poses and last error");
   auto* params = cli.add_subcommand("params", "the active calibration with its uncertainties");
   auto* calibrate = cli.add_subcommand("calibrate", "run a guided calibration to its result");
+  std::string key_file;
+  calibrate->add_option("--key-file", key_file, "device key (hex) to authorise the start");
   bool auto_commit = false;
   double stall_s = 150;
-  calibrate->add_flag("--auto-commit", auto_commit, "store a passing result without a commit");
+  calibrate->add_flag("--auto-commit", auto_commit, "store a passing result without a commit "
+                                                    "(needs --key-file or the interlock)");
   calibrate->add_option("--stall", stall_s, "give up after this many seconds without progress")
       ->capture_default_str();
-  std::string key_file;
   auto* commit = cli.add_subcommand("commit", "store the result awaiting commit");
   commit->add_option("--key-file", key_file, "device key (hex) for challenge-response; "
                                              "without it the service interlock must be set");
   auto* revert = cli.add_subcommand("revert", "make the previous stored calibration active");
   revert->add_option("--key-file", key_file, "device key (hex) for challenge-response");
+  auto* reset = cli.add_subcommand("factory-reset", "erase the stored calibrations");
+  reset->add_option("--key-file", key_file, "device key (hex) for challenge-response");
   auto* abort_cmd = cli.add_subcommand("abort", "abort a running calibration");
+  abort_cmd->add_option("--key-file", key_file, "device key (hex): needed to discard a pending "
+                                                "result or the power-up self-calibration");
   auto* monitor = cli.add_subcommand("monitor", "decode live traffic");
   bool all_nodes = false;
   long max_frames = 0;
@@ -532,6 +634,7 @@ int main(int argc, char** argv) {
   } else {
     // Only what the unit sends: ack, status and heartbeat, results, force.
     config.filters.push_back({0x210u | node, 0x7FF});
+    config.filters.push_back({0x220u | node, 0x7FF});  // challenges
     config.filters.push_back({0x300u | node, 0x7EF});
     config.filters.push_back({0x400u | node, 0x70F});
     config.filters.push_back({0x500u | node, 0x7FF});
@@ -546,10 +649,11 @@ int main(int argc, char** argv) {
   Client client(std::move(link), o);
   if (status->parsed()) return cmd_status(client, o);
   if (params->parsed()) return cmd_params(client, o);
-  if (calibrate->parsed()) return cmd_calibrate(client, o, auto_commit, stall_s);
+  if (calibrate->parsed()) return cmd_calibrate(client, o, auto_commit, stall_s, key_file);
   if (commit->parsed()) return cmd_changing(client, o, Opcode::kCommit, key_file);
   if (revert->parsed()) return cmd_changing(client, o, Opcode::kRevert, key_file);
-  if (abort_cmd->parsed()) return cmd_changing(client, o, Opcode::kAbort, "");
+  if (reset->parsed()) return cmd_changing(client, o, Opcode::kFactoryReset, key_file);
+  if (abort_cmd->parsed()) return cmd_changing(client, o, Opcode::kAbort, key_file);
   if (monitor->parsed()) return cmd_monitor(client, o, all_nodes, max_frames, seconds);
   return kExitUsage;
 }

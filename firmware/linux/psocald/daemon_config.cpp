@@ -213,7 +213,7 @@ bool load_daemon_config(const std::string& path, DaemonConfig& out, std::string&
         }
         app.auth.modes = modes;
       }
-      take(a, "unlock_ms", app.auth.unlock_ms);
+      take(a, "unit_id", app.unit_id);
       take(a, "challenge_ms", app.auth.challenge_ms);
       take(a, "backoff_ms", app.auth.backoff_ms);
       take(a, "max_backoff_ms", app.auth.max_backoff_ms);

@@ -5,6 +5,7 @@
 
 #include "psocal/firmware/application.hpp"
 #include "psocal/hal/linux/file_storage.hpp"
+#include "psocal/hal/linux/getrandom_entropy.hpp"
 #include "psocal/hal/linux/monotonic_clock.hpp"
 #include "psocal/hal/mbedtls/hmac_authenticator.hpp"
 #include "psocal/hal/socketcan/socketcan_link.hpp"
@@ -53,10 +54,11 @@ class NoDigitalIo final : public hal::DigitalIo {
   hal::Result read(hal::LineRole, bool&) override { return hal::Result::kUnavailable; }
 };
 
-// Filters of the unit's own inbound frames: its pulse and command identifiers.
+// Filters of the unit's own inbound frames: its pulse, command and auth response identifiers.
 std::vector<hal::CanFilter> unit_filters(std::uint8_t node) {
   return {{protocol::frame_id(protocol::Function::kPulse, node), 0x7FF},
-          {protocol::frame_id(protocol::Function::kCommand, node), 0x7FF}};
+          {protocol::frame_id(protocol::Function::kCommand, node), 0x7FF},
+          {protocol::frame_id(protocol::Function::kAuthResponse, node), 0x7FF}};
 }
 
 int blocked_signal_fd() {
@@ -120,14 +122,15 @@ int run(const DaemonConfig& config) {
       return 2;
     }
     mac = std::make_unique<hal::HmacAuthenticator>(key.data(), key.size());
-    std::fill(key.begin(), key.end(), std::uint8_t{0});
+    linux_board::wipe_key(key);  // the authenticator holds the only copy, wiped when it goes
   }
+  hal::GetrandomEntropy entropy;
 
   hal::MonotonicClock clock;
   hal::FileStorage storage(config.storage_dir);
   hal::DigitalIo& io = gpio_io ? static_cast<hal::DigitalIo&>(*gpio_io) : no_io;
   firmware::Application<double> app(
-      firmware::Platform{clock, *can, io, storage, gpio_pulses.get(), mac.get()});
+      firmware::Platform{clock, *can, io, storage, gpio_pulses.get(), mac.get(), &entropy});
 
   const int signal_fd = blocked_signal_fd();
   if (signal_fd < 0) {

@@ -40,8 +40,8 @@ constexpr double kResultStepsPerUnit[kResultItems] = {
 };
 
 constexpr std::uint8_t kOpcodeFirst = static_cast<std::uint8_t>(Opcode::kStartCalibration);
-constexpr std::uint8_t kOpcodeLast = static_cast<std::uint8_t>(Opcode::kAuthResponse);
-constexpr std::uint8_t kAckCodeLast = static_cast<std::uint8_t>(AckCode::kNoCalibration);
+constexpr std::uint8_t kOpcodeLast = static_cast<std::uint8_t>(Opcode::kAuthChallenge);
+constexpr std::uint8_t kAckCodeLast = static_cast<std::uint8_t>(AckCode::kStale);
 constexpr std::uint8_t kStateLast = static_cast<std::uint8_t>(UnitState::kFault);
 constexpr std::uint8_t kResultFunctionFirst = static_cast<std::uint8_t>(Function::kResult);
 constexpr std::uint8_t kResultFunctionLast =
@@ -195,6 +195,45 @@ DecodeError decode(const Frame& f, AckFrame& out) {
   out.code = static_cast<AckCode>(f.data[2]);
   out.detail = static_cast<std::uint32_t>(get_field(word, 24, 32));
   return DecodeError::kOk;
+}
+
+// --- Auth challenge and response: tag (byte 0), seven bytes (1-7) as they are. ---
+
+namespace {
+
+/// The frame of `function` carrying a tag and seven opaque bytes.
+Frame encode_tagged(Function function, std::uint8_t node, std::uint8_t tag,
+                    const std::uint8_t (&bytes)[7]) {
+  Frame f = empty_frame(static_cast<std::uint8_t>(function), node);
+  f.data[0] = tag;
+  for (unsigned i = 0; i < 7; ++i) f.data[1 + i] = bytes[i];
+  return f;
+}
+
+DecodeError decode_tagged(const Frame& f, Function function, std::uint8_t& tag,
+                          std::uint8_t (&bytes)[7]) {
+  const DecodeError error = check_frame(f, function);
+  if (error != DecodeError::kOk) return error;
+  tag = f.data[0];
+  for (unsigned i = 0; i < 7; ++i) bytes[i] = f.data[1 + i];
+  return DecodeError::kOk;
+}
+
+}  // namespace
+
+static_assert(kChallengeBytes == 7 && kResponseBytes == 7, "auth frames carry seven bytes");
+
+Frame encode(const AuthChallengeFrame& m, std::uint8_t node) {
+  return encode_tagged(Function::kAuthChallenge, node, m.tag, m.challenge);
+}
+Frame encode(const AuthResponseFrame& m, std::uint8_t node) {
+  return encode_tagged(Function::kAuthResponse, node, m.tag, m.mac);
+}
+DecodeError decode(const Frame& f, AuthChallengeFrame& out) {
+  return decode_tagged(f, Function::kAuthChallenge, out.tag, out.challenge);
+}
+DecodeError decode(const Frame& f, AuthResponseFrame& out) {
+  return decode_tagged(f, Function::kAuthResponse, out.tag, out.mac);
 }
 
 // --- Status: eight bytes, one field each. ---

@@ -41,7 +41,6 @@ const char* opcode_name(protocol::Opcode opcode) {
     case protocol::Opcode::kRevert: return "revert";
     case protocol::Opcode::kFactoryReset: return "factory_reset";
     case protocol::Opcode::kAuthChallenge: return "auth_challenge";
-    case protocol::Opcode::kAuthResponse: return "auth_response";
   }
   return "unknown opcode";
 }
@@ -58,6 +57,8 @@ const char* ack_name(protocol::AckCode code) {
     case protocol::AckCode::kRateLimited: return "rate_limited";
     case protocol::AckCode::kStorageError: return "storage_error";
     case protocol::AckCode::kNoCalibration: return "no_calibration";
+    case protocol::AckCode::kEntropyUnavailable: return "entropy_unavailable";
+    case protocol::AckCode::kStale: return "stale";
   }
   return "?";
 }
@@ -168,6 +169,8 @@ bool is_psocal_id(std::uint32_t id) {
   return function == static_cast<std::uint8_t>(Function::kPulse) ||
          function == static_cast<std::uint8_t>(Function::kCommand) ||
          function == static_cast<std::uint8_t>(Function::kAck) ||
+         function == static_cast<std::uint8_t>(Function::kAuthChallenge) ||
+         function == static_cast<std::uint8_t>(Function::kAuthResponse) ||
          function == static_cast<std::uint8_t>(Function::kStatus) ||
          function == static_cast<std::uint8_t>(Function::kHeartbeat) ||
          (function >= static_cast<std::uint8_t>(Function::kResult) &&
@@ -189,15 +192,27 @@ std::string describe_frame(const hal::CanFrame& frame) {
                            static_cast<unsigned>(command.tag));
     if (command.opcode == protocol::Opcode::kReadParameters) {
       s += command.arg[0] == 1 ? ", pending result" : ", active calibration";
+    } else if (command.opcode == protocol::Opcode::kAuthChallenge) {
+      s += std::string(", for ") + opcode_name(static_cast<protocol::Opcode>(command.arg[0]));
     }
     return s;
+  }
+  protocol::AuthChallengeFrame challenge;
+  if (protocol::decode(f, challenge) == protocol::DecodeError::kOk) {
+    std::string s = format("auth challenge, tag %u:", static_cast<unsigned>(challenge.tag));
+    for (std::uint8_t b : challenge.challenge) s += format(" %02X", static_cast<unsigned>(b));
+    return s;
+  }
+  protocol::AuthResponseFrame response;
+  if (protocol::decode(f, response) == protocol::DecodeError::kOk) {
+    return format("auth response, tag %u", static_cast<unsigned>(response.tag));
   }
   protocol::AckFrame ack;
   if (protocol::decode(f, ack) == protocol::DecodeError::kOk) {
     std::string s = format("ack %s, tag %u: %s", opcode_name(ack.opcode),
                            static_cast<unsigned>(ack.tag), ack_name(ack.code));
     if (ack.opcode == protocol::Opcode::kAuthChallenge && ack.code == protocol::AckCode::kOk) {
-      s += format(", challenge 0x%08X", static_cast<unsigned>(ack.detail));
+      s += format(", bound to record counter %u", static_cast<unsigned>(ack.detail));
     } else if (ack.detail != 0) {
       s += format(" (%s)", to_string(static_cast<Status>(ack.detail)));
     }

@@ -29,6 +29,8 @@ const char* ack_code_name(protocol::AckCode code) {
     case AckCode::kRateLimited: return "rate_limited";
     case AckCode::kStorageError: return "storage_error";
     case AckCode::kNoCalibration: return "no_calibration";
+    case AckCode::kEntropyUnavailable: return "entropy_unavailable";
+    case AckCode::kStale: return "stale";
   }
   return "unknown";
 }
@@ -44,7 +46,6 @@ const char* opcode_name(protocol::Opcode opcode) {
     case Opcode::kRevert: return "revert";
     case Opcode::kFactoryReset: return "factory_reset";
     case Opcode::kAuthChallenge: return "auth_challenge";
-    case Opcode::kAuthResponse: return "auth_response";
   }
   return "unknown";
 }

@@ -41,8 +41,10 @@ struct AppConfig {
   PoseSetConfig<Scalar> pose_set{};          ///< Separation, coverage; scale set from nominal.
   CalibratorConfig<Scalar> calibrator{};     ///< Swarm and polish.
   QualityConfig<Scalar> quality{};           ///< Verdict thresholds.
-  AuthConfig auth{};                         ///< Unlock modes and rate limit.
-  bool auto_commit = false;                  ///< Commit passing CAN-triggered results at once.
+  AuthConfig auth{};                         ///< Authorisation modes and rate limit.
+  std::uint32_t unit_id = 0;                 ///< The unit's identity (serial) every MAC covers.
+  bool auto_commit = false;  ///< Commit passing CAN-triggered results at once, when the start
+                             ///< was authorised (interlock or a response bound to it).
   bool auto_commit_self_calibration = true;  ///< Commit passing power-up self-calibrations.
   std::uint32_t pose_timeout_ms = 120000;    ///< Longest wait for the next new pose.
   std::uint32_t calibration_timeout_ms = 900000;  ///< Longest whole calibration.
@@ -50,11 +52,13 @@ struct AppConfig {
   bool in_use = false;                 ///< Collect chance static poses while idle.
   std::uint32_t in_use_holdout = 4;    ///< Held-out poses to judge a candidate on, >= 1.
   Scalar in_use_improvement = Scalar(0.8);  ///< Candidate RMS below this times active's wins.
-  bool in_use_auto_commit = false;     ///< Commit a winning candidate without a command.
+  bool in_use_auto_commit = false;     ///< Commit a winning candidate without a command, when
+                                       ///< the counts are local (kPulseSource) or the
+                                       ///< interlock is asserted; otherwise it awaits kCommit.
   std::uint32_t status_period_ms = 100;     ///< Status frames while calibrating.
   std::uint32_t heartbeat_period_ms = 1000; ///< Heartbeats otherwise.
   std::uint32_t force_decimation = 0;  ///< Send a force frame every N samples; 0: never.
-  std::uint32_t seed = 0;              ///< Seeds the swarm and the challenges.
+  std::uint32_t seed = 0;              ///< Seeds the swarm (never the challenges).
 };
 
 /// The platform the composition root hands in.
@@ -65,6 +69,7 @@ struct Platform {
   hal::Storage& storage;
   hal::PulseSource* pulses = nullptr;       ///< Needed for PulseInput::kPulseSource.
   hal::MessageAuthenticator* mac = nullptr; ///< Needed for challenge-response.
+  hal::EntropySource* entropy = nullptr;  ///< Challenges; needed for challenge-response.
 };
 
 /// Error counters; they only grow.
@@ -113,7 +118,18 @@ class Application {
  private:
   void handle_frame(const hal::CanFrame& frame);
   void handle_command(const protocol::Frame& frame);
-  protocol::AckCode execute(const protocol::CommandFrame& command, std::uint32_t& detail);
+  void handle_response(const protocol::Frame& frame);
+  /// Runs `command`; `authorised` when it may change what is stored or applied (the
+  /// interlock is asserted, or a response bound to it was just verified).
+  protocol::AckCode execute(const protocol::CommandFrame& command, bool authorised,
+                            std::uint32_t& detail);
+  /// The record a kCommit would store now (pending result or in-use candidate), or null.
+  const CalibrationRecord* commit_target() const;
+  /// What a response for `opcode` is bound to besides its arguments (see auth_message.hpp).
+  void subject_of(protocol::Opcode opcode, std::uint8_t (&out)[protocol::kAuthSubjectSize]) const;
+  /// The write counter the next stored record gets.
+  std::uint32_t next_record_counter() const;
+  protocol::Frame result_frame(const CalibrationRecord& record, std::uint8_t item) const;
   void handle_sample(const hal::PulseSample& sample);
   void handle_pose(const PoseObservation<Scalar>& pose);
   void handle_in_use_pose(const PoseObservation<Scalar>& pose);
@@ -141,7 +157,6 @@ class Application {
   PoseSet<Scalar> pose_set_{};
   CalibrationProblem<Scalar> problem_{};
   Calibrator<Scalar> calibrator_{};
-  Random random_{};
   protocol::UnitState state_ = protocol::UnitState::kBoot;
   Status last_error_ = Status::kOk;
   AppCounters counters_{};

@@ -50,6 +50,8 @@ constexpr std::uint8_t function_of(std::uint32_t id) {
 Frame encode(const PulseFrame& m, std::uint8_t node);
 Frame encode(const CommandFrame& m, std::uint8_t node);
 Frame encode(const AckFrame& m, std::uint8_t node);
+Frame encode(const AuthChallengeFrame& m, std::uint8_t node);
+Frame encode(const AuthResponseFrame& m, std::uint8_t node);
 Frame encode(const StatusFrame& m, std::uint8_t node);
 Frame encode(const HeartbeatFrame& m, std::uint8_t node);
 Frame encode(const ResultFrame& m, std::uint8_t node);
@@ -58,6 +60,8 @@ Frame encode(const ForceFrame& m, std::uint8_t node);
 DecodeError decode(const Frame& f, PulseFrame& out);
 DecodeError decode(const Frame& f, CommandFrame& out);
 DecodeError decode(const Frame& f, AckFrame& out);
+DecodeError decode(const Frame& f, AuthChallengeFrame& out);
+DecodeError decode(const Frame& f, AuthResponseFrame& out);
 DecodeError decode(const Frame& f, StatusFrame& out);
 DecodeError decode(const Frame& f, HeartbeatFrame& out);
 DecodeError decode(const Frame& f, ResultFrame& out);

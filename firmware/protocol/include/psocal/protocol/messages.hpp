@@ -2,6 +2,7 @@
 // docs/can-protocol.md and dbc/psocal.dbc; codec.hpp converts between these and frames.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 namespace psocal::protocol {
@@ -14,6 +15,8 @@ enum class Function : std::uint8_t {
   kPulse = 0x10,      ///< Front-end to unit: counts of one gate interval.
   kCommand = 0x20,    ///< Host to unit.
   kAck = 0x21,        ///< Unit to host: the answer to one command.
+  kAuthChallenge = 0x22,  ///< Unit to host: a fresh challenge for one bound command.
+  kAuthResponse = 0x23,   ///< Host to unit: the MAC that authorises (and runs) that command.
   kStatus = 0x30,     ///< Unit to host: periodic during a calibration.
   kHeartbeat = 0x31,  ///< Unit to host: periodic when idle.
   kResult = 0x40,     ///< Unit to host: one parameter of a result. The first of ten
@@ -28,15 +31,19 @@ struct PulseFrame {
 };
 
 enum class Opcode : std::uint8_t {
-  kStartCalibration = 1,  ///< arg[0]: StartFlags.
-  kAbort = 2,
+  kStartCalibration = 1,  ///< arg[0]: StartFlags. Auto-commit, or discarding a pending
+                          ///< result, needs authorisation.
+  kAbort = 2,             ///< Discarding a pending result or the power-up self-calibration
+                          ///< needs authorisation.
   kStatusRequest = 3,
   kReadParameters = 4,    ///< The unit answers with the active calibration's result frames.
-  kCommit = 5,            ///< Store the pending result. Needs authorisation.
+  kCommit = 5,            ///< Store the pending result (or the in-use candidate). Needs
+                          ///< authorisation.
   kRevert = 6,            ///< Make the previous stored calibration active. Needs authorisation.
   kFactoryReset = 7,      ///< Erase stored calibrations. Needs authorisation.
-  kAuthChallenge = 8,     ///< The ack's detail is a fresh 32-bit challenge.
-  kAuthResponse = 9,      ///< arg[0..5]: first six bytes of HMAC-SHA-256 over the challenge.
+  kAuthChallenge = 8,     ///< arg[0]: the opcode to authorise, arg[1..5]: its arg[0..4]. The
+                          ///< unit answers with an AuthChallengeFrame, then the ack, whose
+                          ///< detail is the record counter the command is bound to.
 };
 
 /// Flags of kStartCalibration.
@@ -62,6 +69,8 @@ enum class AckCode : std::uint8_t {
   kRateLimited = 7,     ///< Too many failed authorisations; wait.
   kStorageError = 8,    ///< The record could not be written or read back.
   kNoCalibration = 9,   ///< Nothing stored or pending to act on.
+  kEntropyUnavailable = 10,  ///< No challenge: the entropy source is missing or failed.
+  kStale = 11,          ///< What the response was bound to (result, records) changed since.
 };
 
 struct AckFrame {
@@ -70,6 +79,21 @@ struct AckFrame {
   std::uint8_t tag = 0;
   AckCode code = AckCode::kOk;
   std::uint32_t detail = 0;  ///< kAuthChallenge: the challenge; otherwise a psocal::Status.
+};
+
+constexpr std::size_t kChallengeBytes = 7;  ///< Challenge bits: all that fit beside the tag.
+constexpr std::size_t kResponseBytes = 7;   ///< HMAC-SHA-256 truncated to what fits.
+
+/// A challenge for the command named in the kAuthChallenge that `tag` answers.
+struct AuthChallengeFrame {
+  std::uint8_t tag = 0;                        ///< The kAuthChallenge command's tag.
+  std::uint8_t challenge[kChallengeBytes] = {};  ///< Fresh bytes from the entropy source.
+};
+
+/// The answer to a challenge: runs the command it was bound to; the ack carries that opcode.
+struct AuthResponseFrame {
+  std::uint8_t tag = 0;                      ///< Echoed in the ack.
+  std::uint8_t mac[kResponseBytes] = {};     ///< First bytes of the MAC of the auth message.
 };
 
 /// Application state, as reported on the bus.
@@ -86,7 +110,8 @@ enum class UnitState : std::uint8_t {
 enum StatusFlags : std::uint8_t {
   kFlagCalibrationValid = 1u << 0,  ///< A stored calibration is active.
   kFlagSuspect = 1u << 1,           ///< The power-up self-check found | |f| - g | too large.
-  kFlagUnlocked = 1u << 2,          ///< Authorised for commit, revert and reset.
+  kFlagUnlocked = 1u << 2,          ///< The service interlock is asserted: commands that
+                                    ///< change the calibration run without a response.
   kFlagCandidateReady = 1u << 3,    ///< In-use mode has a candidate calibration.
   kFlagResultPending = 1u << 4,     ///< A validated result awaits kCommit.
 };

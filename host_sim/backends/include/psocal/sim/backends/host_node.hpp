@@ -1,10 +1,11 @@
 // The host side of the protocol as a bus node: sends commands (each with its own tag), and
-// keeps what the unit answered: acks by tag, the newest status and heartbeat, and the result
-// frames of the newest parameter set.
+// keeps what the unit answered: acks by tag, the newest status and heartbeat, the result
+// frames of the newest parameter set, and the challenges answering its own requests.
 #pragma once
 
 #include "psocal/hal/can_link.hpp"
 #include "psocal/hal/message_authenticator.hpp"
+#include "psocal/protocol/auth_message.hpp"
 #include "psocal/protocol/codec.hpp"
 
 #include <array>
@@ -21,13 +22,18 @@ struct ResultSet {
   bool complete() const;
   /// Ka (items 0..5), Da (6..8) and the residual (9) values; NaN for missing items.
   double value(protocol::ResultItem item) const;
+  /// The commit subject of these frames as received (see auth_message.hpp); false unless
+  /// complete.
+  bool subject(std::uint8_t (&out)[protocol::kAuthSubjectSize]) const;
+  /// The frames as they arrived, for subject().
+  std::array<std::optional<protocol::Frame>, protocol::kResultItems> frames{};
 };
 
-/// The six-byte response to `challenge` for unit `node` under the key behind `key`: the first
-/// bytes of HMAC-SHA-256 over "psocal-auth" || node || challenge (little-endian). False when
-/// the authenticator has no key.
-bool auth_response(hal::MessageAuthenticator& key, std::uint8_t node, std::uint32_t challenge,
-                   std::uint8_t (&out)[6]);
+/// The response authorising `request` under the key behind `key`: the first
+/// protocol::kResponseBytes of its MAC over protocol::authorisation_message(request). False
+/// when the authenticator has no key.
+bool auth_response(hal::MessageAuthenticator& key, const protocol::AuthRequest& request,
+                   std::uint8_t (&out)[protocol::kResponseBytes]);
 
 class HostNode {
  public:
@@ -40,6 +46,14 @@ class HostNode {
 
   /// The ack of the command sent with `tag`, once it has arrived.
   std::optional<protocol::AckFrame> ack(std::uint8_t tag) const;
+  /// The challenge answering the kAuthChallenge this node sent with `tag`: none when it did
+  /// not send one with that tag, or when more than one arrived for it (someone else on the
+  /// bus is answering in the unit's name, so nothing is signed).
+  std::optional<protocol::AuthChallengeFrame> challenge(std::uint8_t tag) const;
+  /// Sends the response authorising `request` under `key`; returns its tag (the ack of the
+  /// command it runs carries it), or nothing when the key cannot sign.
+  std::optional<std::uint8_t> respond(const protocol::AuthRequest& request,
+                                      hal::MessageAuthenticator& key);
   const std::optional<protocol::StatusFrame>& status() const { return status_; }
   const std::optional<protocol::HeartbeatFrame>& heartbeat() const { return heartbeat_; }
   /// The result frames received since the last clear_results().
@@ -50,7 +64,12 @@ class HostNode {
   hal::CanLink& link_;
   std::uint8_t node_;
   std::uint8_t next_tag_ = 1;
+  std::uint8_t take_tag();
+  void send_frame(const protocol::Frame& f);
+
   std::map<std::uint8_t, protocol::AckFrame> acks_;
+  std::map<std::uint8_t, int> requested_;  // kAuthChallenge tags sent -> challenges seen
+  std::map<std::uint8_t, protocol::AuthChallengeFrame> challenges_;
   std::optional<protocol::StatusFrame> status_;
   std::optional<protocol::HeartbeatFrame> heartbeat_;
   ResultSet results_;
