@@ -8,7 +8,7 @@ target_include_directories(psocal_linux_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 target_link_libraries(psocal_linux_common PUBLIC psocal::protocol psocal::hal psocal::protocol_hal PRIVATE psocal_warnings)
 
 # psocald's configuration parser, a library of its own so that tests/linux can test it.
-add_library(psocal_psocald_config STATIC psocald/daemon_config.cpp)
+add_library(psocal_psocald_config STATIC psocald/daemon_config.cpp psocald/service_notify.cpp)
 target_include_directories(psocal_psocald_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/psocald)
 target_link_libraries(psocal_psocald_config
   PUBLIC psocal::firmware psocal::hal_gpiod

@@ -139,7 +139,12 @@ scenario_lines() {
   check "interlock released again: locked" flags_lack unlocked
 
   inject $XP 200 8
-  check "abort over CAN" ctl abort
+  ctl abort > /dev/null 2>&1
+  check "abort of the power-up self-calibration refused while the interlock is released" \
+    test $? -eq 4
+  pull $INTERLOCK down
+  check "abort over CAN with the interlock asserted" ctl abort
+  pull $INTERLOCK up
   check "state idle after abort" wait_for_state idle 10
   set -- $(led_pattern 3)
   say "LED while idle without calibration: $1 changes, on $2 % of $3 samples (100 ms flash/s)"

@@ -45,6 +45,8 @@ enum ExitCode : int {
   kExitCalibrationFailed = 5,
 };
 
+constexpr double kMaxSeconds = 86400.0;  // longest --timeout, --stall or --duration
+
 volatile sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
@@ -417,6 +419,8 @@ int cmd_calibrate(Client& client, const Options& o, bool auto_commit, double sta
     }
     if (protocol::function_of(frame.id) >= static_cast<std::uint8_t>(Function::kResult) &&
         protocol::function_of(frame.id) < static_cast<std::uint8_t>(Function::kForce)) {
+      // Bounded: one calibration sends ten; a bus flooding result identifiers keeps the newest.
+      if (after.size() >= 4 * protocol::kResultItems) after.erase(after.begin());
       after.push_back(frame);
     }
     protocol::HeartbeatFrame heartbeat;
@@ -583,7 +587,11 @@ int main(int argc, char** argv) {
   cli.add_option("-i,--interface", o.interface, "CAN interface")->capture_default_str();
   cli.add_option("-n,--node", o.node, "unit node id")->check(CLI::Range(0, 15))->capture_default_str();
   cli.add_flag("--json", o.json_output, "machine-readable output, one JSON document per line");
-  cli.add_option("--timeout", o.timeout_s, "seconds to wait for each answer")->capture_default_str();
+  // Time options are bounded: negative ones would wrap to endless waits, huge ones overflow
+  // the conversion to milliseconds.
+  const auto seconds_range = CLI::Range(0.0, kMaxSeconds);
+  cli.add_option("--timeout", o.timeout_s, "seconds to wait for each answer")
+      ->check(seconds_range)->capture_default_str();
   cli.add_option("--unit-id", o.unit_id, "the unit's configured unit_id, covered by every "
                                          "authorisation")->capture_default_str();
 
@@ -597,6 +605,7 @@ int main(int argc, char** argv) {
   calibrate->add_flag("--auto-commit", auto_commit, "store a passing result without a commit "
                                                     "(needs --key-file or the interlock)");
   calibrate->add_option("--stall", stall_s, "give up after this many seconds without progress")
+      ->check(seconds_range)
       ->capture_default_str();
   auto* commit = cli.add_subcommand("commit", "store the result awaiting commit");
   commit->add_option("--key-file", key_file, "device key (hex) for challenge-response; "
@@ -614,7 +623,7 @@ int main(int argc, char** argv) {
   double seconds = 0;
   monitor->add_flag("--all-nodes", all_nodes, "every node's frames, not only --node's");
   monitor->add_option("--count", max_frames, "stop after this many frames");
-  monitor->add_option("--duration", seconds, "stop after this many seconds");
+  monitor->add_option("--duration", seconds, "stop after this many seconds")->check(seconds_range);
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -225,4 +225,24 @@ bool load_daemon_config(const std::string& path, DaemonConfig& out, std::string&
   return true;
 }
 
+bool key_file_path(const std::string& configured, const char* credentials_dir,
+                   std::string& path, std::string& error) {
+  static const std::string kPrefix = "credential:";
+  if (configured.compare(0, kPrefix.size(), kPrefix) != 0) {
+    path = configured;
+    return true;
+  }
+  const std::string name = configured.substr(kPrefix.size());
+  if (name.empty() || name.find('/') != std::string::npos || name == "." || name == "..") {
+    error = "device_key_file: credential name must be a plain file name";
+    return false;
+  }
+  if (credentials_dir == nullptr || *credentials_dir == '\0') {
+    error = "device_key_file: " + configured + " needs $CREDENTIALS_DIRECTORY (LoadCredential=)";
+    return false;
+  }
+  path = std::string(credentials_dir) + "/" + name;
+  return true;
+}
+
 }  // namespace psocal::linux_board

@@ -2,6 +2,8 @@
 // (SocketCAN, libgpiod, files, mbedTLS, CLOCK_MONOTONIC), hands them to the firmware
 // application and runs its poll loop until SIGTERM or SIGINT.
 #include "daemon_config.hpp"
+#include "loop_policy.hpp"
+#include "service_notify.hpp"
 
 #include "psocal/firmware/application.hpp"
 #include "psocal/hal/linux/file_storage.hpp"
@@ -17,6 +19,7 @@
 #include <cerrno>
 #include <cstdarg>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <vector>
@@ -117,7 +120,10 @@ int run(const DaemonConfig& config) {
   std::unique_ptr<hal::HmacAuthenticator> mac;
   if (!config.device_key_file.empty()) {
     std::vector<std::uint8_t> key;
-    if (!linux_board::read_key_file(config.device_key_file, key, error)) {
+    std::string key_path;
+    if (!linux_board::key_file_path(config.device_key_file, std::getenv("CREDENTIALS_DIRECTORY"),
+                                    key_path, error) ||
+        !linux_board::read_key_file(key_path, key, error)) {
       log(kError, "%s", error.c_str());
       return 2;
     }
@@ -148,6 +154,11 @@ int run(const DaemonConfig& config) {
       config.use_gpio_pulses ? "GPIO" : "CAN",
       config.storage_dir.c_str(), mac ? "challenge-response key loaded" : "no device key");
 
+  linux_board::ServiceNotifier notifier;
+  const std::uint64_t watchdog_us = notifier.watchdog_us();
+  if (!notifier.send("READY=1")) log(kWarning, "sd_notify: %s", std::strerror(errno));
+  std::uint64_t next_ping_us = clock.now_us();
+
   std::vector<pollfd> fds;
   fds.push_back({signal_fd, POLLIN, 0});
   fds.push_back({can->fd(), POLLIN, 0});
@@ -160,13 +171,17 @@ int run(const DaemonConfig& config) {
   hal::BusState last_bus = can->state();
   std::uint32_t last_gaps = 0;
   log(kInfo, "state %s", linux_board::state_name(last_state));
+  int exit_status = 0;
+  bool send_stalled = false;
   for (;;) {
-    fds[1].events = static_cast<short>(POLLIN | (can->queued() > 0 ? POLLOUT : 0));
+    fds[1].events = linux_board::can_events(can->queued(), send_stalled);
     const bool busy = app.state() == protocol::UnitState::kSolving;
     const int ready = ::poll(fds.data(), fds.size(),
-                             busy ? 0 : static_cast<int>(config.poll_timeout_ms));
+                             linux_board::poll_timeout_ms(config.poll_timeout_ms, busy,
+                                                          send_stalled, watchdog_us));
     if (ready < 0 && errno != EINTR) {
       log(kError, "poll: %s", std::strerror(errno));
+      exit_status = 1;  // a failure, so that systemd's Restart=on-failure restarts it
       break;
     }
     if (fds[0].revents & POLLIN) {
@@ -183,7 +198,13 @@ int run(const DaemonConfig& config) {
       app.poll();
       if (slice >= 1 && app.counters().frames_received == before) break;
     }
+    const std::size_t queued = can->queued();
     can->flush();
+    send_stalled = queued > 0 && can->queued() >= queued;
+    if (watchdog_us > 0 && clock.now_us() >= next_ping_us) {
+      notifier.send("WATCHDOG=1");  // only a loop that runs pings
+      next_ping_us = clock.now_us() + watchdog_us / 2u;
+    }
 
     if (app.state() != last_state) {
       last_state = app.state();
@@ -207,9 +228,10 @@ int run(const DaemonConfig& config) {
   }
   can->flush();
   log_counters(app.counters(), *can);
+  notifier.send("STOPPING=1");
   log(kNotice, "stopped in state %s", linux_board::state_name(app.state()));
   ::close(signal_fd);
-  return 0;
+  return exit_status;
 }
 
 }  // namespace
