@@ -39,9 +39,39 @@ bool parse_number(const std::string& token, double& value) {
   return end != token.c_str() && *end == '\0';
 }
 
+// Blank lines, comments, and lines of nothing but separators carry no sample.
 bool skippable(const std::string& line) {
-  const std::size_t first = line.find_first_not_of(" \t\r");
+  const std::size_t first = line.find_first_not_of(" \t\r,;");
   return first == std::string::npos || line[first] == '#';
+}
+
+// Longest line read; a longer one is an error, not an allocation that grows with the input.
+constexpr std::size_t kMaxLineBytes = 4096;
+
+// std::getline with a bound: false at the end of the input; throws on a line too long.
+bool read_line(std::istream& in, std::string& line, std::size_t number) {
+  line.clear();
+  char c;
+  bool any = false;
+  while (in.get(c)) {
+    any = true;
+    if (c == '\n') return true;
+    if (line.size() == kMaxLineBytes) {
+      fail(Status::kInvalidArgument, number,
+           "longer than " + std::to_string(kMaxLineBytes) + " bytes");
+    }
+    line.push_back(c);
+  }
+  return any;
+}
+
+// Whole gates in a time step, as a sequence advance: at least 1, and refused beyond what a
+// 32-bit sequence can count (a time stamp of 1e300 would otherwise be an undefined cast).
+std::uint32_t gates_in(double gates, std::size_t line) {
+  if (!(gates <= static_cast<double>(std::numeric_limits<std::int32_t>::max()))) {
+    fail(Status::kInvalidArgument, line, "time step of more than 2^31 gates");
+  }
+  return gates > 1.0 ? static_cast<std::uint32_t>(gates) : 1u;
 }
 
 std::int32_t to_count(double value, std::size_t line) {
@@ -71,7 +101,7 @@ std::uint32_t to_interval_us(double seconds) {
 
 // Sequence numbers from time stamps: each step advances by its length in whole gates (at
 // least one), so a lost sample leaves a gap while jitter of the time stamps does not.
-void assign_sequence_from_time(Recording& r) {
+void assign_sequence_from_time(Recording& r, const std::vector<std::size_t>& lines) {
   std::vector<double> steps;
   for (std::size_t i = 1; i < r.time_s.size(); ++i) steps.push_back(r.time_s[i] - r.time_s[i - 1]);
   r.gate_seconds = steps.empty() ? 1.0 : median(steps);
@@ -79,8 +109,7 @@ void assign_sequence_from_time(Recording& r) {
   std::uint32_t sequence = 0;
   for (std::size_t i = 0; i < r.samples.size(); ++i) {
     if (i > 0) {
-      const double gates = std::round(steps[i - 1] / r.gate_seconds);
-      const std::uint32_t advance = gates > 1.0 ? static_cast<std::uint32_t>(gates) : 1u;
+      const std::uint32_t advance = gates_in(std::round(steps[i - 1] / r.gate_seconds), lines[i]);
       if (advance > 1) ++r.gaps;
       sequence += advance;
     }
@@ -130,8 +159,9 @@ ColumnMap parse_column_map(const std::string& mapping) {
 Recording read_columns(std::istream& in, const ColumnMap& map) {
   Recording r;
   r.format = "columns";
+  std::vector<std::size_t> sample_lines;
   std::string line;
-  while (std::getline(in, line)) {
+  while (read_line(in, line, r.lines + 1)) {
     ++r.lines;
     if (skippable(line)) continue;
     const std::vector<std::string> tokens = split(line);
@@ -158,10 +188,11 @@ Recording read_columns(std::istream& in, const ColumnMap& map) {
     for (int axis = 0; axis < 3; ++axis) s.counts[axis] = to_count(values[axis + 1], r.lines);
     r.time_s.push_back(values[0]);
     r.samples.push_back(s);
+    sample_lines.push_back(r.lines);
   }
   if (in.bad()) throw RecordingError(Status::kInvalidArgument, "read error");
   require_samples(r);
-  assign_sequence_from_time(r);
+  assign_sequence_from_time(r, sample_lines);
   return r;
 }
 
@@ -170,8 +201,9 @@ Recording read_candump(std::istream& in, std::uint8_t node) {
   Recording r;
   r.format = "candump";
   std::vector<std::uint16_t> wire_sequence;
+  std::vector<std::size_t> sample_lines;
   std::string line;
-  while (std::getline(in, line)) {
+  while (read_line(in, line, r.lines + 1)) {
     ++r.lines;
     if (skippable(line)) continue;
     const std::vector<std::string> tokens = split(line);
@@ -225,6 +257,7 @@ Recording read_candump(std::istream& in, std::uint8_t node) {
     r.time_s.push_back(time);
     r.samples.push_back(s);
     wire_sequence.push_back(pulse.sequence);
+    sample_lines.push_back(r.lines);
   }
   if (in.bad()) throw RecordingError(Status::kInvalidArgument, "read error");
   require_samples(r);
@@ -245,7 +278,9 @@ Recording read_candump(std::istream& in, std::uint8_t node) {
       // A repeated sequence (advance 0) is a whole wrap lost or a duplicate; the time says which.
       const double gates = (r.time_s[i] - r.time_s[i - 1]) / r.gate_seconds;
       const double wraps = std::round((gates - advance[i]) / kWrap);
-      std::uint32_t step = advance[i] + kWrap * static_cast<std::uint32_t>(std::max(0.0, wraps));
+      const std::uint32_t whole_wraps =
+          wraps > 0.0 ? gates_in(wraps * kWrap, sample_lines[i]) / kWrap : 0u;
+      std::uint32_t step = advance[i] + kWrap * whole_wraps;
       if (step == 0) step = kWrap;
       if (step > 1) ++r.gaps;
       sequence += step;
@@ -261,7 +296,7 @@ Recording read_recording(const std::string& path, const ColumnMap& map, std::uin
   if (!in) throw RecordingError(Status::kInvalidArgument, "cannot open " + path);
   std::string line;
   bool candump = false;
-  while (std::getline(in, line)) {
+  for (std::size_t number = 1; read_line(in, line, number); ++number) {
     if (skippable(line)) continue;
     candump = line[line.find_first_not_of(" \t")] == '(';
     break;

@@ -216,6 +216,29 @@ TEST(Acquisition, MalformedRecordingsNameTheLineAndTheStatus) {
   EXPECT_THROW(read_candump(dump, 0), RecordingError);  // a pulse frame must be 8 bytes
 }
 
+// Input that used to crash or overflow: a line of separators only, a time stamp so large its
+// gate count does not fit a 32-bit sequence, a line without end.
+TEST(Acquisition, SeparatorLinesHugeTimesAndEndlessLinesAreErrorsNotCrashes) {
+  EXPECT_EQ(status_of_reading(",,;\n0 1 2 3\n ; , \n0.01 1 2 3\n0.02 1 2 3\n"), Status::kOk);
+  EXPECT_EQ(status_of_reading("0 1 2 3\n0.01 1 2 3\n1e300 1 2 3\n"), Status::kInvalidArgument);
+  EXPECT_EQ(status_of_reading("0 1 2 3\n0.01 1 2 3\n" + std::string(100000, '7') + "\n"),
+            Status::kInvalidArgument);
+  EXPECT_EQ(status_of_reading("0 1 2 3\n" + std::string(5000, ' ') + "0.01 1 2 3\n"),
+            Status::kInvalidArgument) << "the bound counts every byte of the line";
+  std::istringstream dump("(0.00) vcan0 100#0000000000000000\n"
+                          "(0.01) vcan0 100#0000000000000000\n"
+                          "(1e300) vcan0 100#0000000000000000\n");
+  try {
+    read_candump(dump, 0);
+    FAIL() << "no error";
+  } catch (const RecordingError& e) {
+    EXPECT_EQ(e.status(), Status::kInvalidArgument);
+    EXPECT_NE(std::string(e.what()).find("line 3"), std::string::npos) << e.what();
+  }
+  std::istringstream separators("(0.00) vcan0 100#0000000000000000\n,;,\n");
+  EXPECT_NO_THROW(read_candump(separators, 0));
+}
+
 TEST(Acquisition, ColumnMapsPickAndReorderColumns) {
   const ColumnMap map = parse_column_map("t,_,z,y,x");
   std::istringstream in("0 9 3 2 1\n0.5 9 6 5 4\n");

@@ -127,6 +127,15 @@ TEST(CalibrateTool, AMalformedLineFailsNamingTheLine) {
   EXPECT_EQ(Json::parse(r.out).at("status"), "invalid_argument");
 }
 
+TEST(CalibrateTool, ALineOfSeparatorsOnlyIsSkippedNotACrash) {
+  const fs::path dir = scratch("separators");
+  const fs::path file = dir / "separators.txt";
+  std::ofstream(file) << "# time x y z\n,,;\n0.00 1 2 3\n ; \n0.01 1 2 3\n";
+  const Outcome r = run("calibrate " + quoted(file) + " --json", dir);
+  EXPECT_EQ(r.exit_code, 2) << "an error exit, not a signal: " << r.err;
+  EXPECT_EQ(Json::parse(r.out).at("status"), "too_few_poses");
+}
+
 TEST(CalibrateTool, OneStillPoseIsTooFewPoses) {
   const fs::path dir = scratch("too_few");
   const fs::path file = dir / "still.csv";
