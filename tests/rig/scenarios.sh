@@ -42,6 +42,14 @@ start_daemon() {
   sleep 0.3
 }
 
+wait_for_log() {  # wait_for_log FILE PATTERN SECONDS: until the daemon has logged PATTERN
+  i=0
+  while [ $i -lt $(($3 * 10)) ] && ! grep -q "$2" "$1" 2>/dev/null; do
+    sleep 0.1
+    i=$((i + 1))
+  done
+}
+
 stop_daemon() {
   kill -TERM "$DAEMON" 2>/dev/null
   wait "$DAEMON"
@@ -233,7 +241,7 @@ scenario_faults() {
   jq '.can.fd = true' "$W/psocald.json" > "$W/psocald-fd.json"
   "$BIN/psocald" -c "$W/psocald-fd.json" 2> "$W/psocald-fd.log" &
   DAEMON=$!
-  sleep 0.3
+  wait_for_log "$W/psocald-fd.log" 'started: node' 10
   check "CAN FD: psocald accepts FD frames on an FD interface" \
     grep -q 'CAN FD frames accepted' "$W/psocald-fd.log"
   cansend "$IF" 10$NODE##0DAFFCB01A0660100
@@ -245,7 +253,7 @@ scenario_faults() {
   ip link set "$IF" down && ip link set "$IF" mtu 16 && ip link set "$IF" up
   "$BIN/psocald" -c "$W/psocald-fd.json" 2> "$W/psocald-classic.log" &
   DAEMON=$!
-  sleep 0.3
+  wait_for_log "$W/psocald-classic.log" 'started: node' 10
   stop_daemon
   check "CAN FD asked for on a classic interface: not enabled" \
     sh -c "grep -q 'started: node' '$W/psocald-classic.log' &&
