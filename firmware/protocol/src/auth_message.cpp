@@ -27,7 +27,7 @@ void authorisation_message(const AuthRequest& r, std::uint8_t (&out)[kAuthMessag
 }
 
 void result_subject(const Frame (&results)[kResultItems], std::uint8_t (&out)[kAuthSubjectSize]) {
-  for (std::size_t item = 0; item < kResultItems; ++item) {
+  for (std::size_t item = 0; item < kAuthSubjectItems; ++item) {
     for (std::size_t b = 0; b < 8; ++b) out[8 * item + b] = results[item].data[b];
   }
 }

@@ -15,7 +15,11 @@
 namespace psocal::protocol {
 
 constexpr std::size_t kAuthArgBytes = 5;  ///< Arguments a challenge request can bind.
-constexpr std::size_t kAuthSubjectSize = 8u * kResultItems;
+/// Result items a commit is bound to: 0..9, everything a stored record holds. Fixed, so a
+/// result item added later does not change the message.
+constexpr std::size_t kAuthSubjectItems = 10;
+static_assert(kResultItems >= kAuthSubjectItems, "the bound items are result items");
+constexpr std::size_t kAuthSubjectSize = 8u * kAuthSubjectItems;
 constexpr std::size_t kAuthMessageSize = 13 + 1 + 4 + kChallengeBytes + 1 + kAuthArgBytes + 4 +
                                          kAuthSubjectSize;
 
@@ -33,7 +37,7 @@ struct AuthRequest {
 /// Writes the bytes the MAC of `request` is computed over.
 void authorisation_message(const AuthRequest& request, std::uint8_t (&out)[kAuthMessageSize]);
 
-/// The subject of a commit: the data bytes of the ten result frames, item i at 8 i.
+/// The subject of a commit: the data bytes of result frames 0..9, item i at 8 i.
 void result_subject(const Frame (&results)[kResultItems], std::uint8_t (&out)[kAuthSubjectSize]);
 
 }  // namespace psocal::protocol
