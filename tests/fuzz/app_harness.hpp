@@ -11,10 +11,8 @@
 #include "psocal/hal/doubles/clock_stub.hpp"
 #include "psocal/hal/doubles/digital_io_stub.hpp"
 #include "psocal/hal/doubles/storage_fake.hpp"
-#include "psocal/hal/mbedtls/hmac_authenticator.hpp"
 #include "psocal/protocol/hal_frames.hpp"
 #include "psocal/schedule.hpp"
-#include "psocal/sim/backends/host_node.hpp"
 #include "psocal/sim/table2.hpp"
 
 #include <cmath>
@@ -31,7 +29,6 @@ using protocol::UnitState;
 
 constexpr std::uint8_t kNode = 3;
 constexpr std::uint32_t kGateUs = 10000;
-const std::uint8_t kKey[] = {'f', 'u', 'z', 'z', '-', 'k', 'e', 'y'};
 // Work bounds of one poll (application.cpp reads at most 16 frames per poll; each command
 // may answer with an ack and up to ten result frames; a finished solve sends ten results).
 constexpr std::size_t kMaxFramesRead = 16;
@@ -54,7 +51,10 @@ AppConfig<double> fuzz_config() {
   c.calibration_timeout_ms = 30000;
   c.status_period_ms = 100;
   c.heartbeat_period_ms = 1000;
-  c.auth.unlock_ms = 5000;
+  // Authorisation by the service interlock only: the harness knows when it is asserted.
+  // (Challenge-response, bound to one command since the authorisation rework, is covered by
+  // tests/firmware; driving it from here is still to do.)
+  c.auth.modes = kAuthInterlock;
   c.auth.challenge_ms = 2000;
   c.auth.backoff_ms = 200;
   c.auth.max_backoff_ms = 1600;
@@ -99,11 +99,9 @@ class Harness {
     }
     queued_commands_ = 0;
     app_.reset();
-    app_.emplace(Platform{clock_, can_, io_, storage_, nullptr, &mac_});
+    app_.emplace(Platform{clock_, can_, io_, storage_, nullptr, nullptr});
     PSOCAL_FUZZ_CHECK(app_->start(config_) == Status::kOk, "start() refused the configuration");
     self_run_ = app_->state() == UnitState::kCollecting;
-    unlocked_until_us_ = 0;
-    challenge_.reset();
     const bool reads_ok = !storage_.fail_reads;
     if (reads_ok && expected_store_known_) {
       PSOCAL_FUZZ_CHECK(app_->store().has_active() == expected_store_.stored,
@@ -163,7 +161,7 @@ class Harness {
         c.opcode = static_cast<Opcode>(in_.u8() % 12u);
         c.tag = in_.u8();
         c.arg[0] = in_.u8();
-        if (c.opcode == Opcode::kAuthResponse) in_.bytes(c.arg, 6);
+        if (c.opcode == Opcode::kAuthChallenge) in_.bytes(c.arg, 6);
         deliver(protocol::encode(c, kNode));
         if ((in_.u8() & 1) == 0) poll(1);
         break;
@@ -235,24 +233,10 @@ class Harness {
     }
   }
 
-  // Challenge, then the right response: the one way the harness itself unlocks the unit.
+  /// The operator's authorisation: the service interlock asserted for the next poll.
   void authorise() {
-    protocol::CommandFrame c;
-    c.opcode = Opcode::kAuthChallenge;
-    c.tag = ++tag_;
-    deliver(protocol::encode(c, kNode));
+    io_.interlock = true;
     poll(1);
-    if (!challenge_) return;
-    protocol::CommandFrame r;
-    r.opcode = Opcode::kAuthResponse;
-    r.tag = ++tag_;
-    std::uint8_t response[6];
-    PSOCAL_FUZZ_CHECK(sim::auth_response(mac_, kNode, *challenge_, response), "no key");
-    std::memcpy(r.arg, response, 6);
-    own_response_tag_ = r.tag;
-    deliver(protocol::encode(r, kNode));
-    poll(1);
-    own_response_tag_.reset();
   }
 
   Snapshot snapshot() const {
@@ -301,7 +285,6 @@ class Harness {
     }
     const std::size_t sent_before = can_.sent.size();
     app_->poll();
-    const std::uint64_t now = clock_.now;
 
     // Work bound.
     const std::size_t read = inbox_before - can_.inbox.size();
@@ -335,19 +318,10 @@ class Harness {
       if (ack.tag == tag_) last_ack_ = ack.code;
       if (ack.code != AckCode::kOk) continue;
       switch (ack.opcode) {
-        case Opcode::kAuthChallenge: challenge_ = ack.detail; break;
-        case Opcode::kAuthResponse:
-          PSOCAL_FUZZ_CHECK(own_response_tag_ && ack.tag == *own_response_tag_,
-                            "accepted a response the harness did not compute");
-          unlocked_until_us_ = now + std::uint64_t{config_.auth.unlock_ms} * 1000u;
-          challenge_.reset();
-          break;
         case Opcode::kCommit:
         case Opcode::kRevert:
         case Opcode::kFactoryReset:
-          PSOCAL_FUZZ_CHECK(io_.interlock || unlocked_until_us_ > now,
-                            "ok to a calibration change without authorisation");
-          unlocked_until_us_ = 0;  // a response unlocks one change
+          PSOCAL_FUZZ_CHECK(io_.interlock, "ok to a calibration change without authorisation");
           change_acked = true;
           break;
         case Opcode::kStartCalibration:
@@ -416,7 +390,6 @@ class Harness {
   hal::CanLinkSpy can_;
   hal::DigitalIoStub io_;
   hal::StorageFake storage_;
-  hal::HmacAuthenticator mac_{kKey, sizeof kKey};
   AppConfig<double> config_ = fuzz_config();
   ForwardModel<double> truth_ = sim::table2_truth();
   std::optional<Application<double>> app_;
@@ -427,9 +400,6 @@ class Harness {
   std::deque<std::pair<std::uint8_t, std::uint8_t>> expected_;
   std::size_t queued_commands_ = 0;
   bool self_run_ = false;
-  std::uint64_t unlocked_until_us_ = 0;
-  std::optional<std::uint32_t> challenge_;
-  std::optional<std::uint8_t> own_response_tag_;
   std::uint32_t solving_polls_ = 0;
   double carry_[3] = {0, 0, 0};
   std::uint16_t sequence_ = 0;
