@@ -6,9 +6,9 @@
 // - the counters never decrease, and no poll exceeds its work bound (frames read, frames
 //   sent, consecutive solving polls);
 // - what is stored and what is applied change only by an authorised commit, revert or
-//   factory reset (interlock asserted, or a valid challenge-response), or by the power-up
-//   self-calibration's own commit; no ack says ok to an unauthorised change or to a response
-//   the harness did not compute;
+//   factory reset (the unit is configured for interlock-only authorisation, so: interlock
+//   asserted), or by the power-up self-calibration's own commit; no ack says ok to an
+//   unauthorised change;
 // - every command gets exactly one answer, in order, with its opcode and tag;
 // - after a power cycle the unit loads the last record it reported stored (nothing lost or
 //   rolled back), and what it applies is finite and within the nominal sensor's bounds.
