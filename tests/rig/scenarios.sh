@@ -290,17 +290,20 @@ scenario_fleet() {
   # merged by time); psocalctl fleet calibrates all sixteen at once.
   units=$(seq 0 15)
   mkdir -p "$W"
+  echo 000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f > "$W/device.key"
+  chmod 600 "$W/device.key"
   for n in $units; do
     mkdir -p "$W/store$n"
     cat > "$W/psocald$n.json" <<JSON
 {
   "can": {"interface": "$IF", "node_id": $n},
   "storage_dir": "$W/store$n",
+  "device_key_file": "$W/device.key",
   "pulses": {"source": "can", "gate_us": 10000},
   "sensor": {"scale": [560000, 560000, 560000]},
   "thresholds": {"max_dwell_s": 2.5},
   "calibration": {"pose_timeout_ms": 120000, "calibration_timeout_ms": 300000},
-  "auth": {"modes": ["interlock"]}
+  "auth": {"modes": ["interlock", "challenge"]}
 }
 JSON
     "$BIN/psocal-frontend-log" -n $n -i "$IF" -o "$W/poses$n.log"
@@ -314,11 +317,13 @@ JSON
     pids="$pids $!"
   done
   sleep 1
-  # Blank storage: each unit starts its power-up self-calibration; the line aborts them and
-  # calibrates all sixteen at once instead.
+  # Blank storage: each unit starts its power-up self-calibration; the line aborts them (an
+  # abort of a self-calibration needs authorisation: challenge-response with the device key)
+  # and calibrates all sixteen at once instead.
   aborted=0
   for n in $units; do
-    "$BIN/psocalctl" -i "$IF" -n $n abort > /dev/null 2>&1 && aborted=$((aborted + 1))
+    "$BIN/psocalctl" -i "$IF" -n $n abort --key-file "$W/device.key" > /dev/null 2>&1 &&
+      aborted=$((aborted + 1))
   done
   check "all sixteen units answer (self-calibrations aborted)" [ $aborted -eq 16 ]
 
