@@ -8,6 +8,16 @@ if(PSOCAL_BUILD_HOST)
   add_subdirectory(mbedtls)
 endif()
 
+# CAN over a serial line (SLCAN): freestanding, for any board with a UART (and host tests).
+add_subdirectory(slcan)
+
+# Bare-metal Cortex-M: the MPS2 board family's backends (QEMU mps2-an385/-an386) and
+# mbedTLS built from Debian's source for the HMAC.
+if(NOT PSOCAL_BUILD_HOST AND CMAKE_SYSTEM_PROCESSOR MATCHES "^cortex-m")
+  add_subdirectory(mps2)
+  include(mbedtls/mcu/mcu.cmake)
+endif()
+
 # Linux board backends: monotonic clock, file storage, SocketCAN, libgpiod.
 if(PSOCAL_BUILD_HOST AND CMAKE_SYSTEM_NAME STREQUAL "Linux")
   add_subdirectory(linux)

@@ -29,8 +29,12 @@ set(CMAKE_TRY_COMPILE_TARGET_TYPE STATIC_LIBRARY)
 # in an image is built by this one compiler, so the note is noise.
 set(_psocal_arm_common "${PSOCAL_ARM_CPU_FLAGS} -ffunction-sections -fdata-sections")
 set(CMAKE_C_FLAGS_INIT "${_psocal_arm_common}")
+# EIGEN_GEMM_TO_COEFFBASED_THRESHOLD: Eigen evaluates a fixed-size product whose rows + columns
+# + depth exceed 20 with its blocked GEMM kernel, whose workspace code has a heap fallback
+# (aligned_malloc) that the heap trap refuses at link time; coefficient-based products of
+# every fixed size have none (the quality report's 24x12 products are the largest).
 set(CMAKE_CXX_FLAGS_INIT
-    "${_psocal_arm_common} -fno-exceptions -fno-rtti -fno-threadsafe-statics -Wno-psabi")
+    "${_psocal_arm_common} -fno-exceptions -fno-rtti -fno-threadsafe-statics -Wno-psabi -DEIGEN_GEMM_TO_COEFFBASED_THRESHOLD=1000")
 set(CMAKE_ASM_FLAGS_INIT "${PSOCAL_ARM_CPU_FLAGS}")
 set(CMAKE_EXE_LINKER_FLAGS_INIT "-Wl,--gc-sections")
 unset(_psocal_arm_common)

@@ -75,3 +75,33 @@ else()
     COMMAND ${CMAKE_COMMAND} -E echo "footprint needs python3 (Debian python3)"
     COMMAND ${CMAKE_COMMAND} -E false)
 endif()
+
+# psocal-mcu-app: the whole unit, firmware::Application<float> on the MPS2 backends (its
+# composition root is app/main.cpp), heap-free at link time like the images above. It needs
+# the mbedTLS that hal/mbedtls/mcu/mcu.cmake builds from Debian's source.
+if(TARGET psocal::hal_mbedtls)
+  add_executable(psocal-mcu-app EXCLUDE_FROM_ALL
+    ${CMAKE_CURRENT_SOURCE_DIR}/app/main.cpp ${CMAKE_CURRENT_SOURCE_DIR}/app/boot_args.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/startup.c)
+  target_link_libraries(psocal-mcu-app PRIVATE
+    psocal::firmware psocal::hal_mps2 psocal::hal_slcan psocal::hal_mbedtls
+    psocal_warnings psocal_embedded_rules)
+  foreach(_library IN ITEMS psocal_firmware psocal_protocol psocal_hal_mps2 psocal_hal_slcan
+                            psocal_hal_mbedtls psocal_mbedcrypto_mcu)
+    target_compile_options(${_library} PRIVATE ${_mcu_stack_flags})
+  endforeach()
+  target_compile_options(psocal-mcu-app PRIVATE ${_mcu_stack_flags})
+  # The budget of the part it stands for (an STM32F405: 1 MiB flash, 128 KiB + 64 KiB RAM);
+  # the module's own budget (64 KiB flash, 16 KiB RAM without board and crypto) is checked
+  # by footprint.py on the linker map.
+  target_link_options(psocal-mcu-app PRIVATE
+    -nostartfiles -specs=nano.specs -T${_mcu_linker_script}
+    LINKER:--defsym=PSOCAL_FLASH_BUDGET=1024K LINKER:--defsym=PSOCAL_RAM_BUDGET=128K
+    LINKER:--gc-sections ${_mcu_heap_trap}
+    "LINKER:-Map=$<TARGET_FILE:psocal-mcu-app>.map")
+  set_target_properties(psocal-mcu-app PROPERTIES SUFFIX .elf LINK_DEPENDS ${_mcu_linker_script})
+  add_custom_command(TARGET psocal-mcu-app POST_BUILD
+    COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DIMAGE=$<TARGET_FILE:psocal-mcu-app>
+            -P ${PROJECT_SOURCE_DIR}/tests/bench/check_no_heap.cmake
+    VERBATIM)
+endif()

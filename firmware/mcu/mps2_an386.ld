@@ -14,8 +14,9 @@ MEMORY
   RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 4M
 }
 
-PSOCAL_FLASH_BUDGET = 64K;
-PSOCAL_RAM_BUDGET = 16K;
+/* An image may set other budgets with --defsym (the application image: its board's part). */
+PSOCAL_FLASH_BUDGET = DEFINED(PSOCAL_FLASH_BUDGET) ? PSOCAL_FLASH_BUDGET : 64K;
+PSOCAL_RAM_BUDGET = DEFINED(PSOCAL_RAM_BUDGET) ? PSOCAL_RAM_BUDGET : 16K;
 __stack_size = 16K;
 
 ENTRY(Reset_Handler)
@@ -25,6 +26,7 @@ SECTIONS
   .vectors :
   {
     KEEP(*(.vectors))
+    KEEP(*(.vectors.irq))  /* external interrupts, right after the 16 core vectors */
   } > FLASH
 
   .text :

@@ -79,7 +79,8 @@ uint64_t board_ticks_of_spin(uint32_t iterations) {
   return board_ticks() - start;
 }
 
-void SysTick_Handler(void) { g_systick_wraps = g_systick_wraps + 1u; }
+/* Weak: an image with its own time base (the application image's SysTickClock) replaces it. */
+__attribute__((weak)) void SysTick_Handler(void) { g_systick_wraps = g_systick_wraps + 1u; }
 
 /* ---- Stack high-water mark: the stack is filled with a pattern before main. ---- */
 

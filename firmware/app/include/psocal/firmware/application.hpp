@@ -14,6 +14,7 @@
 #include "psocal/hal/can_link.hpp"
 #include "psocal/hal/clock.hpp"
 #include "psocal/hal/digital_io.hpp"
+#include "psocal/hal/entropy_source.hpp"
 #include "psocal/hal/pulse_source.hpp"
 #include "psocal/pose_set.hpp"
 #include "psocal/protocol/codec.hpp"
@@ -65,6 +66,7 @@ struct Platform {
   hal::Storage& storage;
   hal::PulseSource* pulses = nullptr;       ///< Needed for PulseInput::kPulseSource.
   hal::MessageAuthenticator* mac = nullptr; ///< Needed for challenge-response.
+  hal::EntropySource* entropy = nullptr;  ///< Challenges; needed for challenge-response.
 };
 
 /// Error counters; they only grow.

@@ -1,0 +1,284 @@
+// The psocal unit on the MPS2 AN386 board (QEMU mps2-an386, Cortex-M4F): the composition root
+// of firmware::Application<float>, the same application psocald runs on a Linux board, on
+// the board's backends: SysTick clock, SLCAN over UART0 (the host attaches slcand to the
+// UART's pty and sees an ordinary SocketCAN interface), the STM32F4-like NOR flash stand-in,
+// the FPGA LED and boot-argument lines, the host's entropy, HMAC-SHA-256 from mbedTLS.
+//
+// It also measures itself for docs/footprint.md: under QEMU's -icount shift=0 every
+// instruction advances virtual time by 1 ns, so SysTick ticks around each poll() count its
+// instructions; the image times a spin loop of known length at boot to convert. Reports go
+// to the semihosting console as `key value` lines (read by the tests and footprint.py):
+//   boot ...            after start(): state, active record, ticks of power-up to here
+//   first_output ...    ticks of power-up to the first poll that applies a valid record
+//   calibration ...     when a calibration ends: its polls and instructions
+//   polls ...           every second: count, worst, p99, mean instructions of poll()
+//   slcan ..., flash ... counters
+#include "../board.h"
+#include "boot_args.hpp"
+#include "poll_stats.hpp"
+
+#include "psocal/firmware/application.hpp"
+#include "psocal/hal/mbedtls/hmac_authenticator.hpp"
+#include "psocal/hal/mps2/board_lines.hpp"
+#include "psocal/hal/mps2/cmsdk_uart.hpp"
+#include "psocal/hal/mps2/emulated_nor_flash.hpp"
+#include "psocal/hal/mps2/host_entropy.hpp"
+#include "psocal/hal/mps2/nor_flash_storage.hpp"
+#include "psocal/hal/mps2/semihosting.hpp"
+#include "psocal/hal/mps2/systick_clock.hpp"
+#include "psocal/hal/slcan/slcan_link.hpp"
+
+#include <cstdint>
+#include <cstring>
+
+namespace {
+
+using namespace psocal;
+namespace semihosting = hal::mps2::semihosting;
+
+constexpr std::uint32_t kCpuHz = 25000000;        // the AN386 FPGA image's SYSCLK
+constexpr std::uintptr_t kUart0 = 0x40004000u;
+constexpr std::uint32_t kBaud = 115200;
+constexpr std::uint32_t kSpinIterations = 100000;
+constexpr std::uintptr_t kNvicIser0 = 0xE000E100u;
+constexpr std::uint32_t kUart0RxIrq = 0, kUart0TxIrq = 1, kUartOverrunIrq = 12;
+
+// The interrupt handlers reach these; everything else gets them by reference.
+hal::mps2::SysTickClock g_clock(kCpuHz);
+hal::mps2::CmsdkUart g_uart(kUart0, kCpuHz, kBaud);
+
+class Report {
+ public:
+  Report& text(const char* s) {
+    while (*s != '\0' && length_ + 1 < sizeof buffer_) buffer_[length_++] = *s++;
+    buffer_[length_] = '\0';
+    return *this;
+  }
+  Report& number(std::uint64_t value) {
+    char digits[21];
+    int n = 0;
+    do {
+      digits[n++] = static_cast<char>('0' + static_cast<int>(value % 10u));
+      value /= 10u;
+    } while (value != 0u);
+    char out[22];
+    for (int i = 0; i < n; ++i) out[i] = digits[n - 1 - i];
+    out[n] = '\0';
+    return text(out);
+  }
+  Report& field(const char* name, std::uint64_t value) { return text(" ").text(name).text(" ").number(value); }
+  void print() {
+    text("\n");
+    semihosting::write0(buffer_);
+    length_ = 0;
+  }
+
+ private:
+  char buffer_[256] = {};
+  std::size_t length_ = 0;
+};
+
+void on_power_lost(std::uint32_t operation, bool erasing) {
+  Report r;
+  r.text("powerloss").field("operation", operation).text(erasing ? " erasing" : " programming");
+  r.print();
+  semihosting::exit(9);
+}
+
+std::uint64_t ticks_of_spin(std::uint32_t iterations) {
+  const std::uint64_t start = g_clock.ticks();
+  register std::uint32_t r0 __asm__("r0") = iterations;
+  __asm__ volatile(
+      "1: subs %0, %0, #1\n"
+      "   bne 1b\n"
+      : "+r"(r0)
+      :
+      : "cc");
+  return g_clock.ticks() - start;
+}
+
+std::size_t load_key(const char* path, std::uint8_t* key, std::size_t capacity) {
+  if (path[0] == '\0') return 0;
+  const int file = semihosting::open(path, semihosting::OpenMode::kReadBinary);
+  if (file < 0) return 0;
+  char text[200];
+  const std::size_t length = semihosting::read(file, text, sizeof text);
+  semihosting::close(file);
+  const std::size_t bytes = mcu::decode_hex_key(text, length, key, capacity);
+  std::memset(text, 0, sizeof text);
+  return bytes;
+}
+
+firmware::AppConfig<float> app_config(const mcu::BootArgs& args, std::uint32_t seed) {
+  firmware::AppConfig<float> config;
+  config.node_id = static_cast<std::uint8_t>(args.node);
+  config.can_gate_us = 10000;
+  config.nominal.scale = Vec3<float>::Constant(560000.0f);
+  config.quality.max_residual_rms_ug = 2000.0f;
+  config.detector.max_dwell_s = 2.5f;
+  config.pose_timeout_ms = 20000;
+  config.calibration_timeout_ms = 120000;
+  config.auth.modes = firmware::kAuthInterlock | firmware::kAuthChallenge;
+  config.seed = seed;
+  return config;
+}
+
+bool calibrating(protocol::UnitState state) {
+  return state == protocol::UnitState::kCollecting || state == protocol::UnitState::kSolving;
+}
+
+void report_counters(const hal::SlcanLink& can, const hal::mps2::NorFlashStorage& storage,
+                     const firmware::AppCounters& app) {
+  const hal::SlcanCounters& s = can.counters();
+  Report r;
+  r.text("slcan").field("lines", s.lines).field("frames", s.frames).field("commands", s.commands)
+      .field("refused", s.refused).field("bad_syntax", s.bad_syntax).field("unknown", s.unknown)
+      .field("overlong", s.overlong).field("while_closed", s.while_closed)
+      .field("unsupported", s.unsupported).field("rx_full", s.rx_full)
+      .field("replies_lost", s.replies_lost).field("uart_overruns", g_uart.errors().overruns)
+      .field("uart_framing", g_uart.errors().framing).field("tx_dropped", can.errors().dropped)
+      .field("open", can.open() ? 1u : 0u);
+  r.print();
+  r.text("flash").field("erases", storage.counters().erases)
+      .field("programs", storage.counters().programs)
+      .field("failures", storage.counters().failures)
+      .field("storage_failures", app.storage_failures);
+  r.print();
+}
+
+}  // namespace
+
+// The unit never returns from main: destructors of its static objects never run, so their
+// registration is a no-op (newlib's atexit list is not linked).
+extern "C" {
+void* __dso_handle = nullptr;
+int __aeabi_atexit(void*, void (*)(void*), void*) { return 0; }
+}
+
+extern "C" void SysTick_Handler(void) { g_clock.on_tick(); }
+extern "C" void Uart0Rx_Handler(void) { g_uart.on_receive_interrupt(); }
+extern "C" void Uart0Tx_Handler(void) { g_uart.on_transmit_interrupt(); }
+extern "C" void UartOverrun_Handler(void) { g_uart.on_overrun_interrupt(); }
+extern "C" void Unused_Handler(void);
+
+// The AN386's external interrupts this image uses (after the 16 core vectors of startup.c).
+using Vector = void (*)(void);
+extern "C" __attribute__((section(".vectors.irq"), used)) const Vector g_irq_vectors[16] = {
+    Uart0Rx_Handler, Uart0Tx_Handler, Unused_Handler, Unused_Handler,
+    Unused_Handler,  Unused_Handler,  Unused_Handler, Unused_Handler,
+    Unused_Handler,  Unused_Handler,  Unused_Handler, Unused_Handler,
+    UartOverrun_Handler, Unused_Handler, Unused_Handler, Unused_Handler,
+};
+
+int main() {
+  g_clock.start();
+  char line[512];
+  const mcu::BootArgs args =
+      mcu::parse_boot_args(semihosting::command_line(line, sizeof line) ? line : "");
+
+  static hal::mps2::HostEntropy entropy;
+  const bool have_entropy = entropy.attach();
+  std::uint32_t seed = 0;
+  if (have_entropy) entropy.fill(reinterpret_cast<std::uint8_t*>(&seed), sizeof seed);
+
+  hal::mps2::EmulatedNorFlashConfig flash_config;
+  flash_config.power_loss_after = args.power_loss_after;
+  flash_config.refuse_erase = args.flash_fails;
+  flash_config.power_lost = on_power_lost;
+  static hal::mps2::EmulatedNorFlash flash(g_clock, flash_config);
+  const bool have_flash = flash.attach(args.flash);
+  static hal::mps2::NorFlashStorage storage(flash, 0);
+
+  std::uint8_t key[hal::HmacAuthenticator::kMaxKey];
+  const std::size_t key_length = load_key(args.key, key, sizeof key);
+  static hal::HmacAuthenticator mac(key, key_length);
+  std::memset(key, 0, sizeof key);
+
+  static hal::SlcanLink can(g_uart, g_clock);
+  static hal::mps2::BoardLines lines(args.strap, args.interlock);
+
+  g_uart.start();
+  volatile std::uint32_t& iser0 = *reinterpret_cast<volatile std::uint32_t*>(kNvicIser0);
+  iser0 = (1u << kUart0RxIrq) | (1u << kUart0TxIrq) | (1u << kUartOverrunIrq);
+
+  const std::uint64_t spin_ticks = ticks_of_spin(kSpinIterations);
+  const std::uint64_t instructions_per_tick =
+      spin_ticks == 0 ? 1 : (2u * kSpinIterations + spin_ticks / 2) / spin_ticks;
+
+  static firmware::Application<float> app(firmware::Platform{
+      g_clock, can, lines, storage, nullptr, key_length > 0 ? &mac : nullptr,
+      have_entropy ? &entropy : nullptr});
+  const std::uint64_t boot_start = g_clock.ticks();
+  const Status started = app.start(app_config(args, seed));
+  const std::uint64_t boot_end = g_clock.ticks();
+
+  Report r;
+  r.text("boot").field("status", static_cast<unsigned>(started))
+      .field("state", static_cast<unsigned>(app.state()))
+      .field("record", app.store().has_active() ? app.store().active().write_counter : 0u)
+      .field("previous", app.store().has_previous() ? app.store().previous().write_counter : 0u)
+      .field("calibrated", app.calibrated() ? 1u : 0u)
+      .field("last_error", static_cast<unsigned>(app.last_error()))
+      .field("flash", have_flash ? 1u : 0u).field("key", key_length)
+      .field("entropy", have_entropy ? 1u : 0u).field("unknown_args", args.unknown)
+      .field("ticks_spin", spin_ticks).field("spin_iterations", kSpinIterations)
+      .field("instructions_per_tick", instructions_per_tick)
+      .field("ticks_start", boot_end - boot_start).field("ticks_to_start", boot_end);
+  r.print();
+
+  static mcu::PollStats stats;
+  std::uint64_t next_report = g_clock.now_us() + 1000000u;
+  bool first_output_reported = false;
+  protocol::UnitState last_state = app.state();
+  std::uint64_t calibration_instructions = 0;
+  std::uint64_t calibration_polls = 0;
+  std::uint64_t longest_poll_ticks = 0;
+  for (;;) {
+    const std::uint64_t before = g_clock.ticks();
+    app.poll();
+    const std::uint64_t after = g_clock.ticks();
+    const std::uint64_t instructions = (after - before) * instructions_per_tick;
+    stats.add(instructions);
+    if (after - before > longest_poll_ticks) longest_poll_ticks = after - before;
+    const protocol::UnitState state = app.state();
+    if (!first_output_reported && app.calibrated()) {
+      first_output_reported = true;
+      r.text("first_output").field("ticks", after).field("instructions", after * instructions_per_tick);
+      r.print();
+    }
+    if (calibrating(state) || calibrating(last_state)) {
+      calibration_instructions += instructions;
+      ++calibration_polls;
+    }
+    if (state != last_state) {
+      r.text("state").field("from", static_cast<unsigned>(last_state))
+          .field("to", static_cast<unsigned>(state))
+          .field("last_error", static_cast<unsigned>(app.last_error()))
+          .field("record", app.store().has_active() ? app.store().active().write_counter : 0u);
+      r.print();
+      if (calibrating(last_state) && !calibrating(state)) {
+        r.text("calibration").field("polls", calibration_polls)
+            .field("instructions", calibration_instructions);
+        r.print();
+        calibration_instructions = 0;
+        calibration_polls = 0;
+      }
+      last_state = state;
+    }
+    const std::uint64_t now = g_clock.now_us();
+    if (now >= next_report) {
+      next_report = now + 1000000u;
+      r.text("polls").field("count", stats.count()).field("worst", stats.worst())
+          .field("p99", stats.quantile(990)).field("p999", stats.quantile(999))
+          .field("mean", stats.mean()).field("longest_us", longest_poll_ticks / g_clock.ticks_per_us())
+          .field("stack_used", board_stack_used());
+      r.print();
+      report_counters(can, storage, app.counters());
+    }
+    // Nothing to do until the next byte or the next millisecond: sleep (the UART and SysTick
+    // interrupts wake the core). A solve keeps the loop busy.
+    if (state != protocol::UnitState::kSolving && g_uart.received() == 0) {
+      __asm__ volatile("dsb\n wfi" : : : "memory");
+    }
+  }
+}
