@@ -9,7 +9,7 @@ if(NOT configured EQUAL 0)
   message(FATAL_ERROR "configuring the Cortex-M4F image failed")
 endif()
 execute_process(
-  COMMAND ${CMAKE_COMMAND} --build ${BINARY_DIR} --target psocal-mcu-table2 -j 2
+  COMMAND ${CMAKE_COMMAND} --build ${BINARY_DIR} --target psocal-mcu-table2 ${EXTRA_TARGETS} -j 2
   RESULT_VARIABLE built)
 if(NOT built EQUAL 0)
   message(FATAL_ERROR "building the Cortex-M4F image failed")

@@ -5,7 +5,13 @@
 #                     (toolchains/arm-none-eabi-cortex-m4f.cmake, MinSizeRel, the heap check
 #                     runs on its link) under this build tree's mcu-image/;
 #   mcu.table2        runs it under qemu-system-arm (mps2-an386, semihosting, -icount
-#                     shift=0) and compares its canonical result with the double reference.
+#                     shift=0) and compares its canonical result with the double reference;
+#   mcu.app.build     builds the unit image psocal-mcu-app the same way (it fetches Debian's
+#                     mbedTLS source at configure time);
+#   mcu.app           drives the unit image over its SLCAN UART (check_app.py unit): garbage on
+#                     the line, self-calibration, power cycles, recalibration, commit by
+#                     challenge-response, revert, abort, a failing flash, factory reset;
+#   mcu.app_powerloss 20 power losses during a commit (check_app.py powerloss).
 # Both carry the label "mcu". Without qemu-system-arm, arm-none-eabi-g++ or python3 they are
 # skipped, and configure says why.
 add_executable(psocal-mcu-reference ${CMAKE_CURRENT_SOURCE_DIR}/host_reference.cpp)
@@ -56,3 +62,28 @@ add_test(NAME mcu.table2
           --tolerance ${PSOCAL_MCU_TOLERANCE})
 set_tests_properties(mcu.table2 PROPERTIES
   LABELS mcu FIXTURES_REQUIRED mcu_image TIMEOUT 300 RESOURCE_LOCK mcu_image)
+
+# The unit image's tests replay the rig's simulated front-end (tests/rig, not in the
+# sanitizer build, which leaves them out).
+if(NOT TARGET psocal-frontend-log)
+  return()
+endif()
+add_test(NAME mcu.app.build
+  COMMAND ${CMAKE_COMMAND} --build ${_image_dir} --target psocal-mcu-app -j 2)
+set_tests_properties(mcu.app.build PROPERTIES
+  LABELS mcu FIXTURES_REQUIRED mcu_image FIXTURES_SETUP mcu_app TIMEOUT 1200
+  RESOURCE_LOCK mcu_image)
+foreach(_scenario IN ITEMS unit powerloss)
+  set(_name mcu.app)
+  if(_scenario STREQUAL "powerloss")
+    set(_name mcu.app_powerloss)
+  endif()
+  add_test(NAME ${_name}
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_app.py
+            --qemu ${PSOCAL_QEMU_SYSTEM_ARM}
+            --image ${_image_dir}/bin/psocal-mcu-app.elf
+            --frontend-log $<TARGET_FILE:psocal-frontend-log>
+            --work ${CMAKE_CURRENT_BINARY_DIR}/app-${_scenario} ${_scenario})
+  set_tests_properties(${_name} PROPERTIES
+    LABELS mcu FIXTURES_REQUIRED mcu_app TIMEOUT 600 RESOURCE_LOCK mcu_image)
+endforeach()

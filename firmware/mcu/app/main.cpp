@@ -234,10 +234,14 @@ int main() {
   std::uint64_t calibration_polls = 0;
   std::uint64_t longest_poll_ticks = 0;
   for (;;) {
+    const std::uint64_t waited_before = flash.waited_us();
     const std::uint64_t before = g_clock.ticks();
     app.poll();
     const std::uint64_t after = g_clock.ticks();
-    const std::uint64_t instructions = (after - before) * instructions_per_tick;
+    // The flash's erase and program time is not the CPU's work (a real part stalls or sleeps).
+    const std::uint64_t flash_ticks = (flash.waited_us() - waited_before) * g_clock.ticks_per_us();
+    const std::uint64_t work_ticks = after - before > flash_ticks ? after - before - flash_ticks : 0;
+    const std::uint64_t instructions = work_ticks * instructions_per_tick;
     stats.add(instructions);
     if (after - before > longest_poll_ticks) longest_poll_ticks = after - before;
     const protocol::UnitState state = app.state();
@@ -271,6 +275,7 @@ int main() {
       r.text("polls").field("count", stats.count()).field("worst", stats.worst())
           .field("p99", stats.quantile(990)).field("p999", stats.quantile(999))
           .field("mean", stats.mean()).field("longest_us", longest_poll_ticks / g_clock.ticks_per_us())
+          .field("flash_wait_us", flash.waited_us())
           .field("stack_used", board_stack_used());
       r.print();
       report_counters(can, storage, app.counters());

@@ -30,8 +30,10 @@ bool EmulatedNorFlash::in_range(std::size_t sector, std::size_t offset,
 }
 
 void EmulatedNorFlash::settle() {
-  while (clock_.now_us() < busy_until_us_) {
-  }
+  const std::uint64_t start = clock_.now_us();
+  std::uint64_t now = start;
+  while (now < busy_until_us_) now = clock_.now_us();
+  waited_us_ += now - start;
 }
 
 void EmulatedNorFlash::count_operation(bool erasing) {
@@ -69,7 +71,13 @@ Result EmulatedNorFlash::erase(std::size_t sector) {
   for (std::size_t i = 0; i < kEraseParts; ++i) {
     // The erase is the flash's work, not the CPU's: sleep until this part's time.
     const std::uint64_t due = start + config_.erase_us * (i + 1) / kEraseParts;
-    while (clock_.now_us() < due) wait_for_interrupt();
+    const std::uint64_t before = clock_.now_us();
+    std::uint64_t now = before;
+    while (now < due) {
+      wait_for_interrupt();
+      now = clock_.now_us();
+    }
+    waited_us_ += now - before;
     for (std::size_t done = 0; done < part; done += sizeof blank) {
       const std::size_t n = part - done < sizeof blank ? part - done : sizeof blank;
       if (!put(static_cast<std::uint32_t>(sector * config_.sector_size + i * part + done),

@@ -45,6 +45,9 @@ class EmulatedNorFlash final : public NorFlash {
               std::size_t length) override;
   Result erase(std::size_t sector) override;
   Result program(std::size_t sector, std::size_t offset, const std::uint8_t* unit) override;
+  /// Microseconds spent waiting for the flash (sleeping through erases, spinning on
+  /// programs), so a measurement can tell the CPU's work from the flash's.
+  std::uint64_t waited_us() const { return waited_us_; }
 
  private:
   bool in_range(std::size_t sector, std::size_t offset, std::size_t length) const;
@@ -57,6 +60,7 @@ class EmulatedNorFlash final : public NorFlash {
   int file_ = -1;
   std::uint64_t busy_until_us_ = 0;
   std::uint32_t operations_ = 0;
+  std::uint64_t waited_us_ = 0;
 };
 
 }  // namespace psocal::hal::mps2
