@@ -77,8 +77,9 @@ size: deps
 # float result against the host's double reference.
 footprint: deps
 	cmake --preset host
-	cmake --build --preset host --target psocal-mcu-reference
-	cmake --preset cortex-m4f -DPSOCAL_MCU_REFERENCE=$(CURDIR)/build/host/bin/psocal-mcu-reference
+	cmake --build --preset host --target psocal-mcu-reference psocal-frontend-log
+	cmake --preset cortex-m4f -DPSOCAL_MCU_REFERENCE=$(CURDIR)/build/host/bin/psocal-mcu-reference \
+	  -DPSOCAL_FRONTEND_LOG=$(CURDIR)/build/host/bin/psocal-frontend-log
 	cmake --build --preset cortex-m4f --target footprint
 
 # The figures in docs/figures/, rendered by gnuplot from psocal-sim runs.

@@ -6,6 +6,8 @@
                 record self-checked, CAN-triggered recalibration, commit refused then allowed by
                 challenge-response, read_parameters, revert, abort, a flash that refuses to
                 erase, factory reset
+    seed        a flash with records 1 and 2 (two power-up self-calibrations, the second
+                forced by the strap), left as DIR/flash.bin for the UML rig
     powerloss   N trials: power lost at a random flash operation (erase part or program unit)
                 of a commit, or the emulator SIGKILLed at a random moment of it; the next boot
                 must have the previous record or the new one active, never neither
@@ -185,17 +187,21 @@ def scenario_unit(options, work, poses, aged):
     return polls
 
 
-def scenario_powerloss(options, work, poses, aged):
-    rng = random.Random(options.seed)
-    # A flash with records 1 and 2: self-calibrate twice (the strap forces the second), so
-    # the commit under test (record 3) erases and programs the slot of record 1 while record
-    # 2 is active.
+def scenario_seed(options, work, poses, aged):
+    # Two power-up self-calibrations, the second forced by the strap: records 1 and 2.
     for record, args in ((1, []), (2, ["strap=1"])):
         unit, booted = boot(options, work, args)
         unit.open_channel()
         stored = self_calibrate(unit, poses)
         check("setup: record %d" % record, stored is not None and stored["record"] == record)
         unit.kill()
+
+
+def scenario_powerloss(options, work, poses, aged):
+    rng = random.Random(options.seed)
+    # The commit under test (record 3) erases and programs the slot of record 1 while
+    # record 2 is active.
+    scenario_seed(options, work, poses, aged)
     template = os.path.join(work, "flash-template.bin")
     shutil.copy(os.path.join(work, "flash.bin"), template)
     operations = 64 + 35  # erase parts and program units of one commit (140-byte record)
@@ -242,16 +248,15 @@ def main():
     parser.add_argument("--work", required=True)
     parser.add_argument("--trials", type=int, default=20)
     parser.add_argument("--seed", type=int, default=12)
-    parser.add_argument("scenario", choices=["unit", "powerloss"])
+    parser.add_argument("scenario", choices=["unit", "seed", "powerloss"])
     options = parser.parse_args()
     shutil.rmtree(options.work, ignore_errors=True)
     os.makedirs(options.work)
     poses, aged = make_logs(options.frontend_log, options.work, 3)
     t0 = time.monotonic()
-    if options.scenario == "unit":
-        scenario_unit(options, options.work, poses, aged)
-    else:
-        scenario_powerloss(options, options.work, poses, aged)
+    scenario = {"unit": scenario_unit, "seed": scenario_seed,
+                "powerloss": scenario_powerloss}[options.scenario]
+    scenario(options, options.work, poses, aged)
     print("%s: %.1f s, %d failure(s)" % (options.scenario, time.monotonic() - t0, failures))
     return 0 if failures == 0 else 1
 

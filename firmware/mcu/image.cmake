@@ -46,6 +46,21 @@ foreach(_image IN ITEMS psocal-mcu-table2 psocal-mcu-baseline)
 endforeach()
 target_compile_definitions(psocal-mcu-baseline PRIVATE PSOCAL_MCU_BASELINE)
 
+# The unit image's section of the footprint (app_footprint.py) needs the host's simulated
+# front-end (psocal-frontend-log, `make footprint` builds it) to drive the image.
+set(PSOCAL_FRONTEND_LOG "" CACHE FILEPATH
+    "The host's psocal-frontend-log, for the unit image's part of the footprint (optional)")
+set(_mcu_app_footprint ${CMAKE_COMMAND} -E echo
+    "unit image footprint skipped: needs mbedTLS's source and PSOCAL_FRONTEND_LOG (make footprint)")
+set(_mcu_app_footprint_depends)
+if(TARGET psocal::hal_mbedtls AND PSOCAL_FRONTEND_LOG)
+  set(_mcu_app_footprint ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/app_footprint.py
+      --size ${PSOCAL_MCU_SIZE} --qemu ${PSOCAL_QEMU_SYSTEM_ARM}
+      --image $<TARGET_FILE:psocal-mcu-app> --frontend-log ${PSOCAL_FRONTEND_LOG}
+      --output ${PROJECT_SOURCE_DIR}/docs/footprint.md)
+  set(_mcu_app_footprint_depends psocal-mcu-app)
+endif()
+
 # `cmake --build --preset cortex-m4f --target footprint` (`make footprint`): measures the
 # image (size, stack, instructions under QEMU) and writes docs/footprint.md.
 set(PSOCAL_MCU_REFERENCE "" CACHE FILEPATH
@@ -67,7 +82,8 @@ if(Python3_FOUND)
             --build-type "${CMAKE_BUILD_TYPE}"
             --reference "${PSOCAL_MCU_REFERENCE}"
             --output ${PROJECT_SOURCE_DIR}/docs/footprint.md
-    DEPENDS psocal-mcu-table2 psocal-mcu-baseline psocal_core
+    COMMAND ${_mcu_app_footprint}
+    DEPENDS psocal-mcu-table2 psocal-mcu-baseline psocal_core ${_mcu_app_footprint_depends}
     VERBATIM
     USES_TERMINAL)
 else()

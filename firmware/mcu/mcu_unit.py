@@ -237,7 +237,7 @@ class Unit:
         response = hmac.new(key, message, hashlib.sha256).digest()[:6]
         return self.command("auth_response", (tag + 1) & 0xFF, response)
 
-    def replay(self, log, rate=2000.0, chunk=20):
+    def replay(self, log, rate=300.0, chunk=10):
         """The front-end's pulse frames of a candump log at `rate` frames per second (the
         emulated UART takes bytes as fast as they come, unlike a real one at its baud rate)."""
         lines = []

@@ -34,3 +34,18 @@ foreach(scenario lines strap pulses)
   set_tests_properties(rig.gpio_${scenario} PROPERTIES
     LABELS "rig" TIMEOUT 600 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 endforeach()
+
+# The MCU unit image end to end (mcu-run.sh, mcu-scenarios.sh): qemu-system-arm runs
+# psocal-mcu-app in the UML guest with its UART on a pty, slcand makes it slcan0, psocalctl
+# drives it. The image is built by mcu.app.build (firmware/mcu/host_test.cmake) into mcu-image/.
+find_program(PSOCAL_RIG_QEMU_SYSTEM_ARM qemu-system-arm)
+if(PSOCAL_RIG_QEMU_SYSTEM_ARM)
+  add_test(NAME rig.mcu_unit
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/mcu-run.sh
+                   ${PROJECT_SOURCE_DIR}/firmware/mcu/check_app.py ${PSOCAL_RIG_QEMU_SYSTEM_ARM}
+                   ${CMAKE_BINARY_DIR}/mcu-image/bin/psocal-mcu-app.elf
+                   $<TARGET_FILE:psocal-frontend-log>
+                   ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_CURRENT_BINARY_DIR}/mcu-unit)
+  set_tests_properties(rig.mcu_unit PROPERTIES
+    LABELS "rig;mcu" TIMEOUT 900 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE FIXTURES_REQUIRED mcu_app)
+endif()

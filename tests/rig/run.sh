@@ -5,6 +5,9 @@
 #
 #   run.sh SCENARIO BIN_DIR WORK_DIR
 #
+# RIG_SCRIPT (environment) names another scenario script (mcu-scenarios.sh: the MCU image
+# under qemu-system-arm with slcand); it always runs in User-Mode Linux, whose kernel has slcan.
+#
 # Exit status: the scenario's (0 = passed); 77 when no kernel with vcan can be had.
 set -eu
 scenario=$1
@@ -17,7 +20,7 @@ work_dir=$(cd "$work_dir" && pwd)
 
 # Native: a kernel with vcan, and the right to create interfaces.
 native_if=psocal$$
-if ip link add dev "$native_if" type vcan 2>/dev/null; then
+if [ -z "${RIG_SCRIPT:-}" ] && ip link add dev "$native_if" type vcan 2>/dev/null; then
   ip link set up "$native_if"
   trap 'ip link del dev "$native_if" 2>/dev/null || true' EXIT
   echo "rig: native kernel $(uname -r), interface $native_if"
@@ -36,7 +39,9 @@ start=$(date +%s.%N)
 timeout 900 "$uml" mem=384M root=/dev/root rootfstype=hostfs rootflags=/ rw \
   init="$here/uml-init.sh" con=null con0=fd:0,fd:1 \
   RIG_SCENARIO="$scenario" RIG_BIN="$bin_dir" RIG_WORK="$work_dir" RIG_HERE="$here" \
-  RIG_MODULES="$modules" </dev/null >"$work_dir/console.log" 2>&1 || true
+  RIG_MODULES="$modules" RIG_SCRIPT="${RIG_SCRIPT:-scenarios.sh}" \
+  RIG_MCU_IMAGE="${RIG_MCU_IMAGE:-}" RIG_MCU_FLASH="${RIG_MCU_FLASH:-}" \
+  RIG_MCU_KILLS="${RIG_MCU_KILLS:-2}" RIG_MCU_CALIBRATE="${RIG_MCU_CALIBRATE:-0}" </dev/null >"$work_dir/console.log" 2>&1 || true
 end=$(date +%s.%N)
 grep -v '^\s*$' "$work_dir/console.log" | sed -n '/RIG-BEGIN/,/RIG-END/p' | grep -v 'RIG-BEGIN\|RIG-END' || true
 echo "rig: UML boot to result $(awk "BEGIN{printf \"%.1f\", $end - $start}") s"

@@ -506,6 +506,8 @@ int main(int argc, char** argv) {
   auto* revert = cli.add_subcommand("revert", "make the previous stored calibration active");
   revert->add_option("--key-file", key_file, "device key (hex) for challenge-response");
   auto* abort_cmd = cli.add_subcommand("abort", "abort a running calibration");
+  auto* factory_reset = cli.add_subcommand("factory-reset", "erase every stored calibration");
+  factory_reset->add_option("--key-file", key_file, "device key (hex) for challenge-response");
   auto* monitor = cli.add_subcommand("monitor", "decode live traffic");
   bool all_nodes = false;
   long max_frames = 0;
@@ -550,6 +552,7 @@ int main(int argc, char** argv) {
   if (commit->parsed()) return cmd_changing(client, o, Opcode::kCommit, key_file);
   if (revert->parsed()) return cmd_changing(client, o, Opcode::kRevert, key_file);
   if (abort_cmd->parsed()) return cmd_changing(client, o, Opcode::kAbort, "");
+  if (factory_reset->parsed()) return cmd_changing(client, o, Opcode::kFactoryReset, key_file);
   if (monitor->parsed()) return cmd_monitor(client, o, all_nodes, max_frames, seconds);
   return kExitUsage;
 }

@@ -233,6 +233,8 @@ int main() {
   std::uint64_t calibration_instructions = 0;
   std::uint64_t calibration_polls = 0;
   std::uint64_t longest_poll_ticks = 0;
+  protocol::UnitState worst_from = last_state;
+  protocol::UnitState worst_to = last_state;
   for (;;) {
     const std::uint64_t waited_before = flash.waited_us();
     const std::uint64_t before = g_clock.ticks();
@@ -242,6 +244,10 @@ int main() {
     const std::uint64_t flash_ticks = (flash.waited_us() - waited_before) * g_clock.ticks_per_us();
     const std::uint64_t work_ticks = after - before > flash_ticks ? after - before - flash_ticks : 0;
     const std::uint64_t instructions = work_ticks * instructions_per_tick;
+    if (instructions > stats.worst()) {
+      worst_from = last_state;
+      worst_to = app.state();
+    }
     stats.add(instructions);
     if (after - before > longest_poll_ticks) longest_poll_ticks = after - before;
     const protocol::UnitState state = app.state();
@@ -274,7 +280,9 @@ int main() {
       next_report = now + 1000000u;
       r.text("polls").field("count", stats.count()).field("worst", stats.worst())
           .field("p99", stats.quantile(990)).field("p999", stats.quantile(999))
-          .field("mean", stats.mean()).field("longest_us", longest_poll_ticks / g_clock.ticks_per_us())
+          .field("mean", stats.mean())
+          .field("worst_from", static_cast<unsigned>(worst_from))
+          .field("worst_to", static_cast<unsigned>(worst_to)).field("longest_us", longest_poll_ticks / g_clock.ticks_per_us())
           .field("flash_wait_us", flash.waited_us())
           .field("stack_used", board_stack_used());
       r.print();

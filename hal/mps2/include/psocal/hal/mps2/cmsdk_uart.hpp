@@ -16,7 +16,9 @@ namespace psocal::hal::mps2 {
 
 class CmsdkUart final : public SerialPort {
  public:
-  static constexpr std::size_t kRxRing = 1024;  ///< Bytes: 45 frame lines, ~40 ms at 1 kframe/s.
+  /// Bytes: 186 frame lines, 0.36 s of the line at 115200 baud, so a 250 ms sector erase (the
+  /// longest poll, hal::Storage::write being synchronous) loses nothing at the full line rate.
+  static constexpr std::size_t kRxRing = 4096;
   static constexpr std::size_t kTxRing = 512;   ///< Bytes: 23 frame lines.
 
   /// `base`: the UART's registers; `clock_hz`, `baud`: its APB clock and line rate.
