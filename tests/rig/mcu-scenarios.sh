@@ -18,6 +18,8 @@ W=$RIG_WORK
 NODE=3
 IMAGE=$RIG_MCU_IMAGE
 . "$(dirname "$0")/common.sh"
+# Answers wait behind the serial line and, for commands that store, a 250 ms sector erase.
+ctl() { "$BIN/psocalctl" -i "$IF" -n $NODE --timeout 10 "$@"; }
 
 QEMU=
 SLCAND=
@@ -36,7 +38,7 @@ start_unit() {  # start_unit [BOOT-ARG...]: power on, attach slcand, bring slcan
     i=$((i + 1))
   done
   [ -n "$pty" ] || return 1
-  slcand -F -o -c -s6 "$pty" "$IF" 2>> "$W/slcand.log" &
+  slcand -F -o -c -s6 "$pty" "$IF" >> "$W/slcand.log" 2>&1 &
   SLCAND=$!
   i=0
   until ip link show "$IF" > /dev/null 2>&1 || [ $i -ge 50 ]; do sleep 0.1; i=$((i + 1)); done
@@ -57,7 +59,7 @@ record_counter() {  # the record counter of the next heartbeat
     head -n 1
 }
 
-ka11() { ctl --timeout 10 --json params | jq -r .parameters.Ka11.value; }
+ka11() { ctl --json params | jq -r .parameters.Ka11.value; }
 
 scenario_unit() {
   echo 000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f > "$W/device.key"
@@ -113,6 +115,7 @@ scenario_unit() {
   say "power cycle to idle: $(elapsed "$t1") s"
   check "power cycle: the same calibration active" [ "$(ka11)" = "$first" ]
   before=$(record_counter)
+  say "heartbeat after the power cycle: record $before"
   check "heartbeat: record 3 active" [ "$before" = 3 ]
 
   # Power lost while the unit rewrites its record: the emulator killed at a random moment
