@@ -114,9 +114,9 @@ def measure(qemu, image, frontend_log, work):
         unit.report("boot", timeout=15)
         unit.open_channel()
         unit.replay(poses)
-        if unit.report("state", lambda v: v["to"] == 1 and v["record"] == 1, timeout=120) is None:
+        result["self_calibration"] = unit.report("calibration", timeout=120)
+        if unit.report("state", lambda v: v["to"] == 1 and v["record"] == 1, timeout=30) is None:
             sys.exit("app_footprint: no self-calibration")
-        result["self_calibration"] = unit.last("calibration")
         mark = unit.mark()
         ack = unit.command("start", 1)
         if ack is None or ack[0] != 0:
@@ -125,7 +125,7 @@ def measure(qemu, image, frontend_log, work):
         if unit.report("state", lambda v: v["to"] == 4, timeout=120, since=mark) is None:
             sys.exit("app_footprint: no recalibration: %s" % [r[3] for r in unit.reports[mark:]
                                                                if r[1] in ("state", "calibration")])
-        result["recalibration"] = unit.last("calibration")
+        result["recalibration"] = unit.report("calibration", timeout=10, since=mark)
         unit.unlock(key, 2)
         ack = unit.command("commit", 4, timeout=15)
         if ack is None or ack[0] != 0:
