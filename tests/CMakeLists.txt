@@ -5,6 +5,7 @@ add_subdirectory(bench)
 add_subdirectory(acquisition)
 add_subdirectory(protocol)
 add_subdirectory(firmware)
+add_subdirectory(hal)
 # Host unit tests of the Linux board's storage and configuration (built where the board is).
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   add_subdirectory(linux)
