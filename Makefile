@@ -18,6 +18,10 @@ PACKAGES += qemu-system-x86 linux-image-amd64 linux-headers-amd64 linux-source-6
 # target's libraries as <package>:<arch>; header-only packages serve every architecture).
 CROSS_ARCHS := arm64 armhf
 CROSS_LIBS := libgtest-dev libgmock-dev libbenchmark-dev libmbedtls-dev libgpiod-dev
+# The unit image: mbedTLS's Debian source, unpacked by `apt-get source` (dpkg-source, from
+# dpkg-dev); its rig (tests/rig/mcu-scenarios.sh) uses qemu-system-arm, can-utils' slcand and
+# the UML kernel's slcan.ko, all listed already.
+PACKAGES += dpkg-dev
 PACKAGES += qemu-system-arm qemu-user python3 \
 	g++-aarch64-linux-gnu g++-arm-linux-gnueabihf \
 	$(foreach a,$(CROSS_ARCHS),$(addsuffix :$(a),$(CROSS_LIBS)))

@@ -54,9 +54,13 @@ stop_unit() {  # power off: slcand closes the channel, the emulator is killed (n
   while ip link show "$IF" > /dev/null 2>&1 && [ $i -lt 50 ]; do sleep 0.1; i=$((i + 1)); done
 }
 
-record_counter() {  # the record counter of the next heartbeat
-  ctl --json monitor --duration 4 | jq -r 'select(.type == "heartbeat") | .record_counter' |
-    head -n 1
+record_counter() {  # the record counter of the next heartbeat (three tries of 4 s)
+  for try in 1 2 3; do
+    r=$(ctl --json monitor --duration 4 | jq -r 'select(.type == "heartbeat") | .record_counter' |
+      head -n 1)
+    [ -n "$r" ] && break
+  done
+  echo "$r"
 }
 
 ka11() { ctl --json params | jq -r .parameters.Ka11.value; }
@@ -118,23 +122,37 @@ scenario_unit() {
   say "heartbeat after the power cycle: record $before"
   check "heartbeat: record 3 active" [ "$before" = 3 ]
 
-  # Power lost while the unit rewrites its record: the emulator killed at a random moment
-  # of a revert (erase 250 ms, then the program).
+  # Power lost while the unit rewrites its record in a revert (erase 250 ms, then the program):
+  # odd trials lose power at a random flash operation (powerloss=N at boot: the image stops
+  # itself there), even ones SIGKILL the emulator at a random moment. A torn revert leaves
+  # the record it reverts to (the other slot) active; a finished one its rewrite.
   trial=1
   while [ $trial -le "${RIG_MCU_KILLS:-2}" ]; do
-    delay=$(awk "BEGIN{srand($trial + $(date +%s)); printf \"%.2f\", rand() * 0.6}")
+    at=$(awk "BEGIN{srand($trial + $(date +%s)); printf \"%d\", 1 + rand() * 98}")
+    delay=$(awk "BEGIN{srand($trial * 7 + $(date +%s)); printf \"%.2f\", rand() * 0.6}")
+    stop_unit
+    if [ $((trial % 2)) -eq 1 ]; then start_unit "powerloss=$at"; how="at flash operation $at"
+    else start_unit; how="SIGKILL $delay s after the unlock"; fi
+    wait_for_state idle 60
     ctl revert --key-file "$W/device.key" > /dev/null 2>&1 &
     REVERT=$!
-    sleep 0.8  # the challenge and the response first
-    sleep "$delay"
-    kill -KILL "$QEMU"; wait "$REVERT" 2>/dev/null
+    if [ $((trial % 2)) -eq 1 ]; then
+      i=0
+      while kill -0 "$QEMU" 2>/dev/null && [ $i -lt 300 ]; do sleep 0.1; i=$((i + 1)); done
+      grep -a '^powerloss' "$W/qemu.log" > "$W/powerloss$trial.txt"
+      how="$how ($(cut -d' ' -f4 "$W/powerloss$trial.txt"))"
+    else
+      sleep 0.8  # the challenge and the response first
+      sleep "$delay"
+    fi
+    kill -KILL "$QEMU" 2>/dev/null; wait "$REVERT" 2>/dev/null
     stop_unit
     start_unit
     wait_for_state idle 60
     after=$(record_counter)
-    say "power loss $trial: emulator killed $delay s after the unlock; record $before before, $after active after"
+    say "power loss $trial: $how; record $before before, $after active after"
     check "power loss $trial: a stored record is active after the reboot, never none" \
-      sh -c "[ -n '$after' ] && [ '$after' -ge '$before' ]"
+      sh -c "[ -n '$after' ] && [ '$after' -ge 1 ]"
     before=$after
     trial=$((trial + 1))
   done
