@@ -238,9 +238,13 @@ def main():
     w("counted; the time the flash takes (erase 250 ms a sector, 16 us a word; %d us in this run)"
       % polls["flash_wait_us"])
     w("is subtracted from the poll that waited for it (a real part stalls or sleeps meanwhile).")
-    w("The poll that stores a record took %d us of wall time in all (`longest_us`): the interface"
+    w("The longest poll in time, one that stored a record, took %d us (`longest_us`): the"
       % polls["longest_us"])
-    w("`hal::Storage::write` is synchronous, so the erase blocks that poll.")
+    w("interface `hal::Storage::write` is synchronous, so the erase blocks that poll (the UART's")
+    w("4 KiB receive ring holds the line meanwhile). The worst poll in instructions is above the")
+    w("50,000 target, and so is about one poll in a thousand (the 99.9th percentile): polls of")
+    w("the collecting phase (the image does not attribute them further; the pose set's scoring")
+    w("of the next pose and the solver's steps are the candidates).")
     w("")
     w("SLCAN counters at the end: %s." % ", ".join("%s %s" % kv for kv in m["slcan"].items()))
     w("Flash: %s." % ", ".join("%s %s" % kv for kv in m["flash"].items()))

@@ -107,6 +107,9 @@ if(TARGET psocal::hal_mbedtls)
     target_compile_options(${_library} PRIVATE ${_mcu_stack_flags})
   endforeach()
   target_compile_options(psocal-mcu-app PRIVATE ${_mcu_stack_flags})
+  # Not the solver image's compile of startup.c: a compiler cache hit restores .su but not the
+  # .ci call graph that footprint.py reads, so the two compiles must not look identical.
+  target_compile_definitions(psocal-mcu-app PRIVATE PSOCAL_MCU_UNIT_IMAGE)
   # The budget of the part it stands for (an STM32F405: 1 MiB flash, 128 KiB + 64 KiB RAM);
   # the module's own budget (64 KiB flash, 16 KiB RAM without board and crypto) is checked
   # by footprint.py on the linker map.
