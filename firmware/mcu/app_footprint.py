@@ -194,11 +194,15 @@ def main():
     w("| heap | 0 (no allocator linked; the link fails otherwise) | 0 |")
     w("| stack, measured high-water mark over the run | %d B | |" % polls["stack_used"])
     states = ["boot", "idle", "collecting", "solving", "awaiting_commit", "storing", "fault"]
-    w("| poll(), worst (a poll from %s to %s) | %d instructions | %d |"
-      % (states[polls["worst_from"]], states[polls["worst_to"]], polls["worst"], POLL_TARGET))
+    w("| poll(), worst (a poll from %s to %s, %d frames read, %s) | %d instructions | %d |"
+      % (states[polls["worst_from"]], states[polls["worst_to"]], polls["worst_frames"],
+         "a static pose found" if polls["worst_found_pose"] else "no pose found",
+         polls["worst"], POLL_TARGET))
     w("| poll(), 99th / 99.9th percentile (64-instruction buckets, upper edge) | %d / %d instructions | |"
       % (polls["p99"], polls["p999"]))
     w("| poll(), mean over %d polls | %d instructions | |" % (polls["count"], polls["mean"]))
+    w("| polls above %d instructions | %d of %d | 0 |" % (POLL_TARGET, polls["above_50000"],
+                                                       polls["count"]))
     w("| power-up to the first calibrated output, valid record | %d instructions | |"
       % m["first_output"]["instructions"])
     for label, key in (("power-up self-calibration", "self_calibration"),

@@ -235,7 +235,11 @@ int main() {
   std::uint64_t longest_poll_ticks = 0;
   protocol::UnitState worst_from = last_state;
   protocol::UnitState worst_to = last_state;
+  bool worst_found_pose = false;
+  std::uint32_t worst_frames = 0;
   for (;;) {
+    const std::uint32_t poses_before = app.counters().poses;
+    const std::uint32_t frames_before = app.counters().frames_received;
     const std::uint64_t waited_before = flash.waited_us();
     const std::uint64_t before = g_clock.ticks();
     app.poll();
@@ -247,6 +251,8 @@ int main() {
     if (instructions > stats.worst()) {
       worst_from = last_state;
       worst_to = app.state();
+      worst_found_pose = app.counters().poses != poses_before;
+      worst_frames = app.counters().frames_received - frames_before;
     }
     stats.add(instructions);
     if (after - before > longest_poll_ticks) longest_poll_ticks = after - before;
@@ -279,10 +285,11 @@ int main() {
     if (now >= next_report) {
       next_report = now + 1000000u;
       r.text("polls").field("count", stats.count()).field("worst", stats.worst())
-          .field("p99", stats.quantile(990)).field("p999", stats.quantile(999))
+          .field("p99", stats.quantile(990)).field("above_50000", stats.above_target()).field("p999", stats.quantile(999))
           .field("mean", stats.mean())
           .field("worst_from", static_cast<unsigned>(worst_from))
-          .field("worst_to", static_cast<unsigned>(worst_to)).field("longest_us", longest_poll_ticks / g_clock.ticks_per_us())
+          .field("worst_to", static_cast<unsigned>(worst_to))
+          .field("worst_found_pose", worst_found_pose ? 1u : 0u).field("worst_frames", worst_frames).field("longest_us", longest_poll_ticks / g_clock.ticks_per_us())
           .field("flash_wait_us", flash.waited_us())
           .field("stack_used", board_stack_used());
       r.print();

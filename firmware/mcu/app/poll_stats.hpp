@@ -15,12 +15,15 @@ class PollStats {
 
   void add(std::uint64_t instructions) {
     ++count_;
+    if (instructions > kTarget) ++above_target_;
     total_ += instructions;
     if (instructions > worst_) worst_ = instructions;
     const std::uint64_t bucket = instructions / kBucket;
     ++buckets_[bucket < kBuckets ? bucket : kBuckets - 1];
   }
+  static constexpr std::uint64_t kTarget = 50000;  ///< The bound a poll should stay within.
   std::uint64_t count() const { return count_; }
+  std::uint64_t above_target() const { return above_target_; }
   std::uint64_t worst() const { return worst_; }
   std::uint64_t mean() const { return count_ == 0 ? 0 : total_ / count_; }
   /// Upper edge of the bucket holding the given per-mille quantile (990: p99).
@@ -38,6 +41,7 @@ class PollStats {
  private:
   std::uint32_t buckets_[kBuckets] = {};
   std::uint64_t count_ = 0;
+  std::uint64_t above_target_ = 0;
   std::uint64_t total_ = 0;
   std::uint64_t worst_ = 0;
 };
