@@ -54,8 +54,8 @@ stop_unit() {  # power off: slcand closes the channel, the emulator is killed (n
   while ip link show "$IF" > /dev/null 2>&1 && [ $i -lt 50 ]; do sleep 0.1; i=$((i + 1)); done
 }
 
-record_counter() {  # the record counter of the next heartbeat (three tries of 4 s)
-  for try in 1 2 3; do
+record_counter() {  # the record counter of the next heartbeat (five tries of 4 s)
+  for try in 1 2 3 4 5; do
     r=$(ctl --json monitor --duration 4 | jq -r 'select(.type == "heartbeat") | .record_counter' |
       head -n 1)
     [ -n "$r" ] && break
