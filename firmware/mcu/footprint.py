@@ -47,12 +47,11 @@ def library_totals(size_tool, path):
     return int(total[0]), int(total[1]), int(total[2]), len(out) - 2
 
 
-def map_by_origin(map_path):
-    """Bytes of flash and of RAM the image's input sections take, by where they come from."""
+def map_input_sections(map_path):
+    """(output section, bytes, source object) of every input section the linker map places in
+    a flash or RAM output section."""
     flash_sections = {".vectors", ".text", ".ARM.exidx", ".ARM.extab", ".init_array"}
-    origins = {}
     output = None
-    pending = None
     in_map = False
     entry = re.compile(r"^\s+(\S+)?\s+0x([0-9a-f]+)\s+0x([0-9a-f]+)\s+(\S.*)$")
     with open(map_path) as f:
@@ -70,29 +69,30 @@ def map_by_origin(map_path):
                 continue
             stripped = line.rstrip("\n")
             if re.match(r"^ \.\S+$", stripped):
-                pending = stripped.strip()
                 continue
             m = entry.match(stripped)
             if not m or m.group(4).startswith("*") or "0x" in m.group(4):
                 continue
-            size = int(m.group(3), 16)
-            source = m.group(4)
-            if "libpsocal_core.a" in source:
-                origin = "core (libpsocal_core.a)"
-            elif re.search(r"lib(c_nano|m|gcc|stdc\+\+_nano|supc\+\+_nano|c|stdc\+\+|supc\+\+)\.a",
-                           source):
-                origin = "C and compiler runtime (newlib-nano, libm, libgcc)"
-            else:
-                origin = "application (main.cpp, startup.c)"
-            o = origins.setdefault(origin, {"flash": 0, "ram": 0})
-            if output in flash_sections:
-                o["flash"] += size
-            elif output == ".data":
-                o["flash"] += size
-                o["ram"] += size
-            else:
-                o["ram"] += size
-            pending = None
+            kind = "flash" if output in flash_sections else output
+            yield kind, int(m.group(3), 16), m.group(4)
+
+
+def map_by_origin(map_path):
+    """Bytes of flash and of RAM the image's input sections take, by where they come from."""
+    origins = {}
+    for kind, size, source in map_input_sections(map_path):
+        if "libpsocal_core.a" in source:
+            origin = "core (libpsocal_core.a)"
+        elif re.search(r"lib(c_nano|m|gcc|stdc\+\+_nano|supc\+\+_nano|c|stdc\+\+|supc\+\+)\.a",
+                       source):
+            origin = "C and compiler runtime (newlib-nano, libm, libgcc)"
+        else:
+            origin = "application (main.cpp, startup.c)"
+        o = origins.setdefault(origin, {"flash": 0, "ram": 0})
+        if kind in ("flash", ".data"):
+            o["flash"] += size
+        if kind in (".data", ".bss"):
+            o["ram"] += size
     return origins
 
 
