@@ -254,5 +254,8 @@ class Unit:
             pause = due - time.monotonic()
             if pause > 0:
                 time.sleep(pause)
-            self.write(b"".join(lines[i:i + chunk]))
+            try:
+                self.write(b"".join(lines[i:i + chunk]))
+            except (BrokenPipeError, ConnectionResetError):
+                return i, time.monotonic() - start  # the unit lost power (a power-loss trial)
         return len(lines), time.monotonic() - start

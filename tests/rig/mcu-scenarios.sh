@@ -112,9 +112,12 @@ scenario_unit() {
   first=$(ka11)
   check "revert makes the other calibration active" [ "$first" != "$second" ]
 
+  # The power cycle's boot also arms the first power loss (powerloss=N: the image stops itself
+  # at its N-th flash operation, which no read and no status touches).
+  at=$(awk "BEGIN{srand($(date +%s)); printf \"%d\", 1 + rand() * 98}")
   t1=$(now)
   stop_unit
-  start_unit
+  start_unit "powerloss=$at"
   check "power cycle: idle on the reverted record" wait_for_state idle 60
   say "power cycle to idle: $(elapsed "$t1") s"
   check "power cycle: the same calibration active" [ "$(ka11)" = "$first" ]
@@ -123,20 +126,17 @@ scenario_unit() {
   check "heartbeat: record 3 active" [ "$before" = 3 ]
 
   # Power lost while the unit rewrites its record in a revert (erase 250 ms, then the program):
-  # odd trials lose power at a random flash operation (powerloss=N at boot: the image stops
-  # itself there), even ones SIGKILL the emulator at a random moment. A torn revert leaves
-  # the record it reverts to (the other slot) active; a finished one its rewrite.
+  # first at the random flash operation armed at the power cycle, then by a SIGKILL of the
+  # emulator at a random moment. A torn revert leaves the record it reverts to (the other
+  # slot) active; a finished one its rewrite.
   trial=1
-  while [ $trial -le "${RIG_MCU_KILLS:-2}" ]; do
-    at=$(awk "BEGIN{srand($trial + $(date +%s)); printf \"%d\", 1 + rand() * 98}")
+  while [ $trial -le 2 ]; do
     delay=$(awk "BEGIN{srand($trial * 7 + $(date +%s)); printf \"%.2f\", rand() * 0.6}")
-    stop_unit
-    if [ $((trial % 2)) -eq 1 ]; then start_unit "powerloss=$at"; how="at flash operation $at"
-    else start_unit; how="SIGKILL $delay s after the unlock"; fi
-    wait_for_state idle 60
+    if [ $trial -eq 1 ]; then how="at flash operation $at"
+    else how="SIGKILL $delay s after the unlock"; fi
     ctl revert --key-file "$W/device.key" > /dev/null 2>&1 &
     REVERT=$!
-    if [ $((trial % 2)) -eq 1 ]; then
+    if [ $trial -eq 1 ]; then
       i=0
       while kill -0 "$QEMU" 2>/dev/null && [ $i -lt 300 ]; do sleep 0.1; i=$((i + 1)); done
       grep -a '^powerloss' "$W/qemu.log" > "$W/powerloss$trial.txt"
