@@ -99,7 +99,7 @@ scenario_unit() {
 
   ctl --json calibrate --stall 60 > "$W/aborted.json" 2>/dev/null &
   CAL=$!
-  sleep 3
+  wait_for_state collecting 60  # psocalctl's start_calibration has been taken
   ctl abort
   check "abort of a running calibration" [ $? -eq 0 ]
   wait $CAL
