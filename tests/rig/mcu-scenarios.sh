@@ -45,22 +45,30 @@ start_unit() {  # start_unit [BOOT-ARG...]: power on, attach slcand, bring slcan
   # Room for a burst of frames while the serial line drains (slcan's default queue is 10).
   ip link set "$IF" txqueuelen 1000
   ip link set up "$IF"
+  candump -L "$IF" >> "$W/traffic.log" 2>/dev/null &  # slcan0 lives as long as slcand
+  CANDUMP=$!
 }
 
 stop_unit() {  # power off: slcand closes the channel, the emulator is killed (no shutdown)
+  kill "$CANDUMP" 2>/dev/null; wait "$CANDUMP" 2>/dev/null
   kill -TERM "$SLCAND" 2>/dev/null; wait "$SLCAND" 2>/dev/null
   kill -KILL "$QEMU" 2>/dev/null; wait "$QEMU" 2>/dev/null
   i=0
   while ip link show "$IF" > /dev/null 2>&1 && [ $i -lt 50 ]; do sleep 0.1; i=$((i + 1)); done
 }
 
-record_counter() {  # the record counter of the next heartbeat (five tries of 4 s)
-  for try in 1 2 3 4 5; do
-    r=$(ctl --json monitor --duration 4 | jq -r 'select(.type == "heartbeat") | .record_counter' |
-      head -n 1)
-    [ -n "$r" ] && break
+record_counter() {  # the record counter of the next heartbeat candump records (10 s at most)
+  n=$(wc -l < "$W/traffic.log")
+  line=
+  i=0
+  while [ -z "$line" ] && [ $i -lt 50 ]; do
+    sleep 0.2
+    line=$(tail -n +$((n + 1)) "$W/traffic.log" | grep " 313#" | tail -n 1)
+    i=$((i + 1))
   done
-  echo "$r"
+  [ -n "$line" ] || return 0
+  data=${line#*#}  # bytes 6 and 7: the record counter, little-endian
+  printf '%d\n' "0x$(echo "$data" | cut -c15-16)$(echo "$data" | cut -c13-14)"
 }
 
 ka11() { ctl --json params | jq -r .parameters.Ka11.value; }
@@ -68,11 +76,10 @@ ka11() { ctl --json params | jq -r .parameters.Ka11.value; }
 scenario_unit() {
   echo 000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f > "$W/device.key"
   cp "$RIG_MCU_FLASH" "$W/flash.bin"
+  : > "$W/traffic.log"
   t0=$(now)
   check "qemu-system-arm runs the image, slcand attaches its UART as $IF" start_unit
   say "power-on to $IF up: $(elapsed "$t0") s"
-  candump -L "$IF" > "$W/traffic.log" 2>/dev/null &
-  CANDUMP=$!
   check "status: idle on the stored record" wait_for_state idle 60
   check "heartbeat: record 2 active" [ "$(record_counter)" = 2 ]
   second=$(ka11)
@@ -165,7 +172,6 @@ scenario_unit() {
   start_unit
   check "after factory reset the unit boots into a self-calibration" wait_for_state collecting 60
   stop_unit
-  kill "$CANDUMP" 2>/dev/null
   check "candump saw commands, acks, status, heartbeats and result frames" \
     sh -c "grep -q ' 203#' '$W/traffic.log' && grep -q ' 213#' '$W/traffic.log' && grep -q ' 303#' '$W/traffic.log' && grep -q ' 313#' '$W/traffic.log' && grep -q ' 403#' '$W/traffic.log'"
   say "whole scenario: $(elapsed "$t0") s"
