@@ -121,7 +121,7 @@ scenario_unit() {
 
   # The power cycle's boot also arms the first power loss (powerloss=N: the image stops itself
   # at its N-th flash operation, which no read and no status touches).
-  at=$(awk "BEGIN{srand($(date +%s)); printf \"%d\", 1 + rand() * 98}")
+  at=$(( $(od -An -N2 -tu2 /dev/urandom) % 98 + 1 ))  # of the revert's 64 + 35 operations
   t1=$(now)
   stop_unit
   start_unit "powerloss=$at"
@@ -138,7 +138,7 @@ scenario_unit() {
   # slot) active; a finished one its rewrite.
   trial=1
   while [ $trial -le 2 ]; do
-    delay=$(awk "BEGIN{srand($trial * 7 + $(date +%s)); printf \"%.2f\", rand() * 0.6}")
+    delay=$(awk "BEGIN{printf \"%.2f\", $(od -An -N2 -tu2 /dev/urandom) / 65536 * 0.6}")
     if [ $trial -eq 1 ]; then how="at flash operation $at"
     else how="SIGKILL $delay s after the unlock"; fi
     ctl revert --key-file "$W/device.key" > /dev/null 2>&1 &
