@@ -7,7 +7,7 @@
                 challenge-response, read_parameters, revert, abort, a flash that refuses to
                 erase, factory reset
     seed        a flash with records 1 and 2 (two power-up self-calibrations, the second
-                forced by the strap), left as DIR/flash.bin for the UML rig
+                forced by the strap, of the aged sensor), left as DIR/flash.bin for the rig
     powerloss   N trials: power lost at a random flash operation (erase part or program unit)
                 of a commit, or the emulator SIGKILLed at a random moment of it; the next boot
                 must have the previous record or the new one active, never neither
@@ -188,11 +188,12 @@ def scenario_unit(options, work, poses, aged):
 
 
 def scenario_seed(options, work, poses, aged):
-    # Two power-up self-calibrations, the second forced by the strap: records 1 and 2.
-    for record, args in ((1, []), (2, ["strap=1"])):
+    # Two power-up self-calibrations, the second forced by the strap and of the aged sensor,
+    # so records 1 and 2 hold different calibrations.
+    for record, args, log in ((1, [], poses), (2, ["strap=1"], aged)):
         unit, booted = boot(options, work, args)
         unit.open_channel()
-        stored = self_calibrate(unit, poses)
+        stored = self_calibrate(unit, log)
         check("setup: record %d" % record, stored is not None and stored["record"] == record)
         unit.kill()
 
