@@ -9,6 +9,7 @@ add_subdirectory(firmware)
 add_subdirectory(fuzz)
 # The soak of the firmware application in simulated time.
 add_subdirectory(soak)
+add_subdirectory(hal)
 # Host unit tests of the Linux board's storage and configuration (built where the board is).
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   add_subdirectory(linux)
