@@ -109,13 +109,11 @@ def measure(qemu, image, frontend_log, work):
             sys.exit("app_footprint: no recalibration: %s" % [r[3] for r in unit.reports[mark:]
                                                                if r[1] in ("state", "calibration")])
         result["recalibration"] = unit.report("calibration", timeout=10, since=mark)
-        unit.unlock(key, 2)
-        ack = unit.command("commit", 4, timeout=15)
+        ack = unit.authorised("commit", 2, key, subject=unit.results(4, pending=True) or bytes(80))
         if ack is None or ack[0] != 0:
             sys.exit("app_footprint: commit failed: %r" % (ack,))
         unit.command("read_parameters", 5)
-        unit.unlock(key, 6)
-        unit.command("revert", 8, timeout=15)
+        unit.authorised("revert", 6, key)
         time.sleep(0.2)
         mark = unit.mark()
         result["polls"] = unit.report("polls", timeout=3, since=mark)

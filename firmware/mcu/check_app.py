@@ -125,12 +125,12 @@ def scenario_unit(options, work, poses, aged):
     check("CAN-triggered recalibration awaits commit", waiting is not None)
     ack = unit.command("commit", 3)
     check("commit without unlock refused (not_authorised)", ack is not None and ack[0] == 4)
-    ack = unit.unlock(KEY, 4)
-    check("challenge-response unlocks (HMAC-SHA-256 computed by the host)",
-          ack is not None and ack[0] == 0)
+    pending = unit.results(4, pending=True)
+    check("the pending result read back (ten result frames)", pending is not None)
     mark = unit.mark()
-    ack = unit.command("commit", 6, timeout=15)
-    check("commit after unlock: ok", ack is not None and ack[0] == 0)
+    ack = unit.authorised("commit", 5, KEY, subject=pending or bytes(80))
+    check("commit by challenge-response bound to that result (HMAC-SHA-256 by the host): ok",
+          ack is not None and ack[0] == 0)
     stored = unit.report("state", lambda v: v["to"] == 1 and v["record"] == 2, timeout=5,
                          since=mark)
     check("record 2 active after the commit", stored is not None)
@@ -146,10 +146,9 @@ def scenario_unit(options, work, poses, aged):
     check("power cycle: record 2 active, record 1 previous",
           booted is not None and booted["record"] == 2 and booted["previous"] == 1)
     unit.open_channel()
-    ack = unit.unlock(KEY, 8)
     mark = unit.mark()
-    ack = unit.command("revert", 10, timeout=15)
-    check("revert after unlock: ok", ack is not None and ack[0] == 0)
+    ack = unit.authorised("revert", 8, KEY)
+    check("revert by challenge-response: ok", ack is not None and ack[0] == 0)
     beat = unit.heartbeat(since=unit.frame_mark())
     check("after revert the record counter moved on (record 3, the old calibration)",
           beat is not None and beat["record"] == 3)
@@ -164,8 +163,7 @@ def scenario_unit(options, work, poses, aged):
 
     unit, booted = boot(options, work, ["flashfail=1"])
     unit.open_channel()
-    unit.unlock(KEY, 13)
-    ack = unit.command("factory_reset", 15, timeout=15)
+    ack = unit.authorised("factory_reset", 13, KEY)
     check("a flash that refuses to erase: factory_reset answered storage_error",
           ack is not None and ack[0] == 8)
     beat = unit.heartbeat(since=unit.frame_mark())
@@ -175,9 +173,8 @@ def scenario_unit(options, work, poses, aged):
 
     unit, booted = boot(options, work)
     unit.open_channel()
-    unit.unlock(KEY, 16)
-    ack = unit.command("factory_reset", 18, timeout=15)
-    check("factory_reset after unlock: ok", ack is not None and ack[0] == 0)
+    ack = unit.authorised("factory_reset", 16, KEY)
+    check("factory_reset by challenge-response: ok", ack is not None and ack[0] == 0)
     unit.kill()
     unit, booted = boot(options, work)
     check("after factory reset the unit boots with no record (self-calibration)",

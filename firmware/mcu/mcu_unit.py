@@ -20,8 +20,9 @@ QEMU_ARGS = ["-machine", "mps2-an386", "-cpu", "cortex-m4", "-nographic", "-moni
              "-icount", "shift=0,sleep=on"]
 
 COMMAND, ACK, STATUS, HEARTBEAT = 0x200, 0x210, 0x300, 0x310
+AUTH_CHALLENGE, AUTH_RESPONSE, RESULT = 0x220, 0x230, 0x400
 OPCODES = {"start": 1, "abort": 2, "status": 3, "read_parameters": 4, "commit": 5,
-           "revert": 6, "factory_reset": 7, "auth_challenge": 8, "auth_response": 9}
+           "revert": 6, "factory_reset": 7, "auth_challenge": 8}
 STATES = ["boot", "idle", "collecting", "solving", "awaiting_commit", "storing", "fault"]
 
 
@@ -228,14 +229,48 @@ class Unit:
         return {"state": STATES[d[0]] if d[0] < len(STATES) else d[0], "flags": d[1],
                 "record": struct.unpack("<H", d[6:8])[0]}
 
-    def unlock(self, key, tag):
-        """Challenge-response: HMAC-SHA-256(key, "psocal-auth" || node || challenge)[0:6]."""
-        ack = self.command("auth_challenge", tag)
+    def results(self, tag, pending=False, timeout=5.0):
+        """The data bytes of result frames 0..9 (read_parameters; arg0 = 1: the pending
+        result), concatenated: what a commit's authorisation is bound to. None if any is
+        missing."""
+        since = self.frame_mark()
+        ack = self.command("read_parameters", tag, bytes([1 if pending else 0]), timeout)
+        if ack is None or ack[0] != 0:
+            return None
+        items = []
+        for item in range(10):
+            data = self.frame(RESULT + 16 * item + self.node, timeout=timeout, since=since)
+            if data is None:
+                return None
+            items.append(data)
+        return b"".join(items)
+
+    def authorised(self, name, tag, key, args=b"", subject=bytes(80), unit_id=0,
+                   timeout=15.0):
+        """Runs command `name` by challenge-response (docs/can-protocol.md, Authorisation):
+        a challenge bound to it, HMAC-SHA-256 over the 115-byte authorisation message, the
+        response; returns the bound command's ack (code, detail) or None."""
+        bound = bytes([OPCODES[name]]) + args.ljust(5, b"\0")[:5]
+        since = self.frame_mark()
+        ack = self.command("auth_challenge", tag, bound)
         if ack is None or ack[0] != 0:
             return ack
-        message = b"psocal-auth" + bytes([self.node]) + struct.pack("<I", ack[1])
-        response = hmac.new(key, message, hashlib.sha256).digest()[:6]
-        return self.command("auth_response", (tag + 1) & 0xFF, response)
+        challenge = self.frame(AUTH_CHALLENGE + self.node, lambda d: d[0] == tag,
+                               since=since)
+        if challenge is None:
+            return None
+        message = (b"psocal-auth-2" + bytes([self.node]) + struct.pack("<I", unit_id) +
+                   challenge[1:8] + bound + struct.pack("<I", ack[1]) + subject)
+        response = hmac.new(key, message, hashlib.sha256).digest()[:7]
+        reply_tag = (tag + 1) & 0xFF
+        since = self.frame_mark()
+        self.send(AUTH_RESPONSE + self.node, bytes([reply_tag]) + response)
+        answer = self.frame(ACK + self.node,
+                            lambda d: d[0] == OPCODES[name] and d[1] == reply_tag,
+                            timeout, since)
+        if answer is None:
+            return None
+        return answer[2], struct.unpack("<I", answer[3:7])[0]
 
     def replay(self, log, rate=300.0, chunk=10):
         """The front-end's pulse frames of a candump log at `rate` frames per second (the
