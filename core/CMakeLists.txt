@@ -2,6 +2,8 @@
 add_library(psocal_core STATIC
   src/calibration_problem.cpp
   src/calibrator.cpp
+  src/certificate.cpp
+  src/closed_form.cpp
   src/fisher.cpp
   src/fixture_alignment.cpp
   src/gauge.cpp

@@ -15,7 +15,8 @@ bool nominal_finite(const NominalSensor<Scalar>& n) {
 template <typename Scalar>
 bool nominal_in_range(const NominalSensor<Scalar>& n) {
   return n.scale_tolerance > Scalar(0) && n.scale_tolerance < Scalar(1) &&
-         n.cross_axis_bound > Scalar(0) && n.bias_bound > Scalar(0);
+         n.cross_axis_bound > Scalar(0) && n.bias_bound > Scalar(0) &&
+         std::sqrt(Scalar(3)) * n.bias_bound < n.gravity;
 }
 
 // Poses whose information matrix is worse conditioned than this cannot be solved in Scalar.

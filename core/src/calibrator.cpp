@@ -23,16 +23,24 @@ Status Calibrator<Scalar>::start(const CalibrationProblem<Scalar>& problem,
   phase_ = CalibrationPhase::kIdle;
   result_ = CalibrationResult<Scalar>{};
   if (problem.pose_count() == 0) return Status::kBadState;
+  Status status = validate(config.swarm);
+  if (status != Status::kOk) return status;
+  if (config.polish && (config.polish_config.max_iterations == 0 ||
+                        !(config.polish_config.step_tolerance > Scalar(0)) ||
+                        !(config.polish_config.initial_damping > Scalar(0)))) {
+    return Status::kInvalidArgument;
+  }
+  if (!(config.certify_sigma > Scalar(0))) return Status::kInvalidArgument;
   problem_ = &problem;
   config_ = config;
+  seed_ = seed;
   cost_.problem = &problem;
-  cost_.p = config.search;
-  Scalar lower[kMaxDimension];
-  Scalar upper[kMaxDimension];
-  problem.search_box(config.search, lower, upper);
-  const Status status = swarm_.start(cost_, lower, upper, config.swarm, seed);
-  if (status != Status::kOk) return status;
-  phase_ = CalibrationPhase::kSwarm;
+  cost_.p = config.space;
+  fit_.reset();
+  folded_ = 0;
+  polish_evaluations_ = 0;
+  reported_ = 0;
+  phase_ = CalibrationPhase::kClosedForm;
   return Status::kOk;
 }
 
@@ -43,61 +51,145 @@ void Calibrator<Scalar>::fail(Status status) {
 }
 
 template <typename Scalar>
-void Calibrator<Scalar>::finish(const NormalisedModel<Scalar>& model,
-                                std::uint32_t polish_evaluations) {
+void Calibrator<Scalar>::fall_back(Status status) {
+  if (config_.search == Search::kClosedForm && config_.fallback && !result_.used_swarm) {
+    return start_swarm(result_.closed_form == Status::kOk ? &closed_model_ : nullptr);
+  }
+  fail(status);
+}
+
+template <typename Scalar>
+void Calibrator<Scalar>::fold_poses() {
+  const std::size_t count = problem_->pose_count();
+  for (std::size_t i = 0; i < kClosedFormPosesPerStep && folded_ < count; ++i, ++folded_) {
+    fit_.add(problem_->normalised_pose(folded_));
+  }
+  if (folded_ < count) return;
+  Status status = fit_.solve(algebraic_);
+  if (status == Status::kOk) {
+    status = calibration_from_algebraic(algebraic_, problem_->gravity(), closed_model_);
+  }
+  result_.closed_form = status;
+  // The paper's method ignores the closed form's model; the certificate still uses its fit.
+  if (config_.search == Search::kSwarm) return start_swarm(nullptr);
+  if (status != Status::kOk) return fall_back(status);
+  if (!config_.polish) return finish(closed_model_);
+  start_polish(closed_model_);
+}
+
+template <typename Scalar>
+void Calibrator<Scalar>::start_swarm(const NormalisedModel<Scalar>* seed_model) {
+  result_.used_swarm = true;
+  Scalar lower[kMaxDimension];
+  Scalar upper[kMaxDimension];
+  Scalar initial[kMaxDimension];
+  problem_->search_box(config_.space, lower, upper);
+  if (seed_model != nullptr) pack(config_.space, *seed_model, initial);
+  const Status status = swarm_.start(cost_, lower, upper, config_.swarm, seed_,
+                                     seed_model != nullptr ? initial : nullptr);
+  if (status != Status::kOk) return fail(status);
+  phase_ = CalibrationPhase::kSwarm;
+}
+
+template <typename Scalar>
+void Calibrator<Scalar>::start_polish(const NormalisedModel<Scalar>& model) {
+  // The polish runs in the gauge-fixed nine, where the minimum is isolated.
   NormalisedModel<Scalar> canonical;
   Status status = canonical_normalised(model, canonical);
-  if (status != Status::kOk) return fail(status);
+  if (status != Status::kOk) return fall_back(status);
+  Scalar theta[kMaxDimension];
+  pack(Parameterization::kGaugeFixed9, canonical, theta);
+  status = polish_.start(*problem_, Parameterization::kGaugeFixed9, theta, config_.polish_config);
+  if (status != Status::kOk) return fall_back(status);
+  phase_ = CalibrationPhase::kPolish;
+}
+
+template <typename Scalar>
+void Calibrator<Scalar>::finish(const NormalisedModel<Scalar>& model) {
+  NormalisedModel<Scalar> canonical;
+  Status status = canonical_normalised(model, canonical);
+  if (status != Status::kOk) return fall_back(status);
+  // A result outside the bias box ran away: towards the trap K = 0, |f0| = g, for one.
+  if (!(canonical.f0.norm() <= problem_->bias_norm_bound())) return fall_back(Status::kDiverged);
   result_.normalised = canonical;
   result_.inverse = problem_->to_physical(canonical);
   status = to_forward(result_.inverse, result_.forward);
-  if (status != Status::kOk) return fail(status);
+  if (status != Status::kOk) return fall_back(status);
   result_.forward.Ka.template triangularView<Eigen::StrictlyLower>().setZero();
   result_.cost = problem_->cost(canonical);
-  result_.evaluations = swarm_.evaluations() + polish_evaluations;
+  result_.evaluations = (result_.used_swarm ? swarm_.evaluations() : 0u) + polish_evaluations_;
   result_.status = Status::kOk;
-  phase_ = CalibrationPhase::kDone;
+  phase_ = CalibrationPhase::kCertify;
 }
 
 template <typename Scalar>
 void Calibrator<Scalar>::finish_swarm() {
   result_.swarm_stop = swarm_.stop_reason();
   result_.swarm_iterations = swarm_.iterations();
-  const NormalisedModel<Scalar> best = unpack(config_.search, swarm_.best_position());
-  if (!config_.polish) return finish(best, 0);
-  // The polish runs in the gauge-fixed nine, where the minimum is isolated.
-  NormalisedModel<Scalar> canonical;
-  Status status = canonical_normalised(best, canonical);
-  if (status != Status::kOk) return fail(status);
-  Scalar theta[kMaxDimension];
-  pack(Parameterization::kGaugeFixed9, canonical, theta);
-  status = polish_.start(*problem_, Parameterization::kGaugeFixed9, theta, config_.polish_config);
-  if (status != Status::kOk) return fail(status);
-  phase_ = CalibrationPhase::kPolish;
+  const NormalisedModel<Scalar> best = unpack(config_.space, swarm_.best_position());
+  if (!config_.polish) return finish(best);
+  start_polish(best);
+}
+
+template <typename Scalar>
+void Calibrator<Scalar>::finish_polish() {
+  result_.polish_iterations += polish_.iterations();
+  polish_evaluations_ += polish_.evaluations();
+  if (polish_.status() == Status::kDiverged) return fall_back(Status::kDiverged);
+  // A polish that used its whole budget still holds the best point it found; only a
+  // divergence loses the result.
+  finish(unpack(Parameterization::kGaugeFixed9, polish_.position()));
+  if (phase_ == CalibrationPhase::kCertify && polish_.status() != Status::kOk) {
+    result_.status = polish_.status();
+  }
+}
+
+template <typename Scalar>
+void Calibrator<Scalar>::certify_result() {
+  const Scalar f_max = problem_->bias_norm_bound();
+  Certificate<Scalar> certificate;
+  Status status = result_.closed_form == Status::kOk
+                      ? certify(problem_->normalised_poses(), problem_->gravity(), f_max, fit_,
+                                algebraic_, result_.normalised, config_.certify_sigma, certificate)
+                      : result_.closed_form;
+  result_.certificate = certificate;
+  (void)status;  // an uncomputable certificate is an uncertified one
+  if (config_.search == Search::kClosedForm && config_.fallback && !certificate.certified &&
+      !result_.used_swarm) {
+    // Seeded with the closed form; the polished result it failed to certify is forgotten.
+    result_.status = Status::kBadState;
+    return start_swarm(&closed_model_);
+  }
+  phase_ = CalibrationPhase::kDone;
 }
 
 template <typename Scalar>
 CalibrationPhase Calibrator<Scalar>::step() {
-  if (phase_ == CalibrationPhase::kSwarm) {
-    if (swarm_.step() != SwarmStop::kRunning) finish_swarm();
-  } else if (phase_ == CalibrationPhase::kPolish) {
-    if (!polish_.step()) {
-      result_.polish_iterations = polish_.iterations();
-      if (polish_.status() == Status::kDiverged) return fail(Status::kDiverged), phase_;
-      // A polish that used its whole budget still holds the best point it found; only a
-      // divergence loses the result.
-      finish(unpack(Parameterization::kGaugeFixed9, polish_.position()), polish_.evaluations());
-      if (phase_ == CalibrationPhase::kDone && polish_.status() != Status::kOk) {
-        result_.status = polish_.status();
-      }
-    }
+  switch (phase_) {
+    case CalibrationPhase::kClosedForm: fold_poses(); break;
+    case CalibrationPhase::kSwarm:
+      if (swarm_.step() != SwarmStop::kRunning) finish_swarm();
+      break;
+    case CalibrationPhase::kPolish:
+      if (!polish_.step()) finish_polish();
+      break;
+    case CalibrationPhase::kCertify: certify_result(); break;
+    case CalibrationPhase::kIdle:
+    case CalibrationPhase::kDone:
+    case CalibrationPhase::kFailed: break;
   }
   return phase_;
 }
 
 template <typename Scalar>
+bool Calibrator<Scalar>::running() const {
+  return phase_ == CalibrationPhase::kClosedForm || phase_ == CalibrationPhase::kSwarm ||
+         phase_ == CalibrationPhase::kPolish || phase_ == CalibrationPhase::kCertify;
+}
+
+template <typename Scalar>
 Status Calibrator<Scalar>::run() {
-  while (phase_ == CalibrationPhase::kSwarm || phase_ == CalibrationPhase::kPolish) step();
+  while (running()) step();
   return result_.status;
 }
 
@@ -109,16 +201,28 @@ void Calibrator<Scalar>::abort() {
 
 template <typename Scalar>
 std::uint8_t Calibrator<Scalar>::progress_percent() const {
+  // Never backwards, though a fallback swarm runs after a polish.
+  const std::uint8_t now = phase_progress();
+  if (phase_ == CalibrationPhase::kIdle) return reported_ = 0;
+  if (now > reported_) reported_ = now;
+  return reported_;
+}
+
+template <typename Scalar>
+std::uint8_t Calibrator<Scalar>::phase_progress() const {
+  // Closed form 1, swarm 5..90, polish 90..98, certificate 99.
   switch (phase_) {
     case CalibrationPhase::kIdle: return 0;
+    case CalibrationPhase::kClosedForm: return 1;
     case CalibrationPhase::kSwarm: {
       const std::uint32_t budget = config_.swarm.max_iterations;
-      return static_cast<std::uint8_t>(90u * swarm_.iterations() / (budget ? budget : 1u));
+      return static_cast<std::uint8_t>(5u + 85u * swarm_.iterations() / (budget ? budget : 1u));
     }
     case CalibrationPhase::kPolish: {
       const std::uint32_t budget = config_.polish_config.max_iterations;
-      return static_cast<std::uint8_t>(90u + 9u * polish_.iterations() / (budget ? budget : 1u));
+      return static_cast<std::uint8_t>(90u + 8u * polish_.iterations() / (budget ? budget : 1u));
     }
+    case CalibrationPhase::kCertify: return 99;
     case CalibrationPhase::kDone:
     case CalibrationPhase::kFailed: return 100;
   }

@@ -17,14 +17,22 @@ void summarise(FisherReport<Scalar>& report) {
 }
 
 template <typename Scalar>
-FisherReport<Scalar> fisher_information(Span<Vec3<Scalar>> poses,
-                                        const NormalisedModel<Scalar>& m, Scalar gravity) {
-  FisherReport<Scalar> report;
+Information<Scalar> information_matrix(Span<Vec3<Scalar>> poses, const NormalisedModel<Scalar>& m,
+                                       Scalar gravity) {
+  Information<Scalar> information = Information<Scalar>::Zero();
   Vec<Scalar, 9> row;
   for (const Vec3<Scalar>& n : poses) {
     residual_row(ResidualKind::kNorm, Parameterization::kGaugeFixed9, m, n, gravity, row.data());
-    report.information.noalias() += row * row.transpose();
+    information.noalias() += row * row.transpose();
   }
+  return information;
+}
+
+template <typename Scalar>
+FisherReport<Scalar> fisher_information(Span<Vec3<Scalar>> poses,
+                                        const NormalisedModel<Scalar>& m, Scalar gravity) {
+  FisherReport<Scalar> report;
+  report.information = information_matrix(poses, m, gravity);
   summarise(report);
   return report;
 }
@@ -46,6 +54,10 @@ FisherReport<Scalar> score_schedule(Span<Vec3<Scalar>> up, Scalar gravity) {
 
 template void summarise(FisherReport<float>&);
 template void summarise(FisherReport<double>&);
+template Information<float> information_matrix(Span<Vec3<float>>, const NormalisedModel<float>&,
+                                               float);
+template Information<double> information_matrix(Span<Vec3<double>>,
+                                                const NormalisedModel<double>&, double);
 template FisherReport<float> fisher_information(Span<Vec3<float>>, const NormalisedModel<float>&,
                                                 float);
 template FisherReport<double> fisher_information(Span<Vec3<double>>,

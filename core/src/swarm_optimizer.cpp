@@ -34,7 +34,7 @@ SwarmOptimizerBase<Scalar>::SwarmOptimizerBase(const Storage& storage, int capac
 template <typename Scalar>
 Status SwarmOptimizerBase<Scalar>::start(const Objective<Scalar>& objective, const Scalar* lower,
                                          const Scalar* upper, const SwarmConfig<Scalar>& config,
-                                         std::uint32_t seed) {
+                                         std::uint32_t seed, const Scalar* initial) {
   stop_ = SwarmStop::kNotStarted;  // a refused start leaves nothing to step
   const Status status = validate(config);
   if (status != Status::kOk) return status;
@@ -48,6 +48,13 @@ Status SwarmOptimizerBase<Scalar>::start(const Objective<Scalar>& objective, con
     s_.lower[d] = lower[d];
     s_.upper[d] = upper[d];
     s_.vmax[d] = config.velocity_clamp * (upper[d] - lower[d]);
+  }
+  seeded_ = initial != nullptr;
+  if (seeded_) {
+    for (int d = 0; d < dim; ++d) {
+      const Scalar v = std::isfinite(initial[d]) ? initial[d] : (lower[d] + upper[d]) / Scalar(2);
+      s_.personal[d] = v < lower[d] ? lower[d] : (v > upper[d] ? upper[d] : v);
+    }
   }
   objective_ = &objective;
   config_ = config;
@@ -85,7 +92,8 @@ void SwarmOptimizerBase<Scalar>::initialise() {
     Scalar* p = s_.personal + i * capacity_;
     for (int d = 0; d < dim_; ++d) {
       const Scalar side = s_.upper[d] - s_.lower[d];
-      x[d] = s_.lower[d] + random_.template uniform<Scalar>() * side;
+      const Scalar drawn = s_.lower[d] + random_.template uniform<Scalar>() * side;
+      x[d] = i == 0 && seeded_ ? p[d] : drawn;  // a seed waits in particle 0's personal best
       v[d] = (Scalar(2) * random_.template uniform<Scalar>() - Scalar(1)) * s_.vmax[d];
       p[d] = x[d];
     }

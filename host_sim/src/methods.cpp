@@ -4,6 +4,7 @@
 #include "psocal/newton.hpp"
 
 #include <chrono>
+#include <random>
 #include <limits>
 #include <memory>
 
@@ -50,6 +51,8 @@ void solve_swarm(const CalibrationProblem<double>& problem, const CalibratorConf
   const CalibrationResult<double>& result = calibrator->result();
   out.evaluations = result.evaluations;
   out.cost = result.cost;
+  out.certificate = result.certificate;
+  out.used_swarm = result.used_swarm;
   out.has_estimate = calibrator->phase() == CalibrationPhase::kDone;
   if (out.has_estimate) {
     out.inverse = result.inverse;
@@ -60,8 +63,14 @@ void solve_swarm(const CalibrationProblem<double>& problem, const CalibratorConf
 
 }  // namespace
 
-CalibratorConfig<double> swarm_only_config() {
+CalibratorConfig<double> paper_config() {
   CalibratorConfig<double> config;
+  config.search = Search::kSwarm;
+  return config;
+}
+
+CalibratorConfig<double> swarm_only_config() {
+  CalibratorConfig<double> config = paper_config();
   config.polish = false;
   config.swarm.max_iterations = 1500;
   config.swarm.schedule_iterations = 1500;
@@ -70,9 +79,33 @@ CalibratorConfig<double> swarm_only_config() {
   return config;
 }
 
+double many_start_minimum(const CalibrationProblem<double>& problem, int starts,
+                          std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  double lower[kMaxDimension];
+  double upper[kMaxDimension];
+  problem.search_box(Parameterization::kGaugeFixed9, lower, upper);
+  PolishConfig<double> config;
+  config.max_iterations = 200;
+  double best = std::numeric_limits<double>::infinity();
+  for (int start = 0; start < starts; ++start) {
+    double theta[kMaxDimension];
+    for (int d = 0; d < 9; ++d) theta[d] = lower[d] + (upper[d] - lower[d]) * unit(rng);
+    LevenbergMarquardt<double> polish;
+    if (polish.start(problem, Parameterization::kGaugeFixed9, theta, config) != Status::kOk) continue;
+    polish.run();
+    if (polish.cost() < best) best = polish.cost();
+  }
+  return best;
+}
+
 MethodOutcome solve(Method method, const CalibrationProblem<double>& problem, std::uint32_t seed,
                     const SolveSettings& settings) {
   const int repetitions = settings.repetitions;
+  CalibratorConfig<double> closed_form_only;  // no polish; its swarm fallback never needed
+  closed_form_only.polish = false;
+  closed_form_only.fallback = false;
   MethodOutcome out;
   out.method = method;
   out.solve_us = std::numeric_limits<double>::infinity();
@@ -83,7 +116,9 @@ MethodOutcome solve(Method method, const CalibrationProblem<double>& problem, st
     switch (method) {
       case Method::kNewton: solve_newton(problem, run); break;
       case Method::kPso: solve_swarm(problem, settings.swarm_only, seed, run); break;
-      case Method::kPsoLm: solve_swarm(problem, CalibratorConfig<double>{}, seed, run); break;
+      case Method::kPsoLm: solve_swarm(problem, paper_config(), seed, run); break;
+      case Method::kClosedForm: solve_swarm(problem, closed_form_only, seed, run); break;
+      case Method::kGuided: solve_swarm(problem, CalibratorConfig<double>{}, seed, run); break;
     }
     const double elapsed = microseconds_since(start);
     run.solve_us = elapsed < out.solve_us ? elapsed : out.solve_us;

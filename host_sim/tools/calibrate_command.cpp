@@ -116,6 +116,9 @@ Json report_json(const Recording& recording, const AcquisitionReport& r,
   j["reasons"] = reasons(r.quality, quality);
   j["swarm_iterations"] = r.result.swarm_iterations;
   j["polish_iterations"] = r.result.polish_iterations;
+  j["closed_form"] = to_string(r.result.closed_form);
+  j["used_swarm"] = r.result.used_swarm;
+  j["certificate"] = to_json(r.result.certificate);
   if (r.fixture) {
     Json f = Json::object();
     f["params"] = to_json(r.fixture->forward, r.fixture->inverse);

@@ -27,6 +27,8 @@ struct MonteCarloOptions {
   /// Budget of the swarm-only method, and its stagnation window.
   std::uint32_t pso_max_iterations = swarm_only_config().swarm.max_iterations;
   std::uint32_t pso_stagnation_iterations = swarm_only_config().swarm.stagnation_iterations;
+  /// Polishes from random starts each certified result of the default pipeline is checked against.
+  int many_starts = 20;
   bool json = false;
   std::string plot_dir;         ///< Non-empty: render the error histograms into this directory.
 };

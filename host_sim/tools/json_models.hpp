@@ -1,6 +1,7 @@
 // JSON forms of the models psocal-sim reports.
 #pragma once
 
+#include "psocal/certificate.hpp"
 #include "psocal/model.hpp"
 
 #include <nlohmann/json.hpp>
@@ -29,6 +30,19 @@ inline Json to_json(const ForwardModel<double>& forward, const InverseModel<doub
   out["Da"] = to_json(forward.Da);
   out["K"] = to_json(inverse.K);
   out["f0"] = to_json(inverse.f0);
+  return out;
+}
+
+/// {"certified", "lower_bound_g4", "relative_gap", "region_sigma", "bias_bound_g",
+/// "tightened_bias_bound_g"} of one certificate.
+inline Json to_json(const Certificate<double>& c) {
+  Json out = Json::object();
+  out["certified"] = c.certified;
+  out["lower_bound_g4"] = number(c.lower_bound);
+  out["relative_gap"] = number(c.relative_gap);
+  out["region_sigma"] = number(c.region_sigma);
+  out["bias_bound_g"] = number(c.bias_bound);
+  out["tightened_bias_bound_g"] = number(c.tightened_bias_bound);
   return out;
 }
 

@@ -39,10 +39,20 @@ struct MethodTrial {
   double evaluations = 0.0;
   double solve_us = 0.0;
   bool has_estimate = false;
+  bool certified = false;
+  bool used_swarm = false;
+  double region_sigma = 0.0;
+  double relative_gap = 0.0;
   CanonicalArray standardised{};  ///< (estimate - truth) / sqrt(CRB), with an estimate.
 };
 
-using Trial = std::array<MethodTrial, kMethods>;
+struct Trial {
+  std::array<MethodTrial, kMethods> methods{};
+  bool checked = false;  ///< The default pipeline's certified result met the many-start search.
+  bool beaten = false;   ///< ... and one of the starts found a lower cost.
+  const MethodTrial& operator[](std::size_t m) const { return methods[m]; }
+  MethodTrial& operator[](std::size_t m) { return methods[m]; }
+};
 
 Trial run_trial(const MonteCarloOptions& options, std::uint64_t index) {
   const bool quantise = options.quantise;
@@ -78,11 +88,21 @@ Trial run_trial(const MonteCarloOptions& options, std::uint64_t index) {
     t.status_ok = outcome.status == Status::kOk;
     t.evaluations = outcome.evaluations;
     t.solve_us = outcome.solve_us;
+    t.certified = outcome.certificate.certified;
+    t.used_swarm = outcome.used_swarm;
+    t.region_sigma = outcome.certificate.region_sigma;
+    t.relative_gap = outcome.certificate.relative_gap;
     if (outcome.has_estimate) {
       t.success = meets(criterion, outcome.normalised);
       t.max_relative = max_relative_error(outcome.forward, truth);
       t.has_estimate = true;
       t.standardised = standardised_errors(outcome.normalised, criterion.truth, crb);
+    }
+    if (kAllMethods[m] == Method::kGuided && t.certified && options.many_starts > 0) {
+      // Certified: no start anywhere in the box may find a lower cost (beyond rounding).
+      const double lowest = many_start_minimum(problem, options.many_starts, rng());
+      trial.checked = true;
+      trial.beaten = lowest < outcome.cost * (1.0 - 1e-9) - 1e-30;
     }
   }
   return trial;
@@ -156,12 +176,16 @@ struct Summary {
   double max = 0.0;
   double evaluations_mean = 0.0;
   double solve_us_mean = 0.0;
+  double certified_rate = 0.0;
+  double swarm_rate = 0.0;
+  double region_p95 = 0.0;
 };
 
 Summary summarise(const std::vector<Trial>& trials, std::size_t m) {
   Summary s;
   s.name = method_name(kAllMethods[m]);
   std::vector<double> errors;
+  std::vector<double> regions;
   errors.reserve(trials.size());
   double successes = 0.0;
   double oks = 0.0;
@@ -171,6 +195,10 @@ Summary summarise(const std::vector<Trial>& trials, std::size_t m) {
     oks += t.status_ok ? 1.0 : 0.0;
     s.evaluations_mean += t.evaluations;
     s.solve_us_mean += t.solve_us;
+    s.certified_rate += t.certified ? 1.0 : 0.0;
+    s.swarm_rate += t.used_swarm ? 1.0 : 0.0;
+    regions.push_back(std::isnan(t.region_sigma) ? std::numeric_limits<double>::infinity()
+                                                 : t.region_sigma);
     errors.push_back(std::isnan(t.max_relative) ? std::numeric_limits<double>::infinity()
                                                 : t.max_relative);
   }
@@ -183,6 +211,10 @@ Summary summarise(const std::vector<Trial>& trials, std::size_t m) {
   s.max = errors.back();
   s.evaluations_mean /= n;
   s.solve_us_mean /= n;
+  s.certified_rate /= n;
+  s.swarm_rate /= n;
+  std::sort(regions.begin(), regions.end());
+  s.region_p95 = quantile(regions, 0.95);
   return s;
 }
 
@@ -205,9 +237,17 @@ int run_montecarlo(const MonteCarloOptions& options, std::ostream& out) {
     std::fprintf(stderr, "plot: %s\n", plot_montecarlo(options.plot_dir, errors).c_str());
   }
 
+  std::uint64_t checked = 0;
+  std::uint64_t beaten = 0;
+  for (const Trial& t : trials) {
+    checked += t.checked ? 1u : 0u;
+    beaten += t.beaten ? 1u : 0u;
+  }
   if (options.json) {
     Json report = Json::object();
     report["trials"] = options.trials;
+    report["many_start"] = {{"starts", options.many_starts}, {"certified_checked", checked},
+                            {"beaten", beaten}};
     report["seed"] = options.seed;
     report["methods"] = Json::array();
     for (const Summary& s : summaries) {
@@ -220,6 +260,9 @@ int run_montecarlo(const MonteCarloOptions& options, std::ostream& out) {
                           {"max", number(s.max)}};
       m["evaluations_mean"] = s.evaluations_mean;
       m["solve_us_mean"] = s.solve_us_mean;
+      m["certified_rate"] = s.certified_rate;
+      m["swarm_rate"] = s.swarm_rate;
+      m["region_sigma_p95"] = number(s.region_p95);
       report["methods"].push_back(m);
     }
     out << report.dump(2) << "\n";
@@ -231,16 +274,26 @@ int run_montecarlo(const MonteCarloOptions& options, std::ostream& out) {
   out << "Success: all nine canonical parameters within 5 sqrt(CRB) + 1e-9 |theta| + 1e-12 "
          "(normalised units).\n\n";
   char line[256];
-  std::snprintf(line, sizeof line, "%-8s %9s %9s %11s %11s %11s %12s %12s\n", "method", "success",
-                "status ok", "err median", "err p95", "err max", "evals mean", "time us mean");
+  std::snprintf(line, sizeof line, "%-11s %9s %9s %11s %11s %11s %12s %12s %10s %10s %10s\n",
+                "method", "success", "status ok", "err median", "err p95", "err max",
+                "evals mean", "time us mean", "certified", "swarm ran", "region p95");
   out << line;
   for (const Summary& s : summaries) {
-    std::snprintf(line, sizeof line, "%-8s %8.2f%% %8.2f%% %11.2e %11.2e %11.2e %12.1f %12.1f\n",
+    std::snprintf(line, sizeof line,
+                  "%-11s %8.2f%% %8.2f%% %11.2e %11.2e %11.2e %12.1f %12.1f %9.2f%% %9.2f%% %10.3f\n",
                   s.name, 100.0 * s.success_rate, 100.0 * s.ok_rate, s.median, s.p95, s.max,
-                  s.evaluations_mean, s.solve_us_mean);
+                  s.evaluations_mean, s.solve_us_mean, 100.0 * s.certified_rate,
+                  100.0 * s.swarm_rate, s.region_p95);
     out << line;
   }
-  out << "(err: max relative error over the nine canonical parameters; inf: no estimate.)\n";
+  out << "(err: max relative error over the nine canonical parameters; inf: no estimate. "
+         "region: half-width, in 1-sigma, of the region any better calibration must lie in.)\n";
+  std::snprintf(line, sizeof line,
+                "Many-start check: %llu certified cf_lm results, each against %d polishes from "
+                "random starts in the box: %llu beaten.\n",
+                static_cast<unsigned long long>(checked), options.many_starts,
+                static_cast<unsigned long long>(beaten));
+  out << line;
   return 0;
 }
 

@@ -66,6 +66,11 @@ int main(int argc, char** argv) {
                    "Swarm-only method: stop after this many iterations without a 0.1 % gain")
       ->check(CLI::Range(1u, 1000000u))
       ->capture_default_str();
+  montecarlo_cmd
+      ->add_option("--many-starts", montecarlo.many_starts,
+                   "Polishes from random starts that each certified result must not be beaten by")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
   montecarlo_cmd->add_flag("--json", montecarlo.json, "Print one JSON object instead of the table");
   montecarlo_cmd->add_option("--plot", montecarlo.plot_dir,
                              "Render histograms of the errors over sqrt(CRB) into this directory");

@@ -79,6 +79,27 @@ void print_table(const Table2Options& options, const ForwardModel<double>& truth
     return std::to_string(m.outcome.evaluations);
   });
   row("solve time (us)", [](const Scored& m) { return format("%.1f", m.outcome.solve_us); });
+  auto certificate = [](const Scored& m, auto cell) {
+    return m.outcome.method == Method::kNewton ? std::string("-") : cell(m.outcome.certificate);
+  };
+  row("lower bound (g^4)", [&](const Scored& m) {
+    return certificate(m, [](const Certificate<double>& c) { return format("%.3e", c.lower_bound); });
+  });
+  row("relative gap", [&](const Scored& m) {
+    return certificate(m, [](const Certificate<double>& c) { return format("%.2e", c.relative_gap); });
+  });
+  row("better within (sigma)", [&](const Scored& m) {
+    return certificate(m, [](const Certificate<double>& c) { return format("%.3f", c.region_sigma); });
+  });
+  row("certified", [&](const Scored& m) {
+    return certificate(m, [](const Certificate<double>& c) {
+      return std::string(c.certified ? "yes" : "no");
+    });
+  });
+  row("swarm ran", [](const Scored& m) {
+    return m.outcome.method == Method::kNewton ? std::string("-")
+                                               : std::string(m.outcome.used_swarm ? "yes" : "no");
+  });
   for (const Scored& m : methods) {
     if (m.outcome.method == Method::kNewton) {
       out << "\nNewton: the 12x12 Jacobian of the pose equations has rank " << m.outcome.jacobian_rank
@@ -86,6 +107,9 @@ void print_table(const Table2Options& options, const ForwardModel<double>& truth
     }
   }
   out << "Solve times: best of " << options.repetitions << " runs.\n";
+  out << "Certificate: no calibration with |f0| <= " << format("%.4f", methods.back().outcome.certificate.bias_bound)
+      << " g (the search box) has a cost below the lower bound; every calibration that fits better "
+         "than the result lies within the stated number of 1-sigma of it (docs/calibration.md).\n";
 }
 
 }  // namespace
@@ -144,6 +168,10 @@ int run_table2(const Table2Options& options, std::ostream& out) {
     m["evaluations"] = s.outcome.evaluations;
     m["solve_us"] = number(s.outcome.solve_us);
     if (s.outcome.method == Method::kNewton) m["jacobian_rank"] = s.outcome.jacobian_rank;
+    if (s.outcome.method != Method::kNewton) {
+      m["certificate"] = to_json(s.outcome.certificate);
+      m["used_swarm"] = s.outcome.used_swarm;
+    }
     m["params"] = to_json(s.outcome.forward, s.outcome.inverse);
     report["methods"].push_back(m);
   }

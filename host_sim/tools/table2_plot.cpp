@@ -28,13 +28,14 @@ std::vector<double> swarm_trace(const CalibrationProblem<double>& problem,
     throw std::runtime_error("plot: calibrator refused the problem");
   }
   std::vector<double> trace;
+  while (calibrator->phase() == CalibrationPhase::kClosedForm) calibrator->step();
   while (calibrator->phase() == CalibrationPhase::kSwarm) {
     calibrator->step();
     trace.push_back(calibrator->swarm().best_cost());
   }
   if (best_position) {
     const double* x = calibrator->swarm().best_position();
-    best_position->assign(x, x + dimension(config.search));
+    best_position->assign(x, x + dimension(config.space));
   }
   return trace;
 }
@@ -44,7 +45,7 @@ std::vector<double> polish_trace(const CalibrationProblem<double>& problem,
                                  const CalibratorConfig<double>& config,
                                  const std::vector<double>& swarm_best) {
   // The gauge acts on the normalised model as on the physical one, so canonicalise it directly.
-  const NormalisedModel<double> best = unpack(config.search, swarm_best.data());
+  const NormalisedModel<double> best = unpack(config.space, swarm_best.data());
   InverseModel<double> canonical{best.K, best.f0};
   if (canonicalise(canonical, canonical) != Status::kOk) {
     throw std::runtime_error("plot: swarm result not canonicalisable");
@@ -90,7 +91,7 @@ void write_block(std::ostringstream& data, const std::vector<double>& trace, std
 std::string plot_table2(const std::string& directory, const CalibrationProblem<double>& problem,
                         std::uint32_t seed) {
   const std::vector<double> pso = swarm_trace(problem, swarm_only_config(), seed, nullptr);
-  const CalibratorConfig<double> defaults{};
+  const CalibratorConfig<double> defaults = paper_config();
   std::vector<double> swarm_best;
   const std::vector<double> lm_swarm = swarm_trace(problem, defaults, seed, &swarm_best);
   const std::vector<double> lm = polish_trace(problem, defaults, swarm_best);

@@ -206,7 +206,8 @@ void expect_heap_free_calibration(Parameterization search) {
   // Static: the calibrator is meant to live in .bss on the target, not on a small stack.
   static Calibrator<Scalar> calibrator;
   CalibratorConfig<Scalar> config;
-  config.search = search;
+  config.search = Search::kSwarm;
+  config.space = search;
   Status started = Status::kBadState;
   Status finished = Status::kBadState;
   const long count = allocations_during([&] {

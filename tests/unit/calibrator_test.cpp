@@ -3,6 +3,7 @@
 #include "psocal/calibrator.hpp"
 #include "psocal/gauge.hpp"
 #include "psocal/newton.hpp"
+#include "table2_fixture.hpp"
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -58,15 +59,7 @@ void print_errors(const char* label, const ForwardModel<Scalar>& estimate) {
   std::printf("\n");
 }
 
-class Table2 : public ::testing::Test {
- protected:
-  void SetUp() override {
-    counts_ = test::table2_counts<double>();
-    ASSERT_EQ(problem_.set(test::span_of(counts_), sim::table2_nominal()), Status::kOk);
-  }
-  std::array<Vec3<double>, kSchedulePoses> counts_{};
-  CalibrationProblem<double> problem_;
-};
+using Table2 = test::Table2Fixture;
 
 void expect_recovers_table2(const CalibrationResult<double>& result, double tolerance) {
   const auto truth = canonical_nine(canonical_truth());
@@ -99,8 +92,9 @@ void expect_recovers_table2(const CalibrationResult<double>& result, double tole
 
 TEST_F(Table2, CalibratorRecoversTheNineParametersGaugeFixed) {
   Calibrator<double> calibrator;
-  CalibratorConfig<double> config;  // defaults: swarm in the gauge-fixed nine, then polish
-  ASSERT_EQ(config.search, Parameterization::kGaugeFixed9);
+  CalibratorConfig<double> config;  // the paper's method: swarm in the gauge-fixed nine, polish
+  config.search = Search::kSwarm;
+  ASSERT_EQ(config.space, Parameterization::kGaugeFixed9);
   ASSERT_TRUE(config.polish);
   ASSERT_EQ(calibrator.start(problem_, config, 1), Status::kOk);
   EXPECT_EQ(calibrator.run(), Status::kOk);
@@ -119,7 +113,8 @@ TEST_F(Table2, CalibratorRecoversTheNineParametersGaugeFixed) {
 TEST_F(Table2, CalibratorRecoversTheNineParametersFull12) {
   Calibrator<double> calibrator;
   CalibratorConfig<double> config;
-  config.search = Parameterization::kFull12;
+  config.search = Search::kSwarm;
+  config.space = Parameterization::kFull12;
   ASSERT_EQ(calibrator.start(problem_, config, 2), Status::kOk);
   EXPECT_EQ(calibrator.run(), Status::kOk);
   print_errors("calibrator, full 12, double", calibrator.result().forward);
@@ -128,6 +123,7 @@ TEST_F(Table2, CalibratorRecoversTheNineParametersFull12) {
 
 TEST_F(Table2, CalibratorIsDeterministicPerSeed) {
   CalibratorConfig<double> config;
+  config.search = Search::kSwarm;
   config.polish = false;
   Calibrator<double> a;
   Calibrator<double> b;
@@ -142,7 +138,8 @@ TEST_F(Table2, CalibratorIsDeterministicPerSeed) {
 
 CalibratorConfig<double> swarm_only(Parameterization search) {
   CalibratorConfig<double> config;
-  config.search = search;
+  config.search = Search::kSwarm;
+  config.space = search;
   config.polish = false;
   config.swarm.max_iterations = 1500;
   config.swarm.schedule_iterations = 1500;
@@ -177,14 +174,15 @@ TEST_F(Table2, PhasesAndProgressAdvanceStepByStep) {
   EXPECT_EQ(calibrator.phase(), CalibrationPhase::kIdle);
   EXPECT_EQ(calibrator.progress_percent(), 0u);
   EXPECT_EQ(calibrator.step(), CalibrationPhase::kIdle);  // nothing started: nothing to do
-  ASSERT_EQ(calibrator.start(problem_, CalibratorConfig<double>{}, 5), Status::kOk);
-  EXPECT_EQ(calibrator.phase(), CalibrationPhase::kSwarm);
+  CalibratorConfig<double> paper;
+  paper.search = Search::kSwarm;
+  ASSERT_EQ(calibrator.start(problem_, paper, 5), Status::kOk);
+  EXPECT_EQ(calibrator.phase(), CalibrationPhase::kClosedForm);
   EXPECT_EQ(calibrator.result().status, Status::kBadState);  // no result yet
   unsigned previous = 0;
   bool saw_polish = false;
   int steps = 0;
-  while (calibrator.phase() == CalibrationPhase::kSwarm ||
-         calibrator.phase() == CalibrationPhase::kPolish) {
+  while (calibrator.running()) {
     const CalibrationPhase phase = calibrator.step();
     saw_polish = saw_polish || phase == CalibrationPhase::kPolish;
     EXPECT_GE(calibrator.progress_percent(), previous);

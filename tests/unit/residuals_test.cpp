@@ -2,6 +2,7 @@
 #include "psocal/calibration_problem.hpp"
 #include "psocal/gauge.hpp"
 #include "psocal/residuals.hpp"
+#include "table2_fixture.hpp"
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -123,15 +124,7 @@ TEST(Residuals, NormRowAtZeroForceIsZero) {
   for (int k = 0; k < 12; ++k) EXPECT_EQ(row[k], 0.0) << k;
 }
 
-class ProblemFixture : public ::testing::Test {
- protected:
-  void SetUp() override {
-    counts_ = test::table2_counts<double>();
-    ASSERT_EQ(problem_.set(test::span_of(counts_), sim::table2_nominal()), Status::kOk);
-  }
-  std::array<Vec3<double>, kSchedulePoses> counts_{};
-  CalibrationProblem<double> problem_;
-};
+using ProblemFixture = test::Table2Fixture;
 
 TEST_F(ProblemFixture, CostIsTheSumOfSquaredModulusResiduals) {
   TestRandom random(22);

@@ -23,7 +23,9 @@ struct NominalSensor {
   Vec3<Scalar> zero_g = Vec3<Scalar>::Zero();   ///< Nominal counts at zero specific force.
   Scalar scale_tolerance = Scalar(0.15);   ///< Relative scale-factor tolerance, in (0, 1).
   Scalar cross_axis_bound = Scalar(0.05);  ///< Bound on cross-axis terms of K relative to scale, > 0.
-  Scalar bias_bound = Scalar(0.1);         ///< Bound on the bias f0, g, > 0.
+  /// Bound on each component of the bias f0, g, > 0, and sqrt(3) bias_bound < gravity (so
+  /// the search box excludes the trap K = 0, |f0| = g of eq. (7)).
+  Scalar bias_bound = Scalar(0.1);
   Scalar gravity = Scalar(1);              ///< Local gravity, in standard g, > 0.
 };
 
@@ -45,6 +47,8 @@ class CalibrationProblem {
   Span<Vec3<Scalar>> normalised_poses() const { return {poses_.data(), count_}; }
   /// Local gravity, g.
   Scalar gravity() const { return nominal_.gravity; }
+  /// f_max = sqrt(3) bias_bound: the largest |f0| (normalised, g) in the search box.
+  Scalar bias_norm_bound() const { return std::sqrt(Scalar(3)) * nominal_.bias_bound; }
   /// The nominal sensor given to set().
   const NominalSensor<Scalar>& nominal() const { return nominal_; }
 

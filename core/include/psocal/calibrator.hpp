@@ -1,9 +1,14 @@
-// The whole calibration, incremental: swarm search without an initial guess, then a
-// Levenberg-Marquardt polish, then the canonical gauge. step() does bounded work (one swarm
-// iteration or one polish iteration), so it can run inside a poll loop.
+// The whole calibration, incremental. By default: the closed form (closed_form.hpp), the
+// Levenberg-Marquardt polish from it, the certificate (certificate.hpp); the swarm, seeded with
+// the closed form, only when the closed form fails or the result is not certified. With
+// `search = Search::kSwarm`, the seed paper's method exactly: the swarm from a random start,
+// then the polish (and the certificate beside it). step() does bounded work (a few poses of
+// the fit, one swarm iteration, one polish iteration or one part of the certificate), so it
+// can run inside a poll loop.
 #pragma once
 
 #include "psocal/calibration_problem.hpp"
+#include "psocal/certificate.hpp"
 #include "psocal/levenberg_marquardt.hpp"
 #include "psocal/swarm_optimizer.hpp"
 
@@ -11,13 +16,26 @@ namespace psocal {
 
 /// Particles in the calibrator's swarm; sizes its static footprint.
 constexpr int kSwarmSize = 20;
+/// Poses the closed form folds in per step(): bounds the step on the MCU.
+constexpr std::size_t kClosedFormPosesPerStep = 4;
+
+/// How the calibrator looks for the minimum.
+enum class Search : std::uint8_t {
+  kClosedForm,  ///< Closed form, polish, certificate; the seeded swarm only when needed.
+  kSwarm,       ///< The seed paper's method: the swarm from a random start, then the polish.
+};
 
 template <typename Scalar>
 struct CalibratorConfig {
-  Parameterization search = Parameterization::kGaugeFixed9;  ///< Space the swarm searches.
+  Search search = Search::kClosedForm;  ///< Closed form first, or the paper's swarm.
+  Parameterization space = Parameterization::kGaugeFixed9;  ///< Space the swarm searches.
   SwarmConfig<Scalar> swarm{};     ///< Swarm coefficients and stop rules.
-  bool polish = true;              ///< Run the Levenberg-Marquardt polish after the swarm.
+  bool polish = true;              ///< Run the Levenberg-Marquardt polish after the search.
   PolishConfig<Scalar> polish_config{};  ///< Polish settings.
+  /// Certified when every better calibration lies within this many 1-sigma, > 0.
+  Scalar certify_sigma = Scalar(1);
+  /// With kClosedForm: run the seeded swarm when the closed form fails or is not certified.
+  bool fallback = true;
 };
 
 enum class CalibrationPhase : std::uint8_t {
@@ -26,6 +44,8 @@ enum class CalibrationPhase : std::uint8_t {
   kPolish,  ///< Local polish running.
   kDone,    ///< result() holds a calibration.
   kFailed,  ///< result().status says why.
+  kClosedForm,  ///< Folding poses into the algebraic fit.
+  kCertify,     ///< Computing the certificate of the polished result.
 };
 
 template <typename Scalar>
@@ -35,10 +55,13 @@ struct CalibrationResult {
   ForwardModel<Scalar> forward{};     ///< Canonical Ka (counts per g), Da (counts).
   NormalisedModel<Scalar> normalised{};  ///< Canonical calibration in normalised coordinates.
   Scalar cost = Scalar(0);            ///< Eq. (7) at the result, g^4.
-  SwarmStop swarm_stop = SwarmStop::kRunning;  ///< Which stop rule ended the swarm.
+  SwarmStop swarm_stop = SwarmStop::kNotStarted;  ///< Which stop rule ended the swarm.
   std::uint32_t swarm_iterations = 0;  ///< Swarm iterations.
-  std::uint32_t polish_iterations = 0; ///< Polish iterations.
+  std::uint32_t polish_iterations = 0; ///< Polish iterations (all polishes).
   std::uint32_t evaluations = 0;       ///< Cost evaluations, swarm and polish.
+  Status closed_form = Status::kBadState;  ///< The closed form's own outcome.
+  bool used_swarm = false;             ///< The swarm ran (fallback, or search = kSwarm).
+  Certificate<Scalar> certificate{};   ///< Bound, gap and region of the final result.
 };
 
 template <typename Scalar>
@@ -49,7 +72,8 @@ class Calibrator {
   Calibrator& operator=(const Calibrator&) = delete;
 
   /// Starts a calibration of `problem` (which must outlive it) with the PRNG seeded by `seed`.
-  /// kBadState for an empty problem; the swarm's and polish's configuration errors otherwise.
+  /// kBadState for an empty problem; the swarm's and polish's configuration errors and
+  /// kInvalidArgument for certify_sigma otherwise.
   Status start(const CalibrationProblem<Scalar>& problem, const CalibratorConfig<Scalar>& config,
                std::uint32_t seed);
   /// One bounded unit of work; returns the phase after it.
@@ -60,6 +84,8 @@ class Calibrator {
   void abort();
 
   CalibrationPhase phase() const { return phase_; }
+  /// True while step() has work left.
+  bool running() const;
   /// 0..100, monotonic within a run.
   std::uint8_t progress_percent() const;
   /// The outcome once phase() is kDone or kFailed.
@@ -75,15 +101,30 @@ class Calibrator {
     int dimension() const override { return psocal::dimension(p); }
     Scalar evaluate(const Scalar* x) const override { return problem->cost(p, x); }
   };
+  void fold_poses();
+  void start_swarm(const NormalisedModel<Scalar>* seed_model);
+  void start_polish(const NormalisedModel<Scalar>& model);
   void finish_swarm();
-  void finish(const NormalisedModel<Scalar>& model, std::uint32_t polish_evaluations);
+  void finish_polish();
+  void finish(const NormalisedModel<Scalar>& model);
+  void certify_result();
+  // After a failure of the closed-form path: the swarm if it has not run, else `status`.
+  void fall_back(Status status);
   void fail(Status status);
+  std::uint8_t phase_progress() const;
 
   const CalibrationProblem<Scalar>* problem_ = nullptr;
   CalibratorConfig<Scalar> config_{};
+  std::uint32_t seed_ = 0;
   Cost cost_{};
   SwarmOptimizer<Scalar, kMaxDimension, kSwarmSize> swarm_{};
   LevenbergMarquardt<Scalar> polish_{};
+  AlgebraicFit<Scalar> fit_{};
+  AlgebraicVector<Scalar> algebraic_ = AlgebraicVector<Scalar>::Zero();
+  NormalisedModel<Scalar> closed_model_{};
+  std::size_t folded_ = 0;
+  std::uint32_t polish_evaluations_ = 0;
+  mutable std::uint8_t reported_ = 0;  // progress_percent() so far: it never goes back
   CalibrationPhase phase_ = CalibrationPhase::kIdle;
   CalibrationResult<Scalar> result_{};
 };

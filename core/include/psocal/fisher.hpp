@@ -20,6 +20,11 @@ struct FisherReport {
   Scalar condition = Scalar(0);    ///< lambda_max / lambda_min; +inf when singular.
 };
 
+/// sum_j J_j^T J_j of the norm residual of poses n_j under m (no eigen-summary).
+template <typename Scalar>
+Information<Scalar> information_matrix(Span<Vec3<Scalar>> normalised_poses,
+                                       const NormalisedModel<Scalar>& m, Scalar gravity);
+
 /// Information of poses n_j (normalised counts) under the model m.
 template <typename Scalar>
 FisherReport<Scalar> fisher_information(Span<Vec3<Scalar>> normalised_poses,

@@ -27,6 +27,10 @@ enum class Status : std::uint8_t {
   kQualityFailed = 15,     ///< A calibration was solved but failed its quality checks.
   kStorageFailed = 16,     ///< A record could not be written or did not read back intact.
   kCorruptRecord = 17,     ///< Stored bytes failed their magic, version, length or CRC check.
+  // Closed form of the modulus cost (core/include/psocal/closed_form.hpp).
+  kPNotPositiveDefinite = 18,   ///< The algebraic fit's P = K^T K / d is not positive definite.
+  kScaleNotPositive = 19,       ///< The algebraic fit's s = 1 + q^T P^-1 q is not positive.
+  kTooFewIndependentPoses = 20, ///< Fewer than nine independent poses in the algebraic fit.
 };
 
 /// Name of a status code ("ok", "too_few_poses", ...); never null.
@@ -50,6 +54,9 @@ constexpr const char* to_string(Status status) {
     case Status::kQualityFailed: return "quality_failed";
     case Status::kStorageFailed: return "storage_failed";
     case Status::kCorruptRecord: return "corrupt_record";
+    case Status::kPNotPositiveDefinite: return "p_not_positive_definite";
+    case Status::kScaleNotPositive: return "s_not_positive";
+    case Status::kTooFewIndependentPoses: return "too_few_independent_poses";
   }
   return "unknown";
 }

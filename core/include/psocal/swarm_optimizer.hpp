@@ -68,9 +68,12 @@ class SwarmOptimizerBase {
   /// Starts a run over the box [lower, upper] (objective.dimension() entries each) with the
   /// PRNG seeded by `seed`. Errors: validate(config); kInvalidArgument when the dimension
   /// exceeds the capacity or a box side is not positive; kNonFiniteInput for NaN bounds.
-  /// The swarm is initialised (Size evaluations) by the first step(), not here.
+  /// The swarm is initialised (Size evaluations) by the first step(), not here. With `initial`
+  /// (dimension() coordinates, clamped to the box) particle 0 starts there instead of at its
+  /// random draw; the PRNG stream is the same either way, so every other particle is too.
   Status start(const Objective<Scalar>& objective, const Scalar* lower, const Scalar* upper,
-               const SwarmConfig<Scalar>& config, std::uint32_t seed);
+               const SwarmConfig<Scalar>& config, std::uint32_t seed,
+               const Scalar* initial = nullptr);
 
   /// One iteration (Size evaluations). Returns kRunning until a stop rule fires.
   SwarmStop step();
@@ -125,6 +128,7 @@ class SwarmOptimizerBase {
   std::uint32_t iteration_ = 0;
   std::uint32_t evaluations_ = 0;
   bool initialised_ = false;
+  bool seeded_ = false;  // particle 0 starts at the seed held in its personal best
   SwarmStop stop_ = SwarmStop::kNotStarted;
 };
 

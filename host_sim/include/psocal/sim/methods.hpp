@@ -11,20 +11,28 @@ namespace psocal::sim {
 enum class Method : std::uint8_t {
   kNewton,  ///< The paper's baseline: Newton iteration on the twelve pose equations.
   kPso,     ///< The particle swarm alone, with a generous budget.
-  kPsoLm,   ///< The swarm followed by the Levenberg-Marquardt polish (Calibrator defaults).
+  kPsoLm,   ///< The swarm followed by the Levenberg-Marquardt polish (search = kSwarm).
+  kClosedForm,  ///< The closed form alone (no polish, no swarm).
+  kGuided,  ///< The default pipeline: closed form, polish, certificate, swarm if uncertified.
 };
 
-constexpr Method kAllMethods[] = {Method::kNewton, Method::kPso, Method::kPsoLm};
+constexpr Method kAllMethods[] = {Method::kNewton, Method::kPso, Method::kPsoLm,
+                                  Method::kClosedForm, Method::kGuided};
 
-/// "newton", "pso" or "pso_lm".
+/// "newton", "pso", "pso_lm", "closed_form" or "cf_lm".
 constexpr const char* method_name(Method method) {
   switch (method) {
     case Method::kNewton: return "newton";
     case Method::kPso: return "pso";
     case Method::kPsoLm: return "pso_lm";
+    case Method::kClosedForm: return "closed_form";
+    case Method::kGuided: return "cf_lm";
   }
   return "unknown";
 }
+
+/// The seed paper's method as the calibrator runs it: search = kSwarm, then the polish.
+CalibratorConfig<double> paper_config();
 
 /// The swarm-only configuration: no polish, a budget large enough that the swarm stops by
 /// stagnation rather than by the iteration limit on the Table 2 problem.
@@ -41,12 +49,20 @@ struct MethodOutcome {
   std::uint32_t evaluations = 0;      ///< Cost (Newton: system) evaluations.
   double solve_us = 0.0;              ///< Best wall time over the repetitions, microseconds.
   int jacobian_rank = -1;             ///< Newton only: smallest rank of the 12x12 Jacobian met.
+  Certificate<double> certificate{};  ///< Of the estimate (every method but Newton).
+  bool used_swarm = false;            ///< The calibrator ran its swarm.
 };
 
 struct SolveSettings {
   CalibratorConfig<double> swarm_only = swarm_only_config();  ///< Configuration of kPso.
   int repetitions = 1;  ///< Timing: solve this many times (>= 1), keep the shortest.
 };
+
+/// The lowest eq. (7) cost that `starts` Levenberg-Marquardt polishes (200 iterations each) from
+/// uniform random points of the gauge-fixed search box reach: the many-start search a
+/// certificate is checked against.
+double many_start_minimum(const CalibrationProblem<double>& problem, int starts,
+                          std::uint64_t seed);
 
 /// Solves `problem` by `method`, settings.repetitions times, keeping the shortest time; every
 /// repetition computes the same result (the swarm is seeded by `seed`).
