@@ -4,7 +4,7 @@
 SHELL := /bin/bash
 PACKAGES := cmake ninja-build g++ pkg-config \
 	libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev \
-	libcli11-dev nlohmann-json3-dev gnuplot-nox libmbedtls-dev \
+	libcli11-dev nlohmann-json3-dev gnuplot-nox libmbedtls-dev libceres-dev \
 	gcc-arm-none-eabi binutils-arm-none-eabi libnewlib-arm-none-eabi \
 	libstdc++-arm-none-eabi-newlib
 # The Linux board (hal/socketcan, hal/gpiod, psocald) and its real-kernel rig (tests/rig):

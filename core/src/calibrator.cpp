@@ -18,6 +18,20 @@ Status canonical_normalised(const NormalisedModel<Scalar>& in, NormalisedModel<S
 }  // namespace
 
 template <typename Scalar>
+Scalar Calibrator<Scalar>::RobustCost::evaluate(const Scalar* x) const {
+  const NormalisedModel<Scalar> m = unpack(p, x);
+  const Scalar c2 = scale * scale;
+  Scalar sum = Scalar(0);
+  for (std::size_t j = 0; j < problem->pose_count(); ++j) {
+    const Scalar r = residual(ResidualKind::kNorm, m, problem->normalised_pose(j),
+                              problem->gravity());
+    const Scalar u = Scalar(1) - r * r / c2;
+    sum += u > Scalar(0) ? Scalar(1) - u * u * u : Scalar(1);  // rho / (c^2 / 6)
+  }
+  return sum;
+}
+
+template <typename Scalar>
 Status Calibrator<Scalar>::start(const CalibrationProblem<Scalar>& problem,
                                  const CalibratorConfig<Scalar>& config, std::uint32_t seed) {
   phase_ = CalibrationPhase::kIdle;
@@ -30,12 +44,19 @@ Status Calibrator<Scalar>::start(const CalibrationProblem<Scalar>& problem,
                         !(config.polish_config.initial_damping > Scalar(0)))) {
     return Status::kInvalidArgument;
   }
-  if (!(config.certify_sigma > Scalar(0))) return Status::kInvalidArgument;
+  if (!(config.certify_sigma > Scalar(0)) || !(config.robust_scale > Scalar(0))) {
+    return Status::kInvalidArgument;
+  }
   problem_ = &problem;
   config_ = config;
   seed_ = seed;
   cost_.problem = &problem;
   cost_.p = config.space;
+  robust_cost_.problem = &problem;
+  robust_cost_.p = config.space;
+  robust_cost_.scale = config.robust_scale;
+  active_ = &problem;
+  stage_ = Stage::kLeastSquares;
   fit_.reset();
   folded_ = 0;
   polish_evaluations_ = 0;
@@ -60,16 +81,20 @@ void Calibrator<Scalar>::fall_back(Status status) {
 
 template <typename Scalar>
 void Calibrator<Scalar>::fold_poses() {
-  const std::size_t count = problem_->pose_count();
+  const std::size_t count = active_->pose_count();
   for (std::size_t i = 0; i < kClosedFormPosesPerStep && folded_ < count; ++i, ++folded_) {
-    fit_.add(problem_->normalised_pose(folded_));
+    fit_.add(active_->normalised_pose(folded_));
   }
   if (folded_ < count) return;
   Status status = fit_.solve(algebraic_);
   if (status == Status::kOk) {
-    status = calibration_from_algebraic(algebraic_, problem_->gravity(), closed_model_);
+    status = calibration_from_algebraic(algebraic_, active_->gravity(), closed_model_);
   }
   result_.closed_form = status;
+  if (stage_ == Stage::kRobustRefit) {
+    if (status != Status::kOk) return fail(status);
+    return start_polish(closed_model_);
+  }
   // The paper's method ignores the closed form's model; the certificate still uses its fit.
   if (config_.search == Search::kSwarm) return start_swarm(nullptr);
   if (status != Status::kOk) return fall_back(status);
@@ -99,7 +124,7 @@ void Calibrator<Scalar>::start_polish(const NormalisedModel<Scalar>& model) {
   if (status != Status::kOk) return fall_back(status);
   Scalar theta[kMaxDimension];
   pack(Parameterization::kGaugeFixed9, canonical, theta);
-  status = polish_.start(*problem_, Parameterization::kGaugeFixed9, theta, config_.polish_config);
+  status = polish_.start(*active_, Parameterization::kGaugeFixed9, theta, config_.polish_config);
   if (status != Status::kOk) return fall_back(status);
   phase_ = CalibrationPhase::kPolish;
 }
@@ -110,13 +135,13 @@ void Calibrator<Scalar>::finish(const NormalisedModel<Scalar>& model) {
   Status status = canonical_normalised(model, canonical);
   if (status != Status::kOk) return fall_back(status);
   // A result outside the bias box ran away: towards the trap K = 0, |f0| = g, for one.
-  if (!(canonical.f0.norm() <= problem_->bias_norm_bound())) return fall_back(Status::kDiverged);
+  if (!(canonical.f0.norm() <= active_->bias_norm_bound())) return fall_back(Status::kDiverged);
   result_.normalised = canonical;
-  result_.inverse = problem_->to_physical(canonical);
+  result_.inverse = active_->to_physical(canonical);
   status = to_forward(result_.inverse, result_.forward);
   if (status != Status::kOk) return fall_back(status);
   result_.forward.Ka.template triangularView<Eigen::StrictlyLower>().setZero();
-  result_.cost = problem_->cost(canonical);
+  result_.cost = active_->cost(canonical);
   result_.evaluations = (result_.used_swarm ? swarm_.evaluations() : 0u) + polish_evaluations_;
   result_.status = Status::kOk;
   phase_ = CalibrationPhase::kCertify;
@@ -125,7 +150,8 @@ void Calibrator<Scalar>::finish(const NormalisedModel<Scalar>& model) {
 template <typename Scalar>
 void Calibrator<Scalar>::finish_swarm() {
   result_.swarm_stop = swarm_.stop_reason();
-  result_.swarm_iterations = swarm_.iterations();
+  result_.swarm_iterations += swarm_.iterations();
+  if (stage_ == Stage::kRobustSearch) return finish_robust_search();
   const NormalisedModel<Scalar> best = unpack(config_.space, swarm_.best_position());
   if (!config_.polish) return finish(best);
   start_polish(best);
@@ -146,14 +172,15 @@ void Calibrator<Scalar>::finish_polish() {
 
 template <typename Scalar>
 void Calibrator<Scalar>::certify_result() {
-  const Scalar f_max = problem_->bias_norm_bound();
+  const Scalar f_max = active_->bias_norm_bound();
   Certificate<Scalar> certificate;
   Status status = result_.closed_form == Status::kOk
-                      ? certify(problem_->normalised_poses(), problem_->gravity(), f_max, fit_,
+                      ? certify(active_->normalised_poses(), active_->gravity(), f_max, fit_,
                                 algebraic_, result_.normalised, config_.certify_sigma, certificate)
                       : result_.closed_form;
   result_.certificate = certificate;
   (void)status;  // an uncomputable certificate is an uncertified one
+  if (config_.robust && stage_ == Stage::kLeastSquares) return start_robust_search();
   if (config_.search == Search::kClosedForm && config_.fallback && !certificate.certified &&
       !result_.used_swarm) {
     // Seeded with the closed form; the polished result it failed to certify is forgotten.
@@ -161,6 +188,54 @@ void Calibrator<Scalar>::certify_result() {
     return start_swarm(&closed_model_);
   }
   phase_ = CalibrationPhase::kDone;
+}
+
+template <typename Scalar>
+void Calibrator<Scalar>::start_robust_search() {
+  stage_ = Stage::kRobustSearch;
+  result_.used_swarm = true;
+  Scalar lower[kMaxDimension];
+  Scalar upper[kMaxDimension];
+  Scalar initial[kMaxDimension];
+  problem_->search_box(config_.space, lower, upper);
+  pack(config_.space, result_.normalised, initial);
+  const Status status =
+      swarm_.start(robust_cost_, lower, upper, config_.swarm, seed_, initial);
+  if (status != Status::kOk) return fail(status);
+  phase_ = CalibrationPhase::kSwarm;
+}
+
+template <typename Scalar>
+void Calibrator<Scalar>::finish_robust_search() {
+  // The swarm's best point says which poses are outliers; the least-squares fit of the rest
+  // (closed form, polish, certificate) is the result.
+  result_.robust = true;
+  const NormalisedModel<Scalar> best = unpack(config_.space, swarm_.best_position());
+  std::array<Vec3<Scalar>, kMaxPoses> kept;
+  std::size_t count = 0;
+  std::uint32_t rejected = 0;
+  const NominalSensor<Scalar>& nominal = problem_->nominal();
+  for (std::size_t j = 0; j < problem_->pose_count(); ++j) {
+    const Vec3<Scalar>& n = problem_->normalised_pose(j);
+    const Scalar r = residual(ResidualKind::kNorm, best, n, problem_->gravity());
+    if (std::abs(r) > config_.robust_scale) {
+      rejected |= 1u << j;
+    } else {
+      kept[count++] = n.cwiseProduct(nominal.scale) + nominal.zero_g;  // back to counts
+    }
+  }
+  // Nothing to reject, or too little left to judge: the least-squares result stands.
+  if (rejected == 0 || count < kMinPoses + 1 ||
+      kept_.set({kept.data(), count}, nominal) != Status::kOk) {
+    phase_ = CalibrationPhase::kDone;
+    return;
+  }
+  result_.rejected_poses = rejected;
+  active_ = &kept_;
+  stage_ = Stage::kRobustRefit;
+  fit_.reset();
+  folded_ = 0;
+  phase_ = CalibrationPhase::kClosedForm;
 }
 
 template <typename Scalar>

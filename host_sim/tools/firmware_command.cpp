@@ -392,7 +392,7 @@ Json to_json(const Calibration& c) {
   if (canonicalise(c.truth, truth) != Status::kOk) throw std::runtime_error("singular truth");
   Json truth_ka = Json::array(), truth_da = Json::array();
   double ka_error = 0, da_error = 0;
-  for (std::uint8_t i = 0; i < protocol::kResultItems - 1; ++i) {
+  for (std::uint8_t i = 0; i < static_cast<std::uint8_t>(protocol::ResultItem::kQuality); ++i) {
     const auto& item = c.results.items[i];
     const double value = item ? item->value : NAN;
     const double sigma = item ? item->sigma : NAN;
@@ -420,6 +420,14 @@ Json to_json(const Calibration& c) {
   out["poses"] = quality ? Json(quality->poses) : Json(nullptr);
   out["verdict"] = quality ? Json(quality->verdict) : Json(nullptr);
   out["passed"] = passed(c.results);
+  const auto& certificate =
+      c.results.items[static_cast<std::size_t>(protocol::ResultItem::kCertificate)];
+  if (certificate && (certificate->certificate_flags & protocol::kCertificateKnown)) {
+    out["certified"] = (certificate->certificate_flags & protocol::kCertified) != 0;
+    out["region_sigma"] = number(certificate->region_sigma);
+    out["relative_gap"] = number(certificate->relative_gap);
+    out["rejected_poses"] = certificate->rejected_poses;
+  }
   out["record_counter"] = c.record_counter;
   out["truth_Ka"] = truth_ka;
   out["truth_Da"] = truth_da;

@@ -6,6 +6,15 @@ add_executable(psocal-bench psocal_bench.cpp)
 # The Table 2 scenario is header-only.
 target_include_directories(psocal-bench PRIVATE ${PROJECT_SOURCE_DIR}/host_sim/include)
 target_link_libraries(psocal-bench PRIVATE psocal::core benchmark::benchmark psocal_warnings)
+# Ceres is the benchmark's peer only (Debian libceres-dev, in the Makefile's PACKAGES); a
+# build without it (a cross build without the target's Ceres) benchmarks psocal alone.
+find_package(Ceres QUIET)
+if(Ceres_FOUND)
+  target_compile_definitions(psocal-bench PRIVATE PSOCAL_BENCH_CERES)
+  target_link_libraries(psocal-bench PRIVATE Ceres::ceres)
+else()
+  message(STATUS "psocal-bench: Ceres not found, ceres_lm/table2 left out")
+endif()
 
 # Targets on the reference machine (see docs/benchmarks.md), checked by the smoke test in
 # optimised builds only: instrumented builds run the benchmarks but cannot be held to times.

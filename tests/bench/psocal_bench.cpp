@@ -2,9 +2,14 @@
 //
 // Every benchmark works on the seed paper's Table 2 sensor observed, noise free, in the twelve
 // schedule poses (N_j = Ka u_j + Da). Names are <what>/<variant>/<scalar>:
-//   calibrate/table2      Calibrator with its default configuration: swarm, polish, gauge.
-//   calibrate/table2/swarm_iterations:N   the same with the swarm cut to N iterations: how
-//                         little search the polish needs to reach the target.
+//   calibrate/table2      Calibrator with its default configuration (the guided pipeline):
+//                         closed form, polish, certificate; the swarm only if uncertified.
+//   calibrate_paper/table2   search = kSwarm: the seed paper's swarm, then the polish.
+//   calibrate_paper/table2/swarm_iterations:N   the same with the swarm cut to N iterations:
+//                         how little search the polish needs to reach the target.
+//   closed_form/table2    the closed form alone (closed_form()).
+//   ceres_lm/table2       Ceres's Levenberg-Marquardt on eq. (7) from the nominal sensor (the
+//                         nine gauge-fixed parameters, automatic derivatives), double only.
 //   swarm/default_budget  the swarm alone (polish off), default stop rules.
 //   swarm/long_budget     the swarm alone for kLongSwarmIterations, no stagnation stop.
 //   newton/table2         the paper's Newton baseline (newton_solve).
@@ -15,6 +20,7 @@
 // full calibration and the polish stop with an error when that misses kAccuracy<Scalar>.
 // Counters ending in "/s" are rates; the others are averages per timed run.
 #include "psocal/calibrator.hpp"
+#include "psocal/closed_form.hpp"
 #include "psocal/gauge.hpp"
 #include "psocal/levenberg_marquardt.hpp"
 #include "psocal/newton.hpp"
@@ -22,12 +28,16 @@
 #include "psocal/sim/table2.hpp"
 
 #include <benchmark/benchmark.h>
+#ifdef PSOCAL_BENCH_CERES
+#include <ceres/ceres.h>
+#endif
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace {
@@ -181,18 +191,24 @@ struct RunTally {
   double evaluations = 0;
   double swarm_iterations = 0;
   double polish_iterations = 0;
+  double certified = 0;
+  double swarm_runs = 0;
 
   template <typename Scalar>
   void add(const psocal::CalibrationResult<Scalar>& r) {
     evaluations += r.evaluations;
     swarm_iterations += r.swarm_iterations;
     polish_iterations += r.polish_iterations;
+    certified += r.certificate.certified ? 1 : 0;
+    swarm_runs += r.used_swarm ? 1 : 0;
   }
   void report(benchmark::State& state, bool with_polish) const {
     using benchmark::Counter;
     state.counters["evaluations"] = Counter(evaluations, Counter::kAvgIterations);
     state.counters["evaluations/s"] = Counter(evaluations, Counter::kIsRate);
     state.counters["swarm_iterations"] = Counter(swarm_iterations, Counter::kAvgIterations);
+    state.counters["certified"] = Counter(certified, Counter::kAvgIterations);
+    state.counters["swarm_ran"] = Counter(swarm_runs, Counter::kAvgIterations);
     if (with_polish) {
       state.counters["polish_iterations"] = Counter(polish_iterations, Counter::kAvgIterations);
     }
@@ -242,8 +258,86 @@ void calibrate_table2(benchmark::State& state) {
 }
 
 template <typename Scalar>
+void calibrate_paper_table2(benchmark::State& state) {
+  psocal::CalibratorConfig<Scalar> config;
+  config.search = psocal::Search::kSwarm;
+  run_calibrator<Scalar>(state, config, true);
+}
+
+template <typename Scalar>
+void closed_form_table2(benchmark::State& state) {
+  const Table2Scenario<Scalar>& scenario = twelve_pose_scenario<Scalar>();
+  if (!scenario_ok(state, scenario.status())) return;
+  const CalibrationProblem<Scalar>& problem = scenario.problem();
+  NormalisedModel<Scalar> model;
+  if (psocal::closed_form(problem.normalised_poses(), problem.gravity(), model) != Status::kOk) {
+    return state.SkipWithError("the closed form failed");
+  }
+  state.counters["max_rel_error"] = scenario.max_relative_error(model);
+  for (auto _ : state) {
+    psocal::closed_form(problem.normalised_poses(), problem.gravity(), model);
+    benchmark::DoNotOptimize(model);
+  }
+}
+
+#ifdef PSOCAL_BENCH_CERES
+// One pose's residual of eq. (7) in the gauge-fixed nine: K upper triangular, then f0.
+struct ModulusResidual {
+  Vec3<double> n;
+  double g2;
+  template <typename T>
+  bool operator()(const T* theta, T* residual) const {
+    const T f0 = theta[0] * n(0) + theta[1] * n(1) + theta[2] * n(2) - theta[6];
+    const T f1 = theta[3] * n(1) + theta[4] * n(2) - theta[7];
+    const T f2 = theta[5] * n(2) - theta[8];
+    residual[0] = T(g2) - (f0 * f0 + f1 * f1 + f2 * f2);
+    return true;
+  }
+};
+
+// Ceres's Levenberg-Marquardt (dense QR, its defaults otherwise) from the nominal sensor
+// (K = I, f0 = 0 in normalised coordinates), on the same twelve poses the calibrator sees.
+void ceres_lm_table2(benchmark::State& state) {
+  const Table2Scenario<double>& scenario = twelve_pose_scenario<double>();
+  if (!scenario_ok(state, scenario.status())) return;
+  const CalibrationProblem<double>& problem = scenario.problem();
+  auto solve = [&](double* theta) {
+    const NormalisedModel<double> nominal;
+    psocal::pack(Parameterization::kGaugeFixed9, nominal, theta);
+    ceres::Problem::Options problem_options;
+    ceres::Problem ceres_problem(problem_options);
+    for (std::size_t j = 0; j < problem.pose_count(); ++j) {
+      ceres_problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<ModulusResidual, 1, 9>(new ModulusResidual{
+              problem.normalised_pose(j), problem.gravity() * problem.gravity()}),
+          nullptr, theta);
+    }
+    ceres::Solver::Options options;
+    options.linear_solver_type = ceres::DENSE_QR;
+    options.function_tolerance = 1e-16;
+    options.gradient_tolerance = 1e-16;
+    options.parameter_tolerance = 1e-16;
+    options.max_num_iterations = 100;
+    ceres::Solver::Summary summary;
+    ceres::Solve(options, &ceres_problem, &summary);
+    return summary.iterations.size();
+  };
+  double theta[9];
+  const std::size_t iterations = solve(theta);
+  const NormalisedModel<double> model = psocal::unpack(Parameterization::kGaugeFixed9, theta);
+  state.counters["max_rel_error"] = scenario.max_relative_error(model);
+  state.counters["iterations"] = static_cast<double>(iterations);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(solve(theta));
+    benchmark::DoNotOptimize(theta);
+  }
+}
+#endif
+
+template <typename Scalar>
 void calibrate_table2_short_swarm(benchmark::State& state) {
   psocal::CalibratorConfig<Scalar> config;
+  config.search = psocal::Search::kSwarm;
   config.swarm.max_iterations = static_cast<std::uint32_t>(state.range(0));
   config.swarm.schedule_iterations = std::min(config.swarm.schedule_iterations,
                                               config.swarm.max_iterations);
@@ -253,6 +347,7 @@ void calibrate_table2_short_swarm(benchmark::State& state) {
 template <typename Scalar>
 void swarm_default_budget(benchmark::State& state) {
   psocal::CalibratorConfig<Scalar> config;
+  config.search = psocal::Search::kSwarm;
   config.polish = false;
   run_calibrator<Scalar>(state, config, false);
 }
@@ -260,6 +355,7 @@ void swarm_default_budget(benchmark::State& state) {
 template <typename Scalar>
 void swarm_long_budget(benchmark::State& state) {
   psocal::CalibratorConfig<Scalar> config;
+  config.search = psocal::Search::kSwarm;
   config.polish = false;
   config.swarm.max_iterations = kLongSwarmIterations;
   config.swarm.stagnation_iterations = kLongSwarmIterations;
@@ -362,7 +458,17 @@ void register_all() {
   using benchmark::RegisterBenchmark;
   RegisterBenchmark(("calibrate/table2" + suffix).c_str(), calibrate_table2<Scalar>)
       ->Unit(benchmark::kMicrosecond);
-  RegisterBenchmark(("calibrate/table2" + suffix).c_str(), calibrate_table2_short_swarm<Scalar>)
+  RegisterBenchmark(("calibrate_paper/table2" + suffix).c_str(), calibrate_paper_table2<Scalar>)
+      ->Unit(benchmark::kMicrosecond);
+  RegisterBenchmark(("closed_form/table2" + suffix).c_str(), closed_form_table2<Scalar>)
+      ->Unit(benchmark::kMicrosecond);
+#ifdef PSOCAL_BENCH_CERES
+  if (std::is_same<Scalar, double>::value) {
+    RegisterBenchmark("ceres_lm/table2/double", ceres_lm_table2)->Unit(benchmark::kMicrosecond);
+  }
+#endif
+  RegisterBenchmark(("calibrate_paper/table2" + suffix).c_str(),
+                    calibrate_table2_short_swarm<Scalar>)
       ->ArgName("swarm_iterations")
       ->Arg(5)
       ->Arg(10)

@@ -301,11 +301,11 @@ TEST(ProtocolHeartbeat, UnknownStateIsOutOfRange) {
 // Result
 
 // Steps of each item's value, from the documented scalings.
-constexpr double kValueStep[kResultItems] = {0.01, 0.001, 0.001, 0.01, 0.001,
-                                             0.01, 0.01,  0.01,  0.01, 0.01};
+constexpr double kValueStep[kResultItems - 1] = {0.01, 0.001, 0.001, 0.01, 0.001,
+                                                 0.01, 0.01,  0.01,  0.01, 0.01};
 
 TEST(ProtocolResult, RoundTripsEveryItemOnItsOwnIdentifier) {
-  for (std::uint8_t item = 0; item < kResultItems; ++item) {
+  for (std::uint8_t item = 0; item + 1 < kResultItems; ++item) {  // the certificate below
     ResultFrame m;
     m.item = static_cast<ResultItem>(item);
     m.value = item % 2 ? -567890.123 : 563921.987;
@@ -401,6 +401,37 @@ TEST(ProtocolResult, HandComputedBytes) {
   EXPECT_EQ(bytes_of(f), (Bytes{0x09, 0x39, 0x30, 0x00, 0x00, 0x03, 0x0C, 0x00}));
 }
 
+TEST(ProtocolResult, CertificateRoundTripsAndSaturates) {
+  ResultFrame m;
+  m.item = ResultItem::kCertificate;
+  m.region_sigma = 0.4249;  // 42.49 steps -> 42
+  m.relative_gap = 4.4e-6;  // 4.4 steps -> 4
+  m.certificate_flags = kCertified | kRobustFit | kCertificateKnown;
+  m.rejected_poses = 0x0204;
+  m.value = 99.0;  // not carried by this item
+  const Frame f = encode(m, 5);
+  EXPECT_EQ(f.id, 0x4A5u);
+  // region 42 = 0x002A, gap 4 = 0x0004, flags 0x85, rejected 0x0204.
+  EXPECT_EQ(bytes_of(f), (Bytes{0x0A, 0x2A, 0x00, 0x04, 0x00, 0x85, 0x04, 0x02}));
+  ResultFrame back;
+  ASSERT_EQ(decode(f, back), DecodeError::kOk);
+  EXPECT_EQ(back.item, ResultItem::kCertificate);
+  EXPECT_DOUBLE_EQ(back.region_sigma, 0.42);
+  EXPECT_DOUBLE_EQ(back.relative_gap, 4e-6);
+  EXPECT_EQ(back.certificate_flags, m.certificate_flags);
+  EXPECT_EQ(back.rejected_poses, 0x0204);
+  EXPECT_EQ(back.value, 0.0);
+  // Far from certified (or NaN) saturates rather than wrapping to a small region.
+  m.region_sigma = NAN;
+  m.relative_gap = 5.0;
+  ASSERT_EQ(decode(encode(m, 5), back), DecodeError::kOk);
+  EXPECT_DOUBLE_EQ(back.region_sigma, 655.35);
+  EXPECT_DOUBLE_EQ(back.relative_gap, 0.065535);
+  m.region_sigma = -1.0;
+  ASSERT_EQ(decode(encode(m, 5), back), DecodeError::kOk);
+  EXPECT_EQ(back.region_sigma, 0.0);
+}
+
 TEST(ProtocolResult, ItemMustAgreeWithIdentifier) {
   ResultFrame out;
   out.value = 42.0;
@@ -414,7 +445,7 @@ TEST(ProtocolResult, UndefinedItemEncodesAsARefusedFrame) {
   ResultFrame m;
   m.item = static_cast<ResultItem>(12);
   const Frame f = encode(m, 0);
-  EXPECT_EQ(function_of(f.id), 0x49u) << "must stay within the result identifiers";
+  EXPECT_EQ(function_of(f.id), 0x4Au) << "must stay within the result identifiers";
   ResultFrame out;
   EXPECT_EQ(decode(f, out), DecodeError::kOutOfRange);
 }

@@ -31,7 +31,7 @@ const char* const kAckCodeNames[] = {"ok", "busy", "bad_state", "bad_argument",
 const char* const kUnitStateNames[] = {"boot",     "idle",          "collecting", "solving",
                                        "awaiting_commit", "storing", "fault"};
 const char* const kItemNames[] = {"Ka11", "Ka12", "Ka13", "Ka22", "Ka23",
-                                  "Ka33", "Dax",  "Day",  "Daz",  "quality"};
+                                  "Ka33", "Dax",  "Day",  "Daz",  "quality", "certificate"};
 const char* const kFlagNames[] = {"calibration_valid", "suspect", "unlocked", "candidate_ready",
                                   "result_pending"};
 
@@ -175,6 +175,28 @@ Vector quality(double residual_ug, std::uint8_t verdict, std::uint8_t poses) {
   return v;
 }
 
+Vector certificate(double region, double gap, std::uint8_t flags, std::uint16_t rejected,
+                   double region_seen, double gap_seen) {
+  ResultFrame m;
+  m.item = ResultItem::kCertificate;
+  m.region_sigma = region;
+  m.relative_gap = gap;
+  m.certificate_flags = flags;
+  m.rejected_poses = rejected;
+  Vector v{"psocal_result_certificate", encode(m, kNode)};
+  v.expect = {{"item", 10},
+              {"region_sigma", region_seen},
+              {"relative_gap", gap_seen},
+              {"certified", flags & 1u},
+              {"swarm_ran", (flags >> 1) & 1u},
+              {"robust_fit", (flags >> 2) & 1u},
+              {"rejected_beyond_16", (flags >> 3) & 1u},
+              {"certificate_known", (flags >> 7) & 1u},
+              {"rejected_poses", rejected}};
+  v.labels["item"] = "certificate";
+  return v;
+}
+
 Vector force(double fx, double fy, double fz, std::uint16_t sequence, double fx_seen,
              double fy_seen, double fz_seen) {
   ForceFrame m;
@@ -266,6 +288,14 @@ std::vector<Vector> all_vectors() {
   v.push_back(quality(0.0, 0x0F, 9));
   v.push_back(quality(21474836.47, 0x04, 255));
   v.push_back(quality(-1.23, 0x02, 32));
+  // Certificate: certified, uncertified after the swarm, robust with rejections, saturation.
+  v.push_back(certificate(0.42, 4e-6, kCertified | kCertificateKnown, 0, 0.42, 4e-6));
+  v.push_back(certificate(3.5, 0.0123, kSwarmRan | kCertificateKnown, 0, 3.5, 0.0123));
+  v.push_back(certificate(0.07, 1.2e-5, kCertified | kSwarmRan | kRobustFit | kCertificateKnown,
+                          0x0104, 0.07, 1.2e-5));
+  v.push_back(certificate(1e9, 2.0, kRobustFit | kRejectedBeyond16 | kCertificateKnown, 0x8000,
+                          655.35, 0.065535));
+  v.push_back(certificate(0.0, 0.0, 0, 0, 0.0, 0.0));
 
   // Force: 1 g on each axis, both signs, the steps, the limits and clamping.
   v.push_back(force(0.0, 0.0, 1.0, 0));

@@ -36,6 +36,11 @@ struct CalibratorConfig {
   Scalar certify_sigma = Scalar(1);
   /// With kClosedForm: run the seeded swarm when the closed form fails or is not certified.
   bool fallback = true;
+  /// Outlier-robust fit: after the least-squares result, the swarm (seeded with it) minimises
+  /// Tukey's biweight of the norm residuals; poses beyond robust_scale are rejected, and the
+  /// closed form, polish and certificate run again on the poses kept.
+  bool robust = false;
+  Scalar robust_scale = Scalar(1e-3);  ///< Tukey's c, g: residuals beyond it count as outliers, > 0.
 };
 
 enum class CalibrationPhase : std::uint8_t {
@@ -62,6 +67,8 @@ struct CalibrationResult {
   Status closed_form = Status::kBadState;  ///< The closed form's own outcome.
   bool used_swarm = false;             ///< The swarm ran (fallback, or search = kSwarm).
   Certificate<Scalar> certificate{};   ///< Bound, gap and region of the final result.
+  bool robust = false;                 ///< The outlier-robust fit produced the result.
+  std::uint32_t rejected_poses = 0;    ///< Robust fit: bit j set when pose j was left out.
 };
 
 template <typename Scalar>
@@ -92,6 +99,9 @@ class Calibrator {
   const CalibrationResult<Scalar>& result() const { return result_; }
   /// The swarm's state (for progress and cost traces).
   const SwarmOptimizerBase<Scalar>& swarm() const { return swarm_; }
+  /// The poses the result was fitted to: the problem given to start(), or after the robust
+  /// fit the poses it kept (judge the result's quality on these).
+  const CalibrationProblem<Scalar>& fitted_problem() const { return *active_; }
 
  private:
   class Cost final : public Objective<Scalar> {
@@ -101,7 +111,19 @@ class Calibrator {
     int dimension() const override { return psocal::dimension(p); }
     Scalar evaluate(const Scalar* x) const override { return problem->cost(p, x); }
   };
+  // Tukey's biweight of the norm residuals over every pose: redescending, several minima.
+  class RobustCost final : public Objective<Scalar> {
+   public:
+    const CalibrationProblem<Scalar>* problem = nullptr;
+    Parameterization p = Parameterization::kGaugeFixed9;
+    Scalar scale = Scalar(1e-3);
+    int dimension() const override { return psocal::dimension(p); }
+    Scalar evaluate(const Scalar* x) const override;
+  };
+  enum class Stage : std::uint8_t { kLeastSquares, kRobustSearch, kRobustRefit };
   void fold_poses();
+  void start_robust_search();
+  void finish_robust_search();
   void start_swarm(const NormalisedModel<Scalar>* seed_model);
   void start_polish(const NormalisedModel<Scalar>& model);
   void finish_swarm();
@@ -117,6 +139,10 @@ class Calibrator {
   CalibratorConfig<Scalar> config_{};
   std::uint32_t seed_ = 0;
   Cost cost_{};
+  RobustCost robust_cost_{};
+  const CalibrationProblem<Scalar>* active_ = nullptr;  // the poses being fitted
+  CalibrationProblem<Scalar> kept_{};                  // the robust fit's kept poses
+  Stage stage_ = Stage::kLeastSquares;
   SwarmOptimizer<Scalar, kMaxDimension, kSwarmSize> swarm_{};
   LevenbergMarquardt<Scalar> polish_{};
   AlgebraicFit<Scalar> fit_{};

@@ -1,5 +1,6 @@
 #include "psocal/firmware/application.hpp"
 
+#include "psocal/firmware/certificate_frame.hpp"
 #include "psocal/protocol/hal_frames.hpp"
 #include "psocal/schedule.hpp"
 
@@ -213,7 +214,7 @@ AckCode Application<Scalar>::execute(const protocol::CommandFrame& c, std::uint3
       if (c.arg[0] > 1) return AckCode::kBadArgument;
       if (c.arg[0] == 1) {  // the result awaiting commit
         if (!has_pending_) return AckCode::kNoCalibration;
-        send_results(pending_);
+        send_results(pending_, true);
         return AckCode::kOk;
       }
       if (!store_.has_active()) return AckCode::kNoCalibration;
@@ -386,7 +387,7 @@ void Application<Scalar>::finish_solving() {
   QualityReport<Scalar> quality;
   Status status = result.status;
   if (status == Status::kOk) {
-    status = assess(problem_, result, config_.quality, quality);
+    status = assess(calibrator_.fitted_problem(), result, config_.quality, quality);
     if (status == Status::kOk && !quality.pass()) status = Status::kQualityFailed;
   }
   if (candidate) {
@@ -401,7 +402,8 @@ void Application<Scalar>::finish_solving() {
     pose_set_.clear();
     return;
   }
-  if (result.status == Status::kOk) send_results(record_of(result, quality));
+  certificate_ = certificate_frame(result);
+  if (result.status == Status::kOk) send_results(record_of(result, quality), true);
   if (status != Status::kOk) return fail(status);
   pending_ = record_of(result, quality);
   has_pending_ = true;
@@ -506,11 +508,13 @@ void Application<Scalar>::send_status() {
 }
 
 template <typename Scalar>
-void Application<Scalar>::send_results(const CalibrationRecord& record) {
+void Application<Scalar>::send_results(const CalibrationRecord& record, bool latest_result) {
   for (std::uint8_t item = 0; item < protocol::kResultItems; ++item) {
     protocol::ResultFrame r;
     r.item = static_cast<protocol::ResultItem>(item);
-    if (item < 6) {
+    if (r.item == protocol::ResultItem::kCertificate) {
+      if (latest_result) r = certificate_;  // a stored record keeps no certificate
+    } else if (item < 6) {
       r.value = record.Ka[item];
       r.sigma = static_cast<double>(record.sigma_Ka[item]);
     } else if (item < 9) {

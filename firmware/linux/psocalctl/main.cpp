@@ -145,7 +145,7 @@ bool decode_status(const hal::CanFrame& frame, std::uint8_t node, protocol::Stat
          protocol::decode(to_protocol(frame), out) == protocol::DecodeError::kOk;
 }
 
-// Collects the ten result frames of one result, from `first` frames then the bus.
+// Collects the eleven result frames of one result, from `first` frames then the bus.
 bool collect_results(Client& client, std::vector<hal::CanFrame> first,
                      protocol::ResultFrame (&items)[protocol::kResultItems]) {
   bool seen[protocol::kResultItems] = {};
@@ -178,11 +178,28 @@ json results_json(const protocol::ResultFrame (&items)[protocol::kResultItems]) 
                                                    {"sigma", items[i].sigma}};
   }
   const auto& q = items[9];
+  const auto& c = items[10];
+  json certificate = json::object();
+  certificate["known"] = (c.certificate_flags & protocol::kCertificateKnown) != 0;
+  if (certificate["known"].get<bool>()) {
+    json rejected = json::array();
+    for (int j = 0; j < 16; ++j) {
+      if (c.rejected_poses & (1u << j)) rejected.push_back(j);
+    }
+    certificate["certified"] = (c.certificate_flags & protocol::kCertified) != 0;
+    certificate["region_sigma"] = c.region_sigma;
+    certificate["relative_gap"] = c.relative_gap;
+    certificate["swarm_ran"] = (c.certificate_flags & protocol::kSwarmRan) != 0;
+    certificate["robust_fit"] = (c.certificate_flags & protocol::kRobustFit) != 0;
+    certificate["rejected_poses"] = rejected;
+    certificate["rejected_beyond_16"] = (c.certificate_flags & protocol::kRejectedBeyond16) != 0;
+  }
   return {{"parameters", parameters},
           {"residual_rms_ug", q.value},
           {"poses", q.poses},
           {"verdict", verdict_text(q.verdict)},
-          {"pass", q.verdict == 0}};
+          {"pass", q.verdict == 0},
+          {"certificate", certificate}};
 }
 
 void print_results(const json& r) {
@@ -193,6 +210,22 @@ void print_results(const json& r) {
   std::printf("  residual %.2f micro-g over %d poses, verdict %s\n",
               r["residual_rms_ug"].get<double>(), r["poses"].get<int>(),
               r["verdict"].get<std::string>().c_str());
+  const json& c = r["certificate"];
+  if (!c["known"].get<bool>()) {
+    std::printf("  certificate: none (a stored calibration keeps no certificate)\n");
+    return;
+  }
+  std::printf("  certificate: %s; any better fit lies within %.2f sigma; gap to the lower bound "
+              "%.1e%s\n",
+              c["certified"].get<bool>() ? "global optimum certified" : "NOT certified",
+              c["region_sigma"].get<double>(), c["relative_gap"].get<double>(),
+              c["swarm_ran"].get<bool>() ? "; swarm searched" : "");
+  if (c["robust_fit"].get<bool>()) {
+    std::string poses;
+    for (const auto& j : c["rejected_poses"]) poses += " " + std::to_string(j.get<int>());
+    std::printf("  robust fit: rejected poses%s%s\n", poses.empty() ? " none" : poses.c_str(),
+                c["rejected_beyond_16"].get<bool>() ? " and beyond 16" : "");
+  }
 }
 
 int refused(const Options& o, const char* what, const protocol::AckFrame& ack) {
@@ -440,6 +473,12 @@ json decode_any(const hal::CanFrame& frame) {
     if (r.item == protocol::ResultItem::kQuality) {
       j["verdict"] = verdict_text(r.verdict);
       j["poses"] = r.poses;
+    } else if (r.item == protocol::ResultItem::kCertificate) {
+      j.erase("value");
+      j["certificate_flags"] = r.certificate_flags;
+      j["region_sigma"] = r.region_sigma;
+      j["relative_gap"] = r.relative_gap;
+      j["rejected_poses"] = r.rejected_poses;
     } else {
       j["sigma"] = r.sigma;
     }

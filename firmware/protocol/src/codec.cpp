@@ -37,7 +37,9 @@ constexpr double kResultStepsPerUnit[kResultItems] = {
     100.0,   // Day, factor 0.01
     100.0,   // Daz, factor 0.01
     100.0,   // quality: residual, micro-g, factor 0.01
+    100.0,   // certificate: region, sigma, factor 0.01
 };
+constexpr double kGapStepsPerUnit = 1e6;  // certificate: relative gap, factor 1e-6
 
 constexpr std::uint8_t kOpcodeFirst = static_cast<std::uint8_t>(Opcode::kStartCalibration);
 constexpr std::uint8_t kOpcodeLast = static_cast<std::uint8_t>(Opcode::kAuthResponse);
@@ -254,7 +256,8 @@ DecodeError decode(const Frame& f, HeartbeatFrame& out) {
 
 // --- Result: function 0x40 + item; byte 0 repeats the item. Items 0-8: value int32
 // (bytes 1-4), sigma uint24 (bytes 5-7). Item 9: residual int32 (bytes 1-4), verdict (byte
-// 5), poses (byte 6), byte 7 reserved. ---
+// 5), poses (byte 6), byte 7 reserved. Item 10: region uint16 (bytes 1-2), gap uint16
+// (bytes 3-4), flags (byte 5), rejected poses uint16 (bytes 6-7). ---
 
 Frame encode(const ResultFrame& m, std::uint8_t node) {
   const auto item = static_cast<std::uint8_t>(m.item);
@@ -268,6 +271,17 @@ Frame encode(const ResultFrame& m, std::uint8_t node) {
       item < kResultItems ? item : static_cast<std::uint8_t>(kResultItems - 1);
   std::uint64_t word = 0;
   put_field(word, 0, 8, item);
+  if (m.item == ResultItem::kCertificate) {
+    // NaN saturates: "at least this far from certified" is the honest reading.
+    put_field(word, 8, 16, static_cast<std::uint64_t>(
+                               to_steps(m.region_sigma, kResultStepsPerUnit[item], 0, 65535, 65535)));
+    put_field(word, 24, 16,
+              static_cast<std::uint64_t>(to_steps(m.relative_gap, kGapStepsPerUnit, 0, 65535, 65535)));
+    put_field(word, 40, 8, m.certificate_flags);
+    put_field(word, 48, 16, m.rejected_poses);
+    store_word(word, f.data);
+    return f;
+  }
   const std::int64_t value =
       to_steps(m.value, kResultStepsPerUnit[scaling_item], kInt32Min, kInt32Max, 0);
   put_field(word, 8, 32, static_cast<std::uint64_t>(value));
@@ -291,6 +305,14 @@ DecodeError decode(const Frame& f, ResultFrame& out) {
   const std::uint64_t word = load_word(f.data);
   ResultFrame result;
   result.item = static_cast<ResultItem>(item);
+  if (result.item == ResultItem::kCertificate) {
+    result.region_sigma = static_cast<double>(get_field(word, 8, 16)) / kResultStepsPerUnit[item];
+    result.relative_gap = static_cast<double>(get_field(word, 24, 16)) / kGapStepsPerUnit;
+    result.certificate_flags = f.data[5];
+    result.rejected_poses = static_cast<std::uint16_t>(get_field(word, 48, 16));
+    out = result;
+    return DecodeError::kOk;
+  }
   result.value = static_cast<double>(sign_extend(get_field(word, 8, 32), 32)) /
                  kResultStepsPerUnit[item];
   if (result.item == ResultItem::kQuality) {

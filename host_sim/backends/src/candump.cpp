@@ -64,7 +64,8 @@ const char* ack_name(protocol::AckCode code) {
 
 const char* item_name(protocol::ResultItem item) {
   static constexpr const char* kNames[protocol::kResultItems] = {
-      "Ka11", "Ka12", "Ka13", "Ka22", "Ka23", "Ka33", "Dax", "Day", "Daz", "quality"};
+      "Ka11", "Ka12", "Ka13", "Ka22", "Ka23", "Ka33", "Dax", "Day", "Daz", "quality",
+      "certificate"};
   const auto i = static_cast<std::size_t>(item);
   return i < protocol::kResultItems ? kNames[i] : "?";
 }
@@ -229,6 +230,17 @@ std::string describe_frame(const hal::CanFrame& frame) {
     if (result.item == protocol::ResultItem::kQuality) {
       return format("result quality: residual %.2f ug, %u poses, verdict %s", result.value,
                     static_cast<unsigned>(result.poses), result.verdict == 0 ? "pass" : "FAIL");
+    }
+    if (result.item == protocol::ResultItem::kCertificate) {
+      if (!(result.certificate_flags & protocol::kCertificateKnown)) {
+        return "result certificate: none (stored record)";
+      }
+      return format("result certificate: %s, better fits within %.2f sigma, gap %.1e, "
+                    "rejected poses 0x%04x%s",
+                    result.certificate_flags & protocol::kCertified ? "certified" : "NOT certified",
+                    result.region_sigma, result.relative_gap,
+                    static_cast<unsigned>(result.rejected_poses),
+                    result.certificate_flags & protocol::kSwarmRan ? ", swarm ran" : "");
     }
     return format("result %s = %.3f +- %.3f", item_name(result.item), result.value,
                   result.sigma);

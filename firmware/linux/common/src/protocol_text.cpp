@@ -76,9 +76,9 @@ std::string flags_text(std::uint8_t flags) {
 
 const char* result_item_name(protocol::ResultItem item) {
   static const char* const kItems[] = {"Ka11", "Ka12", "Ka13", "Ka22", "Ka23",
-                                       "Ka33", "Dax",  "Day",  "Daz",  "quality"};
+                                       "Ka33", "Dax",  "Day",  "Daz",  "quality", "certificate"};
   const auto index = static_cast<std::size_t>(item);
-  return index < 10 ? kItems[index] : "unknown";
+  return index < protocol::kResultItems ? kItems[index] : "unknown";
 }
 
 }  // namespace psocal::linux_board

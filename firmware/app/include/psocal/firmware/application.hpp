@@ -128,7 +128,8 @@ class Application {
   Scalar norm_error_g(const InverseModel<Scalar>& m, const Vec3<Scalar>& mean) const;
   void send_periodic();
   void send_status();
-  void send_results(const CalibrationRecord& record);
+  /// Items 0-9 of `record`; item 10 is certificate_ for the latest result, else "none".
+  void send_results(const CalibrationRecord& record, bool latest_result = false);
   void send(const protocol::Frame& frame);
   void drive_led();
   bool calibrating() const;
@@ -158,6 +159,7 @@ class Application {
   InverseModel<Scalar> active_{};
   bool has_pending_ = false;
   CalibrationRecord pending_{};
+  protocol::ResultFrame certificate_{};  ///< Certificate frame of the latest result.
   // In-use mode: a candidate and its held-out score.
   bool candidate_solving_ = false;
   bool has_candidate_ = false;

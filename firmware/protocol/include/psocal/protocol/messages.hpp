@@ -16,7 +16,7 @@ enum class Function : std::uint8_t {
   kAck = 0x21,        ///< Unit to host: the answer to one command.
   kStatus = 0x30,     ///< Unit to host: periodic during a calibration.
   kHeartbeat = 0x31,  ///< Unit to host: periodic when idle.
-  kResult = 0x40,     ///< Unit to host: one parameter of a result. The first of ten
+  kResult = 0x40,     ///< Unit to host: one parameter of a result. The first of eleven
                       ///< functions: item i travels as function 0x40 + i (see ResultItem).
   kForce = 0x50,      ///< Unit to host: calibrated specific force (optional output).
 };
@@ -110,14 +110,24 @@ struct HeartbeatFrame {
 };
 
 /// What one result frame carries. Each item has its own identifier, function kResult + item
-/// (0x40..0x49), and repeats the item in byte 0; there is no DBC multiplexing, so every CAN
+/// (0x40..0x4A), and repeats the item in byte 0; there is no DBC multiplexing, so every CAN
 /// tool decodes each frame without multiplexer support.
 enum class ResultItem : std::uint8_t {
   kKa11 = 0, kKa12 = 1, kKa13 = 2, kKa22 = 3, kKa23 = 4, kKa33 = 5,  ///< Canonical Ka.
   kDax = 6, kDay = 7, kDaz = 8,                                      ///< Bias.
   kQuality = 9,                                                      ///< Residual and verdict.
+  kCertificate = 10,  ///< The certificate of global optimality and the robust fit's rejections.
 };
-constexpr std::uint8_t kResultItems = 10;
+constexpr std::uint8_t kResultItems = 11;
+
+/// Bits of ResultFrame::certificate_flags (kCertificate only).
+enum CertificateFlags : std::uint8_t {
+  kCertified = 1u << 0,         ///< Every better calibration lies within certify_sigma.
+  kSwarmRan = 1u << 1,          ///< The swarm searched (fallback, robust fit or paper's method).
+  kRobustFit = 1u << 2,         ///< The outlier-robust fit produced the result.
+  kRejectedBeyond16 = 1u << 3,  ///< A pose past the 16th was rejected (not in the mask).
+  kCertificateKnown = 1u << 7,  ///< The fields hold a certificate (a stored record has none).
+};
 
 struct ResultFrame {
   ResultItem item = ResultItem::kKa11;
@@ -127,6 +137,13 @@ struct ResultFrame {
   double sigma = 0;   ///< 1-sigma of value, >= 0; 0.001 per step, uint24 (not for kQuality).
   std::uint8_t verdict = 0;  ///< kQuality only: QualityFailure bits.
   std::uint8_t poses = 0;    ///< kQuality only: poses used.
+  /// kCertificate only: half-width of the region every better calibration lies in, in 1-sigma;
+  /// 0.01 per step, uint16, saturating.
+  double region_sigma = 0;
+  /// kCertificate only: (cost - lower bound) / cost; 1e-6 per step, uint16, saturating.
+  double relative_gap = 0;
+  std::uint8_t certificate_flags = 0;  ///< kCertificate only: CertificateFlags.
+  std::uint16_t rejected_poses = 0;    ///< kCertificate only: bit j, pose j (0-15) rejected.
 };
 
 struct ForceFrame {

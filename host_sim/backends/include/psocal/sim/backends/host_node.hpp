@@ -14,7 +14,7 @@
 
 namespace psocal::sim {
 
-/// One calibration as the ten result frames carry it.
+/// One calibration as the eleven result frames carry it.
 struct ResultSet {
   std::array<std::optional<protocol::ResultFrame>, protocol::kResultItems> items{};
   /// True once every item has arrived.
