@@ -19,6 +19,7 @@ add_executable(psocal-sim
   tools/psocal_sim.cpp
   tools/table2_command.cpp
   tools/montecarlo_command.cpp
+  tools/outlier_montecarlo.cpp
 )
 target_link_libraries(psocal-sim PRIVATE
   psocal_host_sim CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads psocal_warnings)

@@ -180,7 +180,21 @@ void Calibrator<Scalar>::certify_result() {
                       : result_.closed_form;
   result_.certificate = certificate;
   (void)status;  // an uncomputable certificate is an uncertified one
-  if (config_.robust && stage_ == Stage::kLeastSquares) return start_robust_search();
+  // Judged again against the fit of the kept poses, an outlier the first fit hid shows.
+  if (stage_ == Stage::kRobustRefit && result_.status == Status::kOk) {
+    return reject_and_refit(result_.normalised);
+  }
+  if (config_.robust && stage_ == Stage::kLeastSquares) {
+    // The swarm's seed: the least-squares result or the best leave-one-out closed form.
+    stage_ = Stage::kRobustSearch;
+    Scalar theta[kMaxDimension];
+    pack(config_.space, result_.normalised, theta);
+    seed_model_ = result_.normalised;
+    seed_cost_ = robust_cost_.evaluate(theta);
+    left_out_ = 0;
+    phase_ = CalibrationPhase::kRobustSeed;
+    return;
+  }
   if (config_.search == Search::kClosedForm && config_.fallback && !certificate.certified &&
       !result_.used_swarm) {
     // Seeded with the closed form; the polished result it failed to certify is forgotten.
@@ -191,6 +205,29 @@ void Calibrator<Scalar>::certify_result() {
 }
 
 template <typename Scalar>
+void Calibrator<Scalar>::robust_seed_step() {
+  // A pose's own residual is shrunk by its leverage in a fit that includes it; left out, an
+  // outlier shows its whole error, so the fit without it scores well on the robust cost.
+  leave_one_out_.reset();
+  for (std::size_t j = 0; j < problem_->pose_count(); ++j) {
+    if (j != left_out_) leave_one_out_.add(problem_->normalised_pose(j));
+  }
+  AlgebraicVector<Scalar> x;
+  NormalisedModel<Scalar> model;
+  if (leave_one_out_.solve(x) == Status::kOk &&
+      calibration_from_algebraic(x, problem_->gravity(), model) == Status::kOk) {
+    Scalar theta[kMaxDimension];
+    pack(config_.space, model, theta);
+    const Scalar cost = robust_cost_.evaluate(theta);
+    if (cost < seed_cost_) {
+      seed_cost_ = cost;
+      seed_model_ = model;
+    }
+  }
+  if (++left_out_ >= problem_->pose_count()) start_robust_search();
+}
+
+template <typename Scalar>
 void Calibrator<Scalar>::start_robust_search() {
   stage_ = Stage::kRobustSearch;
   result_.used_swarm = true;
@@ -198,7 +235,7 @@ void Calibrator<Scalar>::start_robust_search() {
   Scalar upper[kMaxDimension];
   Scalar initial[kMaxDimension];
   problem_->search_box(config_.space, lower, upper);
-  pack(config_.space, result_.normalised, initial);
+  pack(config_.space, seed_model_, initial);
   const Status status =
       swarm_.start(robust_cost_, lower, upper, config_.swarm, seed_, initial);
   if (status != Status::kOk) return fail(status);
@@ -210,7 +247,12 @@ void Calibrator<Scalar>::finish_robust_search() {
   // The swarm's best point says which poses are outliers; the least-squares fit of the rest
   // (closed form, polish, certificate) is the result.
   result_.robust = true;
-  const NormalisedModel<Scalar> best = unpack(config_.space, swarm_.best_position());
+  refits_ = 0;
+  reject_and_refit(unpack(config_.space, swarm_.best_position()));
+}
+
+template <typename Scalar>
+void Calibrator<Scalar>::reject_and_refit(const NormalisedModel<Scalar>& best) {
   std::array<Vec3<Scalar>, kMaxPoses> kept;
   std::size_t count = 0;
   std::uint32_t rejected = 0;
@@ -224,8 +266,8 @@ void Calibrator<Scalar>::finish_robust_search() {
       kept[count++] = n.cwiseProduct(nominal.scale) + nominal.zero_g;  // back to counts
     }
   }
-  // Nothing to reject, or too little left to judge: the least-squares result stands.
-  if (rejected == 0 || count < kMinPoses + 1 ||
+  // Nothing (more) to reject, or too little left to judge: the latest fit stands.
+  if (rejected == result_.rejected_poses || count < kMinPoses + 1 || ++refits_ > 3 ||
       kept_.set({kept.data(), count}, nominal) != Status::kOk) {
     phase_ = CalibrationPhase::kDone;
     return;
@@ -249,6 +291,7 @@ CalibrationPhase Calibrator<Scalar>::step() {
       if (!polish_.step()) finish_polish();
       break;
     case CalibrationPhase::kCertify: certify_result(); break;
+    case CalibrationPhase::kRobustSeed: robust_seed_step(); break;
     case CalibrationPhase::kIdle:
     case CalibrationPhase::kDone:
     case CalibrationPhase::kFailed: break;
@@ -259,7 +302,8 @@ CalibrationPhase Calibrator<Scalar>::step() {
 template <typename Scalar>
 bool Calibrator<Scalar>::running() const {
   return phase_ == CalibrationPhase::kClosedForm || phase_ == CalibrationPhase::kSwarm ||
-         phase_ == CalibrationPhase::kPolish || phase_ == CalibrationPhase::kCertify;
+         phase_ == CalibrationPhase::kPolish || phase_ == CalibrationPhase::kCertify ||
+         phase_ == CalibrationPhase::kRobustSeed;
 }
 
 template <typename Scalar>
@@ -298,6 +342,7 @@ std::uint8_t Calibrator<Scalar>::phase_progress() const {
       return static_cast<std::uint8_t>(90u + 8u * polish_.iterations() / (budget ? budget : 1u));
     }
     case CalibrationPhase::kCertify: return 99;
+    case CalibrationPhase::kRobustSeed: return 3;
     case CalibrationPhase::kDone:
     case CalibrationPhase::kFailed: return 100;
   }

@@ -116,8 +116,10 @@ Status certify(Span<Vec3<Scalar>> poses, Scalar gravity, Scalar f_max,
 
   // The region in canonical parameters, to first order: R J dtheta within rho.
   const Information<Scalar> information = information_matrix(poses, model, gravity);
-  const Mat<Scalar, 9, 9> m = fit.factor() * algebraic_jacobian(model, gravity);
-  Mat<Scalar, 9, 9> region = m.transpose() * m;
+  // Lazy (coefficient-wise) products: Eigen's blocked product of 9x9 matrices could reach
+  // for a heap workspace.
+  const Mat<Scalar, 9, 9> m = fit.factor().lazyProduct(algebraic_jacobian(model, gravity));
+  Mat<Scalar, 9, 9> region = m.transpose().lazyProduct(m);
   Information<Scalar> info_factor = information;
   const Scalar dof = static_cast<Scalar>(poses.size) - Scalar(9);
   Vec<Scalar, 9> s;

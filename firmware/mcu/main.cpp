@@ -1,5 +1,6 @@
 // The Cortex-M4F image: one complete Calibrator<float> calibration of the seed paper's
-// Table 2 scenario (twelve noise-free poses held in flash), its canonical result printed over
+// Table 2 scenario (twelve noise-free poses held in flash), then the robust fit of the same
+// poses with one corrupted, the canonical result of the first printed over
 // semihosting, and QEMU's exit status saying whether it succeeded.
 //
 // Output, one `key value` pair per line, read by check_table2.py and footprint.py:
@@ -8,7 +9,15 @@
 //                              then a decimal rendering (for people; the bits are exact)
 //   cost, swarm_iterations, polish_iterations, evaluations
 //   ticks_spin <ticks of 2 * spin_iterations instructions>, spin_iterations
-//   ticks_setup, ticks_swarm, ticks_polish   SysTick ticks of each phase
+//   ticks_setup, ticks_swarm, ticks_polish   SysTick ticks of each phase of the default
+//                              (guided) pipeline; ticks_polish is all local work: the closed
+//                              form, polish and certificate (also printed apart:
+//                              ticks_closed_form, ticks_polish_only, ticks_certify)
+//   ticks_step_max             the longest single Calibrator::step() (one poll's work)
+//   ticks_assess               the quality judgement, one assess() call
+//   certified, region_sigma    the guided result's certificate
+//   robust_*, ticks_robust, ticks_robust_step_max   the robust fit of the same poses with
+//                              pose 3 given a 10 mg norm error: status, rejected-pose mask
 //   stack_used, stack_size     bytes
 // Under QEMU's -icount shift=0 every instruction advances virtual time by the same amount, so
 // ticks_spin turns ticks into instructions. Exit status: 0 for a calibration with status kOk,
@@ -19,6 +28,7 @@
 
 #ifndef PSOCAL_MCU_BASELINE
 #include "psocal/calibrator.hpp"
+#include "psocal/quality.hpp"
 #endif
 
 #include <array>
@@ -146,6 +156,30 @@ int calibrate() {
 // Static, as firmware holds them: their size shows in .bss rather than on the stack.
 psocal::CalibrationProblem<float> g_problem;
 psocal::Calibrator<float> g_calibrator;
+psocal::CalibrationProblem<float> g_robust_problem;
+
+// SysTick ticks of one calibration run step by step, by phase, and the longest step.
+struct StepTicks {
+  std::uint64_t by_phase[8] = {};
+  std::uint64_t longest = 0;
+};
+
+StepTicks run_steps() {
+  StepTicks t;
+  while (g_calibrator.running()) {
+    const auto phase = static_cast<std::size_t>(g_calibrator.phase());
+    const std::uint64_t before = board_ticks();
+    g_calibrator.step();
+    const std::uint64_t spent = board_ticks() - before;
+    t.by_phase[phase] += spent;
+    if (spent > t.longest) t.longest = spent;
+  }
+  return t;
+}
+
+std::uint64_t ticks_of(const StepTicks& t, psocal::CalibrationPhase phase) {
+  return t.by_phase[static_cast<std::size_t>(phase)];
+}
 
 int calibrate() {
   board_write("psocal mcu: Table 2 calibration, Calibrator<float>, Cortex-M4F\n");
@@ -165,17 +199,40 @@ int calibrate() {
                                 psocal::mcu::kTable2Seed);
   }
   const std::uint64_t t1 = board_ticks();
-  while (status == psocal::Status::kOk &&
-         g_calibrator.phase() == psocal::CalibrationPhase::kSwarm) {
-    g_calibrator.step();
-  }
-  const std::uint64_t t2 = board_ticks();
-  while (status == psocal::Status::kOk &&
-         g_calibrator.phase() == psocal::CalibrationPhase::kPolish) {
-    g_calibrator.step();
-  }
-  const std::uint64_t t3 = board_ticks();
+  StepTicks guided;
+  if (status == psocal::Status::kOk) guided = run_steps();
   if (status == psocal::Status::kOk) status = g_calibrator.result().status;
+  // Swarm phase, and the local work (closed form, polish, certificate) of the guided pipeline.
+  const std::uint64_t ticks_swarm = ticks_of(guided, psocal::CalibrationPhase::kSwarm);
+  const std::uint64_t ticks_closed_form = ticks_of(guided, psocal::CalibrationPhase::kClosedForm);
+  const std::uint64_t ticks_polish_only = ticks_of(guided, psocal::CalibrationPhase::kPolish);
+  const std::uint64_t ticks_certify = ticks_of(guided, psocal::CalibrationPhase::kCertify);
+  const psocal::CalibrationResult<float> result = g_calibrator.result();
+
+  // The firmware's quality judgement of that result, in one call as the application makes it.
+  psocal::QualityReport<float> quality;
+  const std::uint64_t q0 = board_ticks();
+  if (status == psocal::Status::kOk) {
+    psocal::assess(g_problem, result, psocal::QualityConfig<float>{}, quality);
+  }
+  const std::uint64_t ticks_assess = board_ticks() - q0;
+
+  // The robust fit on the same poses with pose 3 corrupted by a 10 mg norm error.
+  poses[3] *= 1.01f;
+  psocal::CalibratorConfig<float> robust_config;
+  robust_config.robust = true;
+  std::uint64_t ticks_robust = 0;
+  StepTicks robust;
+  psocal::Status robust_status = g_robust_problem.set({poses.data(), poses.size()}, nominal);
+  if (robust_status == psocal::Status::kOk) {
+    robust_status = g_calibrator.start(g_robust_problem, robust_config, psocal::mcu::kTable2Seed);
+  }
+  if (robust_status == psocal::Status::kOk) {
+    const std::uint64_t r0 = board_ticks();
+    robust = run_steps();
+    ticks_robust = board_ticks() - r0;
+    robust_status = g_calibrator.result().status;
+  }
 
   Line line;
   if (status == psocal::Status::kOk) {
@@ -183,7 +240,6 @@ int calibrate() {
   } else {
     line.text("status ").unsigned_decimal(static_cast<std::uint64_t>(status)).emit();
   }
-  const psocal::CalibrationResult<float>& result = g_calibrator.result();
   const char* const ka_keys[3][3] = {
       {"ka11", "ka12", "ka13"}, {nullptr, "ka22", "ka23"}, {nullptr, nullptr, "ka33"}};
   for (int i = 0; i < 3; ++i) {
@@ -199,8 +255,20 @@ int calibrate() {
   print_count("spin_iterations", kSpinIterations);
   print_count("ticks_spin", ticks_spin);
   print_count("ticks_setup", t1 - t0);
-  print_count("ticks_swarm", t2 - t1);
-  print_count("ticks_polish", t3 - t2);
+  print_count("ticks_swarm", ticks_swarm);
+  print_count("ticks_polish", ticks_closed_form + ticks_polish_only + ticks_certify);
+  print_count("ticks_closed_form", ticks_closed_form);
+  print_count("ticks_polish_only", ticks_polish_only);
+  print_count("ticks_certify", ticks_certify);
+  print_count("ticks_step_max", guided.longest);
+  print_count("ticks_assess", ticks_assess);
+  print_count("certified", result.certificate.certified ? 1u : 0u);
+  print_real("region_sigma", result.certificate.region_sigma);
+  print_count("robust_status", static_cast<std::uint64_t>(robust_status));
+  print_count("robust_rejected", g_calibrator.result().rejected_poses);
+  print_count("robust_certified", g_calibrator.result().certificate.certified ? 1u : 0u);
+  print_count("ticks_robust", ticks_robust);
+  print_count("ticks_robust_step_max", robust.longest);
   print_count("stack_used", board_stack_used());
   print_count("stack_size", board_stack_size());
   return status == psocal::Status::kOk ? 0 : 1;

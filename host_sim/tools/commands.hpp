@@ -29,6 +29,7 @@ struct MonteCarloOptions {
   std::uint32_t pso_stagnation_iterations = swarm_only_config().swarm.stagnation_iterations;
   /// Polishes from random starts each certified result of the default pipeline is checked against.
   int many_starts = 20;
+  bool outliers = false;  ///< The robust fit against corrupted poses instead (outlier_montecarlo.cpp).
   bool json = false;
   std::string plot_dir;         ///< Non-empty: render the error histograms into this directory.
 };
@@ -46,6 +47,7 @@ struct FirmwareOptions {
 
 int run_table2(const Table2Options& options, std::ostream& out);
 int run_montecarlo(const MonteCarloOptions& options, std::ostream& out);
+int run_outlier_montecarlo(const MonteCarloOptions& options, std::ostream& out);
 int run_firmware(const FirmwareOptions& options, std::ostream& out);
 
 }  // namespace psocal::sim::tool

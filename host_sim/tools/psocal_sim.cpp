@@ -71,6 +71,8 @@ int main(int argc, char** argv) {
                    "Polishes from random starts that each certified result must not be beaten by")
       ->check(CLI::Range(0, 100000))
       ->capture_default_str();
+  montecarlo_cmd->add_flag("--outliers", montecarlo.outliers,
+                           "The robust fit against one or two corrupted poses among 12-24");
   montecarlo_cmd->add_flag("--json", montecarlo.json, "Print one JSON object instead of the table");
   montecarlo_cmd->add_option("--plot", montecarlo.plot_dir,
                              "Render histograms of the errors over sqrt(CRB) into this directory");
@@ -106,7 +108,8 @@ int main(int argc, char** argv) {
     if (firmware_cmd->parsed()) return run_firmware(firmware, std::cout);
     if (table2_cmd->parsed()) return run_table2(table2, std::cout);
     if (acquisition.parsed()) return acquisition.run(std::cout);
-    return run_montecarlo(montecarlo, std::cout);
+    return montecarlo.outliers ? run_outlier_montecarlo(montecarlo, std::cout)
+                               : run_montecarlo(montecarlo, std::cout);
   } catch (const std::exception& e) {
     std::cerr << "psocal-sim: " << e.what() << '\n';
     return 1;

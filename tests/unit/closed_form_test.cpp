@@ -302,3 +302,39 @@ TEST(Certificate, TheDefaultPipelineCertifiesAndAManyStartSearchFindsNothingLowe
 
 }  // namespace
 }  // namespace psocal
+
+namespace psocal {
+namespace {
+
+TEST(RobustFit, NamesOneCorruptedPoseAndKeepsCleanDataWhole) {
+  auto counts = test::table2_counts<double>();
+  const NominalSensor<double> nominal = sim::table2_nominal();
+  for (const std::size_t bad : {std::size_t{3}, std::size_t{8}}) {
+    auto corrupted = counts;
+    // A 10 mg norm error: the pose's specific force scaled by 1.01 (Da stays).
+    const ForwardModel<double> truth = sim::table2_truth();
+    corrupted[bad] = truth.Ka * (1.01 * truth.Ka.inverse() * (counts[bad] - truth.Da)) + truth.Da;
+    CalibrationProblem<double> problem;
+    ASSERT_EQ(problem.set(test::span_of(corrupted), nominal), Status::kOk);
+    CalibratorConfig<double> config;
+    config.robust = true;
+    Calibrator<double> calibrator;
+    ASSERT_EQ(calibrator.start(problem, config, 3), Status::kOk);
+    ASSERT_EQ(calibrator.run(), Status::kOk);
+    EXPECT_TRUE(calibrator.result().robust);
+    EXPECT_EQ(calibrator.result().rejected_poses, 1u << bad);
+    EXPECT_EQ(calibrator.fitted_problem().pose_count(), 11u);
+  }
+  CalibrationProblem<double> clean;
+  ASSERT_EQ(clean.set(test::span_of(counts), nominal), Status::kOk);
+  CalibratorConfig<double> config;
+  config.robust = true;
+  Calibrator<double> calibrator;
+  ASSERT_EQ(calibrator.start(clean, config, 3), Status::kOk);
+  ASSERT_EQ(calibrator.run(), Status::kOk);
+  EXPECT_EQ(calibrator.result().rejected_poses, 0u);
+  EXPECT_TRUE(calibrator.result().certificate.certified);
+}
+
+}  // namespace
+}  // namespace psocal

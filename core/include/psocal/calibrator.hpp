@@ -51,6 +51,7 @@ enum class CalibrationPhase : std::uint8_t {
   kFailed,  ///< result().status says why.
   kClosedForm,  ///< Folding poses into the algebraic fit.
   kCertify,     ///< Computing the certificate of the polished result.
+  kRobustSeed,  ///< Robust fit: one leave-one-out closed form per step, the swarm's seed.
 };
 
 template <typename Scalar>
@@ -123,7 +124,9 @@ class Calibrator {
   enum class Stage : std::uint8_t { kLeastSquares, kRobustSearch, kRobustRefit };
   void fold_poses();
   void start_robust_search();
+  void robust_seed_step();
   void finish_robust_search();
+  void reject_and_refit(const NormalisedModel<Scalar>& model);
   void start_swarm(const NormalisedModel<Scalar>* seed_model);
   void start_polish(const NormalisedModel<Scalar>& model);
   void finish_swarm();
@@ -143,6 +146,11 @@ class Calibrator {
   const CalibrationProblem<Scalar>* active_ = nullptr;  // the poses being fitted
   CalibrationProblem<Scalar> kept_{};                  // the robust fit's kept poses
   Stage stage_ = Stage::kLeastSquares;
+  AlgebraicFit<Scalar> leave_one_out_{};
+  std::size_t left_out_ = 0;
+  std::uint32_t refits_ = 0;
+  Scalar seed_cost_ = Scalar(0);
+  NormalisedModel<Scalar> seed_model_{};
   SwarmOptimizer<Scalar, kMaxDimension, kSwarmSize> swarm_{};
   LevenbergMarquardt<Scalar> polish_{};
   AlgebraicFit<Scalar> fit_{};
