@@ -14,7 +14,6 @@
 //                              form, polish and certificate (also printed apart:
 //                              ticks_closed_form, ticks_polish_only, ticks_certify)
 //   ticks_step_max             the longest single Calibrator::step() (one poll's work)
-//   ticks_assess               the quality judgement, one assess() call
 //   certified, region_sigma    the guided result's certificate
 //   robust_*, ticks_robust, ticks_robust_step_max   the robust fit of the same poses with
 //                              pose 3 given a 10 mg norm error: status, rejected-pose mask
@@ -28,7 +27,6 @@
 
 #ifndef PSOCAL_MCU_BASELINE
 #include "psocal/calibrator.hpp"
-#include "psocal/quality.hpp"
 #endif
 
 #include <array>
@@ -209,14 +207,6 @@ int calibrate() {
   const std::uint64_t ticks_certify = ticks_of(guided, psocal::CalibrationPhase::kCertify);
   const psocal::CalibrationResult<float> result = g_calibrator.result();
 
-  // The firmware's quality judgement of that result, in one call as the application makes it.
-  psocal::QualityReport<float> quality;
-  const std::uint64_t q0 = board_ticks();
-  if (status == psocal::Status::kOk) {
-    psocal::assess(g_problem, result, psocal::QualityConfig<float>{}, quality);
-  }
-  const std::uint64_t ticks_assess = board_ticks() - q0;
-
   // The robust fit on the same poses with pose 3 corrupted by a 10 mg norm error.
   poses[3] *= 1.01f;
   psocal::CalibratorConfig<float> robust_config;
@@ -261,7 +251,6 @@ int calibrate() {
   print_count("ticks_polish_only", ticks_polish_only);
   print_count("ticks_certify", ticks_certify);
   print_count("ticks_step_max", guided.longest);
-  print_count("ticks_assess", ticks_assess);
   print_count("certified", result.certificate.certified ? 1u : 0u);
   print_real("region_sigma", result.certificate.region_sigma);
   print_count("robust_status", static_cast<std::uint64_t>(robust_status));

@@ -18,7 +18,7 @@ endif()
 
 # Targets on the reference machine (see docs/benchmarks.md), checked by the smoke test in
 # optimised builds only: instrumented builds run the benchmarks but cannot be held to times.
-set(PSOCAL_BENCH_MAX_CALIBRATION_US 300 CACHE STRING
+set(PSOCAL_BENCH_MAX_CALIBRATION_US 30 CACHE STRING
     "Most CPU microseconds a double calibration of the Table 2 scenario may take")
 set(PSOCAL_BENCH_MIN_POSE_RESIDUALS_PER_S 20e6 CACHE STRING
     "Fewest pose residuals per CPU second the double cost over 12 poses must evaluate")
