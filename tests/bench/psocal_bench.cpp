@@ -206,9 +206,14 @@ struct RunTally {
     using benchmark::Counter;
     state.counters["evaluations"] = Counter(evaluations, Counter::kAvgIterations);
     state.counters["evaluations/s"] = Counter(evaluations, Counter::kIsRate);
-    state.counters["swarm_iterations"] = Counter(swarm_iterations, Counter::kAvgIterations);
-    state.counters["certified"] = Counter(certified, Counter::kAvgIterations);
-    state.counters["swarm_ran"] = Counter(swarm_runs, Counter::kAvgIterations);
+    // A counter that is 0 in every repetition has a NaN coefficient of variation, which the
+    // JSON output writes as invalid NaN: leave a counter out when it is 0 (never certified,
+    // swarm never ran).
+    if (certified > 0) state.counters["certified"] = Counter(certified, Counter::kAvgIterations);
+    if (swarm_runs > 0) {
+      state.counters["swarm_iterations"] = Counter(swarm_iterations, Counter::kAvgIterations);
+      state.counters["swarm_ran"] = Counter(swarm_runs, Counter::kAvgIterations);
+    }
     if (with_polish) {
       state.counters["polish_iterations"] = Counter(polish_iterations, Counter::kAvgIterations);
     }
