@@ -27,6 +27,9 @@ struct MonteCarloOptions {
   /// Budget of the swarm-only method, and its stagnation window.
   std::uint32_t pso_max_iterations = swarm_only_config().swarm.max_iterations;
   std::uint32_t pso_stagnation_iterations = swarm_only_config().swarm.stagnation_iterations;
+  /// Polishes from random starts each certified result of the default pipeline is checked against.
+  int many_starts = 20;
+  bool outliers = false;  ///< The robust fit against corrupted poses instead (outlier_montecarlo.cpp).
   bool json = false;
   std::string plot_dir;         ///< Non-empty: render the error histograms into this directory.
 };
@@ -54,6 +57,7 @@ struct BusOptions {
 
 int run_table2(const Table2Options& options, std::ostream& out);
 int run_montecarlo(const MonteCarloOptions& options, std::ostream& out);
+int run_outlier_montecarlo(const MonteCarloOptions& options, std::ostream& out);
 int run_firmware(const FirmwareOptions& options, std::ostream& out);
 int run_bus(const BusOptions& options, std::ostream& out);
 /// psocal-sim busload LOG: the bus load a candump -l log records (exact frame lengths).

@@ -66,6 +66,13 @@ int main(int argc, char** argv) {
                    "Swarm-only method: stop after this many iterations without a 0.1 % gain")
       ->check(CLI::Range(1u, 1000000u))
       ->capture_default_str();
+  montecarlo_cmd
+      ->add_option("--many-starts", montecarlo.many_starts,
+                   "Polishes from random starts that each certified result must not be beaten by")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
+  montecarlo_cmd->add_flag("--outliers", montecarlo.outliers,
+                           "The robust fit against one or two corrupted poses among 12-24");
   montecarlo_cmd->add_flag("--json", montecarlo.json, "Print one JSON object instead of the table");
   montecarlo_cmd->add_option("--plot", montecarlo.plot_dir,
                              "Render histograms of the errors over sqrt(CRB) into this directory");
@@ -127,7 +134,8 @@ int main(int argc, char** argv) {
     if (busload_cmd->parsed()) return run_busload(busload_log, std::cout);
     if (table2_cmd->parsed()) return run_table2(table2, std::cout);
     if (acquisition.parsed()) return acquisition.run(std::cout);
-    return run_montecarlo(montecarlo, std::cout);
+    return montecarlo.outliers ? run_outlier_montecarlo(montecarlo, std::cout)
+                               : run_montecarlo(montecarlo, std::cout);
   } catch (const std::exception& e) {
     std::cerr << "psocal-sim: " << e.what() << '\n';
     return 1;

@@ -1,5 +1,6 @@
 #include "psocal/firmware/application.hpp"
 
+#include "psocal/firmware/certificate_frame.hpp"
 #include "psocal/protocol/hal_frames.hpp"
 #include "psocal/schedule.hpp"
 
@@ -297,7 +298,7 @@ AckCode Application<Scalar>::execute(const protocol::CommandFrame& c, bool autho
       if (c.arg[0] == 1) {  // what a commit would store: the pending result or the candidate
         const CalibrationRecord* target = commit_target();
         if (target == nullptr) return AckCode::kNoCalibration;
-        send_results(*target);
+        send_results(*target, true);
         return AckCode::kOk;
       }
       if (!store_.has_active()) return AckCode::kNoCalibration;
@@ -480,7 +481,7 @@ void Application<Scalar>::finish_solving() {
   QualityReport<Scalar> quality;
   Status status = result.status;
   if (status == Status::kOk) {
-    status = assess(problem_, result, config_.quality, quality);
+    status = assess(calibrator_.fitted_problem(), result, config_.quality, quality);
     if (status == Status::kOk && !quality.pass()) status = Status::kQualityFailed;
   }
   if (candidate) {
@@ -495,7 +496,8 @@ void Application<Scalar>::finish_solving() {
     pose_set_.clear();
     return;
   }
-  if (result.status == Status::kOk) send_results(record_of(result, quality));
+  certificate_ = certificate_frame(result);
+  if (result.status == Status::kOk) send_results(record_of(result, quality), true);
   if (status != Status::kOk) return fail(status);
   pending_ = record_of(result, quality);
   has_pending_ = true;
@@ -607,10 +609,12 @@ void Application<Scalar>::send_status() {
 
 template <typename Scalar>
 protocol::Frame Application<Scalar>::result_frame(const CalibrationRecord& record,
-                                                  std::uint8_t item) const {
+                                                  std::uint8_t item, bool latest_result) const {
   protocol::ResultFrame r;
   r.item = static_cast<protocol::ResultItem>(item);
-  if (item < 6) {
+  if (r.item == protocol::ResultItem::kCertificate) {
+    if (latest_result) r = certificate_;  // a stored record keeps no certificate
+  } else if (item < 6) {
     r.value = record.Ka[item];
     r.sigma = static_cast<double>(record.sigma_Ka[item]);
   } else if (item < 9) {
@@ -625,9 +629,9 @@ protocol::Frame Application<Scalar>::result_frame(const CalibrationRecord& recor
 }
 
 template <typename Scalar>
-void Application<Scalar>::send_results(const CalibrationRecord& record) {
+void Application<Scalar>::send_results(const CalibrationRecord& record, bool latest_result) {
   for (std::uint8_t item = 0; item < protocol::kResultItems; ++item) {
-    send(result_frame(record, item));
+    send(result_frame(record, item, latest_result));
   }
 }
 

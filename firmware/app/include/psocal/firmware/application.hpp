@@ -130,7 +130,8 @@ class Application {
   void subject_of(protocol::Opcode opcode, std::uint8_t (&out)[protocol::kAuthSubjectSize]) const;
   /// The write counter the next stored record gets.
   std::uint32_t next_record_counter() const;
-  protocol::Frame result_frame(const CalibrationRecord& record, std::uint8_t item) const;
+  protocol::Frame result_frame(const CalibrationRecord& record, std::uint8_t item,
+                               bool latest_result = false) const;
   void handle_sample(const hal::PulseSample& sample);
   void handle_pose(const PoseObservation<Scalar>& pose);
   void handle_in_use_pose(const PoseObservation<Scalar>& pose);
@@ -145,7 +146,8 @@ class Application {
   Scalar norm_error_g(const InverseModel<Scalar>& m, const Vec3<Scalar>& mean) const;
   void send_periodic();
   void send_status();
-  void send_results(const CalibrationRecord& record);
+  /// Items 0-9 of `record`; item 10 is certificate_ for the latest result, else "none".
+  void send_results(const CalibrationRecord& record, bool latest_result = false);
   void send(const protocol::Frame& frame);
   void drive_led();
   bool calibrating() const;
@@ -174,6 +176,7 @@ class Application {
   InverseModel<Scalar> active_{};
   bool has_pending_ = false;
   CalibrationRecord pending_{};
+  protocol::ResultFrame certificate_{};  ///< Certificate frame of the latest result.
   // In-use mode: a candidate and its held-out score.
   bool candidate_solving_ = false;
   bool has_candidate_ = false;
