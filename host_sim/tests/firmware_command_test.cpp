@@ -62,7 +62,8 @@ TEST(PsocalSimFirmware, JsonRunSucceedsAndTheLogIsCandumpOfPsocalFrames) {
   EXPECT_EQ(report.at("after_power_cycle").at("suspect"), false);
   EXPECT_EQ(report.at("frames").at("lost"), 0);
   EXPECT_GT(report.at("frames").at("pulse").get<int>(), 1000);
-  EXPECT_EQ(report.at("frames").at("result").get<int>() % 10, 0);
+  // Whole results only: eleven frames each (items 0-9 and the certificate, item 10).
+  EXPECT_EQ(report.at("frames").at("result").get<int>() % 11, 0);
   EXPECT_GT(report.at("poll").at("max_us").get<double>(), 0.0);
   EXPECT_GT(report.at("poll").at("phases").at("solving").at("calls").get<int>(), 0);
   EXPECT_GT(report.at("poll").at("phases").at("storing").at("calls").get<int>(), 0);

@@ -50,8 +50,8 @@ const Json* find_method(const Json& report, const std::string& name) {
 TEST(PsocalSimTable2, JsonHasTheDocumentedKeysAndPsoLmIsExact) {
   const Json report = run("table2 --json --repeat 1");
   expect_model(report.at("truth"));
-  ASSERT_EQ(report.at("methods").size(), 3u);
-  for (const char* name : {"newton", "pso", "pso_lm"}) {
+  ASSERT_EQ(report.at("methods").size(), 5u);
+  for (const char* name : {"newton", "pso", "pso_lm", "closed_form", "cf_lm"}) {
     const Json* m = find_method(report, name);
     ASSERT_NE(m, nullptr) << name;
     for (const char* key : {"status", "max_rel_err", "cost", "evaluations", "solve_us"}) {

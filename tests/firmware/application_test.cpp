@@ -318,6 +318,9 @@ TEST(Application, CanTriggeredRecalibrationCommitsAndSurvivesAPowerCycle) {
 
 TEST(Application, AbortWorksInEveryCalibratingStateAndIsRefusedWhenIdle) {
   FirmwareRig rig;
+  // The paper's swarm solves over hundreds of polls, long enough to abort it while solving
+  // (the default closed form finishes within a few polls of the last pose).
+  rig.config.calibrator.search = Search::kSwarm;
   ASSERT_EQ(rig.boot(), Status::kOk);
   auto ack = rig.command(Opcode::kAbort);  // collecting (power-up self-calibration)
   ASSERT_TRUE(ack);

@@ -60,10 +60,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   config.swarm.max_iterations = 1 + in.u8() % 40u;
   config.swarm.schedule_iterations = config.swarm.max_iterations;
   config.polish_config.max_iterations = 1 + in.u8() % 40u;
-  if (flags & 8) config.search = Parameterization::kFull12;
+  if (flags & 8) config.space = Parameterization::kFull12;
+  if (flags & 16) config.search = Search::kSwarm;  // the paper's method, no closed form
+  config.robust = (flags & 32) != 0;
   Calibrator<double> calibrator;
   if (calibrator.start(problem, config, in.u32()) != Status::kOk) return 0;
-  const std::uint32_t bound = config.swarm.max_iterations + config.polish_config.max_iterations + 4;
+  // Every stage is bounded: the closed form folds a few poses a step, the polish and the swarm
+  // have their budgets, the certificate a few rounds; a fallback or the robust fit's refits
+  // repeat them at most once per pose.
+  const std::uint32_t stage = config.swarm.max_iterations +
+                              2 * config.polish_config.max_iterations +
+                              static_cast<std::uint32_t>(kMaxPoses) + 16;
+  const std::uint32_t bound = static_cast<std::uint32_t>(kMaxPoses + 3) * stage;
   CalibrationPhase phase = calibrator.phase();
   std::uint32_t steps = 0;
   while (phase != CalibrationPhase::kDone && phase != CalibrationPhase::kFailed) {

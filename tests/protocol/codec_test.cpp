@@ -479,9 +479,9 @@ TEST(ProtocolResult, UndefinedItemEncodesAsARefusedFrame) {
   EXPECT_EQ(decode(f, out), DecodeError::kOutOfRange);
 }
 
-TEST(ProtocolResult, IdentifiersBeyondTheTenItemsAreNotResults) {
+TEST(ProtocolResult, IdentifiersBeyondTheElevenItemsAreNotResults) {
   ResultFrame out;
-  EXPECT_EQ(decode(frame_with(0x4A0, {10, 0, 0, 0, 0, 0, 0, 0}), out),
+  EXPECT_EQ(decode(frame_with(0x4B0, {11, 0, 0, 0, 0, 0, 0, 0}), out),
             DecodeError::kWrongFunction);
   EXPECT_EQ(decode(frame_with(0x3F0, {0, 0, 0, 0, 0, 0, 0, 0}), out),
             DecodeError::kWrongFunction);

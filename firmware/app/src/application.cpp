@@ -298,7 +298,7 @@ AckCode Application<Scalar>::execute(const protocol::CommandFrame& c, bool autho
       if (c.arg[0] == 1) {  // what a commit would store: the pending result or the candidate
         const CalibrationRecord* target = commit_target();
         if (target == nullptr) return AckCode::kNoCalibration;
-        send_results(*target, true);
+        send_results(*target, target == &pending_);  // a candidate has no certificate yet
         return AckCode::kOk;
       }
       if (!store_.has_active()) return AckCode::kNoCalibration;
@@ -614,6 +614,7 @@ protocol::Frame Application<Scalar>::result_frame(const CalibrationRecord& recor
   r.item = static_cast<protocol::ResultItem>(item);
   if (r.item == protocol::ResultItem::kCertificate) {
     if (latest_result) r = certificate_;  // a stored record keeps no certificate
+    r.item = protocol::ResultItem::kCertificate;
   } else if (item < 6) {
     r.value = record.Ka[item];
     r.sigma = static_cast<double>(record.sigma_Ka[item]);
