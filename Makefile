@@ -64,7 +64,10 @@ build: deps
 	cmake --preset host
 	cmake --build --preset host
 
-sim: build
+# Only what psocal-sim needs, not the tests and benchmarks.
+sim: deps
+	cmake --preset host
+	cmake --build --preset host --target psocal-sim
 	./build/host/bin/psocal-sim table2
 
 test: deps
