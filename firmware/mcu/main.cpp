@@ -24,6 +24,7 @@
 
 #include "board.h"
 #include "table2_poses.hpp"
+#include "text_line.hpp"
 
 #ifndef PSOCAL_MCU_BASELINE
 #include "psocal/calibrator.hpp"
@@ -42,25 +43,8 @@ constexpr std::uint32_t kSpinIterations = 1000000u;
 
 // ---- Output without stdio (newlib's printf would bring in the heap). ----
 
-class Line {
+class Line : public psocal::mcu::TextLine<Line, 96> {
  public:
-  Line& text(const char* s) {
-    while (*s && length_ + 1 < sizeof buffer_) buffer_[length_++] = *s++;
-    buffer_[length_] = '\0';
-    return *this;
-  }
-  Line& unsigned_decimal(std::uint64_t value) {
-    char digits[21];
-    int n = 0;
-    do {
-      digits[n++] = static_cast<char>('0' + static_cast<int>(value % 10u));
-      value /= 10u;
-    } while (value != 0u);
-    char out[22];
-    for (int i = 0; i < n; ++i) out[i] = digits[n - 1 - i];
-    out[n] = '\0';
-    return text(out);
-  }
   Line& hex32(std::uint32_t value) {
     char out[11] = "0x";
     for (int i = 0; i < 8; ++i) {
@@ -114,14 +98,9 @@ class Line {
   }
   void emit() {
     text("\n");
-    board_write(buffer_);
-    length_ = 0;
-    buffer_[0] = '\0';
+    board_write(c_str());
+    clear();
   }
-
- private:
-  char buffer_[96] = {};
-  std::size_t length_ = 0;
 };
 
 void print_count(const char* key, std::uint64_t value) {

@@ -16,6 +16,7 @@
 #include "../board.h"
 #include "boot_args.hpp"
 #include "poll_stats.hpp"
+#include "../text_line.hpp"
 
 #include "psocal/firmware/application.hpp"
 #include "psocal/hal/mbedtls/hmac_authenticator.hpp"
@@ -47,35 +48,13 @@ constexpr std::uint32_t kUart0RxIrq = 0, kUart0TxIrq = 1, kUartOverrunIrq = 12;
 hal::mps2::SysTickClock g_clock(kCpuHz);
 hal::mps2::CmsdkUart g_uart(kUart0, kCpuHz, kBaud);
 
-class Report {
+class Report : public mcu::TextLine<Report, 256> {
  public:
-  Report& text(const char* s) {
-    while (*s != '\0' && length_ + 1 < sizeof buffer_) buffer_[length_++] = *s++;
-    buffer_[length_] = '\0';
-    return *this;
-  }
-  Report& number(std::uint64_t value) {
-    char digits[21];
-    int n = 0;
-    do {
-      digits[n++] = static_cast<char>('0' + static_cast<int>(value % 10u));
-      value /= 10u;
-    } while (value != 0u);
-    char out[22];
-    for (int i = 0; i < n; ++i) out[i] = digits[n - 1 - i];
-    out[n] = '\0';
-    return text(out);
-  }
-  Report& field(const char* name, std::uint64_t value) { return text(" ").text(name).text(" ").number(value); }
   void print() {
     text("\n");
-    semihosting::write0(buffer_);
-    length_ = 0;
+    semihosting::write0(c_str());
+    clear();
   }
-
- private:
-  char buffer_[256] = {};
-  std::size_t length_ = 0;
 };
 
 void on_power_lost(std::uint32_t operation, bool erasing) {
