@@ -75,6 +75,7 @@ ka11() { ctl --json params | jq -r .parameters.Ka11.value; }
 
 scenario_unit() {
   echo 000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f > "$W/device.key"
+  chmod 600 "$W/device.key"  # group- or world-readable key files are refused
   cp "$RIG_MCU_FLASH" "$W/flash.bin"
   : > "$W/traffic.log"
   t0=$(now)
