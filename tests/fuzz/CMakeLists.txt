@@ -25,8 +25,9 @@ function(psocal_fuzz_target name)
   file(GLOB open_inputs ${CMAKE_CURRENT_SOURCE_DIR}/open/${name}/*)
   foreach(input ${open_inputs})
     get_filename_component(finding ${input} NAME)
-    add_test(NAME fuzz.open.${name}.${finding}
-             COMMAND sh -c "\"$0\" \"$1\" 2>&1; [ $? -ne 0 ]" $<TARGET_FILE:${replay}> ${input})
+    # The target's name as the command, so cross builds run it under their emulator; the
+    # expression alone decides (ctest reads stdout and stderr), whatever the exit status.
+    add_test(NAME fuzz.open.${name}.${finding} COMMAND ${replay} ${input})
     set_tests_properties(fuzz.open.${name}.${finding} PROPERTIES LABELS "fuzz"
       PASS_REGULAR_EXPRESSION "invariant violated")
   endforeach()
