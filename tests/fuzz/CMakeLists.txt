@@ -27,7 +27,7 @@ function(psocal_fuzz_target name)
     get_filename_component(finding ${input} NAME)
     # The target's name as the command, so cross builds run it under their emulator; the
     # expression alone decides (ctest reads stdout and stderr), whatever the exit status.
-    add_test(NAME fuzz.open.${name}.${finding} COMMAND ${replay} ${input})
+    add_test(NAME fuzz.open.${name}.${finding} COMMAND ${replay} --expect-violation ${input})
     set_tests_properties(fuzz.open.${name}.${finding} PROPERTIES LABELS "fuzz"
       PASS_REGULAR_EXPRESSION "invariant violated")
   endforeach()

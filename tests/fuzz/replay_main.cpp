@@ -4,6 +4,8 @@
 #include "fuzz_support.hpp"
 
 #include <algorithm>
+#include <csignal>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -11,7 +13,14 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 namespace {
+
+// --expect-violation: an open finding's input must still break its invariant. A broken
+// invariant aborts; this handler turns that abort into success (the message is printed
+// already), and replaying every input without one is the failure.
+extern "C" void violation_seen(int) { _exit(0); }
 
 bool replay(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
@@ -26,7 +35,13 @@ bool replay(const std::filesystem::path& file) {
 
 int main(int argc, char** argv) {
   std::size_t replayed = 0;
-  for (int i = 1; i < argc; ++i) {
+  int first = 1;
+  const bool expect_violation = argc > 1 && std::strcmp(argv[1], "--expect-violation") == 0;
+  if (expect_violation) {
+    std::signal(SIGABRT, violation_seen);
+    first = 2;
+  }
+  for (int i = first; i < argc; ++i) {
     const std::filesystem::path path(argv[i]);
     std::vector<std::filesystem::path> files;
     if (std::filesystem::is_directory(path)) {
@@ -46,5 +61,6 @@ int main(int argc, char** argv) {
     }
   }
   std::cout << replayed << " inputs replayed, every invariant held\n";
+  if (expect_violation) return 1;
   return replayed > 0 ? 0 : 2;
 }
