@@ -9,6 +9,10 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 # Bare-metal targets build the core alone; hosted ones build everything.
 option(PSOCAL_BUILD_HOST "Build host tools, simulator, tests and benchmarks" ON)
 option(PSOCAL_SANITIZE "Sanitizer build: skip the heavy statistical tests" OFF)
+# Cross builds test the board code (core, firmware, HAL backends, psocald) under qemu-user and
+# leave out what only the development host runs: psocal-sim and its tests, the benchmarks and
+# the fuzz replays (the host and sanitize builds run those).
+option(PSOCAL_BUILD_TOOLS "Build psocal-sim, its tests, the benchmarks and the fuzz replays" ON)
 option(PSOCAL_FUZZ "Also build the libFuzzer targets of tests/fuzz (clang, the fuzz preset)" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -1,12 +1,16 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 add_subdirectory(unit)
-add_subdirectory(bench)
+if(PSOCAL_BUILD_TOOLS)
+  add_subdirectory(bench)
+endif()
 add_subdirectory(acquisition)
 add_subdirectory(protocol)
 add_subdirectory(firmware)
 # Fuzz targets: replayed on their corpora here; libFuzzer binaries in the fuzz preset.
-add_subdirectory(fuzz)
+if(PSOCAL_BUILD_TOOLS OR PSOCAL_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 # The soak of the firmware application in simulated time.
 add_subdirectory(soak)
 add_subdirectory(hal)

@@ -49,9 +49,9 @@ set(CMAKE_CXX_FLAGS_INIT "-Wno-psabi")
 # The target's dynamic loader and C library come from the cross sysroot (-L); the multiarch
 # libraries are on the loader's path through LD_LIBRARY_PATH. A forked child or a new thread
 # does not get going under qemu-user here, so the cross test presets leave out GoogleTest death
-# tests (*DeathTest*) and AReadOnlyDirectory* (a thread without capabilities), as well as the labels heavy, bench, plot, dbc (a host tool) and mcu, and
-# the tests that start psocal-sim themselves (PsocalSim*, CalibrateTool.*, RealRecording.*):
-# they exec a target binary directly, which needs binfmt_misc, not the emulator prefix.
+# tests (*DeathTest*) and AReadOnlyDirectory* (a thread without capabilities), as well as the
+# labels heavy, dbc (a host tool) and mcu. The cross presets build no psocal-sim, benchmarks or
+# fuzz replays (PSOCAL_BUILD_TOOLS=OFF): those are the development host's.
 find_program(PSOCAL_QEMU_USER_EXECUTABLE ${PSOCAL_QEMU_USER})
 if(PSOCAL_QEMU_USER_EXECUTABLE)
   set(CMAKE_CROSSCOMPILING_EMULATOR
