@@ -5,7 +5,8 @@ find_package(nlohmann_json 3 REQUIRED)
 
 add_library(psocal_linux_common STATIC common/src/protocol_text.cpp common/src/key_file.cpp)
 target_include_directories(psocal_linux_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common/include)
-target_link_libraries(psocal_linux_common PUBLIC psocal::protocol psocal::hal psocal::protocol_hal PRIVATE psocal_warnings)
+target_link_libraries(psocal_linux_common PUBLIC psocal::protocol psocal::hal psocal::protocol_hal
+                      PRIVATE psocal::core psocal_warnings)
 
 # psocald's configuration parser, a library of its own so that tests/linux can test it.
 add_library(psocal_psocald_config STATIC psocald/daemon_config.cpp psocald/service_notify.cpp)

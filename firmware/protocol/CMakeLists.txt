@@ -1,6 +1,6 @@
 # The CAN protocol codec: frames <-> messages. Freestanding (no heap, no exceptions, no RTTI)
 # and dependent on nothing, so the firmware, the host tools and the tests share one copy.
-add_library(psocal_protocol STATIC src/codec.cpp src/auth_message.cpp)
+add_library(psocal_protocol STATIC src/codec.cpp src/any_frame.cpp src/auth_message.cpp)
 add_library(psocal::protocol ALIAS psocal_protocol)
 target_include_directories(psocal_protocol PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -1,5 +1,6 @@
 // psocal-sim firmware as a user runs it: the whole sequence succeeds with passing verdicts,
 // and the --log file is a candump -l log of psocal frames that canplayer could replay.
+#include "psocal/protocol/any_frame.hpp"
 #include "psocal/sim/backends/candump.hpp"
 
 #include <nlohmann/json.hpp>
@@ -77,7 +78,7 @@ TEST(PsocalSimFirmware, JsonRunSucceedsAndTheLogIsCandumpOfPsocalFrames) {
     const auto frame = psocal::sim::parse_candump_log_line(line);
     ASSERT_TRUE(frame.has_value()) << line;
     EXPECT_EQ(frame->interface, "vcan0");
-    EXPECT_TRUE(psocal::sim::is_psocal_id(frame->frame.id)) << line;
+    EXPECT_TRUE(psocal::protocol::is_psocal_id(frame->frame.id)) << line;
     EXPECT_EQ(frame->frame.length, 8) << line;
     const double t = static_cast<double>(frame->seconds) + frame->microseconds * 1e-6;
     EXPECT_GE(t, last_time) << "timestamps never go back";

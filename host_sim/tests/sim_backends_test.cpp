@@ -1,7 +1,9 @@
 // The simulated HAL backends behave as the HAL contracts say, and their fault knobs do what
 // they claim: bus delivery, full queues, bus-off, torn storage writes, the LED history, the
 // front-end's pulse frames and the fixture following the unit's guidance.
+#include "psocal/protocol/any_frame.hpp"
 #include "psocal/protocol/codec.hpp"
+#include "psocal/protocol/hal_frames.hpp"
 #include "psocal/schedule.hpp"
 #include "psocal/sim/backends/candump.hpp"
 #include "psocal/sim/backends/front_end.hpp"
@@ -191,16 +193,11 @@ TEST(SimDigitalIo, RecordsLedTransitionsWithTimesAndServesTheInputs) {
   EXPECT_TRUE(level);
   io.set_present(hal::LineRole::kCalibrateStrap, false);
   EXPECT_EQ(io.read(hal::LineRole::kCalibrateStrap, level), hal::Result::kUnavailable);
-  EXPECT_STREQ(role_name(hal::LineRole::kStatusLed), "status_led");
+  EXPECT_STREQ(hal::to_string(hal::LineRole::kStatusLed), "status_led");
 }
 
-protocol::Frame to_protocol(const hal::CanFrame& frame) {
-  protocol::Frame f;
-  f.id = frame.id;
-  f.length = frame.length;
-  std::copy(frame.data, frame.data + 8, f.data);
-  return f;
-}
+using protocol::to_hal;
+using protocol::to_protocol;
 
 TEST(SimFrontEnd, SendsOnePulseFramePerGateWithWholeCountsAndASequence) {
   SimClock clock;
@@ -250,12 +247,7 @@ TEST(PoseFixture, TurnsToThePoseTheStatusAsksForAfterTheDwell) {
   protocol::StatusFrame status;
   status.state = protocol::UnitState::kCollecting;
   status.next_pose = 1;  // x axis up: a 90 degree turn from z up
-  const protocol::Frame f = protocol::encode(status, 3);
-  hal::CanFrame frame;
-  frame.id = f.id;
-  frame.length = f.length;
-  std::copy(f.data, f.data + 8, frame.data);
-  unit.send(frame);
+  unit.send(to_hal(protocol::encode(status, 3)));
   for (int ms = 0; ms < 900; ++ms) {
     clock.advance_ms(1);
     fixture.tick();
@@ -288,12 +280,7 @@ TEST(HostNode, SignsOnlyASingleChallengeAnsweringItsOwnRequest) {
     protocol::AuthChallengeFrame c;
     c.tag = tag;
     for (std::uint8_t& b : c.challenge) b = fill;
-    const protocol::Frame f = protocol::encode(c, 3);
-    hal::CanFrame out;
-    out.id = f.id;
-    out.length = f.length;
-    for (int i = 0; i < 8; ++i) out.data[i] = f.data[i];
-    return out;
+    return to_hal(protocol::encode(c, 3));
   };
   forger.send(challenge_frame(1, 0xEE));  // unrequested: tag 1 is not yet sent
   host.tick();
@@ -327,9 +314,9 @@ TEST(Candump, FormatsAndParsesBackTheLogFormat) {
   EXPECT_EQ(parsed->frame.data[0], 2);
   EXPECT_FALSE(parse_candump_log_line("vcan0 303#02").has_value());
   EXPECT_FALSE(parse_candump_log_line("(1.5) vcan0 303#02").has_value());
-  EXPECT_TRUE(is_psocal_id(0x303));
-  EXPECT_TRUE(is_psocal_id(0x493));
-  EXPECT_FALSE(is_psocal_id(0x603));
+  EXPECT_TRUE(protocol::is_psocal_id(0x303));
+  EXPECT_TRUE(protocol::is_psocal_id(0x493));
+  EXPECT_FALSE(protocol::is_psocal_id(0x603));
   EXPECT_NE(describe_frame(f).find("status"), std::string::npos);
 }
 

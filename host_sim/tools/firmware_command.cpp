@@ -12,6 +12,8 @@
 #include "psocal/gauge.hpp"
 #include "psocal/hal/doubles/entropy_stub.hpp"
 #include "psocal/hal/mbedtls/hmac_authenticator.hpp"
+#include "psocal/protocol/any_frame.hpp"
+#include "psocal/protocol/hal_frames.hpp"
 #include "psocal/schedule.hpp"
 #include "psocal/sim/backends/candump.hpp"
 #include "psocal/sim/backends/front_end.hpp"
@@ -71,7 +73,7 @@ class TrafficMonitor {
     ++by_function_[function];
     if (log_) *log_ << candump_log_line(frame, frame.timestamp_us - epoch_us_) << '\n';
     if (!screen_) return;
-    if (!all_frames_ && suppressed(frame, function)) return;
+    if (!all_frames_ && suppressed(frame)) return;
     flush_summary();
     *screen_ << candump_line(frame) << "   # " << seconds(frame.timestamp_us) << ' '
              << describe_frame(frame) << '\n';
@@ -111,21 +113,19 @@ class TrafficMonitor {
 
   // Pulse frames (100 a second) are summarised; status and heartbeat frames are shown when
   // what they say changes (state, poses, next pose, flags, error, record), not every period.
-  bool suppressed(const hal::CanFrame& frame, std::uint8_t function) {
-    protocol::Frame f;
-    f.id = frame.id;
-    f.length = frame.length;
-    std::copy(frame.data, frame.data + 8, f.data);
-    if (function == static_cast<std::uint8_t>(protocol::Function::kPulse)) {
-      protocol::PulseFrame pulse;
-      if (protocol::decode(f, pulse) != protocol::DecodeError::kOk) return false;
-      if (pulses_ == 0) first_sequence_ = pulse.sequence;
-      last_sequence_ = pulse.sequence;
+  bool suppressed(const hal::CanFrame& frame) {
+    protocol::AnyFrame any;
+    if (protocol::decode_any(protocol::to_protocol(frame), any) != protocol::DecodeError::kOk) {
+      return false;
+    }
+    if (any.function == protocol::Function::kPulse) {
+      if (pulses_ == 0) first_sequence_ = any.pulse.sequence;
+      last_sequence_ = any.pulse.sequence;
       ++pulses_;
       return true;
     }
-    protocol::StatusFrame status;
-    if (protocol::decode(f, status) == protocol::DecodeError::kOk) {
+    if (any.function == protocol::Function::kStatus) {
+      const protocol::StatusFrame& status = any.status;
       const std::array<std::uint8_t, 5> key{static_cast<std::uint8_t>(status.state),
                                             status.poses_accepted, status.next_pose,
                                             status.flags, status.last_error};
@@ -133,8 +133,8 @@ class TrafficMonitor {
       last_status_ = key;
       return false;
     }
-    protocol::HeartbeatFrame heartbeat;
-    if (protocol::decode(f, heartbeat) == protocol::DecodeError::kOk) {
+    if (any.function == protocol::Function::kHeartbeat) {
+      const protocol::HeartbeatFrame& heartbeat = any.heartbeat;
       const std::array<std::uint32_t, 3> key{static_cast<std::uint32_t>(heartbeat.state),
                                              heartbeat.flags, heartbeat.record_counter};
       if (key == last_heartbeat_) return ++periodic_, true;
@@ -382,12 +382,7 @@ class World {
     return c;
   }
   static std::string describe_ack(const protocol::AckFrame& ack) {
-    const protocol::Frame f = protocol::encode(ack, 0);
-    hal::CanFrame frame;
-    frame.id = f.id;
-    frame.length = f.length;
-    std::copy(f.data, f.data + 8, frame.data);
-    return describe_frame(frame);
+    return describe_frame(protocol::to_hal(protocol::encode(ack, 0)));
   }
 
   const FirmwareOptions& options_;

@@ -9,6 +9,7 @@
 #include "psocal/hal/doubles/storage_fake.hpp"
 #include "psocal/hal/mbedtls/hmac_authenticator.hpp"
 #include "psocal/protocol/auth_message.hpp"
+#include "psocal/protocol/hal_frames.hpp"
 #include "psocal/schedule.hpp"
 
 #include "psocal/sim/table2.hpp"
@@ -105,11 +106,7 @@ struct FirmwareRig {
     up = target.normalized();
   }
   void deliver(const protocol::Frame& f) {
-    hal::CanFrame frame;
-    frame.id = f.id;
-    frame.length = f.length;
-    for (int i = 0; i < 8; ++i) frame.data[i] = f.data[i];
-    can.inbox.push_back(frame);
+    can.inbox.push_back(protocol::to_hal(f));
   }
   void idle_ms(int milliseconds) {
     for (int k = 0; k < milliseconds; ++k) {

@@ -9,6 +9,7 @@
 #include "psocal/hal/doubles/entropy_stub.hpp"
 #include "psocal/hal/doubles/storage_fake.hpp"
 #include "psocal/protocol/auth_message.hpp"
+#include "psocal/protocol/hal_frames.hpp"
 #include "psocal/schedule.hpp"
 #include "psocal/sim/table2.hpp"
 
@@ -29,10 +30,7 @@ class FixedCanLink final : public hal::CanLink {
  public:
   hal::CanSend send(const hal::CanFrame& frame) override {
     last_status_valid_ = false;
-    protocol::Frame f;
-    f.id = frame.id;
-    f.length = frame.length;
-    for (int i = 0; i < 8; ++i) f.data[i] = frame.data[i];
+    const protocol::Frame f = protocol::to_protocol(frame);
     protocol::StatusFrame status;
     protocol::ResultFrame result;
     if (protocol::decode(f, status) == protocol::DecodeError::kOk) last_status = status;
@@ -53,11 +51,7 @@ class FixedCanLink final : public hal::CanLink {
   hal::BusState state() const override { return hal::BusState::kActive; }
   const hal::CanErrors& errors() const override { return counters; }
   void push(const protocol::Frame& f) {
-    hal::CanFrame frame;
-    frame.id = f.id;
-    frame.length = f.length;
-    for (int i = 0; i < 8; ++i) frame.data[i] = f.data[i];
-    inbox[tail++ % inbox.size()] = frame;
+    inbox[tail++ % inbox.size()] = protocol::to_hal(f);
   }
 
   std::array<hal::CanFrame, 64> inbox{};

@@ -17,6 +17,17 @@ enum QualityFailure : std::uint8_t {
   kTooFewPosesForQuality = 1u << 3, ///< Fewer poses than min_poses (no residual check left).
 };
 
+/// Name of one failure bit ("residual_too_high", ...); nullptr for a bit not defined.
+constexpr const char* to_string(QualityFailure failure) {
+  switch (failure) {
+    case kResidualTooHigh: return "residual_too_high";
+    case kParameterOutOfBounds: return "parameter_out_of_bounds";
+    case kPoorlyConditioned: return "poorly_conditioned";
+    case kTooFewPosesForQuality: return "too_few_poses";
+  }
+  return nullptr;
+}
+
 template <typename Scalar>
 struct QualityConfig {
   Scalar max_residual_rms_ug = Scalar(2000);  ///< Largest acceptable RMS of g - |f|, micro-g.
@@ -49,10 +60,10 @@ Status assess(const CalibrationProblem<Scalar>& problem, const CalibrationResult
 /// Name of the first failure in `failures` ("pass", "residual_too_high", ...).
 constexpr const char* verdict_name(std::uint8_t failures) {
   if (failures == 0) return "pass";
-  if (failures & kTooFewPosesForQuality) return "too_few_poses";
-  if (failures & kPoorlyConditioned) return "poorly_conditioned";
-  if (failures & kParameterOutOfBounds) return "parameter_out_of_bounds";
-  return "residual_too_high";
+  if (failures & kTooFewPosesForQuality) return to_string(kTooFewPosesForQuality);
+  if (failures & kPoorlyConditioned) return to_string(kPoorlyConditioned);
+  if (failures & kParameterOutOfBounds) return to_string(kParameterOutOfBounds);
+  return to_string(kResidualTooHigh);
 }
 
 }  // namespace psocal

@@ -74,8 +74,8 @@ void take(UnitProgress& u, const protocol::Frame& f, double now) {
 
 json unit_json(const UnitProgress& u) {
   json j{{"node", u.node}, {"frames", u.frames}};
-  j["ack"] = u.ack ? ack_code_name(u.ack->code) : "none";
-  j["state"] = u.status ? state_name(u.status->state) : "unknown";
+  j["ack"] = u.ack ? protocol::to_string(u.ack->code) : "none";
+  j["state"] = u.status ? protocol::to_string(u.status->state) : "unknown";
   j["stalled"] = u.stalled;
   j["pass"] = u.passed();
   if (u.done_s > 0) j["seconds"] = u.done_s - u.started_s;
@@ -90,7 +90,7 @@ json unit_json(const UnitProgress& u) {
     } else {
       p["sigma"] = r->sigma;
     }
-    params[result_item_name(r->item)] = p;
+    params[protocol::to_string(r->item)] = p;
   }
   j["parameters"] = params;
   return j;

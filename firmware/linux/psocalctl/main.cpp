@@ -8,6 +8,7 @@
 #include "psocal/hal/socketcan/socketcan_link.hpp"
 #include "psocal/linux/key_file.hpp"
 #include "psocal/linux/protocol_text.hpp"
+#include "psocal/protocol/any_frame.hpp"
 #include "psocal/protocol/auth_message.hpp"
 #include "psocal/schedule.hpp"
 #include "psocal/status.hpp"
@@ -149,7 +150,7 @@ void report_error(const Options& o, const std::string& message, int code) {
 }
 
 json status_json(const protocol::StatusFrame& s) {
-  json j{{"state", state_name(s.state)},
+  json j{{"state", protocol::to_string(s.state)},
          {"poses_seen", s.poses_seen},
          {"poses_accepted", s.poses_accepted},
          {"progress", s.progress},
@@ -200,7 +201,7 @@ bool collect_results(Client& client, std::vector<hal::CanFrame> first,
 json results_json(const protocol::ResultFrame (&items)[protocol::kResultItems]) {
   json parameters = json::object();
   for (std::size_t i = 0; i < 9; ++i) {
-    parameters[result_item_name(items[i].item)] = {{"value", items[i].value},
+    parameters[protocol::to_string(items[i].item)] = {{"value", items[i].value},
                                                    {"sigma", items[i].sigma}};
   }
   const auto& q = items[9];
@@ -255,7 +256,7 @@ void print_results(const json& r) {
 }
 
 int refused(const Options& o, const char* what, const protocol::AckFrame& ack) {
-  std::string message = std::string(what) + " refused: " + ack_code_name(ack.code);
+  std::string message = std::string(what) + " refused: " + protocol::to_string(ack.code);
   if (ack.detail != 0) message += std::string(" (") + to_string(static_cast<Status>(ack.detail)) + ")";
   report_error(o, message, kExitRefused);
   return kExitRefused;
@@ -407,9 +408,9 @@ int cmd_changing(Client& client, const Options& o, Opcode opcode, const std::str
     ack = authorised(client, o, opcode, arg0, key_file, rc);
     if (!ack) return rc;
   }
-  if (ack->code != AckCode::kOk) return refused(o, opcode_name(opcode), *ack);
-  if (o.json_output) std::cout << json{{"command", opcode_name(opcode)}, {"result", "ok"}}.dump() << "\n";
-  else std::printf("%s: ok\n", opcode_name(opcode));
+  if (ack->code != AckCode::kOk) return refused(o, protocol::to_string(opcode), *ack);
+  if (o.json_output) std::cout << json{{"command", protocol::to_string(opcode)}, {"result", "ok"}}.dump() << "\n";
+  else std::printf("%s: ok\n", protocol::to_string(opcode));
   return kExitOk;
 }
 
@@ -418,7 +419,7 @@ void draw_progress(const protocol::StatusFrame& s) {
   const int filled = s.progress * width / 100;
   std::fprintf(stderr, "\r[%.*s%.*s] %3u%% %-15s poses %2u", filled,
                "##############################", width - filled,
-               "                              ", s.progress, state_name(s.state),
+               "                              ", s.progress, protocol::to_string(s.state),
                s.poses_accepted);
   std::fflush(stderr);
 }
@@ -512,7 +513,7 @@ int cmd_calibrate(Client& client, const Options& o, bool auto_commit, double sta
   const bool pass = have_results && items[9].verdict == 0 &&
                     (final_status.state == protocol::UnitState::kAwaitingCommit ||
                      (final_status.flags & protocol::kFlagCalibrationValid));
-  json out{{"state", state_name(final_status.state)},
+  json out{{"state", protocol::to_string(final_status.state)},
            {"last_error", to_string(static_cast<Status>(final_status.last_error))},
            {"flags", flags_text(final_status.flags)},
            {"pass", pass}};
@@ -520,7 +521,7 @@ int cmd_calibrate(Client& client, const Options& o, bool auto_commit, double sta
   if (o.json_output) {
     std::cout << out.dump() << "\n";
   } else {
-    std::printf("calibration ended: %s, last error %s\n", state_name(final_status.state),
+    std::printf("calibration ended: %s, last error %s\n", protocol::to_string(final_status.state),
                 out["last_error"].get<std::string>().c_str());
     if (have_results) print_results(out["result"]);
     std::printf("verdict: %s%s\n", pass ? "pass" : "FAIL",
@@ -531,63 +532,62 @@ int cmd_calibrate(Client& client, const Options& o, bool auto_commit, double sta
   return pass ? kExitOk : kExitCalibrationFailed;
 }
 
-json decode_any(const hal::CanFrame& frame) {
-  const protocol::Frame f = to_protocol(frame);
-  const std::uint8_t function = protocol::function_of(frame.id);
-  json j{{"id", frame.id}, {"node", protocol::node_of(frame.id)}};
-  protocol::PulseFrame p;
-  protocol::CommandFrame c;
-  protocol::AckFrame a;
-  protocol::StatusFrame s;
-  protocol::HeartbeatFrame h;
-  protocol::ResultFrame r;
-  protocol::ForceFrame fo;
-  if (protocol::decode(f, p) == protocol::DecodeError::kOk) {
-    j["type"] = "pulse";
-    j["counts"] = {p.counts[0], p.counts[1], p.counts[2]};
-    j["sequence"] = p.sequence;
-  } else if (protocol::decode(f, c) == protocol::DecodeError::kOk) {
-    j["type"] = "command";
-    j["opcode"] = opcode_name(c.opcode);
-    j["tag"] = c.tag;
-  } else if (protocol::decode(f, a) == protocol::DecodeError::kOk) {
-    j["type"] = "ack";
-    j["opcode"] = opcode_name(a.opcode);
-    j["tag"] = a.tag;
-    j["code"] = ack_code_name(a.code);
-    j["detail"] = a.detail;
-  } else if (protocol::decode(f, s) == protocol::DecodeError::kOk) {
-    j["type"] = "status";
-    j.update(status_json(s));
-  } else if (protocol::decode(f, h) == protocol::DecodeError::kOk) {
-    j["type"] = "heartbeat";
-    j["state"] = state_name(h.state);
-    j["flags"] = flags_text(h.flags);
-    j["uptime_s"] = h.uptime_s;
-    j["record_counter"] = h.record_counter;
-  } else if (protocol::decode(f, r) == protocol::DecodeError::kOk) {
-    j["type"] = "result";
-    j["item"] = result_item_name(r.item);
+json result_json(const protocol::ResultFrame& r) {
+  json j{{"item", protocol::to_string(r.item)}};
+  if (r.item == protocol::ResultItem::kQuality) {
     j["value"] = r.value;
-    if (r.item == protocol::ResultItem::kQuality) {
-      j["verdict"] = verdict_text(r.verdict);
-      j["poses"] = r.poses;
-    } else if (r.item == protocol::ResultItem::kCertificate) {
-      j.erase("value");
-      j["certificate_flags"] = r.certificate_flags;
-      j["region_sigma"] = r.region_sigma;
-      j["relative_gap"] = r.relative_gap;
-      j["rejected_poses"] = r.rejected_poses;
-    } else {
-      j["sigma"] = r.sigma;
-    }
-  } else if (protocol::decode(f, fo) == protocol::DecodeError::kOk) {
-    j["type"] = "force";
-    j["f_g"] = {fo.f[0], fo.f[1], fo.f[2]};
-    j["sequence"] = fo.sequence;
+    j["verdict"] = verdict_text(r.verdict);
+    j["poses"] = r.poses;
+  } else if (r.item == protocol::ResultItem::kCertificate) {
+    j["certificate_flags"] = r.certificate_flags;
+    j["region_sigma"] = r.region_sigma;
+    j["relative_gap"] = r.relative_gap;
+    j["rejected_poses"] = r.rejected_poses;
   } else {
+    j["value"] = r.value;
+    j["sigma"] = r.sigma;
+  }
+  return j;
+}
+
+json frame_json(const hal::CanFrame& frame) {
+  json j{{"id", frame.id}, {"node", protocol::node_of(frame.id)}};
+  protocol::AnyFrame any;
+  if (protocol::decode_any(to_protocol(frame), any) != protocol::DecodeError::kOk) {
     j["type"] = "undecodable";
-    j["function"] = function;
+    j["function"] = protocol::function_of(frame.id);
+    return j;
+  }
+  j["type"] = protocol::to_string(any.function);
+  switch (any.function) {
+    case Function::kPulse:
+      j["counts"] = {any.pulse.counts[0], any.pulse.counts[1], any.pulse.counts[2]};
+      j["sequence"] = any.pulse.sequence;
+      break;
+    case Function::kCommand:
+      j["opcode"] = protocol::to_string(any.command.opcode);
+      j["tag"] = any.command.tag;
+      break;
+    case Function::kAck:
+      j["opcode"] = protocol::to_string(any.ack.opcode);
+      j["tag"] = any.ack.tag;
+      j["code"] = protocol::to_string(any.ack.code);
+      j["detail"] = any.ack.detail;
+      break;
+    case Function::kAuthChallenge: j["tag"] = any.auth_challenge.tag; break;
+    case Function::kAuthResponse: j["tag"] = any.auth_response.tag; break;
+    case Function::kStatus: j.update(status_json(any.status)); break;
+    case Function::kHeartbeat:
+      j["state"] = protocol::to_string(any.heartbeat.state);
+      j["flags"] = flags_text(any.heartbeat.flags);
+      j["uptime_s"] = any.heartbeat.uptime_s;
+      j["record_counter"] = any.heartbeat.record_counter;
+      break;
+    case Function::kResult: j.update(result_json(any.result)); break;
+    case Function::kForce:
+      j["f_g"] = {any.force.f[0], any.force.f[1], any.force.f[2]};
+      j["sequence"] = any.force.sequence;
+      break;
   }
   return j;
 }
@@ -599,7 +599,7 @@ int cmd_monitor(Client& client, const Options& o, bool all_nodes, long max_frame
   while (!g_stop && (max_frames <= 0 || shown < max_frames) && (end == 0 || now_ms() < end)) {
     if (!client.next(frame, 200)) continue;
     if (!all_nodes && protocol::node_of(frame.id) != client.node()) continue;
-    json j = decode_any(frame);
+    json j = frame_json(frame);
     j["timestamp_us"] = frame.timestamp_us;
     if (o.json_output) {
       std::cout << j.dump() << std::endl;

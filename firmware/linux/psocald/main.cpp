@@ -170,7 +170,7 @@ int run(const DaemonConfig& config) {
   Status last_error = app.last_error();
   hal::BusState last_bus = can->state();
   std::uint32_t last_gaps = 0;
-  log(kInfo, "state %s", linux_board::state_name(last_state));
+  log(kInfo, "state %s", protocol::to_string(last_state));
   int exit_status = 0;
   bool send_stalled = false;
   for (;;) {
@@ -208,7 +208,7 @@ int run(const DaemonConfig& config) {
 
     if (app.state() != last_state) {
       last_state = app.state();
-      log(kInfo, "state %s (flags %s)", linux_board::state_name(last_state),
+      log(kInfo, "state %s (flags %s)", protocol::to_string(last_state),
           linux_board::flags_text(app.flags()).c_str());
     }
     if (app.last_error() != last_error) {
@@ -217,9 +217,7 @@ int run(const DaemonConfig& config) {
     }
     if (can->state() != last_bus) {
       last_bus = can->state();
-      static const char* const kBus[] = {"error-active", "error-warning", "error-passive",
-                                         "bus-off"};
-      log(kWarning, "CAN controller %s", kBus[static_cast<int>(last_bus)]);
+      log(kWarning, "CAN controller %s", hal::to_string(last_bus));
     }
     if (app.counters().pulse_gaps != last_gaps) {
       if (last_gaps == 0) log(kWarning, "lost or out-of-order pulse frames");
@@ -229,7 +227,7 @@ int run(const DaemonConfig& config) {
   can->flush();
   log_counters(app.counters(), *can);
   notifier.send("STOPPING=1");
-  log(kNotice, "stopped in state %s", linux_board::state_name(app.state()));
+  log(kNotice, "stopped in state %s", protocol::to_string(app.state()));
   ::close(signal_fd);
   return exit_status;
 }

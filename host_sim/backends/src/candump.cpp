@@ -1,6 +1,6 @@
 #include "psocal/sim/backends/candump.hpp"
 
-#include "psocal/protocol/codec.hpp"
+#include "psocal/protocol/any_frame.hpp"
 #include "psocal/schedule.hpp"
 #include "psocal/status.hpp"
 
@@ -18,71 +18,14 @@ using protocol::Function;
 
 using protocol::to_protocol;
 
-const char* state_name(protocol::UnitState state) {
-  switch (state) {
-    case protocol::UnitState::kBoot: return "boot";
-    case protocol::UnitState::kIdle: return "idle";
-    case protocol::UnitState::kCollecting: return "collecting";
-    case protocol::UnitState::kSolving: return "solving";
-    case protocol::UnitState::kAwaitingCommit: return "awaiting commit";
-    case protocol::UnitState::kStoring: return "storing";
-    case protocol::UnitState::kFault: return "fault";
-  }
-  return "?";
-}
-
-const char* opcode_name(protocol::Opcode opcode) {
-  switch (opcode) {
-    case protocol::Opcode::kStartCalibration: return "start_calibration";
-    case protocol::Opcode::kAbort: return "abort";
-    case protocol::Opcode::kStatusRequest: return "status_request";
-    case protocol::Opcode::kReadParameters: return "read_parameters";
-    case protocol::Opcode::kCommit: return "commit";
-    case protocol::Opcode::kRevert: return "revert";
-    case protocol::Opcode::kFactoryReset: return "factory_reset";
-    case protocol::Opcode::kAuthChallenge: return "auth_challenge";
-  }
-  return "unknown opcode";
-}
-
-const char* ack_name(protocol::AckCode code) {
-  switch (code) {
-    case protocol::AckCode::kOk: return "ok";
-    case protocol::AckCode::kBusy: return "busy";
-    case protocol::AckCode::kBadState: return "bad_state";
-    case protocol::AckCode::kBadArgument: return "bad_argument";
-    case protocol::AckCode::kNotAuthorised: return "not_authorised";
-    case protocol::AckCode::kUnknownCommand: return "unknown_command";
-    case protocol::AckCode::kBadLength: return "bad_length";
-    case protocol::AckCode::kRateLimited: return "rate_limited";
-    case protocol::AckCode::kStorageError: return "storage_error";
-    case protocol::AckCode::kNoCalibration: return "no_calibration";
-    case protocol::AckCode::kEntropyUnavailable: return "entropy_unavailable";
-    case protocol::AckCode::kStale: return "stale";
-  }
-  return "?";
-}
-
-const char* item_name(protocol::ResultItem item) {
-  static constexpr const char* kNames[protocol::kResultItems] = {
-      "Ka11", "Ka12", "Ka13", "Ka22", "Ka23", "Ka33", "Dax", "Day", "Daz", "quality",
-      "certificate"};
-  const auto i = static_cast<std::size_t>(item);
-  return i < protocol::kResultItems ? kNames[i] : "?";
-}
-
 std::string flags_text(std::uint8_t flags) {
   std::string s;
-  auto add = [&](std::uint8_t bit, const char* name) {
-    if (!(flags & bit)) return;
+  for (unsigned bit = 0; bit < 8; ++bit) {
+    const char* name = protocol::to_string(static_cast<protocol::StatusFlags>(1u << bit));
+    if (!(flags & (1u << bit)) || name == nullptr) continue;
     if (!s.empty()) s += ",";
     s += name;
-  };
-  add(protocol::kFlagCalibrationValid, "valid");
-  add(protocol::kFlagSuspect, "suspect");
-  add(protocol::kFlagUnlocked, "unlocked");
-  add(protocol::kFlagCandidateReady, "candidate");
-  add(protocol::kFlagResultPending, "pending");
+  }
   return s.empty() ? "-" : s;
 }
 
@@ -164,105 +107,95 @@ std::optional<LoggedFrame> parse_candump_log_line(const std::string& line) {
   return out;
 }
 
-bool is_psocal_id(std::uint32_t id) {
-  if (id > 0x7FFu) return false;
-  const std::uint8_t function = protocol::function_of(id);
-  return function == static_cast<std::uint8_t>(Function::kPulse) ||
-         function == static_cast<std::uint8_t>(Function::kCommand) ||
-         function == static_cast<std::uint8_t>(Function::kAck) ||
-         function == static_cast<std::uint8_t>(Function::kAuthChallenge) ||
-         function == static_cast<std::uint8_t>(Function::kAuthResponse) ||
-         function == static_cast<std::uint8_t>(Function::kStatus) ||
-         function == static_cast<std::uint8_t>(Function::kHeartbeat) ||
-         (function >= static_cast<std::uint8_t>(Function::kResult) &&
-          function < static_cast<std::uint8_t>(Function::kResult) + protocol::kResultItems) ||
-         function == static_cast<std::uint8_t>(Function::kForce);
+namespace {
+
+std::string describe(const protocol::CommandFrame& command) {
+  std::string s = format("command %s, tag %u", protocol::to_string(command.opcode),
+                         static_cast<unsigned>(command.tag));
+  if (command.opcode == protocol::Opcode::kReadParameters) {
+    s += command.arg[0] == 1 ? ", pending result" : ", active calibration";
+  } else if (command.opcode == protocol::Opcode::kAuthChallenge) {
+    s += std::string(", for ") + protocol::to_string(static_cast<protocol::Opcode>(command.arg[0]));
+  }
+  return s;
 }
 
+std::string describe(const protocol::AuthChallengeFrame& challenge) {
+  std::string s = format("auth challenge, tag %u:", static_cast<unsigned>(challenge.tag));
+  for (std::uint8_t b : challenge.challenge) s += format(" %02X", static_cast<unsigned>(b));
+  return s;
+}
+
+std::string describe(const protocol::AckFrame& ack) {
+  std::string s = format("ack %s, tag %u: %s", protocol::to_string(ack.opcode),
+                         static_cast<unsigned>(ack.tag), protocol::to_string(ack.code));
+  if (ack.opcode == protocol::Opcode::kAuthChallenge && ack.code == protocol::AckCode::kOk) {
+    s += format(", bound to record counter %u", static_cast<unsigned>(ack.detail));
+  } else if (ack.detail != 0) {
+    s += format(" (%s)", to_string(static_cast<Status>(ack.detail)));
+  }
+  return s;
+}
+
+std::string describe(const protocol::StatusFrame& status) {
+  std::string s = format("status: %s, %u/%u poses, %u %%", protocol::to_string(status.state),
+                         static_cast<unsigned>(status.poses_accepted),
+                         static_cast<unsigned>(status.poses_seen),
+                         static_cast<unsigned>(status.progress));
+  if (status.next_pose < kSchedulePoses) {
+    s += std::string(", next: ") + schedule_pose_name(status.next_pose);
+  }
+  s += ", flags " + flags_text(status.flags);
+  if (status.last_error != 0) {
+    s += std::string(", last error ") + to_string(static_cast<Status>(status.last_error));
+  }
+  return s;
+}
+
+std::string describe(const protocol::ResultFrame& result) {
+  if (result.item == protocol::ResultItem::kQuality) {
+    return format("result quality: residual %.2f ug, %u poses, verdict %s", result.value,
+                  static_cast<unsigned>(result.poses), result.verdict == 0 ? "pass" : "FAIL");
+  }
+  if (result.item == protocol::ResultItem::kCertificate) {
+    if (!(result.certificate_flags & protocol::kCertificateKnown)) {
+      return "result certificate: none (stored record)";
+    }
+    return format("result certificate: %s, better fits within %.2f sigma, gap %.1e, "
+                  "rejected poses 0x%04x%s",
+                  result.certificate_flags & protocol::kCertified ? "certified" : "NOT certified",
+                  result.region_sigma, result.relative_gap,
+                  static_cast<unsigned>(result.rejected_poses),
+                  result.certificate_flags & protocol::kSwarmRan ? ", swarm ran" : "");
+  }
+  return format("result %s = %.3f +- %.3f", protocol::to_string(result.item), result.value,
+                result.sigma);
+}
+
+}  // namespace
+
 std::string describe_frame(const hal::CanFrame& frame) {
-  const protocol::Frame f = to_protocol(frame);
-  if (!is_psocal_id(f.id)) return "";
-  protocol::PulseFrame pulse;
-  if (protocol::decode(f, pulse) == protocol::DecodeError::kOk) {
-    return format("pulse: %d %d %d counts, seq %u", pulse.counts[0], pulse.counts[1],
-                  pulse.counts[2], static_cast<unsigned>(pulse.sequence));
-  }
-  protocol::CommandFrame command;
-  if (protocol::decode(f, command) == protocol::DecodeError::kOk) {
-    std::string s = format("command %s, tag %u", opcode_name(command.opcode),
-                           static_cast<unsigned>(command.tag));
-    if (command.opcode == protocol::Opcode::kReadParameters) {
-      s += command.arg[0] == 1 ? ", pending result" : ", active calibration";
-    } else if (command.opcode == protocol::Opcode::kAuthChallenge) {
-      s += std::string(", for ") + opcode_name(static_cast<protocol::Opcode>(command.arg[0]));
-    }
-    return s;
-  }
-  protocol::AuthChallengeFrame challenge;
-  if (protocol::decode(f, challenge) == protocol::DecodeError::kOk) {
-    std::string s = format("auth challenge, tag %u:", static_cast<unsigned>(challenge.tag));
-    for (std::uint8_t b : challenge.challenge) s += format(" %02X", static_cast<unsigned>(b));
-    return s;
-  }
-  protocol::AuthResponseFrame response;
-  if (protocol::decode(f, response) == protocol::DecodeError::kOk) {
-    return format("auth response, tag %u", static_cast<unsigned>(response.tag));
-  }
-  protocol::AckFrame ack;
-  if (protocol::decode(f, ack) == protocol::DecodeError::kOk) {
-    std::string s = format("ack %s, tag %u: %s", opcode_name(ack.opcode),
-                           static_cast<unsigned>(ack.tag), ack_name(ack.code));
-    if (ack.opcode == protocol::Opcode::kAuthChallenge && ack.code == protocol::AckCode::kOk) {
-      s += format(", bound to record counter %u", static_cast<unsigned>(ack.detail));
-    } else if (ack.detail != 0) {
-      s += format(" (%s)", to_string(static_cast<Status>(ack.detail)));
-    }
-    return s;
-  }
-  protocol::StatusFrame status;
-  if (protocol::decode(f, status) == protocol::DecodeError::kOk) {
-    std::string s = format("status: %s, %u/%u poses, %u %%", state_name(status.state),
-                           static_cast<unsigned>(status.poses_accepted),
-                           static_cast<unsigned>(status.poses_seen),
-                           static_cast<unsigned>(status.progress));
-    if (status.next_pose < kSchedulePoses) {
-      s += std::string(", next: ") + schedule_pose_name(status.next_pose);
-    }
-    s += ", flags " + flags_text(status.flags);
-    if (status.last_error != 0) {
-      s += std::string(", last error ") + to_string(static_cast<Status>(status.last_error));
-    }
-    return s;
-  }
-  protocol::HeartbeatFrame heartbeat;
-  if (protocol::decode(f, heartbeat) == protocol::DecodeError::kOk) {
-    return format("heartbeat: %s, flags %s, up %u s, record %u", state_name(heartbeat.state),
-                  flags_text(heartbeat.flags).c_str(), static_cast<unsigned>(heartbeat.uptime_s),
-                  static_cast<unsigned>(heartbeat.record_counter));
-  }
-  protocol::ResultFrame result;
-  if (protocol::decode(f, result) == protocol::DecodeError::kOk) {
-    if (result.item == protocol::ResultItem::kQuality) {
-      return format("result quality: residual %.2f ug, %u poses, verdict %s", result.value,
-                    static_cast<unsigned>(result.poses), result.verdict == 0 ? "pass" : "FAIL");
-    }
-    if (result.item == protocol::ResultItem::kCertificate) {
-      if (!(result.certificate_flags & protocol::kCertificateKnown)) {
-        return "result certificate: none (stored record)";
-      }
-      return format("result certificate: %s, better fits within %.2f sigma, gap %.1e, "
-                    "rejected poses 0x%04x%s",
-                    result.certificate_flags & protocol::kCertified ? "certified" : "NOT certified",
-                    result.region_sigma, result.relative_gap,
-                    static_cast<unsigned>(result.rejected_poses),
-                    result.certificate_flags & protocol::kSwarmRan ? ", swarm ran" : "");
-    }
-    return format("result %s = %.3f +- %.3f", item_name(result.item), result.value,
-                  result.sigma);
-  }
-  protocol::ForceFrame force;
-  if (protocol::decode(f, force) == protocol::DecodeError::kOk) {
-    return format("force: %.4f %.4f %.4f g", force.f[0], force.f[1], force.f[2]);
+  protocol::AnyFrame any;
+  if (protocol::decode_any(to_protocol(frame), any) != protocol::DecodeError::kOk) return "";
+  switch (any.function) {
+    case Function::kPulse:
+      return format("pulse: %d %d %d counts, seq %u", any.pulse.counts[0], any.pulse.counts[1],
+                    any.pulse.counts[2], static_cast<unsigned>(any.pulse.sequence));
+    case Function::kCommand: return describe(any.command);
+    case Function::kAck: return describe(any.ack);
+    case Function::kAuthChallenge: return describe(any.auth_challenge);
+    case Function::kAuthResponse:
+      return format("auth response, tag %u", static_cast<unsigned>(any.auth_response.tag));
+    case Function::kStatus: return describe(any.status);
+    case Function::kHeartbeat:
+      return format("heartbeat: %s, flags %s, up %u s, record %u",
+                    protocol::to_string(any.heartbeat.state),
+                    flags_text(any.heartbeat.flags).c_str(),
+                    static_cast<unsigned>(any.heartbeat.uptime_s),
+                    static_cast<unsigned>(any.heartbeat.record_counter));
+    case Function::kResult: return describe(any.result);
+    case Function::kForce:
+      return format("force: %.4f %.4f %.4f g", any.force.f[0], any.force.f[1], any.force.f[2]);
   }
   return "";
 }

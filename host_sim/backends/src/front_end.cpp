@@ -1,6 +1,7 @@
 #include "psocal/sim/backends/front_end.hpp"
 
 #include "psocal/protocol/codec.hpp"
+#include "psocal/protocol/hal_frames.hpp"
 
 #include <cmath>
 #include <stdexcept>
@@ -48,12 +49,7 @@ void SimFrontEnd::tick() {
     for (int a = 0; a < 3; ++a) {
       pulse.counts[a] = static_cast<std::int32_t>(std::llround((*rate)(a) * config_.sensor.gate_seconds));
     }
-    const protocol::Frame f = protocol::encode(pulse, config_.node_id);
-    hal::CanFrame frame;
-    frame.id = f.id;
-    frame.length = f.length;
-    for (int i = 0; i < 8; ++i) frame.data[i] = f.data[i];
-    link_.send(frame);
+    link_.send(protocol::to_hal(protocol::encode(pulse, config_.node_id)));
     ++frames_sent_;
   }
 }

@@ -1,5 +1,8 @@
 #include "psocal/sim/backends/host_node.hpp"
 
+#include "psocal/protocol/any_frame.hpp"
+#include "psocal/protocol/hal_frames.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -46,11 +49,7 @@ std::uint8_t HostNode::take_tag() {
 }
 
 void HostNode::send_frame(const protocol::Frame& f) {
-  hal::CanFrame frame;
-  frame.id = f.id;
-  frame.length = f.length;
-  std::copy(f.data, f.data + 8, frame.data);
-  link_.send(frame);
+  link_.send(protocol::to_hal(f));
 }
 
 std::uint8_t HostNode::send(protocol::Opcode opcode, const std::array<std::uint8_t, 6>& args) {
@@ -82,29 +81,23 @@ void HostNode::tick() {
   hal::CanFrame frame;
   while (link_.receive(frame)) {
     if (protocol::node_of(frame.id) != node_) continue;
-    protocol::Frame f;
-    f.id = frame.id;
-    f.length = frame.length;
-    std::copy(frame.data, frame.data + 8, f.data);
-    protocol::AckFrame ack;
-    protocol::StatusFrame status;
-    protocol::HeartbeatFrame heartbeat;
-    protocol::ResultFrame result;
-    protocol::AuthChallengeFrame challenge;
-    if (protocol::decode(f, ack) == protocol::DecodeError::kOk) {
-      acks_[ack.tag] = ack;
-    } else if (protocol::decode(f, challenge) == protocol::DecodeError::kOk) {
-      const auto asked = requested_.find(challenge.tag);
+    const protocol::Frame f = protocol::to_protocol(frame);
+    protocol::AnyFrame any;
+    if (protocol::decode_any(f, any) != protocol::DecodeError::kOk) continue;
+    if (any.function == protocol::Function::kAck) {
+      acks_[any.ack.tag] = any.ack;
+    } else if (any.function == protocol::Function::kAuthChallenge) {
+      const auto asked = requested_.find(any.auth_challenge.tag);
       if (asked == requested_.end()) continue;  // not ours to answer
       ++asked->second;
-      challenges_[challenge.tag] = challenge;
-    } else if (protocol::decode(f, status) == protocol::DecodeError::kOk) {
-      status_ = status;
-    } else if (protocol::decode(f, heartbeat) == protocol::DecodeError::kOk) {
-      heartbeat_ = heartbeat;
-    } else if (protocol::decode(f, result) == protocol::DecodeError::kOk) {
-      results_.items[static_cast<std::size_t>(result.item)] = result;
-      results_.frames[static_cast<std::size_t>(result.item)] = f;
+      challenges_[any.auth_challenge.tag] = any.auth_challenge;
+    } else if (any.function == protocol::Function::kStatus) {
+      status_ = any.status;
+    } else if (any.function == protocol::Function::kHeartbeat) {
+      heartbeat_ = any.heartbeat;
+    } else if (any.function == protocol::Function::kResult) {
+      results_.items[static_cast<std::size_t>(any.result.item)] = any.result;
+      results_.frames[static_cast<std::size_t>(any.result.item)] = f;
     }
   }
 }

@@ -1,6 +1,7 @@
 #include "psocal/sim/backends/pose_fixture.hpp"
 
 #include "psocal/protocol/codec.hpp"
+#include "psocal/protocol/hal_frames.hpp"
 #include "psocal/schedule.hpp"
 
 #include <algorithm>
@@ -21,10 +22,7 @@ PoseFixture::PoseFixture(hal::CanLink& link, const hal::Clock& clock, SimFrontEn
 void PoseFixture::read_bus() {
   hal::CanFrame frame;
   while (link_.receive(frame)) {
-    protocol::Frame f;
-    f.id = frame.id;
-    f.length = frame.length;
-    std::copy(frame.data, frame.data + 8, f.data);
+    const protocol::Frame f = protocol::to_protocol(frame);
     protocol::StatusFrame status;
     if (protocol::node_of(f.id) == config_.node_id &&
         protocol::decode(f, status) == protocol::DecodeError::kOk) {

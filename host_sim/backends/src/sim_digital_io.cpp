@@ -2,15 +2,6 @@
 
 namespace psocal::sim {
 
-const char* role_name(hal::LineRole role) {
-  switch (role) {
-    case hal::LineRole::kStatusLed: return "status_led";
-    case hal::LineRole::kCalibrateStrap: return "calibrate_strap";
-    case hal::LineRole::kServiceInterlock: return "service_interlock";
-  }
-  return "unknown";
-}
-
 hal::Result SimDigitalIo::write(hal::LineRole role, bool asserted) {
   if (index(role) >= level_.size()) return hal::Result::kInvalidArgument;
   if (!present_[index(role)]) return hal::Result::kUnavailable;

@@ -17,12 +17,33 @@ struct CanFrame {
 /// The controller's state as error confinement defines it.
 enum class BusState : std::uint8_t { kActive, kWarning, kPassive, kBusOff };
 
+/// "error-active", "error-warning", "error-passive", "bus-off": the kernel's CAN state names.
+constexpr const char* to_string(BusState state) {
+  switch (state) {
+    case BusState::kActive: return "error-active";
+    case BusState::kWarning: return "error-warning";
+    case BusState::kPassive: return "error-passive";
+    case BusState::kBusOff: return "bus-off";
+  }
+  return "unknown";
+}
+
 /// What send() did with a frame.
 enum class CanSend : std::uint8_t {
   kSent,     ///< Handed to the controller.
   kQueued,   ///< The controller was busy; kept in the link's bounded queue for retry.
   kDropped,  ///< The queue was full too; counted in errors().dropped.
 };
+
+/// "sent", "queued", "dropped".
+constexpr const char* to_string(CanSend outcome) {
+  switch (outcome) {
+    case CanSend::kSent: return "sent";
+    case CanSend::kQueued: return "queued";
+    case CanSend::kDropped: return "dropped";
+  }
+  return "unknown";
+}
 
 /// Counters that only grow.
 struct CanErrors {

@@ -14,6 +14,16 @@ enum class LineRole : std::uint8_t {
   kServiceInterlock,  ///< Input: asserted unlocks commands that change the calibration.
 };
 
+/// "status_led", "calibrate_strap", "service_interlock".
+constexpr const char* to_string(LineRole role) {
+  switch (role) {
+    case LineRole::kStatusLed: return "status_led";
+    case LineRole::kCalibrateStrap: return "calibrate_strap";
+    case LineRole::kServiceInterlock: return "service_interlock";
+  }
+  return "unknown";
+}
+
 class DigitalIo : public Interface {
  public:
   /// Drives an output line (asserted = true, whatever the line's polarity).

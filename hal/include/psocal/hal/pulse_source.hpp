@@ -20,12 +20,31 @@ enum class PulseKind : std::uint8_t {
   kLevel,        ///< Sampled output (ADC): each reading is a level.
 };
 
+/// "accumulated", "level" (as psocald's configuration spells them).
+constexpr const char* to_string(PulseKind kind) {
+  switch (kind) {
+    case PulseKind::kAccumulated: return "accumulated";
+    case PulseKind::kLevel: return "level";
+  }
+  return "unknown";
+}
+
 /// What one poll of a source found.
 enum class PulseRead : std::uint8_t {
   kNone,     ///< No sample ready.
   kSample,   ///< `out` holds the next sample.
   kOverrun,  ///< Samples were lost in the source; `out` holds the next one after the loss.
 };
+
+/// "none", "sample", "overrun".
+constexpr const char* to_string(PulseRead read) {
+  switch (read) {
+    case PulseRead::kNone: return "none";
+    case PulseRead::kSample: return "sample";
+    case PulseRead::kOverrun: return "overrun";
+  }
+  return "unknown";
+}
 
 class PulseSource : public Interface {
  public:

@@ -24,6 +24,17 @@ enum class DecodeError : std::uint8_t {
   kOutOfRange,     ///< A field holds a value the protocol does not define.
 };
 
+/// "ok", "wrong_function", "bad_length", "out_of_range".
+constexpr const char* to_string(DecodeError error) {
+  switch (error) {
+    case DecodeError::kOk: return "ok";
+    case DecodeError::kWrongFunction: return "wrong_function";
+    case DecodeError::kBadLength: return "bad_length";
+    case DecodeError::kOutOfRange: return "out_of_range";
+  }
+  return "unknown";
+}
+
 /// Identifier of `function` for `node` (node <= kMaxNodeId).
 constexpr std::uint32_t frame_id(Function function, std::uint8_t node) {
   return (static_cast<std::uint32_t>(function) << 4) | (node & 0x0Fu);

@@ -24,6 +24,25 @@ enum class Function : std::uint8_t {
   kForce = 0x50,      ///< Unit to host: calibrated specific force (optional output).
 };
 
+// Names of the enumerations, one table each, for every log and tool that prints them:
+// lower-case words joined by '_' (as in the JSON tools emit); "unknown" for an undefined value.
+
+/// "pulse", "command", "ack", ...; "result" for the first result function only.
+constexpr const char* to_string(Function function) {
+  switch (function) {
+    case Function::kPulse: return "pulse";
+    case Function::kCommand: return "command";
+    case Function::kAck: return "ack";
+    case Function::kAuthChallenge: return "auth_challenge";
+    case Function::kAuthResponse: return "auth_response";
+    case Function::kStatus: return "status";
+    case Function::kHeartbeat: return "heartbeat";
+    case Function::kResult: return "result";
+    case Function::kForce: return "force";
+  }
+  return "unknown";
+}
+
 /// Counts of one gate interval, as the front-end sends them.
 struct PulseFrame {
   std::int32_t counts[3] = {0, 0, 0};  ///< x, y, z; 18-bit signed on the wire.
@@ -45,6 +64,21 @@ enum class Opcode : std::uint8_t {
                           ///< unit answers with an AuthChallengeFrame, then the ack, whose
                           ///< detail is the record counter the command is bound to.
 };
+
+/// "start_calibration", "abort", ..., "auth_challenge".
+constexpr const char* to_string(Opcode opcode) {
+  switch (opcode) {
+    case Opcode::kStartCalibration: return "start_calibration";
+    case Opcode::kAbort: return "abort";
+    case Opcode::kStatusRequest: return "status_request";
+    case Opcode::kReadParameters: return "read_parameters";
+    case Opcode::kCommit: return "commit";
+    case Opcode::kRevert: return "revert";
+    case Opcode::kFactoryReset: return "factory_reset";
+    case Opcode::kAuthChallenge: return "auth_challenge";
+  }
+  return "unknown";
+}
 
 /// Flags of kStartCalibration.
 enum StartFlags : std::uint8_t {
@@ -72,6 +106,25 @@ enum class AckCode : std::uint8_t {
   kEntropyUnavailable = 10,  ///< No challenge: the entropy source is missing or failed.
   kStale = 11,          ///< What the response was bound to (result, records) changed since.
 };
+
+/// "ok", "busy", ..., "stale".
+constexpr const char* to_string(AckCode code) {
+  switch (code) {
+    case AckCode::kOk: return "ok";
+    case AckCode::kBusy: return "busy";
+    case AckCode::kBadState: return "bad_state";
+    case AckCode::kBadArgument: return "bad_argument";
+    case AckCode::kNotAuthorised: return "not_authorised";
+    case AckCode::kUnknownCommand: return "unknown_command";
+    case AckCode::kBadLength: return "bad_length";
+    case AckCode::kRateLimited: return "rate_limited";
+    case AckCode::kStorageError: return "storage_error";
+    case AckCode::kNoCalibration: return "no_calibration";
+    case AckCode::kEntropyUnavailable: return "entropy_unavailable";
+    case AckCode::kStale: return "stale";
+  }
+  return "unknown";
+}
 
 struct AckFrame {
   Opcode opcode = Opcode::kStatusRequest;  ///< The command answered (raw value if unknown; any
@@ -107,6 +160,20 @@ enum class UnitState : std::uint8_t {
   kFault = 6,
 };
 
+/// "boot", "idle", "collecting", "solving", "awaiting_commit", "storing", "fault".
+constexpr const char* to_string(UnitState state) {
+  switch (state) {
+    case UnitState::kBoot: return "boot";
+    case UnitState::kIdle: return "idle";
+    case UnitState::kCollecting: return "collecting";
+    case UnitState::kSolving: return "solving";
+    case UnitState::kAwaitingCommit: return "awaiting_commit";
+    case UnitState::kStoring: return "storing";
+    case UnitState::kFault: return "fault";
+  }
+  return "unknown";
+}
+
 enum StatusFlags : std::uint8_t {
   kFlagCalibrationValid = 1u << 0,  ///< A stored calibration is active.
   kFlagSuspect = 1u << 1,           ///< The power-up self-check found | |f| - g | too large.
@@ -115,6 +182,19 @@ enum StatusFlags : std::uint8_t {
   kFlagCandidateReady = 1u << 3,    ///< In-use mode has a candidate calibration.
   kFlagResultPending = 1u << 4,     ///< A validated result awaits kCommit.
 };
+
+/// Name of one StatusFlags bit ("calibration_valid", ..., "result_pending"); nullptr for a
+/// bit the protocol does not define.
+constexpr const char* to_string(StatusFlags flag) {
+  switch (flag) {
+    case kFlagCalibrationValid: return "calibration_valid";
+    case kFlagSuspect: return "suspect";
+    case kFlagUnlocked: return "unlocked";
+    case kFlagCandidateReady: return "candidate_ready";
+    case kFlagResultPending: return "result_pending";
+  }
+  return nullptr;
+}
 
 struct StatusFrame {
   UnitState state = UnitState::kBoot;
@@ -144,6 +224,24 @@ enum class ResultItem : std::uint8_t {
   kCertificate = 10,  ///< The certificate of global optimality and the robust fit's rejections.
 };
 constexpr std::uint8_t kResultItems = 11;
+
+/// "Ka11", ..., "Daz", "quality", "certificate" (the DBC's spelling).
+constexpr const char* to_string(ResultItem item) {
+  switch (item) {
+    case ResultItem::kKa11: return "Ka11";
+    case ResultItem::kKa12: return "Ka12";
+    case ResultItem::kKa13: return "Ka13";
+    case ResultItem::kKa22: return "Ka22";
+    case ResultItem::kKa23: return "Ka23";
+    case ResultItem::kKa33: return "Ka33";
+    case ResultItem::kDax: return "Dax";
+    case ResultItem::kDay: return "Day";
+    case ResultItem::kDaz: return "Daz";
+    case ResultItem::kQuality: return "quality";
+    case ResultItem::kCertificate: return "certificate";
+  }
+  return "unknown";
+}
 
 /// Bits of ResultFrame::certificate_flags (kCertificate only).
 enum CertificateFlags : std::uint8_t {

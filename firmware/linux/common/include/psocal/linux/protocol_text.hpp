@@ -1,4 +1,4 @@
-// Names of the protocol's enumerations for logs and tool output, and frame conversions
+// Texts of the protocol's bit sets for logs and tool output, and frame conversions
 // between the HAL's CanFrame and the codec's Frame.
 #pragma once
 
@@ -11,18 +11,11 @@
 
 namespace psocal::linux_board {
 
-/// "idle", "collecting", ...; "unknown" for an undefined value.
-const char* state_name(protocol::UnitState state);
-/// "ok", "not_authorised", ...
-const char* ack_code_name(protocol::AckCode code);
-/// "start_calibration", "commit", ...
-const char* opcode_name(protocol::Opcode opcode);
 /// "pass", or the failed checks joined by '+' ("residual_too_high+too_few_poses").
 std::string verdict_text(std::uint8_t verdict);
-/// The set flag names joined by ',' ("calibration_valid,unlocked"); "" for none.
+/// The set flag names joined by ',' ("calibration_valid,unlocked"); "" for none. The names of
+/// the enumerations themselves are protocol::to_string's (messages.hpp).
 std::string flags_text(std::uint8_t flags);
-/// "Ka11", ..., "Daz", "quality".
-const char* result_item_name(protocol::ResultItem item);
 
 using protocol::to_protocol;
 /// The link's view of a codec frame (no timestamp).

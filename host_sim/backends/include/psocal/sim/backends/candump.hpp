@@ -33,11 +33,9 @@ struct LoggedFrame {
 /// the line is not one.
 std::optional<LoggedFrame> parse_candump_log_line(const std::string& line);
 
-/// A short account of a psocal frame ("status: collecting, 3 poses, next: x axis up"), or
+/// A short account of a psocal frame (protocol::decode_any; protocol::is_psocal_id says
+/// whether an identifier is one) ("status: collecting, 3 poses, next: x axis up"), or
 /// an empty string when the identifier is not a psocal frame or does not decode.
 std::string describe_frame(const hal::CanFrame& frame);
-
-/// True when the identifier carries a psocal function (any node).
-bool is_psocal_id(std::uint32_t id);
 
 }  // namespace psocal::sim

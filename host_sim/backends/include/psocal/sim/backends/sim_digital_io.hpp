@@ -12,9 +12,6 @@
 
 namespace psocal::sim {
 
-/// The board's name of a line role ("status_led", "calibrate_strap", "service_interlock").
-const char* role_name(hal::LineRole role);
-
 /// One change of the LED.
 struct LedTransition {
   std::uint64_t time_us = 0;  ///< Clock time of the write that changed it.
