@@ -9,6 +9,7 @@
 #include "psocal/hal/doubles/storage_fake.hpp"
 #include "psocal/hal/mbedtls/hmac_authenticator.hpp"
 #include "psocal/protocol/auth_message.hpp"
+#include "psocal/protocol/auth_response.hpp"
 #include "psocal/protocol/hal_frames.hpp"
 #include "psocal/schedule.hpp"
 
@@ -193,14 +194,10 @@ struct FirmwareRig {
   std::optional<protocol::AckFrame> respond(const protocol::AuthRequest& request,
                                             const std::uint8_t* key, std::size_t key_size,
                                             protocol::Frame* response_out = nullptr) {
-    std::uint8_t message[protocol::kAuthMessageSize];
-    protocol::authorisation_message(request, message);
     hal::HmacAuthenticator host(key, key_size);
-    std::uint8_t digest[hal::kMacSize];
-    EXPECT_EQ(host.mac(message, sizeof message, digest), hal::Result::kOk);
     protocol::AuthResponseFrame response;
     response.tag = 0x5A;
-    for (std::size_t i = 0; i < protocol::kResponseBytes; ++i) response.mac[i] = digest[i];
+    EXPECT_EQ(protocol::auth_response_mac(host, request, response.mac), hal::Result::kOk);
     const protocol::Frame frame = protocol::encode(response, kNode);
     if (response_out) *response_out = frame;
     return raw_command(frame);

@@ -2,6 +2,7 @@
 #include "psocal/hal/doubles/digital_io_stub.hpp"
 #include "psocal/hal/doubles/entropy_stub.hpp"
 #include "psocal/hal/mbedtls/hmac_authenticator.hpp"
+#include "psocal/protocol/auth_response.hpp"
 
 #include <gtest/gtest.h>
 
@@ -34,11 +35,7 @@ TEST(HmacAuthenticator, WithoutAKeyItIsUnavailable) {
 // The host's side of the handshake: the MAC over the one authorisation message.
 void host_response(const protocol::AuthRequest& request, std::uint8_t (&out)[7]) {
   hal::HmacAuthenticator host(kKey, sizeof kKey);
-  std::uint8_t message[protocol::kAuthMessageSize];
-  protocol::authorisation_message(request, message);
-  std::uint8_t mac[hal::kMacSize];
-  ASSERT_EQ(host.mac(message, sizeof message, mac), hal::Result::kOk);
-  std::memcpy(out, mac, 7);
+  ASSERT_EQ(protocol::auth_response_mac(host, request, out), hal::Result::kOk);
 }
 
 constexpr std::uint32_t kUnitId = 0x5EC0171Du;

@@ -9,6 +9,7 @@
 #include "psocal/hal/doubles/entropy_stub.hpp"
 #include "psocal/hal/doubles/storage_fake.hpp"
 #include "psocal/protocol/auth_message.hpp"
+#include "psocal/protocol/auth_response.hpp"
 #include "psocal/protocol/hal_frames.hpp"
 #include "psocal/schedule.hpp"
 #include "psocal/sim/table2.hpp"
@@ -176,12 +177,8 @@ void expect_heap_free_loop() {
       request.challenge[i] = rig->can.last_challenge.challenge[i];
     }
     protocol::result_subject(rig->can.results, request.subject);
-    std::uint8_t message[protocol::kAuthMessageSize];
-    protocol::authorisation_message(request, message);
-    std::uint8_t digest[hal::kMacSize];
-    rig->mac.mac(message, sizeof message, digest);
     protocol::AuthResponseFrame response;
-    for (std::size_t i = 0; i < protocol::kResponseBytes; ++i) response.mac[i] = digest[i];
+    protocol::auth_response_mac(rig->mac, request, response.mac);
     rig->can.push(protocol::encode(response, 0));
     rig->gate(rig->up);
   });

@@ -10,6 +10,7 @@
 #include "psocal/linux/protocol_text.hpp"
 #include "psocal/protocol/any_frame.hpp"
 #include "psocal/protocol/auth_message.hpp"
+#include "psocal/protocol/auth_response.hpp"
 #include "psocal/schedule.hpp"
 #include "psocal/status.hpp"
 
@@ -380,16 +381,12 @@ std::optional<protocol::AckFrame> authorised(Client& client, const Options& o, O
   }
   request.record_counter = ack->detail;
   std::copy(challenge.challenge, challenge.challenge + protocol::kChallengeBytes, request.challenge);
-  std::uint8_t message[protocol::kAuthMessageSize];
-  protocol::authorisation_message(request, message);
-  std::uint8_t digest[hal::kMacSize];
-  if (mac.mac(message, sizeof message, digest) != hal::Result::kOk) {
+  protocol::AuthResponseFrame response;
+  if (protocol::auth_response_mac(mac, request, response.mac) != hal::Result::kOk) {
     report_error(o, "cannot compute the response", rc = kExitUsage);
     return std::nullopt;
   }
-  protocol::AuthResponseFrame response;
   response.tag = client.next_tag();
-  std::copy(digest, digest + protocol::kResponseBytes, response.mac);
   client.send(protocol::encode(response, client.node()));
   ack = client.wait_ack(response.tag, opcode);
   if (!ack) report_error(o, "no answer to the response", rc = kExitTimeout);

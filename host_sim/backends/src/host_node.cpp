@@ -1,6 +1,7 @@
 #include "psocal/sim/backends/host_node.hpp"
 
 #include "psocal/protocol/any_frame.hpp"
+#include "psocal/protocol/auth_response.hpp"
 #include "psocal/protocol/hal_frames.hpp"
 
 #include <algorithm>
@@ -26,16 +27,6 @@ bool ResultSet::subject(std::uint8_t (&out)[protocol::kAuthSubjectSize]) const {
     raw[i] = *frames[i];
   }
   protocol::result_subject(raw, out);
-  return true;
-}
-
-bool auth_response(hal::MessageAuthenticator& key, const protocol::AuthRequest& request,
-                   std::uint8_t (&out)[protocol::kResponseBytes]) {
-  std::uint8_t message[protocol::kAuthMessageSize];
-  protocol::authorisation_message(request, message);
-  std::uint8_t mac[hal::kMacSize];
-  if (key.mac(message, sizeof message, mac) != hal::Result::kOk) return false;
-  std::memcpy(out, mac, sizeof out);
   return true;
 }
 
@@ -65,7 +56,9 @@ std::uint8_t HostNode::send(protocol::Opcode opcode, const std::array<std::uint8
 std::optional<std::uint8_t> HostNode::respond(const protocol::AuthRequest& request,
                                               hal::MessageAuthenticator& key) {
   protocol::AuthResponseFrame response;
-  if (!auth_response(key, request, response.mac)) return std::nullopt;
+  if (protocol::auth_response_mac(key, request, response.mac) != hal::Result::kOk) {
+    return std::nullopt;
+  }
   response.tag = take_tag();
   send_frame(protocol::encode(response, node_));
   return response.tag;

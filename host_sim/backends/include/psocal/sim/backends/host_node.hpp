@@ -29,12 +29,6 @@ struct ResultSet {
   std::array<std::optional<protocol::Frame>, protocol::kResultItems> frames{};
 };
 
-/// The response authorising `request` under the key behind `key`: the first
-/// protocol::kResponseBytes of its MAC over protocol::authorisation_message(request). False
-/// when the authenticator has no key.
-bool auth_response(hal::MessageAuthenticator& key, const protocol::AuthRequest& request,
-                   std::uint8_t (&out)[protocol::kResponseBytes]);
-
 class HostNode {
  public:
   HostNode(hal::CanLink& link, std::uint8_t unit_node) : link_(link), node_(unit_node) {}
