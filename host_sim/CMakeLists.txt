@@ -12,6 +12,13 @@ add_library(psocal_host_sim STATIC
 )
 add_library(psocal::host_sim ALIAS psocal_host_sim)
 target_include_directories(psocal_host_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+
+# The simulator's header-only scenarios (Table 2's sensor, seeding) for tests and benchmarks
+# that link no simulator code. It brings no core library: the allocation proof compiles the
+# core's sources itself, every other user links psocal::core.
+add_library(psocal_sim INTERFACE)
+add_library(psocal::sim ALIAS psocal_sim)
+target_include_directories(psocal_sim INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(psocal_host_sim PUBLIC psocal::core PRIVATE psocal_warnings)
 
 find_package(Threads REQUIRED)

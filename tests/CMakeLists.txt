@@ -1,5 +1,8 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
+# Helpers the tests share, one header per concern (tests/support).
+add_library(psocal_test_support INTERFACE)
+target_include_directories(psocal_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 add_subdirectory(unit)
 add_subdirectory(bench)
 add_subdirectory(acquisition)

@@ -5,8 +5,8 @@ add_executable(psocal-acquisition-tests
   quality_test.cpp
   fixture_alignment_test.cpp
 )
-target_include_directories(psocal-acquisition-tests PRIVATE ${PROJECT_SOURCE_DIR}/host_sim/include)
-target_link_libraries(psocal-acquisition-tests PRIVATE psocal::core GTest::gtest_main psocal_warnings)
+target_link_libraries(psocal-acquisition-tests PRIVATE psocal::core psocal::sim psocal_test_support
+                      GTest::gtest_main psocal_warnings)
 gtest_discover_tests(psocal-acquisition-tests
   TEST_FILTER "-*Heavy*"
   PROPERTIES LABELS "unit")

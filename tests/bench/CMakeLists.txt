@@ -4,8 +4,8 @@ find_package(benchmark REQUIRED)
 
 add_executable(psocal-bench psocal_bench.cpp)
 # The Table 2 scenario is header-only.
-target_include_directories(psocal-bench PRIVATE ${PROJECT_SOURCE_DIR}/host_sim/include)
-target_link_libraries(psocal-bench PRIVATE psocal::core benchmark::benchmark psocal_warnings)
+target_link_libraries(psocal-bench PRIVATE psocal::core psocal::sim benchmark::benchmark
+                      psocal_warnings)
 # Ceres is the benchmark's peer only (Debian libceres-dev, in the Makefile's PACKAGES); a
 # build without it (a cross build without the target's Ceres) benchmarks psocal alone.
 find_package(Ceres QUIET)

@@ -4,7 +4,8 @@ add_executable(psocal-firmware-tests
   authoriser_test.cpp
   application_test.cpp
 )
-target_include_directories(psocal-firmware-tests PRIVATE ${PROJECT_SOURCE_DIR}/host_sim/include)
+# mbedTLS only for the authoriser's tests of the MAC itself; the rest use hal::MacStub.
 target_link_libraries(psocal-firmware-tests PRIVATE
-  psocal::firmware psocal::hal_doubles psocal::hal_mbedtls GTest::gtest_main psocal_warnings)
+  psocal::firmware psocal::hal_doubles psocal::hal_mbedtls psocal::sim psocal_test_support
+  GTest::gtest_main psocal_warnings)
 gtest_discover_tests(psocal-firmware-tests PROPERTIES LABELS "firmware")

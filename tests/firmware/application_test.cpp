@@ -1,13 +1,15 @@
 // End-to-end tests of the firmware application on the HAL test doubles: a simulated pulse
 // front-end on the CAN bus, a host sending commands, storage that can tear, a clock.
 #include "psocal/firmware/application.hpp"
+#include "pulse_accumulator.hpp"
 #include "psocal/gauge.hpp"
 #include "psocal/hal/doubles/can_link_spy.hpp"
 #include "psocal/hal/doubles/clock_stub.hpp"
 #include "psocal/hal/doubles/digital_io_stub.hpp"
 #include "psocal/hal/doubles/entropy_stub.hpp"
 #include "psocal/hal/doubles/storage_fake.hpp"
-#include "psocal/hal/mbedtls/hmac_authenticator.hpp"
+#include "psocal/hal/doubles/mac_stub.hpp"
+#include "psocal/hal/doubles/pulse_source_script.hpp"
 #include "psocal/protocol/auth_message.hpp"
 #include "psocal/protocol/auth_response.hpp"
 #include "psocal/protocol/hal_frames.hpp"
@@ -39,14 +41,16 @@ struct FirmwareRig {
   hal::CanLinkSpy can;
   hal::DigitalIoStub io;
   hal::StorageFake storage;
-  hal::HmacAuthenticator mac{kKey, sizeof kKey};
+  hal::MacStub mac{kKey, sizeof kKey};
+  hal::PulseSourceScript<512> source;  // the front-end when config.pulse_input is kPulseSource
+  hal::PulseSource* source_fitted = nullptr;
   hal::EntropyStub entropy{0xC0FFEE};  // kept across boots, as a hardware source is
   hal::EntropySource* entropy_fitted = &entropy;
   AppConfig<double> config;
   std::unique_ptr<Application<double>> app;
   ForwardModel<double> sensor = sim::table2_truth();
   Eigen::Vector3d up{0, 0, 1};
-  double carry[3] = {0, 0, 0};
+  testing::PulseAccumulator accumulator;
   std::uint16_t sequence = 0;
 
   FirmwareRig() {
@@ -76,7 +80,7 @@ struct FirmwareRig {
 
   Status boot() {
     app = std::make_unique<Application<double>>(
-        Platform{clock, can, io, storage, nullptr, &mac, entropy_fitted});
+        Platform{clock, can, io, storage, source_fitted, &mac, entropy_fitted});
     return app->start(config);
   }
 
@@ -84,14 +88,13 @@ struct FirmwareRig {
   void gate(const Eigen::Vector3d& direction) {
     const Eigen::Vector3d rate = predict(sensor, Vec3<double>(direction.normalized()));
     protocol::PulseFrame p;
-    for (int a = 0; a < 3; ++a) {
-      const double pulses = rate(a) * 0.01 + carry[a];
-      const double whole = std::floor(pulses);
-      carry[a] = pulses - whole;
-      p.counts[a] = static_cast<std::int32_t>(whole);
+    accumulator.gate(rate, 0.01, p.counts);
+    if (config.pulse_input == PulseInput::kPulseSource) {
+      source.push(p.counts);
+    } else {
+      p.sequence = static_cast<std::uint16_t>(sequence++ & 0x3FF);
+      deliver(protocol::encode(p, kNode));
     }
-    p.sequence = static_cast<std::uint16_t>(sequence++ & 0x3FF);
-    deliver(protocol::encode(p, kNode));
     clock.advance_ms(10);
     app->poll();
   }
@@ -194,7 +197,7 @@ struct FirmwareRig {
   std::optional<protocol::AckFrame> respond(const protocol::AuthRequest& request,
                                             const std::uint8_t* key, std::size_t key_size,
                                             protocol::Frame* response_out = nullptr) {
-    hal::HmacAuthenticator host(key, key_size);
+    hal::MacStub host(key, key_size);
     protocol::AuthResponseFrame response;
     response.tag = 0x5A;
     EXPECT_EQ(protocol::auth_response_mac(host, request, response.mac), hal::Result::kOk);
@@ -673,6 +676,80 @@ TEST(Application, LostPulseFramesAreCountedAsGaps) {
   rig.sequence = static_cast<std::uint16_t>(rig.sequence + 5);  // five frames lost
   rig.dwell(1.0);
   EXPECT_EQ(rig.app->counters().pulse_gaps, 1u);
+}
+
+// The pulse-source path (a counter on the board itself, no CAN front-end), through the script
+// double: samples, gaps in its sequence and overruns.
+void use_pulse_source(FirmwareRig& rig) {
+  rig.config.pulse_input = PulseInput::kPulseSource;
+  rig.source_fitted = &rig.source;
+}
+
+TEST(ApplicationPulseSource, APowerUpSelfCalibrationRunsOnTheSourceAlone) {
+  FirmwareRig rig;
+  use_pulse_source(rig);
+  rig.boot_self_calibrated();
+  expect_calibration_of(rig.app->store().active(), rig.sensor);
+  EXPECT_EQ(rig.source.pending(), 0u) << "every sample was read";
+  EXPECT_EQ(rig.app->counters().pulse_overruns, 0u);
+}
+
+TEST(ApplicationPulseSource, EverySampleReachesTheDetectorAndCanPulseFramesAreIgnored) {
+  FirmwareRig rig;
+  use_pulse_source(rig);
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.dwell(3.0);
+  EXPECT_EQ(rig.app->counters().samples, 300u);
+  EXPECT_GE(rig.app->counters().poses, 1u) << "three still seconds are a pose";
+  const std::uint32_t ignored = rig.app->counters().frames_ignored;
+  rig.deliver(protocol::encode(protocol::PulseFrame{}, kNode));
+  rig.idle_ms(1);
+  EXPECT_EQ(rig.app->counters().frames_ignored, ignored + 1) << "the source is the input";
+  EXPECT_EQ(rig.app->counters().samples, 300u);
+}
+
+TEST(ApplicationPulseSource, GapsInTheSequenceEndStaticIntervals) {
+  std::uint32_t poses[2] = {0, 0};
+  for (int gapped = 0; gapped < 2; ++gapped) {
+    FirmwareRig rig;
+    use_pulse_source(rig);
+    ASSERT_EQ(rig.boot(), Status::kOk);
+    for (int chunk = 0; chunk < 8; ++chunk) {
+      rig.dwell(0.5);
+      if (gapped) rig.source.skip(3);  // three samples lost every half second
+    }
+    EXPECT_EQ(rig.app->counters().samples, 400u);
+    poses[gapped] = rig.app->counters().poses;
+  }
+  EXPECT_GE(poses[0], 1u) << "four still seconds are a pose";
+  EXPECT_EQ(poses[1], 0u) << "no half-second piece between gaps is long enough for one";
+}
+
+TEST(ApplicationPulseSource, AnOverrunIsCountedAndTheSampleAfterItUsed) {
+  FirmwareRig rig;
+  use_pulse_source(rig);
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.dwell(1.0);
+  const std::int32_t counts[3] = {0, 0, 560000 / 100};
+  ASSERT_TRUE(rig.source.push_after_overrun(counts, 4));
+  rig.idle_ms(1);
+  EXPECT_EQ(rig.app->counters().pulse_overruns, 1u);
+  EXPECT_EQ(rig.app->counters().samples, 101u);
+  EXPECT_EQ(rig.source.pending(), 0u);
+}
+
+TEST(ApplicationPulseSource, OnePollReadsABoundedNumberOfSamples) {
+  FirmwareRig rig;
+  use_pulse_source(rig);
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  const std::int32_t counts[3] = {0, 0, 5600};
+  for (int k = 0; k < 500; ++k) ASSERT_TRUE(rig.source.push(counts));
+  rig.app->poll();
+  const std::uint32_t first = rig.app->counters().samples;
+  EXPECT_GE(first, 1u);
+  EXPECT_LT(first, 500u) << "a backlog is worked off over several polls";
+  for (int k = 0; k < 500 && rig.source.pending() > 0; ++k) rig.app->poll();
+  EXPECT_EQ(rig.app->counters().samples, 500u);
 }
 
 TEST(Application, RefusesABadConfiguration) {

@@ -11,7 +11,8 @@ endif()
 find_package(CLI11 CONFIG REQUIRED)
 # A simulated front-end's pulse frames as a candump log, for canplayer.
 add_executable(psocal-frontend-log frontend_log.cpp)
-target_link_libraries(psocal-frontend-log PRIVATE psocal::core psocal::protocol CLI11::CLI11 psocal_warnings)
+target_link_libraries(psocal-frontend-log PRIVATE psocal::core psocal::protocol psocal_test_support
+                      CLI11::CLI11 psocal_warnings)
 # The pulse counter psocald uses, run on its own so edge counts can be compared with the
 # pulses injected.
 add_executable(psocal-gpio-count gpio_count.cpp)

@@ -3,6 +3,7 @@
 // accelerometer; the motion is the twelve-position schedule in order: a dwell at each pose,
 // a slerp turn between poses. Faults for the rig: dropped and swapped frames.
 #include "psocal/model.hpp"
+#include "pulse_accumulator.hpp"
 #include "psocal/protocol/codec.hpp"
 #include "psocal/schedule.hpp"
 
@@ -29,7 +30,7 @@ ForwardModel<double> table2_sensor() {
 struct Generator {
   ForwardModel<double> sensor = table2_sensor();
   double gate_s = 0.01;
-  double carry[3] = {0, 0, 0};
+  testing::PulseAccumulator accumulator;
   std::uint32_t sequence = 0;
   std::vector<protocol::Frame> frames;
   std::uint8_t node = 0;
@@ -37,12 +38,7 @@ struct Generator {
   void gate(const Eigen::Vector3d& up) {
     const Eigen::Vector3d rate = predict(sensor, Vec3<double>(up.normalized()));
     protocol::PulseFrame p;
-    for (int a = 0; a < 3; ++a) {
-      const double pulses = rate(a) * gate_s + carry[a];
-      const double whole = std::floor(pulses);
-      carry[a] = pulses - whole;
-      p.counts[a] = static_cast<std::int32_t>(whole);
-    }
+    accumulator.gate(rate, gate_s, p.counts);
     p.sequence = static_cast<std::uint16_t>(sequence++ & 0x3FF);
     frames.push_back(protocol::encode(p, node));
   }

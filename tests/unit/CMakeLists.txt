@@ -1,8 +1,6 @@
 # Unit tests of the core. Kept to two executables: Eigen compiles slowly.
 # Every test here runs in milliseconds, so none carries the "heavy" label.
 
-set(PSOCAL_SIM_INCLUDE_DIR ${CMAKE_SOURCE_DIR}/host_sim/include)
-
 add_executable(psocal_unit_tests
   calibrator_test.cpp
   closed_form_test.cpp
@@ -12,9 +10,9 @@ add_executable(psocal_unit_tests
   residuals_test.cpp
   swarm_optimizer_test.cpp
 )
-target_include_directories(psocal_unit_tests PRIVATE
-  ${CMAKE_CURRENT_SOURCE_DIR} ${PSOCAL_SIM_INCLUDE_DIR})
-target_link_libraries(psocal_unit_tests PRIVATE psocal::core psocal_warnings GTest::gtest_main)
+target_include_directories(psocal_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(psocal_unit_tests PRIVATE psocal::core psocal::sim psocal_warnings
+                      GTest::gtest_main)
 gtest_discover_tests(psocal_unit_tests TEST_PREFIX "unit.")
 
 # The allocation proof replaces malloc and operator new, which AddressSanitizer owns, so it is
@@ -38,12 +36,13 @@ if(NOT PSOCAL_SANITIZE)
   add_executable(psocal_allocation_tests allocation_test.cpp allocation_firmware_test.cpp
     ${psocal_core_sources} ${psocal_firmware_sources})
   target_include_directories(psocal_allocation_tests PRIVATE
-    ${CMAKE_CURRENT_SOURCE_DIR} ${PSOCAL_SIM_INCLUDE_DIR} ${psocal_core_dir}/include
+    ${CMAKE_CURRENT_SOURCE_DIR} ${psocal_core_dir}/include
     ${PROJECT_SOURCE_DIR}/firmware/protocol/include ${PROJECT_SOURCE_DIR}/firmware/app/include)
   target_compile_definitions(psocal_allocation_tests PRIVATE
     EIGEN_MPL2_ONLY EIGEN_NO_AUTOMATIC_RESIZING EIGEN_RUNTIME_NO_MALLOC)
   target_compile_options(psocal_allocation_tests PRIVATE -UNDEBUG)
   target_link_libraries(psocal_allocation_tests PRIVATE
-    Eigen3::Eigen psocal::hal_doubles psocal_warnings GTest::gtest_main)
+    Eigen3::Eigen psocal::hal_doubles psocal::sim psocal_test_support psocal_warnings
+    GTest::gtest_main)
   gtest_discover_tests(psocal_allocation_tests TEST_PREFIX "alloc.")
 endif()

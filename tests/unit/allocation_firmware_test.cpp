@@ -3,10 +3,12 @@
 // challenge-response (challenge, response, verification, store) run under the allocation
 // counter, in float (the MCU's scalar) and double.
 #include "heap_watch.hpp"
+#include "pulse_accumulator.hpp"
 #include "psocal/firmware/application.hpp"
 #include "psocal/hal/doubles/clock_stub.hpp"
 #include "psocal/hal/doubles/digital_io_stub.hpp"
 #include "psocal/hal/doubles/entropy_stub.hpp"
+#include "psocal/hal/doubles/mac_stub.hpp"
 #include "psocal/hal/doubles/storage_fake.hpp"
 #include "psocal/protocol/auth_message.hpp"
 #include "psocal/protocol/auth_response.hpp"
@@ -66,22 +68,6 @@ class FixedCanLink final : public hal::CanLink {
   hal::CanErrors counters{};
 };
 
-// A keyed MAC without mbedTLS (whose HMAC context setup allocates on the host build): the
-// firmware's side of the handshake is what is measured, and it only needs a fixed function.
-class FixedMac final : public hal::MessageAuthenticator {
- public:
-  hal::Result mac(const std::uint8_t* message, std::size_t length,
-                  std::uint8_t (&out)[hal::kMacSize]) override {
-    std::uint32_t h = 2166136261u;  // FNV-1a, spread over the output
-    for (std::size_t i = 0; i < length; ++i) h = (h ^ message[i]) * 16777619u;
-    for (std::size_t i = 0; i < hal::kMacSize; ++i) {
-      h = (h ^ static_cast<std::uint32_t>(i)) * 16777619u;
-      out[i] = static_cast<std::uint8_t>(h >> 24);
-    }
-    return hal::Result::kOk;
-  }
-};
-
 // Drives a guided calibration from a simulated front-end, allocation-free itself.
 template <typename Scalar>
 struct LoopRig {
@@ -89,24 +75,20 @@ struct LoopRig {
   FixedCanLink can;
   hal::DigitalIoStub io;
   hal::StorageFake storage;
-  FixedMac mac;
+  const std::uint8_t key[3] = {'k', 'e', 'y'};
+  hal::MacStub mac{key, sizeof key};
   hal::EntropyStub entropy{99};
   Application<Scalar> app{firmware::Platform{clock, can, io, storage, nullptr, &mac, &entropy}};
   Mat3<double> Ka = sim::table2_truth().Ka;
   Vec3<double> Da = sim::table2_truth().Da;
   Vec3<double> up{0, 0, 1};
-  double carry[3] = {0, 0, 0};
+  testing::PulseAccumulator accumulator;
   std::uint16_t sequence = 0;
 
   void gate(const Vec3<double>& direction) {
     const Vec3<double> rate = Ka * direction.normalized() + Da;
     protocol::PulseFrame p;
-    for (int a = 0; a < 3; ++a) {
-      const double pulses = rate(a) * 0.01 + carry[a];
-      const double whole = std::floor(pulses);
-      carry[a] = pulses - whole;
-      p.counts[a] = static_cast<std::int32_t>(whole);
-    }
+    accumulator.gate(rate, 0.01, p.counts);
     p.sequence = static_cast<std::uint16_t>(sequence++ & 0x3FF);
     can.push(protocol::encode(p, 0));
     clock.advance_ms(10);
