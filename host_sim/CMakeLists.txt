@@ -35,7 +35,8 @@ add_subdirectory(tests)
 
 # The firmware on the simulated HAL backends: psocal-sim firmware, and its tests.
 add_subdirectory(backends)
-target_sources(psocal-sim PRIVATE tools/firmware_command.cpp tools/bus_command.cpp)
+target_sources(psocal-sim PRIVATE tools/firmware_command.cpp tools/firmware/report.cpp
+  tools/firmware/sequence.cpp tools/bus_command.cpp)
 target_link_libraries(psocal-sim PRIVATE
   psocal_sim_backends psocal::firmware psocal::hal_mbedtls psocal::hal_doubles)
 include(tests/firmware_sim_tests.cmake)

@@ -14,5 +14,5 @@ add_library(psocal_sim_backends STATIC
 add_library(psocal::sim_backends ALIAS psocal_sim_backends)
 target_include_directories(psocal_sim_backends PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(psocal_sim_backends
-  PUBLIC psocal::hal psocal::protocol psocal::protocol_hal psocal::host_sim
+  PUBLIC psocal::hal psocal::hal_doubles psocal::protocol psocal::protocol_hal psocal::host_sim
   PRIVATE psocal_warnings)

@@ -3,6 +3,7 @@
 
 #include "psocal/count_sample.hpp"
 #include "psocal/model.hpp"
+#include "pulse_accumulator.hpp"
 
 #include <Eigen/Geometry>
 
@@ -20,22 +21,18 @@ struct StreamWriter {
   std::mt19937_64 rng{7};
   std::uint32_t sequence = 0;
   std::vector<CountSample> samples;
-  double carry[3] = {0, 0, 0};     // fractional pulses carried between gates
+  PulseAccumulator accumulator;    // fractional pulses carried between gates
 
   void emit(const Eigen::Vector3d& up) {
     std::normal_distribution<double> noise(0.0, noise_counts);
     const Eigen::Vector3d level = predict(sensor, up);
     CountSample s;
-    for (int i = 0; i < 3; ++i) {
-      const double value = level(i) + noise(rng);
-      if (kind == SampleKind::kLevel) {
-        s.counts[i] = static_cast<std::int32_t>(std::lround(value));
-      } else {
-        const double pulses = value * dt + carry[i];
-        const double whole = std::floor(pulses);
-        carry[i] = pulses - whole;
-        s.counts[i] = static_cast<std::int32_t>(whole);
-      }
+    Eigen::Vector3d value;
+    for (int i = 0; i < 3; ++i) value(i) = level(i) + noise(rng);
+    if (kind == SampleKind::kLevel) {
+      for (int i = 0; i < 3; ++i) s.counts[i] = static_cast<std::int32_t>(std::lround(value(i)));
+    } else {
+      accumulator.gate(value, dt, s.counts);
     }
     s.interval_us = static_cast<std::uint32_t>(std::lround(dt * 1e6));
     s.sequence = sequence++;

@@ -29,25 +29,19 @@ SimStorage::SimStorage(std::string path, std::size_t slot_size) : SimStorage(slo
 }
 
 hal::Result SimStorage::read(std::size_t slot, std::uint8_t* data, std::size_t length) {
-  if (slot >= hal::kStorageSlots || length > slot_size_) return hal::Result::kInvalidArgument;
-  if (fail_reads_) return hal::Result::kIoError;
-  std::memcpy(data, slots_[slot].data(), length);
-  return hal::Result::kOk;
+  const hal::Result result = faults_.plan_read(slot, length, slot_size_);
+  if (result == hal::Result::kOk) std::memcpy(data, slots_[slot].data(), length);
+  return result;
 }
 
 hal::Result SimStorage::write(std::size_t slot, const std::uint8_t* data, std::size_t length) {
-  if (slot >= hal::kStorageSlots || length > slot_size_) return hal::Result::kInvalidArgument;
-  ++writes_;
-  if (fail_writes_) return hal::Result::kIoError;
-  if (tear_at_) {
-    const std::size_t landed = std::min(*tear_at_, length);
-    tear_at_.reset();
-    std::memcpy(slots_[slot].data(), data, landed);
-    save();  // the torn state is what the part holds after the power returns
-    return hal::Result::kIoError;
-  }
-  std::memcpy(slots_[slot].data(), data, length);
-  return save() ? hal::Result::kOk : hal::Result::kIoError;
+  const hal::StorageWritePlan plan = faults_.plan_write(slot, length, slot_size_);
+  if (plan.result == hal::Result::kInvalidArgument) return plan.result;
+  if (plan.landed == 0 && plan.result != hal::Result::kOk) return plan.result;  // nothing landed
+  std::memcpy(slots_[slot].data(), data, plan.landed);
+  // A torn state is what the part holds after the power returns: saved too.
+  const bool saved = save();
+  return plan.result == hal::Result::kOk && !saved ? hal::Result::kIoError : plan.result;
 }
 
 bool SimStorage::save() {

@@ -4,12 +4,12 @@
 // landed, the rest of the slot is as it was), failing writes, failing reads.
 #pragma once
 
+#include "psocal/hal/doubles/storage_faults.hpp"
 #include "psocal/hal/storage.hpp"
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -31,13 +31,14 @@ class SimStorage final : public hal::Storage {
   hal::Result write(std::size_t slot, const std::uint8_t* data, std::size_t length) override;
 
   /// The next write stops after `offset` bytes and fails with kIoError, as at power loss.
-  void tear_next_write_at(std::size_t offset) { tear_at_ = offset; }
+  /// (The knobs' logic and order are hal::StorageFaults', the test fake's too.)
+  void tear_next_write_at(std::size_t offset) { faults_.tear_at = static_cast<int>(offset); }
   /// Every write fails without touching the slot.
-  void set_fail_writes(bool fail) { fail_writes_ = fail; }
+  void set_fail_writes(bool fail) { faults_.fail_writes = fail; }
   /// Every read fails.
-  void set_fail_reads(bool fail) { fail_reads_ = fail; }
+  void set_fail_reads(bool fail) { faults_.fail_reads = fail; }
   /// Writes attempted, torn and failed ones included; only grows.
-  std::uint32_t writes() const { return writes_; }
+  std::uint32_t writes() const { return static_cast<std::uint32_t>(faults_.writes); }
   /// The bytes of a slot (slot < hal::kStorageSlots).
   const std::vector<std::uint8_t>& slot(std::size_t slot) const { return slots_.at(slot); }
 
@@ -47,10 +48,7 @@ class SimStorage final : public hal::Storage {
   std::size_t slot_size_;
   std::array<std::vector<std::uint8_t>, hal::kStorageSlots> slots_;
   std::string path_;  // empty: memory only
-  std::optional<std::size_t> tear_at_;
-  bool fail_writes_ = false;
-  bool fail_reads_ = false;
-  std::uint32_t writes_ = 0;
+  hal::StorageFaults faults_;
 };
 
 }  // namespace psocal::sim
