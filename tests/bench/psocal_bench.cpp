@@ -95,17 +95,6 @@ ForwardModel<Scalar> cast_model(const ForwardModel<double>& m) {
   return {m.Ka.cast<Scalar>(), m.Da.cast<Scalar>()};
 }
 
-template <typename Scalar>
-psocal::NominalSensor<Scalar> cast_nominal(const psocal::NominalSensor<double>& n) {
-  psocal::NominalSensor<Scalar> out;
-  out.scale = n.scale.cast<Scalar>();
-  out.zero_g = n.zero_g.cast<Scalar>();
-  out.scale_tolerance = static_cast<Scalar>(n.scale_tolerance);
-  out.cross_axis_bound = static_cast<Scalar>(n.cross_axis_bound);
-  out.bias_bound = static_cast<Scalar>(n.bias_bound);
-  out.gravity = static_cast<Scalar>(n.gravity);
-  return out;
-}
 
 // The Table 2 sensor seen in the schedule's twelve poses, then in `extra_poses` more.
 template <typename Scalar>
@@ -121,7 +110,7 @@ class Table2Scenario {
       counts.push_back(psocal::predict(truth, up).cast<Scalar>());
     }
     status_ = problem_.set({counts.data(), counts.size()},
-                           cast_nominal<Scalar>(psocal::sim::table2_nominal()));
+                           psocal::sim::table2_nominal_as<Scalar>());
     if (status_ == Status::kOk) status_ = psocal::canonicalise(truth, canonical_truth_);
   }
 

@@ -85,19 +85,7 @@ std::array<Vec3<Scalar>, kSchedulePoses> table2_counts(
   return counts;
 }
 
-/// The Table 2 data sheet in another scalar type.
-template <typename Scalar>
-NominalSensor<Scalar> table2_nominal_as() {
-  const NominalSensor<double> d = sim::table2_nominal();
-  NominalSensor<Scalar> n;
-  n.scale = d.scale.cast<Scalar>();
-  n.zero_g = d.zero_g.cast<Scalar>();
-  n.scale_tolerance = static_cast<Scalar>(d.scale_tolerance);
-  n.cross_axis_bound = static_cast<Scalar>(d.cross_axis_bound);
-  n.bias_bound = static_cast<Scalar>(d.bias_bound);
-  n.gravity = static_cast<Scalar>(d.gravity);
-  return n;
-}
+using sim::table2_nominal_as;
 
 template <typename Scalar, std::size_t N>
 Span<Vec3<Scalar>> span_of(const std::array<Vec3<Scalar>, N>& poses) {

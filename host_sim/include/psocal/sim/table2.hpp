@@ -28,4 +28,18 @@ inline NominalSensor<double> table2_nominal() {
   return n;
 }
 
+/// The Table 2 data sheet in another scalar type (float for the MCU's configuration).
+template <typename Scalar>
+NominalSensor<Scalar> table2_nominal_as() {
+  const NominalSensor<double> d = table2_nominal();
+  NominalSensor<Scalar> n;
+  n.scale = d.scale.template cast<Scalar>();
+  n.zero_g = d.zero_g.template cast<Scalar>();
+  n.scale_tolerance = static_cast<Scalar>(d.scale_tolerance);
+  n.cross_axis_bound = static_cast<Scalar>(d.cross_axis_bound);
+  n.bias_bound = static_cast<Scalar>(d.bias_bound);
+  n.gravity = static_cast<Scalar>(d.gravity);
+  return n;
+}
+
 }  // namespace psocal::sim
