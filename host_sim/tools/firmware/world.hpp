@@ -3,7 +3,7 @@
 #pragma once
 
 #include "common.hpp"
-#include "traffic_monitor.hpp"
+#include "psocal/sim/backends/traffic_monitor.hpp"
 
 namespace psocal::sim::tool::firmware_run {
 

@@ -1,10 +1,21 @@
-// psocal-sim firmware's bus monitor: candump lines on the screen (repetitive frames
-// summarised) and a candump -l log, beside the candump formatting it uses.
+// A bus monitor beside candump's formatting: candump lines with a decoded comment on a
+// screen (pulse frames, and status and heartbeat frames that say nothing new, summarised) and
+// a candump -l log of every frame. Host only (streams).
 #pragma once
 
-#include "common.hpp"
+#include "psocal/hal/can_link.hpp"
+#include "psocal/protocol/any_frame.hpp"
+#include "psocal/protocol/hal_frames.hpp"
+#include "psocal/sim/backends/candump.hpp"
 
-namespace psocal::sim::tool::firmware_run {
+#include <array>
+#include <cstdint>
+#include <cstdio>
+#include <fstream>
+#include <ostream>
+#include <string>
+
+namespace psocal::sim {
 
 class TrafficMonitor {
  public:
@@ -54,7 +65,9 @@ class TrafficMonitor {
 
  private:
   std::string seconds(std::uint64_t timestamp_us) const {
-    return text("%.3f", static_cast<double>(timestamp_us - epoch_us_) * 1e-6);
+    char buffer[32];
+    std::snprintf(buffer, sizeof buffer, "%.3f", static_cast<double>(timestamp_us - epoch_us_) * 1e-6);
+    return buffer;
   }
 
   // Pulse frames (100 a second) are summarised; status and heartbeat frames are shown when
@@ -120,4 +133,4 @@ class TrafficMonitor {
   std::array<std::uint32_t, 3> last_heartbeat_{{0xFFFFFFFFu, 0, 0}};
 };
 
-}  // namespace psocal::sim::tool::firmware_run
+}  // namespace psocal::sim
