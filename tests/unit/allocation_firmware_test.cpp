@@ -3,12 +3,16 @@
 // challenge-response (challenge, response, verification, store) run under the allocation
 // counter, in float (the MCU's scalar) and double.
 #include "heap_watch.hpp"
+#include "pulse_accumulator.hpp"
 #include "psocal/firmware/application.hpp"
 #include "psocal/hal/doubles/clock_stub.hpp"
 #include "psocal/hal/doubles/digital_io_stub.hpp"
 #include "psocal/hal/doubles/entropy_stub.hpp"
+#include "psocal/hal/doubles/mac_stub.hpp"
 #include "psocal/hal/doubles/storage_fake.hpp"
 #include "psocal/protocol/auth_message.hpp"
+#include "psocal/protocol/auth_response.hpp"
+#include "psocal/protocol/hal_frames.hpp"
 #include "psocal/schedule.hpp"
 #include "psocal/sim/table2.hpp"
 
@@ -29,10 +33,7 @@ class FixedCanLink final : public hal::CanLink {
  public:
   hal::CanSend send(const hal::CanFrame& frame) override {
     last_status_valid_ = false;
-    protocol::Frame f;
-    f.id = frame.id;
-    f.length = frame.length;
-    for (int i = 0; i < 8; ++i) f.data[i] = frame.data[i];
+    const protocol::Frame f = protocol::to_protocol(frame);
     protocol::StatusFrame status;
     protocol::ResultFrame result;
     if (protocol::decode(f, status) == protocol::DecodeError::kOk) last_status = status;
@@ -53,11 +54,7 @@ class FixedCanLink final : public hal::CanLink {
   hal::BusState state() const override { return hal::BusState::kActive; }
   const hal::CanErrors& errors() const override { return counters; }
   void push(const protocol::Frame& f) {
-    hal::CanFrame frame;
-    frame.id = f.id;
-    frame.length = f.length;
-    for (int i = 0; i < 8; ++i) frame.data[i] = f.data[i];
-    inbox[tail++ % inbox.size()] = frame;
+    inbox[tail++ % inbox.size()] = protocol::to_hal(f);
   }
 
   std::array<hal::CanFrame, 64> inbox{};
@@ -71,22 +68,6 @@ class FixedCanLink final : public hal::CanLink {
   hal::CanErrors counters{};
 };
 
-// A keyed MAC without mbedTLS (whose HMAC context setup allocates on the host build): the
-// firmware's side of the handshake is what is measured, and it only needs a fixed function.
-class FixedMac final : public hal::MessageAuthenticator {
- public:
-  hal::Result mac(const std::uint8_t* message, std::size_t length,
-                  std::uint8_t (&out)[hal::kMacSize]) override {
-    std::uint32_t h = 2166136261u;  // FNV-1a, spread over the output
-    for (std::size_t i = 0; i < length; ++i) h = (h ^ message[i]) * 16777619u;
-    for (std::size_t i = 0; i < hal::kMacSize; ++i) {
-      h = (h ^ static_cast<std::uint32_t>(i)) * 16777619u;
-      out[i] = static_cast<std::uint8_t>(h >> 24);
-    }
-    return hal::Result::kOk;
-  }
-};
-
 // Drives a guided calibration from a simulated front-end, allocation-free itself.
 template <typename Scalar>
 struct LoopRig {
@@ -94,24 +75,20 @@ struct LoopRig {
   FixedCanLink can;
   hal::DigitalIoStub io;
   hal::StorageFake storage;
-  FixedMac mac;
+  const std::uint8_t key[3] = {'k', 'e', 'y'};
+  hal::MacStub mac{key, sizeof key};
   hal::EntropyStub entropy{99};
   Application<Scalar> app{firmware::Platform{clock, can, io, storage, nullptr, &mac, &entropy}};
   Mat3<double> Ka = sim::table2_truth().Ka;
   Vec3<double> Da = sim::table2_truth().Da;
   Vec3<double> up{0, 0, 1};
-  double carry[3] = {0, 0, 0};
+  testing::PulseAccumulator accumulator;
   std::uint16_t sequence = 0;
 
   void gate(const Vec3<double>& direction) {
     const Vec3<double> rate = Ka * direction.normalized() + Da;
     protocol::PulseFrame p;
-    for (int a = 0; a < 3; ++a) {
-      const double pulses = rate(a) * 0.01 + carry[a];
-      const double whole = std::floor(pulses);
-      carry[a] = pulses - whole;
-      p.counts[a] = static_cast<std::int32_t>(whole);
-    }
+    accumulator.gate(rate, 0.01, p.counts);
     p.sequence = static_cast<std::uint16_t>(sequence++ & 0x3FF);
     can.push(protocol::encode(p, 0));
     clock.advance_ms(10);
@@ -182,12 +159,8 @@ void expect_heap_free_loop() {
       request.challenge[i] = rig->can.last_challenge.challenge[i];
     }
     protocol::result_subject(rig->can.results, request.subject);
-    std::uint8_t message[protocol::kAuthMessageSize];
-    protocol::authorisation_message(request, message);
-    std::uint8_t digest[hal::kMacSize];
-    rig->mac.mac(message, sizeof message, digest);
     protocol::AuthResponseFrame response;
-    for (std::size_t i = 0; i < protocol::kResponseBytes; ++i) response.mac[i] = digest[i];
+    protocol::auth_response_mac(rig->mac, request, response.mac);
     rig->can.push(protocol::encode(response, 0));
     rig->gate(rig->up);
   });
