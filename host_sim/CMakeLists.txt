@@ -39,7 +39,8 @@ add_executable(psocal-sim
   tools/montecarlo_command.cpp
   tools/outlier_montecarlo.cpp
   # psocal-sim firmware and bus: the firmware on the simulated backends.
-  tools/firmware_command.cpp tools/bus_command.cpp
+  tools/firmware_command.cpp tools/firmware/report.cpp tools/firmware/sequence.cpp
+  tools/bus_command.cpp
   # psocal-sim stream and calibrate, and the --plot options.
   tools/acquisition_cli.cpp tools/acquisition_plot.cpp tools/calibrate_command.cpp
   tools/montecarlo_plot.cpp tools/stream_command.cpp tools/table2_plot.cpp
