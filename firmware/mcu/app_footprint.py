@@ -220,16 +220,10 @@ def main():
       % (ipt, m["boot"]["spin_iterations"]))
     w("%d ticks). The image sleeps (WFI) between polls when no byte waits, so idle time is not"
       % m["boot"]["ticks_spin"])
-    w("counted; the time the flash takes (erase 250 ms a sector, 16 us a word; %d us in this run)"
-      % polls["flash_wait_us"])
-    w("is subtracted from the poll that waited for it (a real part stalls or sleeps meanwhile).")
-    w("The longest poll in time, one that stored a record, took %d us (`longest_us`): the"
+    w("counted. The flash erases and programs while the loop goes on: a store is stepped once a")
+    w("poll (`CalibrationStore::step`, one flash operation started or polled), so no poll waits")
+    w("for the 250 ms erase. The longest poll in time took %d us (`longest_us`)."
       % polls["longest_us"])
-    w("interface `hal::Storage::write` is synchronous, so the erase blocks that poll (the UART's")
-    w("4 KiB receive ring holds the line meanwhile). The worst poll in instructions is above the")
-    w("50,000 target, and so is about one poll in a thousand (the 99.9th percentile): polls of")
-    w("the collecting phase (the image does not attribute them further; the pose set's scoring")
-    w("of the next pose and the solver's steps are the candidates).")
     w("")
     w("SLCAN counters at the end: %s." % ", ".join("%s %s" % kv for kv in m["slcan"].items()))
     w("Flash: %s." % ", ".join("%s %s" % kv for kv in m["flash"].items()))

@@ -21,6 +21,7 @@
 #include <cstring>
 #include <memory>
 #include <optional>
+#include <vector>
 
 namespace psocal::firmware {
 namespace {
@@ -610,6 +611,79 @@ TEST(Application, ATornCommitKeepsTheCalibrationAndTheResult) {
   EXPECT_EQ(rig.app->store().active().Ka[0], stored);
   EXPECT_EQ(rig.command(Opcode::kCommit)->code, AckCode::kOk);  // retry succeeds
   EXPECT_NEAR(rig.app->store().active().Ka[0], rig.sensor.Ka(0, 0), 300.0);
+}
+
+// A slow medium (a flash erase) is stepped one bounded piece per poll: the unit says it is
+// storing, refuses what would race the write, and acks the commit when the write has ended.
+TEST(Application, ASlowCommitIsSteppedAcrossPollsAndAckedWhenItEnds) {
+  FirmwareRig rig;
+  rig.boot_self_calibrated();
+  const double stored = rig.app->store().active().Ka[0];
+  rig.sensor.Ka(0, 0) *= 1.02;
+  rig.recalibrate_to_pending();
+
+  rig.storage.bytes_per_step = 4;
+  rig.io.interlock = true;
+  protocol::CommandFrame c;
+  c.opcode = Opcode::kCommit;
+  c.tag = 0x77;
+  const std::size_t mark = rig.can.sent.size();
+  const auto acks_since = [&](std::size_t from) {
+    std::vector<protocol::AckFrame> acks;
+    for (std::size_t i = from; i < rig.can.sent.size(); ++i) {
+      protocol::AckFrame ack;
+      if (protocol::decode(rig.sent_frame(i), ack) == protocol::DecodeError::kOk) {
+        acks.push_back(ack);
+      }
+    }
+    return acks;
+  };
+  EXPECT_FALSE(rig.raw_command(protocol::encode(c, kNode))) << "no ack before the write ends";
+  EXPECT_EQ(rig.app->state(), UnitState::kStoring);
+  EXPECT_EQ(rig.app->store().active().Ka[0], stored);
+  EXPECT_EQ(rig.command(Opcode::kStartCalibration)->code, AckCode::kBusy);
+  EXPECT_EQ(rig.command(Opcode::kCommit)->code, AckCode::kBusy);
+  EXPECT_EQ(rig.command(Opcode::kFactoryReset)->code, AckCode::kBusy);
+  int polls = 3;
+  while (rig.app->state() == UnitState::kStoring && polls < 1000) {
+    rig.idle_ms(1);
+    ++polls;
+  }
+  rig.io.interlock = false;
+  EXPECT_GT(polls, static_cast<int>(kRecordSize / 4) / 2) << "a few bytes a poll, at most two steps";
+  const auto acks = acks_since(mark);
+  std::size_t commit_acks = 0;
+  for (const auto& ack : acks) {
+    if (ack.opcode != Opcode::kCommit || ack.tag != 0x77) continue;
+    ++commit_acks;
+    EXPECT_EQ(ack.code, AckCode::kOk);
+  }
+  EXPECT_EQ(commit_acks, 1u) << "the commit is answered once, when stored";
+  EXPECT_EQ(rig.app->state(), UnitState::kIdle);
+  EXPECT_NEAR(rig.app->store().active().Ka[0], rig.sensor.Ka(0, 0), 300.0);
+  EXPECT_EQ(rig.app->store().previous().Ka[0], stored);
+
+  // A slow revert torn midway is answered with the storage error; a calibration is kept.
+  rig.io.interlock = true;
+  rig.storage.tear_at = 60;
+  c.opcode = Opcode::kRevert;
+  c.tag = 0x78;
+  const std::size_t mark2 = rig.can.sent.size();
+  EXPECT_FALSE(rig.raw_command(protocol::encode(c, kNode)));
+  rig.idle_ms(100);
+  rig.io.interlock = false;
+  bool answered = false;
+  for (const auto& ack : acks_since(mark2)) {
+    if (ack.opcode == Opcode::kRevert && ack.tag == 0x78) {
+      answered = true;
+      EXPECT_EQ(ack.code, AckCode::kStorageError);
+    }
+  }
+  EXPECT_TRUE(answered);
+  EXPECT_EQ(rig.app->state(), UnitState::kIdle);
+  EXPECT_TRUE(rig.app->calibrated());
+  EXPECT_TRUE(rig.app->store().has_active());
+  EXPECT_EQ(rig.app->counters().storage_failures, 1u);
 }
 
 // Rollback path 2: the storage cannot be read at boot, so the unit self-calibrates; its

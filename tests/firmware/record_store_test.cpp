@@ -137,6 +137,81 @@ TEST(CalibrationStore, ATornRevertAtAnyByteEndsAtOneOfTheTwoRecords) {
   }
 }
 
+TEST(CalibrationStore, ASteppedStoreChangesTheActiveRecordOnlyWhenItEnds) {
+  hal::StorageFake storage;
+  storage.bytes_per_step = 8;
+  CalibrationStore store(storage);
+  ASSERT_EQ(store.load(), Status::kOk);
+  ASSERT_EQ(store.store(sample_record(1.0e5)), Status::kOk);
+  ASSERT_EQ(store.begin_store(sample_record(2.0e5)), Status::kOk);
+  int steps = 0;
+  Status status = Status::kBusy;
+  while (status == Status::kBusy && steps < 1000) {
+    EXPECT_TRUE(store.busy());
+    EXPECT_EQ(store.active().Ka[0], 1.0e5) << "still the old record at step " << steps;
+    EXPECT_EQ(store.begin_store(sample_record(3.0e5)), Status::kBusy) << "one write at a time";
+    EXPECT_EQ(store.load(), Status::kBusy);
+    status = store.step();
+    ++steps;
+  }
+  ASSERT_EQ(status, Status::kOk);
+  EXPECT_GE(steps, static_cast<int>(kRecordSize / 8));
+  EXPECT_FALSE(store.busy());
+  EXPECT_EQ(store.step(), Status::kBadState) << "nothing runs";
+  EXPECT_EQ(store.active().Ka[0], 2.0e5);
+  EXPECT_EQ(store.previous().Ka[0], 1.0e5);
+}
+
+TEST(CalibrationStore, PowerLostBetweenAnyTwoStepsKeepsThePreviousRecordOrTheNewOne) {
+  for (int lost_after = 0; lost_after <= static_cast<int>(kRecordSize / 8) + 1; ++lost_after) {
+    hal::StorageFake storage;
+    storage.bytes_per_step = 8;
+    {
+      CalibrationStore store(storage);
+      ASSERT_EQ(store.load(), Status::kOk);
+      ASSERT_EQ(store.store(sample_record(1.0e5)), Status::kOk);
+      ASSERT_EQ(store.store(sample_record(2.0e5)), Status::kOk);
+      ASSERT_EQ(store.begin_store(sample_record(3.0e5)), Status::kOk);
+      for (int k = 0; k < lost_after; ++k) store.step();
+      storage.power_cycle();
+    }
+    CalibrationStore rebooted(storage);
+    ASSERT_EQ(rebooted.load(), Status::kOk);
+    ASSERT_TRUE(rebooted.has_active()) << "power lost after " << lost_after << " steps";
+    const double active = rebooted.active().Ka[0];
+    EXPECT_TRUE(active == 2.0e5 || active == 3.0e5) << lost_after;
+    if (active == 2.0e5) {
+      EXPECT_EQ(rebooted.active().write_counter, 2u);
+    }
+  }
+}
+
+TEST(CalibrationStore, ASteppedEraseClearsTheOlderSlotFirst) {
+  hal::StorageFake storage;
+  storage.bytes_per_step = 16;
+  CalibrationStore store(storage);
+  ASSERT_EQ(store.load(), Status::kOk);
+  ASSERT_EQ(store.store(sample_record(1.0e5)), Status::kOk);
+  ASSERT_EQ(store.store(sample_record(2.0e5)), Status::kOk);
+  ASSERT_EQ(store.begin_erase(), Status::kOk);
+  Status status = Status::kBusy;
+  bool saw_only_active = false;
+  for (int k = 0; k < 1000 && status == Status::kBusy; ++k) {
+    status = store.step();
+    if (status == Status::kBusy && store.has_active() && !store.has_previous()) {
+      saw_only_active = true;
+      EXPECT_EQ(store.active().Ka[0], 2.0e5) << "the active record goes last";
+    }
+  }
+  ASSERT_EQ(status, Status::kOk);
+  EXPECT_TRUE(saw_only_active);
+  EXPECT_FALSE(store.has_active());
+  EXPECT_FALSE(store.has_previous());
+  ASSERT_EQ(store.load(), Status::kOk);
+  EXPECT_FALSE(store.has_active());
+  EXPECT_EQ(store.corrupt_slots(), 0u);
+}
+
 TEST(CalibrationStore, RevertBringsBackThePreviousRecord) {
   hal::StorageFake storage;
   CalibrationStore store(storage);

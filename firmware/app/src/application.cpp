@@ -140,6 +140,17 @@ void Application<Scalar>::poll() {
     }
   }
 
+  if (state_ == UnitState::kStoring) {
+    defer_ack_ = false;
+    const AckCode code = step_storing();
+    if (!defer_ack_ && ack_waiting_) {
+      ack_waiting_ = false;
+      waiting_ack_.code = code;
+      if (code != AckCode::kOk) ++counters_.nacks;
+      send(protocol::encode(waiting_ack_, config_.node_id));
+    }
+    defer_ack_ = false;
+  }
   if (state_ == UnitState::kSolving || candidate_solving_) {
     const CalibrationPhase phase = calibrator_.step();
     if (phase == CalibrationPhase::kDone || phase == CalibrationPhase::kFailed) finish_solving();
@@ -204,6 +215,7 @@ void Application<Scalar>::handle_command(const protocol::Frame& f) {
   protocol::CommandFrame command;
   const protocol::DecodeError error = protocol::decode(f, command);
   std::uint32_t detail = 0;
+  defer_ack_ = false;
   if (error == protocol::DecodeError::kBadLength) {
     ack.code = AckCode::kBadLength;
   } else if (error != protocol::DecodeError::kOk) {
@@ -212,8 +224,7 @@ void Application<Scalar>::handle_command(const protocol::Frame& f) {
     ack.code = execute(command, auth_.interlocked(), detail);
   }
   ack.detail = detail;
-  if (ack.code != AckCode::kOk) ++counters_.nacks;
-  send(protocol::encode(ack, config_.node_id));
+  answer(ack);
 }
 
 template <typename Scalar>
@@ -225,6 +236,7 @@ void Application<Scalar>::handle_response(const protocol::Frame& f) {
   protocol::AuthResponseFrame response;
   Opcode bound = Opcode::kAuthChallenge;
   std::uint32_t detail = 0;
+  defer_ack_ = false;
   if (protocol::decode(f, response) != protocol::DecodeError::kOk) {
     ack.code = AckCode::kBadLength;
   } else if (!auth_.open(bound)) {
@@ -238,6 +250,17 @@ void Application<Scalar>::handle_response(const protocol::Frame& f) {
     if (ack.code == AckCode::kOk) ack.code = execute(command, true, detail);
   }
   ack.detail = detail;
+  answer(ack);
+}
+
+template <typename Scalar>
+void Application<Scalar>::answer(const protocol::AckFrame& ack) {
+  if (defer_ack_) {  // a write runs: the ack tells its outcome when it ends
+    defer_ack_ = false;
+    waiting_ack_ = ack;
+    ack_waiting_ = true;
+    return;
+  }
   if (ack.code != AckCode::kOk) ++counters_.nacks;
   send(protocol::encode(ack, config_.node_id));
 }
@@ -270,7 +293,8 @@ std::uint32_t Application<Scalar>::next_record_counter() const {
 template <typename Scalar>
 AckCode Application<Scalar>::execute(const protocol::CommandFrame& c, bool authorised,
                                      std::uint32_t& detail) {
-  const bool busy = state_ == UnitState::kCollecting || state_ == UnitState::kSolving;
+  const bool busy = state_ == UnitState::kCollecting || state_ == UnitState::kSolving ||
+                    state_ == UnitState::kStoring;
   switch (c.opcode) {
     case Opcode::kStartCalibration: {
       if ((c.arg[0] & ~protocol::kStartAutoCommit) != 0) return AckCode::kBadArgument;
@@ -317,20 +341,8 @@ AckCode Application<Scalar>::execute(const protocol::CommandFrame& c, bool autho
       if (state_ != UnitState::kIdle) return AckCode::kBusy;
       if (c.opcode == Opcode::kRevert && !store_.has_previous()) return AckCode::kNoCalibration;
       if (!authorised) return AckCode::kNotAuthorised;
-      const Status status = c.opcode == Opcode::kRevert ? store_.revert() : store_.erase();
-      if (status != Status::kOk) {
-        ++counters_.storage_failures;
-        last_error_ = status;
-        return AckCode::kStorageError;
-      }
-      has_candidate_ = false;
-      if (c.opcode == Opcode::kRevert) {
-        activate(store_.active());
-      } else {
-        has_active_ = false;
-        suspect_ = false;
-      }
-      return AckCode::kOk;
+      if (c.opcode == Opcode::kRevert) return begin_storing(StoreJob::kRevert, store_.begin_revert());
+      return begin_storing(StoreJob::kFactoryReset, store_.begin_erase());
     }
     case Opcode::kAuthChallenge: {
       protocol::AuthRequest request;
@@ -517,20 +529,49 @@ void Application<Scalar>::fail(Status status) {
 template <typename Scalar>
 AckCode Application<Scalar>::commit(const CalibrationRecord& record) {
   if (!within_nominal(record, config_.nominal)) return AckCode::kBadArgument;
+  return begin_storing(StoreJob::kCommit, store_.begin_store(record));
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::begin_storing(StoreJob job, Status begun) {
+  if (begun != Status::kOk) return end_storing(job, begun);
+  store_job_ = job;
   state_ = UnitState::kStoring;
-  const Status status = store_.store(record);
+  return step_storing();
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::step_storing() {
+  const Status status = store_.step();
+  if (status == Status::kBusy) {
+    defer_ack_ = true;
+    return AckCode::kOk;
+  }
+  return end_storing(store_job_, status);
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::end_storing(StoreJob job, Status status) {
   if (status != Status::kOk) {
-    // Nothing is lost: the previous record is intact and the result still awaits a commit.
+    // Nothing is lost: the previous record is intact and a result still awaits a commit.
     ++counters_.storage_failures;
     last_error_ = status;
-    state_ = has_pending_ ? UnitState::kAwaitingCommit : UnitState::kIdle;
+    state_ = job == StoreJob::kCommit && has_pending_ ? UnitState::kAwaitingCommit
+                                                     : UnitState::kIdle;
     return AckCode::kStorageError;
   }
-  activate(store_.active());
-  has_pending_ = false;
-  has_candidate_ = false;
-  pose_set_.clear();
   state_ = UnitState::kIdle;
+  has_candidate_ = false;
+  if (job == StoreJob::kFactoryReset) {
+    has_active_ = false;
+    suspect_ = false;
+    return AckCode::kOk;
+  }
+  activate(store_.active());
+  if (job == StoreJob::kCommit) {
+    has_pending_ = false;
+    pose_set_.clear();
+  }
   return AckCode::kOk;
 }
 

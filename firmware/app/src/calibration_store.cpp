@@ -15,6 +15,7 @@ bool erased(const std::uint8_t (&bytes)[kRecordSize]) {
 }  // namespace
 
 Status CalibrationStore::load() {
+  if (busy()) return Status::kBusy;
   if (storage_.slot_size() < kRecordSize) return Status::kStorageFailed;
   // Both slots are read into locals first: a read failing part-way changes nothing.
   CalibrationRecord records[hal::kStorageSlots]{};
@@ -53,68 +54,99 @@ void CalibrationStore::recover(int slot) {
   load();  // whatever the medium holds now; on failure known_ stays false and writes wait
 }
 
-Status CalibrationStore::write_slot(int slot, const CalibrationRecord& record) {
-  std::uint8_t bytes[kRecordSize];
-  serialise(record, bytes);
-  const std::size_t index = static_cast<std::size_t>(slot);
-  if (storage_.write(index, bytes, kRecordSize) != hal::Result::kOk) return Status::kStorageFailed;
-  std::uint8_t check[kRecordSize];
-  if (storage_.read(index, check, kRecordSize) != hal::Result::kOk ||
-      std::memcmp(bytes, check, kRecordSize) != 0) {
-    return Status::kStorageFailed;
-  }
-  return Status::kOk;
+Status CalibrationStore::begin_slot(int slot) {
+  target_ = slot;
+  const hal::Result result =
+      storage_.begin_write(static_cast<std::size_t>(slot), bytes_, kRecordSize);
+  if (result == hal::Result::kOk) return Status::kOk;
+  operation_ = Operation::kNone;
+  if (result == hal::Result::kBusy) return Status::kBusy;
+  recover(slot);  // the medium may have started on the slot before refusing
+  return Status::kStorageFailed;
 }
 
-Status CalibrationStore::store(CalibrationRecord record) {
+Status CalibrationStore::begin_store(CalibrationRecord record) {
+  if (busy()) return Status::kBusy;
   if (validate(record) != Status::kOk) return Status::kCorruptRecord;
   if (!known_ && load() != Status::kOk) return Status::kStorageFailed;
-  const int target = active_slot_ == 0 ? 1 : 0;
   record.write_counter = has_active() ? active().write_counter + 1u : 1u;
-  const Status status = write_slot(target, record);
-  if (status != Status::kOk) {
-    // The target slot is now unknown, the other is untouched: re-read what the medium holds.
-    recover(target);
-    return status;
-  }
-  records_[target] = record;
-  previous_slot_ = active_slot_;
-  active_slot_ = target;
-  return Status::kOk;
+  writing_ = record;
+  serialise(writing_, bytes_);
+  operation_ = Operation::kStore;
+  return begin_slot(active_slot_ == 0 ? 1 : 0);
 }
 
-Status CalibrationStore::revert() {
+Status CalibrationStore::begin_revert() {
+  if (busy()) return Status::kBusy;
   if (!known_ && load() != Status::kOk) return Status::kStorageFailed;
   if (!has_previous()) return Status::kBadState;
   // Overwrite the active slot: if this write is torn, the previous record (the one we are
   // reverting to) is the newest valid one left, which is the outcome asked for.
-  CalibrationRecord record = previous();
-  record.write_counter = active().write_counter + 1u;
-  const int target = active_slot_;
-  const Status status = write_slot(target, record);
-  if (status != Status::kOk) {
-    recover(target);
-    return status;
+  writing_ = previous();
+  writing_.write_counter = active().write_counter + 1u;
+  serialise(writing_, bytes_);
+  operation_ = Operation::kRevert;
+  return begin_slot(active_slot_);
+}
+
+Status CalibrationStore::begin_erase() {
+  if (busy()) return Status::kBusy;
+  std::memset(bytes_, 0xFF, kRecordSize);
+  // The slot that is not active goes first, so a failure midway leaves the active record.
+  erase_next_ = active_slot_ == 0 ? 0 : 1;
+  operation_ = Operation::kErase;
+  return begin_slot(active_slot_ == 0 ? 1 : 0);
+}
+
+Status CalibrationStore::step() {
+  if (!busy()) return Status::kBadState;
+  const hal::Result result = storage_.step_write();
+  if (result == hal::Result::kBusy) return Status::kBusy;
+  const int slot = target_;
+  std::uint8_t check[kRecordSize];
+  if (result != hal::Result::kOk ||
+      storage_.read(static_cast<std::size_t>(slot), check, kRecordSize) != hal::Result::kOk ||
+      std::memcmp(bytes_, check, kRecordSize) != 0) {
+    // The target slot is now unknown, the other is untouched: re-read what the medium holds.
+    operation_ = Operation::kNone;
+    recover(slot);
+    return Status::kStorageFailed;
   }
-  records_[target] = record;
+  switch (operation_) {
+    case Operation::kStore:
+      records_[slot] = writing_;
+      previous_slot_ = active_slot_;
+      active_slot_ = slot;
+      break;
+    case Operation::kRevert:
+      records_[slot] = writing_;
+      break;
+    case Operation::kErase:
+      if (active_slot_ == slot) active_slot_ = -1;
+      if (previous_slot_ == slot) previous_slot_ = -1;
+      if (erase_next_ >= 0) {
+        const int next = erase_next_;
+        erase_next_ = -1;
+        const Status begun = begin_slot(next);
+        return begun == Status::kOk ? Status::kBusy : Status::kStorageFailed;
+      }
+      known_ = true;  // both slots were just written erased
+      break;
+    case Operation::kNone: break;
+  }
+  operation_ = Operation::kNone;
   return Status::kOk;
 }
 
-Status CalibrationStore::erase() {
-  std::uint8_t blank[kRecordSize];
-  std::memset(blank, 0xFF, kRecordSize);
-  // The slot that is not active goes first, so a failure midway leaves the active record.
-  const int order[2] = {active_slot_ == 0 ? 1 : 0, active_slot_ == 0 ? 0 : 1};
-  for (int slot : order) {
-    if (storage_.write(static_cast<std::size_t>(slot), blank, kRecordSize) != hal::Result::kOk) {
-      recover(slot);  // whatever survived is what is there now
-      return Status::kStorageFailed;
-    }
-  }
-  active_slot_ = -1;
-  previous_slot_ = -1;
-  known_ = true;  // both slots were just written erased
-  return Status::kOk;
+Status CalibrationStore::finish(Status begun) {
+  if (begun != Status::kOk) return begun;
+  Status status = step();
+  while (status == Status::kBusy) status = step();
+  return status;
 }
+
+Status CalibrationStore::store(CalibrationRecord record) { return finish(begin_store(record)); }
+Status CalibrationStore::revert() { return finish(begin_revert()); }
+Status CalibrationStore::erase() { return finish(begin_erase()); }
 
 }  // namespace psocal::firmware

@@ -219,14 +219,11 @@ int main() {
   for (;;) {
     const std::uint32_t poses_before = app.counters().poses;
     const std::uint32_t frames_before = app.counters().frames_received;
-    const std::uint64_t waited_before = flash.waited_us();
     const std::uint64_t before = g_clock.ticks();
     app.poll();
     const std::uint64_t after = g_clock.ticks();
-    // The flash's erase and program time is not the CPU's work (a real part stalls or sleeps).
-    const std::uint64_t flash_ticks = (flash.waited_us() - waited_before) * g_clock.ticks_per_us();
-    const std::uint64_t work_ticks = after - before > flash_ticks ? after - before - flash_ticks : 0;
-    const std::uint64_t instructions = work_ticks * instructions_per_tick;
+    // The flash erases and programs while the loop sleeps: a poll never waits for it.
+    const std::uint64_t instructions = (after - before) * instructions_per_tick;
     if (instructions > stats.worst()) {
       worst_from = last_state;
       worst_to = app.state();
@@ -269,7 +266,6 @@ int main() {
           .field("worst_from", static_cast<unsigned>(worst_from))
           .field("worst_to", static_cast<unsigned>(worst_to))
           .field("worst_found_pose", worst_found_pose ? 1u : 0u).field("worst_frames", worst_frames).field("longest_us", longest_poll_ticks / g_clock.ticks_per_us())
-          .field("flash_wait_us", flash.waited_us())
           .field("stack_used", board_stack_used());
       r.print();
       report_counters(can, storage, app.counters());

@@ -81,7 +81,7 @@ Result FileStorage::read(std::size_t slot, std::uint8_t* data, std::size_t lengt
   return Result::kOk;
 }
 
-Result FileStorage::write(std::size_t slot, const std::uint8_t* data, std::size_t length) {
+Result FileStorage::write_now(std::size_t slot, const std::uint8_t* data, std::size_t length) {
   if (slot >= kStorageSlots || length > slot_size_) return Result::kInvalidArgument;
   std::vector<std::uint8_t> image(slot_size_, 0xFF);
   std::memcpy(image.data(), data, length);

@@ -1,6 +1,5 @@
 #include "psocal/hal/mps2/emulated_nor_flash.hpp"
 
-#include "interrupts.hpp"
 #include "psocal/hal/mps2/semihosting.hpp"
 
 #include <cstring>
@@ -29,13 +28,6 @@ bool EmulatedNorFlash::in_range(std::size_t sector, std::size_t offset,
          length <= config_.sector_size - offset;
 }
 
-void EmulatedNorFlash::settle() {
-  const std::uint64_t start = clock_.now_us();
-  std::uint64_t now = start;
-  while (now < busy_until_us_) now = clock_.now_us();
-  waited_us_ += now - start;
-}
-
 void EmulatedNorFlash::count_operation(bool erasing) {
   ++operations_;
   if (config_.power_loss_after != 0 && operations_ >= config_.power_loss_after &&
@@ -52,7 +44,7 @@ bool EmulatedNorFlash::put(std::uint32_t address, const std::uint8_t* data,
 Result EmulatedNorFlash::read(std::size_t sector, std::size_t offset, std::uint8_t* data,
                               std::size_t length) {
   if (!in_range(sector, offset, length)) return Result::kInvalidArgument;
-  settle();
+  if (operation_ != Operation::kNone) return Result::kBusy;
   const auto address = static_cast<std::uint32_t>(sector * config_.sector_size + offset);
   if (!semihosting::seek(file_, address) || semihosting::read(file_, data, length) != length) {
     return Result::kIoError;
@@ -60,46 +52,66 @@ Result EmulatedNorFlash::read(std::size_t sector, std::size_t offset, std::uint8
   return Result::kOk;
 }
 
-Result EmulatedNorFlash::erase(std::size_t sector) {
+Result EmulatedNorFlash::begin_erase(std::size_t sector) {
   if (!in_range(sector, 0, config_.sector_size)) return Result::kInvalidArgument;
-  settle();
+  if (poll() == Result::kBusy) return Result::kBusy;
   if (config_.refuse_erase) return Result::kIoError;
+  operation_ = Operation::kErasing;
+  sector_ = sector;
+  started_us_ = clock_.now_us();
+  parts_erased_ = 0;
+  return Result::kOk;
+}
+
+Result EmulatedNorFlash::poll_erase() {
+  // The erase is the flash's work, not the CPU's: parts land as their time comes.
+  const std::uint64_t elapsed = clock_.now_us() - started_us_;
+  std::size_t due = static_cast<std::size_t>(elapsed * kEraseParts / config_.erase_us);
+  if (due > kEraseParts) due = kEraseParts;
   const std::size_t part = config_.sector_size / kEraseParts;
   std::uint8_t blank[256];
   std::memset(blank, 0xFF, sizeof blank);
-  const std::uint64_t start = clock_.now_us();
-  for (std::size_t i = 0; i < kEraseParts; ++i) {
-    // The erase is the flash's work, not the CPU's: sleep until this part's time.
-    const std::uint64_t due = start + config_.erase_us * (i + 1) / kEraseParts;
-    const std::uint64_t before = clock_.now_us();
-    std::uint64_t now = before;
-    while (now < due) {
-      wait_for_interrupt();
-      now = clock_.now_us();
-    }
-    waited_us_ += now - before;
+  for (std::size_t n = 0; parts_erased_ < due && n < kPartsPerPoll; ++n, ++parts_erased_) {
     for (std::size_t done = 0; done < part; done += sizeof blank) {
-      const std::size_t n = part - done < sizeof blank ? part - done : sizeof blank;
-      if (!put(static_cast<std::uint32_t>(sector * config_.sector_size + i * part + done),
-               blank, n)) {
+      const std::size_t length = part - done < sizeof blank ? part - done : sizeof blank;
+      const auto address =
+          static_cast<std::uint32_t>(sector_ * config_.sector_size + parts_erased_ * part + done);
+      if (!put(address, blank, length)) {
+        operation_ = Operation::kNone;
         return Result::kIoError;
       }
     }
     count_operation(true);
   }
+  if (parts_erased_ < kEraseParts) return Result::kBusy;
+  operation_ = Operation::kNone;
   return Result::kOk;
 }
 
-Result EmulatedNorFlash::program(std::size_t sector, std::size_t offset,
-                                 const std::uint8_t* unit) {
+Result EmulatedNorFlash::poll() {
+  switch (operation_) {
+    case Operation::kNone: return Result::kOk;
+    case Operation::kErasing: return poll_erase();
+    case Operation::kProgramming:
+      if (clock_.now_us() < busy_until_us_) return Result::kBusy;
+      operation_ = Operation::kNone;
+      return Result::kOk;
+  }
+  return Result::kOk;
+}
+
+Result EmulatedNorFlash::begin_program(std::size_t sector, std::size_t offset,
+                                       const std::uint8_t* unit) {
   if (offset % kProgramUnit != 0 || !in_range(sector, offset, kProgramUnit)) {
     return Result::kInvalidArgument;
   }
+  if (poll() == Result::kBusy) return Result::kBusy;
   std::uint8_t cell[kProgramUnit];
   if (read(sector, offset, cell, kProgramUnit) != Result::kOk) return Result::kIoError;
   for (std::size_t i = 0; i < kProgramUnit; ++i) cell[i] = static_cast<std::uint8_t>(cell[i] & unit[i]);
   const auto address = static_cast<std::uint32_t>(sector * config_.sector_size + offset);
   if (!put(address, cell, kProgramUnit)) return Result::kIoError;
+  operation_ = Operation::kProgramming;
   busy_until_us_ = clock_.now_us() + config_.program_us;
   count_operation(false);
   return Result::kOk;

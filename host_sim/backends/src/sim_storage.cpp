@@ -35,7 +35,7 @@ hal::Result SimStorage::read(std::size_t slot, std::uint8_t* data, std::size_t l
   return hal::Result::kOk;
 }
 
-hal::Result SimStorage::write(std::size_t slot, const std::uint8_t* data, std::size_t length) {
+hal::Result SimStorage::write_now(std::size_t slot, const std::uint8_t* data, std::size_t length) {
   if (slot >= hal::kStorageSlots || length > slot_size_) return hal::Result::kInvalidArgument;
   ++writes_;
   if (fail_writes_) return hal::Result::kIoError;

@@ -10,6 +10,7 @@ enum class Result : std::uint8_t {
   kInvalidArgument = 1,  ///< The call's arguments are out of range (bad slot, input role, ...).
   kUnavailable = 2,      ///< The device or line is not there (not configured, unplugged).
   kIoError = 3,          ///< The device failed the operation.
+  kBusy = 4,             ///< The operation is still running (or another one is): call again.
 };
 
 constexpr const char* to_string(Result r) {
@@ -18,6 +19,7 @@ constexpr const char* to_string(Result r) {
     case Result::kInvalidArgument: return "invalid_argument";
     case Result::kUnavailable: return "unavailable";
     case Result::kIoError: return "io_error";
+    case Result::kBusy: return "busy";
   }
   return "unknown";
 }

@@ -4,8 +4,9 @@
 // first static pose or, with nothing valid stored or the calibrate strap asserted, starts a
 // self-calibration. Calibrations run: collecting poses (guided: the status says which pose
 // next) -> solving (one swarm or polish iteration per poll) -> a validated result awaiting
-// commit (or committed at once when so configured) -> stored -> idle. A failed or aborted
-// calibration never touches what is stored.
+// commit (or committed at once when so configured) -> storing (the write stepped once per
+// poll, so a flash erase never blocks one; the command's ack goes out when it ends) -> idle.
+// A failed or aborted calibration never touches what is stored.
 #pragma once
 
 #include "psocal/calibrator.hpp"
@@ -120,6 +121,8 @@ class Application {
   void handle_frame(const hal::CanFrame& frame);
   void handle_command(const protocol::Frame& frame);
   void handle_response(const protocol::Frame& frame);
+  /// Sends `ack`, or keeps it for when the write the command began ends (defer_ack_).
+  void answer(const protocol::AckFrame& ack);
   /// Runs `command`; `authorised` when it may change what is stored or applied (the
   /// interlock is asserted, or a response bound to it was just verified).
   protocol::AckCode execute(const protocol::CommandFrame& command, bool authorised,
@@ -140,6 +143,14 @@ class Application {
   void finish_solving();
   void fail(Status status);
   protocol::AckCode commit(const CalibrationRecord& record);
+  /// What a running store write is for.
+  enum class StoreJob : std::uint8_t { kCommit, kRevert, kFactoryReset };
+  /// Enters kStoring for the write `begun` (the store's begin_* outcome) and steps it once;
+  /// a write that ends at once is answered at once, otherwise its ack waits (defer_ack_).
+  protocol::AckCode begin_storing(StoreJob job, Status begun);
+  /// One bounded step of the running write; its outcome when it ended, else kOk and defer_ack_.
+  protocol::AckCode step_storing();
+  protocol::AckCode end_storing(StoreJob job, Status status);
   void activate(const CalibrationRecord& record);
   CalibrationRecord record_of(const CalibrationResult<Scalar>& result,
                               const QualityReport<Scalar>& quality) const;
@@ -161,6 +172,10 @@ class Application {
   CalibrationProblem<Scalar> problem_{};
   Calibrator<Scalar> calibrator_{};
   protocol::UnitState state_ = protocol::UnitState::kBoot;
+  StoreJob store_job_ = StoreJob::kCommit;
+  bool defer_ack_ = false;          ///< The command just run answers when its write ends.
+  bool ack_waiting_ = false;        ///< waiting_ack_ goes out when the write ends.
+  protocol::AckFrame waiting_ack_{};
   Status last_error_ = Status::kOk;
   AppCounters counters_{};
   std::uint64_t now_us_ = 0;

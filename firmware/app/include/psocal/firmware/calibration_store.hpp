@@ -8,6 +8,10 @@
 // read them both). A load that fails part-way keeps what the store last knew, and store() and
 // revert() first retry the load and refuse (kStorageFailed) while it still fails, so a write
 // never lands on the active record with a lower counter than it.
+//
+// Writes are incremental: begin_store(), begin_revert() or begin_erase() start one, step()
+// advances it with bounded work, so a slow erase never blocks the caller's poll loop. What
+// the store reports as active changes only once a write has ended and read back intact.
 #pragma once
 
 #include "psocal/firmware/calibration_record.hpp"
@@ -41,19 +45,39 @@ class CalibrationStore {
   /// Slots found corrupt (not erased, but failing their checks) by the last load().
   std::uint32_t corrupt_slots() const { return corrupt_slots_; }
 
-  /// Stores `record` as the new active one (its write_counter is set here). kCorruptRecord
-  /// when the record fails validate() (the checks load() applies); kStorageFailed when the
-  /// slots are not known and a load still fails, or on a write error or a slot not reading
-  /// back identical. On any failure the active record is unchanged.
+  /// Starts storing `record` as the new active one (its write_counter is set here); step()
+  /// finishes it. kOk: started; kCorruptRecord when the record fails validate() (the checks
+  /// load() applies); kBusy while another write runs; kStorageFailed when the slots are not
+  /// known and a load still fails, or the medium refuses at once. On any failure the active
+  /// record is unchanged.
+  Status begin_store(CalibrationRecord record);
+  /// Starts making the previous record active again (written anew with a higher counter over
+  /// the current one). kBadState when there is no previous record; otherwise as begin_store().
+  Status begin_revert();
+  /// Starts erasing both slots, older first. kBusy while another write runs; kStorageFailed
+  /// when the medium refuses at once.
+  Status begin_erase();
+  /// Advances the running write with bounded work (never waiting for the medium). kBusy while
+  /// it runs, then its outcome once: kOk (active() and previous() describe the slots now), or
+  /// kStorageFailed on a write error or a slot not reading back identical, after which the
+  /// store knows what the medium holds (the active record as before a store or revert).
+  /// kBadState when no write runs.
+  Status step();
+  /// True while a write begun runs.
+  bool busy() const { return operation_ != Operation::kNone; }
+
+  /// Blocking forms (begin, then step to the end) for tools and tests; a poll loop steps.
   Status store(CalibrationRecord record);
-  /// Makes the previous record active again (written anew with a higher counter over the
-  /// current one). kBadState when there is no previous record; kStorageFailed as store().
   Status revert();
-  /// Erases both slots, older first. kStorageFailed on a write error.
   Status erase();
 
  private:
-  Status write_slot(int slot, const CalibrationRecord& record);
+  enum class Operation : std::uint8_t { kNone, kStore, kRevert, kErase };
+
+  /// Starts writing bytes_ to `slot`.
+  Status begin_slot(int slot);
+  /// Steps a blocking form's write to its end.
+  Status finish(Status begun);
   /// After a failed write to `slot`: that slot is unknown now, re-read what the medium holds.
   void recover(int slot);
 
@@ -63,6 +87,13 @@ class CalibrationStore {
   int previous_slot_ = -1;
   std::uint32_t corrupt_slots_ = 0;
   bool known_ = false;
+  // The write running: what, to which slot, the bytes the medium is given (they must stay
+  // put until it ends), and for an erase the slot that comes next.
+  Operation operation_ = Operation::kNone;
+  int target_ = -1;
+  int erase_next_ = -1;
+  CalibrationRecord writing_{};
+  std::uint8_t bytes_[kRecordSize]{};
 };
 
 }  // namespace psocal::firmware

@@ -13,7 +13,7 @@
 
 namespace psocal::hal {
 
-class FileStorage final : public Storage {
+class FileStorage final : public ImmediateStorage {
  public:
   static constexpr std::size_t kDefaultSlotSize = 256;
 
@@ -24,13 +24,14 @@ class FileStorage final : public Storage {
   /// A missing slot file, and the part past a short file's end, read as erased (0xFF); a
   /// missing directory is kIoError.
   Result read(std::size_t slot, std::uint8_t* data, std::size_t length) override;
-  /// Replaces the slot's whole file with `length` bytes then 0xFF padding to the slot size.
-  Result write(std::size_t slot, const std::uint8_t* data, std::size_t length) override;
 
   /// Path of slot `slot`'s file.
   std::string slot_path(std::size_t slot) const;
 
  private:
+  /// Replaces the slot's whole file with `length` bytes then 0xFF padding to the slot size.
+  Result write_now(std::size_t slot, const std::uint8_t* data, std::size_t length) override;
+
   std::string directory_;
   std::size_t slot_size_;
 };

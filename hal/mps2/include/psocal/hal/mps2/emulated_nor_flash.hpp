@@ -7,8 +7,8 @@
 // mid-erase leaves part of the sector old); 32-bit program units, 16 us each, each bit only
 // from 1 to 0. A fault knob stands in for power loss (after the n-th part erased or unit
 // programmed, the board's power_lost handler runs and never returns) and one for a flash
-// that refuses to erase. Thread context only: it waits with WFI (an erase) or spins (a
-// program still in flight when the next operation starts).
+// that refuses to erase. Thread context only. Nothing waits: poll() erases the parts whose
+// time has come (a few per call) and ends a program once its time is over.
 #pragma once
 
 #include "psocal/hal/clock.hpp"
@@ -43,24 +43,30 @@ class EmulatedNorFlash final : public NorFlash {
   std::size_t program_unit() const override { return kProgramUnit; }
   Result read(std::size_t sector, std::size_t offset, std::uint8_t* data,
               std::size_t length) override;
-  Result erase(std::size_t sector) override;
-  Result program(std::size_t sector, std::size_t offset, const std::uint8_t* unit) override;
-  /// Microseconds spent waiting for the flash (sleeping through erases, spinning on
-  /// programs), so a measurement can tell the CPU's work from the flash's.
-  std::uint64_t waited_us() const { return waited_us_; }
+  Result begin_erase(std::size_t sector) override;
+  Result begin_program(std::size_t sector, std::size_t offset, const std::uint8_t* unit) override;
+  Result poll() override;
+
+  /// Erase parts one poll() writes at most, when it was not called for a while.
+  static constexpr std::size_t kPartsPerPoll = 4;
 
  private:
+  enum class Operation : std::uint8_t { kNone, kErasing, kProgramming };
+
   bool in_range(std::size_t sector, std::size_t offset, std::size_t length) const;
-  void settle();  // waits for a program in flight
   void count_operation(bool erasing);
   bool put(std::uint32_t address, const std::uint8_t* data, std::size_t length);
+  Result poll_erase();
 
   const Clock& clock_;
   EmulatedNorFlashConfig config_;
   int file_ = -1;
+  Operation operation_ = Operation::kNone;
+  std::size_t sector_ = 0;
+  std::uint64_t started_us_ = 0;
   std::uint64_t busy_until_us_ = 0;
+  std::size_t parts_erased_ = 0;
   std::uint32_t operations_ = 0;
-  std::uint64_t waited_us_ = 0;
 };
 
 }  // namespace psocal::hal::mps2

@@ -15,7 +15,7 @@
 
 namespace psocal::sim {
 
-class SimStorage final : public hal::Storage {
+class SimStorage final : public hal::ImmediateStorage {
  public:
   static constexpr std::size_t kDefaultSlotSize = 256;
 
@@ -28,7 +28,6 @@ class SimStorage final : public hal::Storage {
 
   std::size_t slot_size() const override { return slot_size_; }
   hal::Result read(std::size_t slot, std::uint8_t* data, std::size_t length) override;
-  hal::Result write(std::size_t slot, const std::uint8_t* data, std::size_t length) override;
 
   /// The next write stops after `offset` bytes and fails with kIoError, as at power loss.
   void tear_next_write_at(std::size_t offset) { tear_at_ = offset; }
@@ -42,6 +41,7 @@ class SimStorage final : public hal::Storage {
   const std::vector<std::uint8_t>& slot(std::size_t slot) const { return slots_.at(slot); }
 
  private:
+  hal::Result write_now(std::size_t slot, const std::uint8_t* data, std::size_t length) override;
   bool save();
 
   std::size_t slot_size_;
