@@ -119,15 +119,38 @@ def measure(qemu, image, frontend_log, work):
         result["polls"] = unit.report("polls", timeout=3, since=mark)
         result["slcan"] = unit.last("slcan")
         result["flash"] = unit.last("flash")
+        result["slow"] = [v for _, n, v, _ in unit.reports if n == "slow"]
     finally:
         unit.kill()
     unit = Unit(qemu, image, work, key_file=key_file).start()
     try:
         result["boot"] = unit.report("boot", timeout=15)
         result["first_output"] = unit.report("first_output", timeout=15)
+        time.sleep(1.5)  # a self-check and the first heartbeats
+        result["slow"] += [v for _, n, v, _ in unit.reports if n == "slow"]
     finally:
         unit.kill()
     return result
+
+
+SOLVING, STORING = 3, 5
+
+
+def slow_cause(v):
+    """What a poll above the bound did, from the context the image reported with it."""
+    if v["commands"]:
+        return "a command answered (challenge, response, parameters)"
+    if v["poses"]:
+        return "a static pose found (pose set, the solve's start)"
+    if STORING in (v["from"], v["to"]):
+        return "a store step"
+    if v["from"] == SOLVING and v["to"] == SOLVING:
+        return "a solver step (core)"
+    if v["from"] == SOLVING:
+        return "the solve's end (quality, result frames)"
+    if v["frames"]:
+        return "frames read (pulse samples)"
+    return "other"
 
 
 def main():
@@ -224,6 +247,22 @@ def main():
     w("poll (`CalibrationStore::step`, one flash operation started or polled), so no poll waits")
     w("for the 250 ms erase. The longest poll in time took %d us (`longest_us`)."
       % polls["longest_us"])
+    w("")
+    w("Polls above %d instructions by cause (the image reports each with its states, frames,"
+      % POLL_TARGET)
+    w("commands and poses; `slow` lines):")
+    w("")
+    w("| cause | polls | worst instructions |")
+    w("|---|---:|---:|")
+    causes = {}
+    for v in m["slow"]:
+        c = causes.setdefault(slow_cause(v), [0, 0])
+        c[0] += 1
+        c[1] = max(c[1], v["instructions"])
+    for cause, (count, worst) in sorted(causes.items(), key=lambda kv: -kv[1][1]):
+        w("| %s | %d | %d |" % (cause, count, worst))
+    if not causes:
+        w("| none | 0 | |")
     w("")
     w("SLCAN counters at the end: %s." % ", ".join("%s %s" % kv for kv in m["slcan"].items()))
     w("Flash: %s." % ", ".join("%s %s" % kv for kv in m["flash"].items()))

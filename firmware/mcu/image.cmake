@@ -33,6 +33,8 @@ foreach(_image IN ITEMS psocal-mcu-table2 psocal-mcu-baseline)
   add_executable(${_image} EXCLUDE_FROM_ALL
     ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp ${CMAKE_CURRENT_SOURCE_DIR}/startup.c)
   target_link_libraries(${_image} PRIVATE psocal::core psocal_warnings psocal_embedded_rules)
+  # The semihosting trap startup.c shares with hal/mps2 (a header only; nothing else of it).
+  target_include_directories(${_image} PRIVATE ${PROJECT_SOURCE_DIR}/hal/mps2/include)
   target_compile_options(${_image} PRIVATE ${_mcu_stack_flags})
   target_link_options(${_image} PRIVATE
     -nostartfiles -specs=nano.specs -T${_mcu_linker_script}

@@ -2,6 +2,7 @@
  * FPGA image): vector table, reset handler (FPU on, .data copied, .bss zeroed, stack painted,
  * constructors run), fault handlers, semihosting and the SysTick time base. */
 #include "board.h"
+#include "psocal/hal/mps2/semihosting_call.h"
 
 #include <stddef.h>
 #include <stdint.h>
@@ -14,7 +15,7 @@ extern void (*__init_array_end[])(void);
 
 int main(void);
 
-/* ---- Semihosting: a BKPT 0xAB with the operation in r0 and its argument in r1. ---- */
+/* ---- Semihosting (the trap is psocal_semihosting_call). ---- */
 
 enum {
   kSysWrite0 = 0x04,
@@ -22,18 +23,11 @@ enum {
   kAdpStoppedApplicationExit = 0x20026,
 };
 
-static uint32_t semihost(uint32_t operation, const void* argument) {
-  register uint32_t r0 __asm__("r0") = operation;
-  register const void* r1 __asm__("r1") = argument;
-  __asm__ volatile("bkpt 0xAB" : "+r"(r0) : "r"(r1) : "memory");
-  return r0;
-}
-
-void board_write(const char* text) { (void)semihost(kSysWrite0, text); }
+void board_write(const char* text) { (void)psocal_semihosting_call(kSysWrite0, text); }
 
 void board_exit(int status) {
   const uint32_t block[2] = {kAdpStoppedApplicationExit, (uint32_t)status};
-  for (;;) (void)semihost(kSysExitExtended, block);
+  for (;;) (void)psocal_semihosting_call(kSysExitExtended, block);
 }
 
 /* ---- SysTick: 24-bit down counter on the processor clock; its interrupt counts wraps. ---- */

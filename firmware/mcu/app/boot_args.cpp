@@ -1,4 +1,5 @@
 #include "boot_args.hpp"
+#include "psocal/hal/hex_digit.hpp"
 
 #include <cstring>
 
@@ -52,13 +53,6 @@ bool take(BootArgs& args, const char* word, std::size_t length) {
   return true;
 }
 
-int hex_value(char c) {
-  if (c >= '0' && c <= '9') return c - '0';
-  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-  return -1;
-}
-
 }  // namespace
 
 BootArgs parse_boot_args(const char* line) {
@@ -86,7 +80,7 @@ std::size_t decode_hex_key(const char* text, std::size_t text_length, std::uint8
   for (std::size_t i = 0; i < text_length; ++i) {
     const char c = text[i];
     if (c == ' ' || c == '\n' || c == '\r' || c == '\t') continue;
-    const int value = hex_value(c);
+    const int value = hal::hex_digit(c);
     if (value < 0) return 0;
     if (high < 0) {
       high = value;

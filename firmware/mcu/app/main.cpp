@@ -12,6 +12,7 @@
 //   first_output ...    ticks of power-up to the first poll that applies a valid record
 //   calibration ...     when a calibration ends: its polls and instructions
 //   polls ...           every second: count, worst, p99, mean instructions of poll()
+//   slow ...            each poll above 50,000 instructions: its states, frames, commands, poses
 //   slcan ..., flash ... counters
 #include "../board.h"
 #include "boot_args.hpp"
@@ -219,6 +220,7 @@ int main() {
   for (;;) {
     const std::uint32_t poses_before = app.counters().poses;
     const std::uint32_t frames_before = app.counters().frames_received;
+    const std::uint32_t commands_before = app.counters().commands;
     const std::uint64_t before = g_clock.ticks();
     app.poll();
     const std::uint64_t after = g_clock.ticks();
@@ -231,6 +233,15 @@ int main() {
       worst_frames = app.counters().frames_received - frames_before;
     }
     stats.add(instructions);
+    if (instructions > mcu::PollStats::kTarget) {  // each poll over the bound, with its context
+      r.text("slow").field("instructions", instructions)
+          .field("from", static_cast<unsigned>(last_state))
+          .field("to", static_cast<unsigned>(app.state()))
+          .field("frames", app.counters().frames_received - frames_before)
+          .field("commands", app.counters().commands - commands_before)
+          .field("poses", app.counters().poses - poses_before);
+      r.print();
+    }
     if (after - before > longest_poll_ticks) longest_poll_ticks = after - before;
     const protocol::UnitState state = app.state();
     if (!first_output_reported && app.calibrated()) {

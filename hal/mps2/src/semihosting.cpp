@@ -1,4 +1,5 @@
 #include "psocal/hal/mps2/semihosting.hpp"
+#include "psocal/hal/mps2/semihosting_call.h"
 
 #include <cstring>
 
@@ -20,10 +21,7 @@ enum Operation : std::uint32_t {
 constexpr std::uint32_t kApplicationExit = 0x20026;
 
 std::uint32_t call(std::uint32_t operation, const void* argument) {
-  register std::uint32_t r0 __asm__("r0") = operation;
-  register const void* r1 __asm__("r1") = argument;
-  __asm__ volatile("bkpt 0xAB" : "+r"(r0) : "r"(r1) : "memory");
-  return r0;
+  return psocal_semihosting_call(operation, argument);
 }
 
 std::uint32_t word(const void* pointer) {

@@ -1,4 +1,5 @@
 #include "psocal/hal/slcan/slcan_link.hpp"
+#include "psocal/hal/hex_digit.hpp"
 
 #include <cstring>
 
@@ -8,19 +9,11 @@ namespace {
 constexpr char kDone = '\r';
 constexpr char kRefused = '\a';
 
-// Value of one hex digit, or -1.
-int hex_digit(char c) {
-  if (c >= '0' && c <= '9') return c - '0';
-  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-  return -1;
-}
-
 // Parses `count` hex digits at `text` into `value`; false on a non-hex character.
 bool parse_hex(const char* text, std::size_t count, std::uint32_t& value) {
   value = 0;
   for (std::size_t i = 0; i < count; ++i) {
-    const int digit = hex_digit(text[i]);
+    const int digit = hal::hex_digit(text[i]);
     if (digit < 0) return false;
     value = (value << 4) | static_cast<std::uint32_t>(digit);
   }

@@ -1,4 +1,5 @@
 #include "psocal/linux/key_file.hpp"
+#include "psocal/hal/hex_digit.hpp"
 
 #include <cctype>
 #include <cerrno>
@@ -12,13 +13,6 @@ namespace psocal::linux_board {
 namespace {
 
 constexpr std::size_t kMaxFileBytes = 1024;  // hex of 64 bytes with generous whitespace
-
-int hex_value(char c) {
-  if (c >= '0' && c <= '9') return c - '0';
-  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-  return -1;
-}
 
 void wipe(void* data, std::size_t length) {
   volatile unsigned char* p = static_cast<volatile unsigned char*>(data);
@@ -85,7 +79,7 @@ bool read_key_file(const std::string& path, std::vector<std::uint8_t>& key, std:
   for (std::size_t i = 0; i < text.length && ok; ++i) {
     const char c = text.bytes[i];
     if (std::isspace(static_cast<unsigned char>(c))) continue;
-    const int v = hex_value(c);
+    const int v = hal::hex_digit(c);
     if (v < 0 || (high < 0 && count == kMaxKeyBytes)) {
       ok = false;
     } else if (high < 0) {
