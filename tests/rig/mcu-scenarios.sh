@@ -6,9 +6,11 @@
 #   mcu-scenarios.sh unit    (RIG_BIN, RIG_WORK, RIG_MCU_IMAGE, RIG_MCU_FLASH set)
 #
 # The flash starts with records 1 and 2 (RIG_MCU_FLASH, made on the host by check_app.py seed):
-# the guest's pty carries only about 100 bytes/s into the emulator (QEMU reads its UART's
-# one-byte receive register once per main-loop turn, and a turn waits for the guest kernel's
-# tick), so the 2400 pulse frames of a calibration would take 9 minutes. With RIG_MCU_CALIBRATE=1
+# the guest's pty carries only about 100 bytes/s into the emulator. QEMU's CMSDK APB UART model
+# takes one byte at a time (can_receive is 1 only while its one-byte receive register is
+# empty) and a guest read of DATA does not call qemu_chr_fe_accept_input, so the character
+# backend offers the next byte only at the main loop's next turn; in the guest a turn waits
+# for the kernel's tick. The 2400 pulse frames of a calibration would take 9 minutes. With RIG_MCU_CALIBRATE=1
 # the scenario also runs a CAN-triggered recalibration with the pulse frames replayed on
 # slcan0 and commits it by challenge-response.
 set -u
@@ -18,7 +20,8 @@ W=$RIG_WORK
 NODE=3
 IMAGE=$RIG_MCU_IMAGE
 . "$(dirname "$0")/common.sh"
-# Answers wait behind the serial line and, for commands that store, a 250 ms sector erase.
+# Answers wait behind the serial line and, for commands that store, the write (a 250 ms sector
+# erase, stepped by the polls; the ack goes out when it has ended).
 ctl() { "$BIN/psocalctl" -i "$IF" -n $NODE --timeout 10 "$@"; }
 
 QEMU=

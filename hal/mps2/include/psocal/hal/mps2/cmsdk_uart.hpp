@@ -16,8 +16,8 @@ namespace psocal::hal::mps2 {
 
 class CmsdkUart final : public SerialPort {
  public:
-  /// Bytes: 186 frame lines, 0.36 s of the line at 115200 baud, so a 250 ms sector erase (the
-  /// longest poll, hal::Storage::write being synchronous) loses nothing at the full line rate.
+  /// Bytes: 186 frame lines, 0.36 s of the line at 115200 baud, far more than arrives during
+  /// the longest poll (storage writes are stepped, so no poll waits for a flash erase).
   static constexpr std::size_t kRxRing = 4096;
   static constexpr std::size_t kTxRing = 512;   ///< Bytes: 23 frame lines.
 
