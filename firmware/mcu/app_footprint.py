@@ -142,12 +142,12 @@ def slow_cause(v):
         return "a command answered (challenge, response, parameters)"
     if v["poses"]:
         return "a static pose found (pose set, the solve's start)"
-    if STORING in (v["from"], v["to"]):
-        return "a store step"
     if v["from"] == SOLVING and v["to"] == SOLVING:
         return "a solver step (core)"
     if v["from"] == SOLVING:
-        return "the solve's end (quality, result frames)"
+        return "the solve's end (quality, result frames, the auto-commit's start)"
+    if STORING in (v["from"], v["to"]):
+        return "a store step"
     if v["frames"]:
         return "frames read (pulse samples)"
     return "other"
@@ -263,6 +263,12 @@ def main():
         w("| %s | %d | %d |" % (cause, count, worst))
     if not causes:
         w("| none | 0 | |")
+    w("")
+    w("The \"other\" polls (no frame, command or pose, not solving or storing) measure one")
+    w("SysTick period (25,000 ticks, 1 ms, %d instructions) above an idle poll. No code path of"
+      % (25000 * ipt))
+    w("an idle poll does that much work, so they are suspected to be an artefact of reading")
+    w("SysTick at its wrap under QEMU; not yet proven either way.")
     w("")
     w("SLCAN counters at the end: %s." % ", ".join("%s %s" % kv for kv in m["slcan"].items()))
     w("Flash: %s." % ", ".join("%s %s" % kv for kv in m["flash"].items()))
