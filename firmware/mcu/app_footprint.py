@@ -264,11 +264,9 @@ def main():
     if not causes:
         w("| none | 0 | |")
     w("")
-    w("The \"other\" polls (no frame, command or pose, not solving or storing) measure one")
-    w("SysTick period (25,000 ticks, 1 ms, %d instructions) above an idle poll. No code path of"
-      % (25000 * ipt))
-    w("an idle poll does that much work, so they are suspected to be an artefact of reading")
-    w("SysTick at its wrap under QEMU; not yet proven either way.")
+    w("The SysTick clock counts the wrap as its counter reaches 0, so a read of 0 is the first")
+    w("tick of the new period (reading it as the last one put a whole period, 1,000,000")
+    w("instructions, into a poll at about one wrap in two).")
     w("")
     w("SLCAN counters at the end: %s." % ", ".join("%s %s" % kv for kv in m["slcan"].items()))
     w("Flash: %s." % ", ".join("%s %s" % kv for kv in m["flash"].items()))

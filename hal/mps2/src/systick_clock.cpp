@@ -1,5 +1,7 @@
 #include "psocal/hal/mps2/systick_clock.hpp"
 
+#include "interrupts.hpp"
+
 namespace psocal::hal::mps2 {
 namespace {
 
@@ -31,20 +33,25 @@ void SysTickClock::start() {
 std::uint64_t SysTickClock::ticks() const {
   std::uint32_t wraps = 0;
   std::uint32_t value = 0;
-  bool pending = false;
-  do {
+  {
+    // With the interrupt held off, a pending SysTick is a wrap not yet counted: count it and
+    // read the counter again, so the value is surely from after that wrap.
+    const InterruptLock lock;
     wraps = wraps_.load(std::memory_order_acquire);
     value = reg(kSysTickCvr);
-    pending = (reg(kIcsr) & kIcsrPendStSet) != 0u;
-  } while (wraps != wraps_.load(std::memory_order_acquire));
-  // A wrap not yet counted (its interrupt pending, e.g. under a critical section): the value
-  // read just after it is near the reload value, so count it then.
-  if (pending && value > reload_ / 2u) ++wraps;
+    if ((reg(kIcsr) & kIcsrPendStSet) != 0u) {
+      ++wraps;
+      value = reg(kSysTickCvr);
+    }
+  }
   // The 32-bit wrap count itself wraps after 49 days at 1 kHz: extend it to 64 bits.
   if (wraps < last_wraps_) ++wrap_epochs_;
   last_wraps_ = wraps;
   const std::uint64_t all_wraps = (static_cast<std::uint64_t>(wrap_epochs_) << 32) | wraps;
-  std::uint64_t now = all_wraps * (reload_ + 1u) + (reload_ - value);
+  // The counter runs reload .. 1, 0; the wrap (the interrupt) comes as it reaches 0, so 0 is
+  // the first tick of the period just counted, reload the second, 1 the last.
+  const std::uint32_t in_period = value == 0u ? 0u : reload_ + 1u - value;
+  std::uint64_t now = all_wraps * (reload_ + 1u) + in_period;
   if (now < last_ticks_) now = last_ticks_;  // never backwards
   last_ticks_ = now;
   return now;
