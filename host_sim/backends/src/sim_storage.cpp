@@ -34,7 +34,7 @@ hal::Result SimStorage::read(std::size_t slot, std::uint8_t* data, std::size_t l
   return result;
 }
 
-hal::Result SimStorage::write(std::size_t slot, const std::uint8_t* data, std::size_t length) {
+hal::Result SimStorage::write_now(std::size_t slot, const std::uint8_t* data, std::size_t length) {
   const hal::StorageWritePlan plan = faults_.plan_write(slot, length, slot_size_);
   if (plan.result == hal::Result::kInvalidArgument) return plan.result;
   if (plan.landed == 0 && plan.result != hal::Result::kOk) return plan.result;  // nothing landed
