@@ -11,7 +11,7 @@ target_link_libraries(psocal_linux_common PUBLIC psocal::protocol psocal::hal ps
 add_library(psocal_psocald_config STATIC psocald/daemon_config.cpp psocald/service_notify.cpp)
 target_include_directories(psocal_psocald_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/psocald)
 target_link_libraries(psocal_psocald_config
-  PUBLIC psocal::firmware psocal::hal_gpiod
+  PUBLIC psocal::firmware psocal::hal_gpiod psocal::hal_linux
   PRIVATE nlohmann_json::nlohmann_json psocal_warnings)
 
 add_executable(psocald psocald/main.cpp)

@@ -2,6 +2,7 @@
 // they claim: bus delivery, full queues, bus-off, torn storage writes, the LED history, the
 // front-end's pulse frames and the fixture following the unit's guidance.
 #include "psocal/protocol/codec.hpp"
+#include "psocal/protocol/hal_frames.hpp"
 #include "psocal/schedule.hpp"
 #include "psocal/sim/backends/candump.hpp"
 #include "psocal/sim/backends/front_end.hpp"
@@ -329,8 +330,23 @@ TEST(Candump, FormatsAndParsesBackTheLogFormat) {
   EXPECT_FALSE(parse_candump_log_line("(1.5) vcan0 303#02").has_value());
   EXPECT_TRUE(is_psocal_id(0x303));
   EXPECT_TRUE(is_psocal_id(0x493));
-  EXPECT_FALSE(is_psocal_id(0x603));
+  EXPECT_TRUE(is_psocal_id(0x603));
+  EXPECT_FALSE(is_psocal_id(0x613));
   EXPECT_NE(describe_frame(f).find("status"), std::string::npos);
+}
+
+TEST(Candump, DescribesTemperatureFramesWithTheCalibrationRange) {
+  protocol::TemperatureFrame t;
+  t.temperature_c = -12.5;
+  t.range_min_c = 20.0;
+  t.range_max_c = 30.0;
+  t.flags = protocol::kTemperatureRangeKnown | protocol::kTemperatureOutsideRange;
+  EXPECT_EQ(describe_frame(protocol::to_hal(protocol::encode(t, 3))),
+            "temperature: -12.50 C, calibration 20.00 .. 30.00 C, OUTSIDE");
+  t.state = protocol::TemperatureState::kUnavailable;
+  t.flags = 0;
+  EXPECT_EQ(describe_frame(protocol::to_hal(protocol::encode(t, 3))),
+            "temperature: unavailable, calibration range unknown");
 }
 
 }  // namespace

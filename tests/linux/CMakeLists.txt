@@ -4,6 +4,7 @@
 find_package(nlohmann_json 3 REQUIRED)
 
 add_executable(psocal-linux-tests file_storage_test.cpp daemon_config_test.cpp
+  sysfs_temperature_test.cpp
   daemon_security_test.cpp)
 # The shipped example configuration is read from the source tree, where the test finds it.
 target_compile_definitions(psocal-linux-tests PRIVATE

@@ -26,6 +26,9 @@ void expect_same_config(const DaemonConfig& actual, const DaemonConfig& expected
   EXPECT_EQ(actual.storage_dir, expected.storage_dir);
   EXPECT_EQ(actual.device_key_file, expected.device_key_file);
   EXPECT_EQ(actual.poll_timeout_ms, expected.poll_timeout_ms);
+  EXPECT_EQ(actual.temperature.path, expected.temperature.path);
+  EXPECT_EQ(actual.temperature.scale, expected.temperature.scale);
+  EXPECT_EQ(actual.temperature.offset, expected.temperature.offset);
 
   const auto expect_same_line = [](const hal::GpioLineConfig& a, const hal::GpioLineConfig& e,
                                    const std::string& which) {
@@ -276,6 +279,16 @@ TEST_F(DaemonConfigFile, GpioPulsesTakeTheGpioChipAndTheGateUnlessGivenTheirOwn)
   expect_same_config(config, expected);
 }
 
+TEST_F(DaemonConfigFile, TheTemperatureAttributeIsTakenWithItsScaleAndOffset) {
+  ASSERT_TRUE(load(R"({"temperature": {"path": "/sys/bus/iio/devices/iio:device0/in_temp_raw",
+                                        "scale": 0.125, "offset": -400}})")) << error;
+  DaemonConfig expected;
+  expected.temperature.path = "/sys/bus/iio/devices/iio:device0/in_temp_raw";
+  expected.temperature.scale = 0.125;
+  expected.temperature.offset = -400;
+  expect_same_config(config, expected);
+}
+
 TEST_F(DaemonConfigFile, AMissingFileIsReportedWithItsPath) {
   const std::string missing = path() + ".absent";
   EXPECT_FALSE(load_daemon_config(missing, config, error));
@@ -340,6 +353,12 @@ const BadConfig kBadConfigs[] = {
     {"pulse_line_bias_unknown", R"({"pulses": {"source": "gpio", "lines": {
        "x+": {"name": "a", "bias": "up"}, "y+": "b", "z+": "c"}}})",
      "pulses.lines.x+.bias"},
+    {"temperature_path_not_a_string", R"({"temperature": {"path": 1}})", "temperature.path"},
+    {"temperature_without_path", R"({"temperature": {"scale": 1}})", "temperature.path"},
+    {"temperature_scale_zero", R"({"temperature": {"path": "t", "scale": 0}})",
+     "temperature.scale"},
+    {"temperature_offset_not_a_number", R"({"temperature": {"path": "t", "offset": "1"}})",
+     "temperature.offset"},
     // Unknown names.
     {"pulse_source_unknown", R"({"pulses": {"source": "spi"}})", "pulses.source"},
     {"pulse_kind_unknown", R"({"pulses": {"kind": "delta"}})", "pulses.kind"},

@@ -47,10 +47,10 @@ TEST(ProtocolIds, EveryEncodeUsesItsFunctionNodeAndFullLength) {
       encode(PulseFrame{}, node),     encode(CommandFrame{}, node),
       encode(AckFrame{}, node),       encode(StatusFrame{}, node),
       encode(HeartbeatFrame{}, node), encode(ResultFrame{}, node),
-      encode(ForceFrame{}, node),
+      encode(ForceFrame{}, node),     encode(TemperatureFrame{}, node),
   };
-  const std::uint32_t ids[] = {0x109, 0x209, 0x219, 0x309, 0x319, 0x409, 0x509};
-  for (unsigned i = 0; i < 7; ++i) {
+  const std::uint32_t ids[] = {0x109, 0x209, 0x219, 0x309, 0x319, 0x409, 0x509, 0x609};
+  for (unsigned i = 0; i < 8; ++i) {
     EXPECT_EQ(frames[i].id, ids[i]);
     EXPECT_EQ(frames[i].length, 8);
   }
@@ -521,6 +521,68 @@ TEST(ProtocolForce, HandComputedBytes) {
   const Frame f = encode(m, 0);
   EXPECT_EQ(f.id, 0x500u);
   EXPECT_EQ(bytes_of(f), (Bytes{0xD0, 0x07, 0x18, 0xFC, 0xFF, 0x7F, 0x34, 0x12}));
+}
+
+// ---------------------------------------------------------------------------------------
+// Temperature
+
+TEST(ProtocolTemperature, RoundTripsRoundsAndClamps) {
+  TemperatureFrame m;
+  m.temperature_c = 23.456;  // 2345.6 steps -> 23.46
+  m.range_min_c = -20.004;   // -2000.4 steps -> -20.00
+  m.range_max_c = 60.0;
+  m.state = TemperatureState::kOk;
+  m.flags = kTemperatureRangeKnown;
+  TemperatureFrame back;
+  ASSERT_EQ(decode(encode(m, 3), back), DecodeError::kOk);
+  EXPECT_DOUBLE_EQ(back.temperature_c, 23.46);
+  EXPECT_DOUBLE_EQ(back.range_min_c, -20.0);
+  EXPECT_DOUBLE_EQ(back.range_max_c, 60.0);
+  EXPECT_EQ(back.state, TemperatureState::kOk);
+  EXPECT_EQ(back.flags, kTemperatureRangeKnown);
+
+  m.temperature_c = 400.0;
+  m.range_min_c = -400.0;
+  m.range_max_c = std::nan("");
+  m.state = TemperatureState::kOutOfRange;
+  m.flags = 0xFF;  // reserved bits are not sent
+  ASSERT_EQ(decode(encode(m, 3), back), DecodeError::kOk);
+  EXPECT_DOUBLE_EQ(back.temperature_c, 327.67);
+  EXPECT_DOUBLE_EQ(back.range_min_c, -327.68);
+  EXPECT_DOUBLE_EQ(back.range_max_c, 0.0);
+  EXPECT_EQ(back.state, TemperatureState::kOutOfRange);
+  EXPECT_EQ(back.flags, kTemperatureRangeKnown | kTemperatureOutsideRange);
+}
+
+TEST(ProtocolTemperature, HandComputedBytes) {
+  TemperatureFrame m;
+  m.temperature_c = 25.0;   // 2500 = 0x09C4
+  m.range_min_c = -0.01;    // -1 = 0xFFFF
+  m.range_max_c = 327.67;   // 32767 = 0x7FFF
+  m.state = TemperatureState::kIoError;
+  m.flags = kTemperatureRangeKnown | kTemperatureOutsideRange;
+  const Frame f = encode(m, 5);
+  EXPECT_EQ(f.id, 0x605u);
+  EXPECT_EQ(bytes_of(f), (Bytes{0xC4, 0x09, 0xFF, 0xFF, 0xFF, 0x7F, 0x02, 0x03}));
+}
+
+TEST(ProtocolTemperature, UnknownStateIsOutOfRangeAndReservedFlagsIgnored) {
+  Frame f = encode(TemperatureFrame{}, 0);
+  f.data[7] = 0xFC;
+  TemperatureFrame back;
+  back.flags = 0x55;
+  ASSERT_EQ(decode(f, back), DecodeError::kOk);
+  EXPECT_EQ(back.flags, 0);
+  f.data[6] = 4;
+  TemperatureFrame untouched;
+  untouched.temperature_c = 99.0;
+  EXPECT_EQ(decode(f, untouched), DecodeError::kOutOfRange);
+  EXPECT_EQ(untouched.temperature_c, 99.0);
+  TemperatureFrame t;
+  EXPECT_EQ(decode(encode(ForceFrame{}, 0), t), DecodeError::kWrongFunction);
+  Frame short_frame = encode(TemperatureFrame{}, 0);
+  short_frame.length = 7;
+  EXPECT_EQ(decode(short_frame, t), DecodeError::kBadLength);
 }
 
 // ---------------------------------------------------------------------------------------

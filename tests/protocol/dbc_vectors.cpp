@@ -240,6 +240,32 @@ Vector force(double fx, double fy, double fz, std::uint16_t sequence) {
   return force(fx, fy, fz, sequence, fx, fy, fz);
 }
 
+/// A temperature frame; `t_seen` and `min_seen` are what clamping leaves of t and range_min.
+Vector temperature(double t, double range_min, double range_max, TemperatureState state,
+                   std::uint8_t flags, double t_seen, double min_seen) {
+  TemperatureFrame m;
+  m.temperature_c = t;
+  m.range_min_c = range_min;
+  m.range_max_c = range_max;
+  m.state = state;
+  m.flags = flags;
+  Vector v{"psocal_temperature", encode(m, kNode)};
+  const auto raw_state = static_cast<std::uint8_t>(state);
+  v.expect = {{"temperature", t_seen},
+              {"range_min", min_seen},
+              {"range_max", range_max},
+              {"state", raw_state},
+              {"range_known", flags & kTemperatureRangeKnown ? 1 : 0},
+              {"outside_range", flags & kTemperatureOutsideRange ? 1 : 0}};
+  v.labels = {{"state", to_string(state)}};
+  return v;
+}
+
+Vector temperature(double t, double range_min, double range_max, TemperatureState state,
+                   std::uint8_t flags) {
+  return temperature(t, range_min, range_max, state, flags, t, range_min);
+}
+
 std::vector<Vector> all_vectors() {
   std::vector<Vector> v;
   // Pulse: zero, the 18-bit limits, small signed values, a mixed case, clamping and wrap.
@@ -341,6 +367,16 @@ std::vector<Vector> all_vectors() {
   v.push_back(force(0.0005, -0.0005, 0.001, 65535));
   v.push_back(force(16.3835, -16.384, 9.80665, 4660));
   v.push_back(force(20.0, -20.0, 0.25, 7, 16.3835, -16.384, 0.25));
+
+  // Temperature: each state, both flags, negative values, the limits and clamping.
+  v.push_back(temperature(25.0, -20.0, 60.0, TemperatureState::kOk, kTemperatureRangeKnown));
+  v.push_back(temperature(-30.5, -20.0, 60.0, TemperatureState::kOk,
+                          kTemperatureRangeKnown | kTemperatureOutsideRange));
+  v.push_back(temperature(0.0, 0.0, 0.0, TemperatureState::kUnavailable, 0));
+  v.push_back(temperature(0.01, -0.01, 12.34, TemperatureState::kIoError, 0));
+  v.push_back(temperature(327.67, -327.68, 0.0, TemperatureState::kOutOfRange, 0));
+  v.push_back(temperature(500.0, -500.0, 100.0, TemperatureState::kOk, kTemperatureRangeKnown,
+                          327.67, -327.68));
   return v;
 }
 

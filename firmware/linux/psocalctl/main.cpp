@@ -542,6 +542,7 @@ json decode_any(const hal::CanFrame& frame) {
   protocol::HeartbeatFrame h;
   protocol::ResultFrame r;
   protocol::ForceFrame fo;
+  protocol::TemperatureFrame t;
   if (protocol::decode(f, p) == protocol::DecodeError::kOk) {
     j["type"] = "pulse";
     j["counts"] = {p.counts[0], p.counts[1], p.counts[2]};
@@ -585,6 +586,14 @@ json decode_any(const hal::CanFrame& frame) {
     j["type"] = "force";
     j["f_g"] = {fo.f[0], fo.f[1], fo.f[2]};
     j["sequence"] = fo.sequence;
+  } else if (protocol::decode(f, t) == protocol::DecodeError::kOk) {
+    j["type"] = "temperature";
+    j["state"] = to_string(t.state);
+    if (t.state == protocol::TemperatureState::kOk) j["temperature_c"] = t.temperature_c;
+    if (t.flags & protocol::kTemperatureRangeKnown) {
+      j["range_c"] = {t.range_min_c, t.range_max_c};
+      j["outside_range"] = (t.flags & protocol::kTemperatureOutsideRange) != 0;
+    }
   } else {
     j["type"] = "undecodable";
     j["function"] = function;
@@ -700,12 +709,13 @@ int main(int argc, char** argv) {
     // Everything to and from the node (or the whole bus).
     if (!all_nodes) config.filters.push_back({node, 0x00F});
   } else {
-    // Only what the unit sends: ack, status and heartbeat, results, force.
+    // Only what the unit sends: ack, status and heartbeat, results, force, temperature.
     config.filters.push_back({0x210u | node, 0x7FF});
     config.filters.push_back({0x220u | node, 0x7FF});  // challenges
     config.filters.push_back({0x300u | node, 0x7EF});
     config.filters.push_back({0x400u | node, 0x70F});
     config.filters.push_back({0x500u | node, 0x7FF});
+    config.filters.push_back({0x600u | node, 0x7FF});  // temperature
     config.receive_buffer_bytes = 1 << 18;
   }
   std::string error;

@@ -168,6 +168,15 @@ bool load_daemon_config(const std::string& path, DaemonConfig& out, std::string&
       }
     }
 
+    if (root.contains("temperature")) {
+      const Section t = object_in(top, "temperature");
+      take(t, "path", out.temperature.path);
+      if (out.temperature.path.empty()) throw std::runtime_error("temperature.path: empty");
+      take(t, "scale", out.temperature.scale);
+      take(t, "offset", out.temperature.offset);
+      if (!(out.temperature.scale > 0)) throw std::runtime_error("temperature.scale: need > 0");
+    }
+
     if (root.contains("sensor")) {
       const Section sensor = object_in(top, "sensor");
       take_vec3(sensor, "scale", app.nominal.scale);

@@ -5,6 +5,7 @@
 #include "psocal/firmware/application.hpp"
 #include "psocal/hal/gpiod/gpiod_io.hpp"
 #include "psocal/hal/gpiod/gpiod_pulse_source.hpp"
+#include "psocal/hal/linux/sysfs_temperature.hpp"
 
 #include <string>
 
@@ -20,6 +21,7 @@ struct DaemonConfig {
   hal::GpioIoConfig gpio_io;
   bool use_gpio_pulses = false;  ///< Pulse source "gpio" rather than "can".
   hal::GpioPulseConfig gpio_pulses;
+  hal::SysfsTemperatureConfig temperature;  ///< Empty path: no temperature sensor.
   std::uint32_t poll_timeout_ms = 1;  ///< Longest sleep of the poll loop.
   firmware::AppConfig<double> app;
 };

@@ -9,6 +9,7 @@
 #include "psocal/hal/linux/file_storage.hpp"
 #include "psocal/hal/linux/getrandom_entropy.hpp"
 #include "psocal/hal/linux/monotonic_clock.hpp"
+#include "psocal/hal/linux/sysfs_temperature.hpp"
 #include "psocal/hal/mbedtls/hmac_authenticator.hpp"
 #include "psocal/hal/socketcan/socketcan_link.hpp"
 #include "psocal/linux/key_file.hpp"
@@ -135,8 +136,13 @@ int run(const DaemonConfig& config) {
   hal::MonotonicClock clock;
   hal::FileStorage storage(config.storage_dir);
   hal::DigitalIo& io = gpio_io ? static_cast<hal::DigitalIo&>(*gpio_io) : no_io;
-  firmware::Application<double> app(
-      firmware::Platform{clock, *can, io, storage, gpio_pulses.get(), mac.get(), &entropy});
+  std::unique_ptr<hal::SysfsTemperature> temperature;
+  if (!config.temperature.path.empty()) {
+    temperature = std::make_unique<hal::SysfsTemperature>(config.temperature);
+  }
+  firmware::Application<double> app(firmware::Platform{clock, *can, io, storage,
+                                                       gpio_pulses.get(), mac.get(), &entropy,
+                                                       temperature.get()});
 
   const int signal_fd = blocked_signal_fd();
   if (signal_fd < 0) {

@@ -26,6 +26,7 @@ constexpr std::uint8_t kProgressMax = 100;
 // exact integer and dividing by it on the way back keeps both directions correctly rounded.
 constexpr double kSigmaStepsPerUnit = 1000.0;   // factor 0.001
 constexpr double kForceStepsPerG = 2000.0;      // factor 0.0005 g
+constexpr double kCentidegreesPerC = 100.0;     // factor 0.01 C
 constexpr double kResultStepsPerUnit[kResultItems] = {
     100.0,   // Ka11, counts per g, factor 0.01
     1000.0,  // Ka12, factor 0.001
@@ -45,6 +46,10 @@ constexpr std::uint8_t kOpcodeFirst = static_cast<std::uint8_t>(Opcode::kStartCa
 constexpr std::uint8_t kOpcodeLast = static_cast<std::uint8_t>(Opcode::kAuthChallenge);
 constexpr std::uint8_t kAckCodeLast = static_cast<std::uint8_t>(AckCode::kStale);
 constexpr std::uint8_t kStateLast = static_cast<std::uint8_t>(UnitState::kFault);
+constexpr std::uint8_t kTemperatureStateLast =
+    static_cast<std::uint8_t>(TemperatureState::kOutOfRange);
+constexpr std::uint8_t kTemperatureFlagsDefined =
+    kTemperatureRangeKnown | kTemperatureOutsideRange;
 constexpr std::uint8_t kResultFunctionFirst = static_cast<std::uint8_t>(Function::kResult);
 constexpr std::uint8_t kResultFunctionLast =
     static_cast<std::uint8_t>(kResultFunctionFirst + kResultItems - 1);
@@ -387,6 +392,41 @@ DecodeError decode(const Frame& f, ForceFrame& out) {
         static_cast<double>(sign_extend(get_field(word, 16 * axis, 16), 16)) / kForceStepsPerG;
   }
   out.sequence = static_cast<std::uint16_t>(get_field(word, 48, 16));
+  return DecodeError::kOk;
+}
+
+// --- Temperature: temperature, range min, range max int16 (0.01 C) at bits 0, 16, 32; state
+// (byte 6), flags (byte 7). ---
+
+Frame encode(const TemperatureFrame& m, std::uint8_t node) {
+  Frame f = empty_frame(static_cast<std::uint8_t>(Function::kTemperature), node);
+  std::uint64_t word = 0;
+  const double values[3] = {m.temperature_c, m.range_min_c, m.range_max_c};
+  for (unsigned i = 0; i < 3; ++i) {
+    const std::int64_t steps = to_steps(values[i], kCentidegreesPerC, -32768, 32767, 0);
+    put_field(word, 16 * i, 16, static_cast<std::uint64_t>(steps));
+  }
+  put_field(word, 48, 8, static_cast<std::uint8_t>(m.state));
+  put_field(word, 56, 8, m.flags & kTemperatureFlagsDefined);
+  store_word(word, f.data);
+  return f;
+}
+
+DecodeError decode(const Frame& f, TemperatureFrame& out) {
+  const DecodeError error = check_frame(f, Function::kTemperature);
+  if (error != DecodeError::kOk) return error;
+  if (f.data[6] > kTemperatureStateLast) return DecodeError::kOutOfRange;
+  const std::uint64_t word = load_word(f.data);
+  double values[3];
+  for (unsigned i = 0; i < 3; ++i) {
+    values[i] = static_cast<double>(sign_extend(get_field(word, 16 * i, 16), 16)) /
+                kCentidegreesPerC;
+  }
+  out.temperature_c = values[0];
+  out.range_min_c = values[1];
+  out.range_max_c = values[2];
+  out.state = static_cast<TemperatureState>(f.data[6]);
+  out.flags = static_cast<std::uint8_t>(f.data[7] & kTemperatureFlagsDefined);
   return DecodeError::kOk;
 }
 

@@ -176,7 +176,8 @@ bool is_psocal_id(std::uint32_t id) {
          function == static_cast<std::uint8_t>(Function::kHeartbeat) ||
          (function >= static_cast<std::uint8_t>(Function::kResult) &&
           function < static_cast<std::uint8_t>(Function::kResult) + protocol::kResultItems) ||
-         function == static_cast<std::uint8_t>(Function::kForce);
+         function == static_cast<std::uint8_t>(Function::kForce) ||
+         function == static_cast<std::uint8_t>(Function::kTemperature);
 }
 
 std::string describe_frame(const hal::CanFrame& frame) {
@@ -263,6 +264,20 @@ std::string describe_frame(const hal::CanFrame& frame) {
   protocol::ForceFrame force;
   if (protocol::decode(f, force) == protocol::DecodeError::kOk) {
     return format("force: %.4f %.4f %.4f g", force.f[0], force.f[1], force.f[2]);
+  }
+  protocol::TemperatureFrame temperature;
+  if (protocol::decode(f, temperature) == protocol::DecodeError::kOk) {
+    std::string s = temperature.state == protocol::TemperatureState::kOk
+                        ? format("temperature: %.2f C", temperature.temperature_c)
+                        : std::string("temperature: ") + to_string(temperature.state);
+    if (temperature.flags & protocol::kTemperatureRangeKnown) {
+      s += format(", calibration %.2f .. %.2f C", temperature.range_min_c,
+                  temperature.range_max_c);
+      if (temperature.flags & protocol::kTemperatureOutsideRange) s += ", OUTSIDE";
+    } else {
+      s += ", calibration range unknown";
+    }
+    return s;
   }
   return "";
 }

@@ -16,6 +16,7 @@
 #include "psocal/hal/digital_io.hpp"
 #include "psocal/hal/entropy_source.hpp"
 #include "psocal/hal/pulse_source.hpp"
+#include "psocal/hal/temperature_sensor.hpp"
 #include "psocal/pose_set.hpp"
 #include "psocal/protocol/codec.hpp"
 #include "psocal/quality.hpp"
@@ -71,6 +72,7 @@ struct Platform {
   hal::PulseSource* pulses = nullptr;       ///< Needed for PulseInput::kPulseSource.
   hal::MessageAuthenticator* mac = nullptr; ///< Needed for challenge-response.
   hal::EntropySource* entropy = nullptr;  ///< Challenges; needed for challenge-response.
+  hal::TemperatureSensor* temperature = nullptr;  ///< The sensor's temperature; null: none.
 };
 
 /// Error counters; they only grow.

@@ -22,6 +22,8 @@ enum class Function : std::uint8_t {
   kResult = 0x40,     ///< Unit to host: one parameter of a result. The first of eleven
                       ///< functions: item i travels as function 0x40 + i (see ResultItem).
   kForce = 0x50,      ///< Unit to host: calibrated specific force (optional output).
+  kTemperature = 0x60,  ///< Unit to host: the sensor's temperature and the calibration's
+                        ///< temperature range, 1 Hz when the unit has a sensor.
 };
 
 /// Counts of one gate interval, as the front-end sends them.
@@ -174,6 +176,40 @@ struct ResultFrame {
 struct ForceFrame {
   double f[3] = {0, 0, 0};     ///< Specific force, g; 0.0005 g resolution, +-16 g.
   std::uint16_t sequence = 0;  ///< Sequence of the pulse frame it came from.
+};
+
+/// What the unit's temperature reading is (the HAL's TemperatureStatus on the bus).
+enum class TemperatureState : std::uint8_t {
+  kOk = 0,           ///< temperature_c holds the reading.
+  kUnavailable = 1,  ///< The sensor is not there.
+  kIoError = 2,      ///< The sensor failed the read.
+  kOutOfRange = 3,   ///< The sensor read an implausible value.
+};
+
+/// "ok", "unavailable", "io_error", "out_of_range" (the DBC's value labels); "unknown" else.
+constexpr const char* to_string(TemperatureState s) {
+  switch (s) {
+    case TemperatureState::kOk: return "ok";
+    case TemperatureState::kUnavailable: return "unavailable";
+    case TemperatureState::kIoError: return "io_error";
+    case TemperatureState::kOutOfRange: return "out_of_range";
+  }
+  return "unknown";
+}
+
+/// Bits of TemperatureFrame::flags.
+enum TemperatureFlags : std::uint8_t {
+  kTemperatureRangeKnown = 1u << 0,  ///< range_min_c / range_max_c hold the active
+                                     ///< calibration's temperature range.
+  kTemperatureOutsideRange = 1u << 1,  ///< The reading lies outside that range.
+};
+
+struct TemperatureFrame {
+  double temperature_c = 0;  ///< Degrees Celsius; 0.01 C per step, int16 (+-327.67 C).
+  double range_min_c = 0;    ///< Lowest temperature of the active calibration; as above.
+  double range_max_c = 0;    ///< Highest temperature of the active calibration; as above.
+  TemperatureState state = TemperatureState::kOk;
+  std::uint8_t flags = 0;    ///< TemperatureFlags; bits 2-7 reserved.
 };
 
 }  // namespace psocal::protocol
