@@ -9,6 +9,7 @@ add_library(psocal_host_sim STATIC
   src/metrics.cpp
   src/poses.cpp
   src/random_sensor.cpp
+  src/thermal.cpp
 )
 add_library(psocal::host_sim ALIAS psocal_host_sim)
 target_include_directories(psocal_host_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -10,6 +10,7 @@ add_library(psocal_sim_backends STATIC
   src/sim_can_bus.cpp
   src/sim_digital_io.cpp
   src/sim_storage.cpp
+  src/sim_temperature.cpp
 )
 add_library(psocal::sim_backends ALIAS psocal_sim_backends)
 target_include_directories(psocal_sim_backends PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -12,6 +12,7 @@
 #include "psocal/sim/backends/sim_clock.hpp"
 #include "psocal/sim/backends/sim_digital_io.hpp"
 #include "psocal/sim/backends/sim_storage.hpp"
+#include "psocal/sim/backends/sim_temperature.hpp"
 #include "psocal/sim/table2.hpp"
 
 #include <gtest/gtest.h>
@@ -347,6 +348,64 @@ TEST(Candump, DescribesTemperatureFramesWithTheCalibrationRange) {
   t.flags = 0;
   EXPECT_EQ(describe_frame(protocol::to_hal(protocol::encode(t, 3))),
             "temperature: unavailable, calibration range unknown");
+}
+
+TEST(SimTemperature, ReadsTheProfileAtTheSimulationsTimeInRegisterSteps) {
+  SimClock clock(5000000);
+  const TemperatureProfile profile(-10.0, {{100.0, 40.0}});  // 0.5 K per second
+  SimTemperatureSensor sensor(clock, profile, 5000000);
+  sensor.resolution_mc = 1;
+  std::int32_t mc = 0;
+  ASSERT_EQ(sensor.read(mc), hal::TemperatureStatus::kOk);
+  EXPECT_EQ(mc, -10000);
+  clock.advance_ms(10000);
+  ASSERT_EQ(sensor.read(mc), hal::TemperatureStatus::kOk);
+  EXPECT_EQ(mc, -5000);
+  sensor.resolution_mc = 62;
+  clock.advance_ms(1);  // -4.9995 C: nearest 62 mC step is -81 steps = -5022
+  ASSERT_EQ(sensor.read(mc), hal::TemperatureStatus::kOk);
+  EXPECT_EQ(mc, -5022);
+  sensor.offset_mc = 300000;  // a broken sensor reading 295 C
+  mc = 1;
+  EXPECT_EQ(sensor.read(mc), hal::TemperatureStatus::kOutOfRange);
+  EXPECT_EQ(mc, 1);
+  sensor.offset_mc = 0;
+  sensor.fault = hal::TemperatureStatus::kIoError;
+  EXPECT_EQ(sensor.read(mc), hal::TemperatureStatus::kIoError);
+  EXPECT_EQ(mc, 1);
+  EXPECT_EQ(sensor.reads, 5u);
+}
+
+TEST(SimFrontEnd, TheCountsFollowTheTemperatureOfTheGate) {
+  // A noise-free sensor pointing z up: the z counts move with the bias and scale drift of
+  // each gate's temperature, and not at all without a profile.
+  SimClock clock;
+  SimCanBus bus(clock);
+  SimCanEndpoint& front_link = bus.attach("front-end");
+  SimCanEndpoint& unit_link = bus.attach("unit");
+  const TemperatureProfile profile(25.0, {{1.0, 25.0}, {0.0, 65.0}});  // a step to 65 C at 1 s
+  FrontEndConfig config;
+  config.gate_us = 100000;
+  config.sensor.truth = table2_truth();
+  config.temperature = &profile;
+  config.thermal = linear_sensitivity(50.0, 30.0);
+  config.power_on_us = clock.now_us();
+  SimFrontEnd front(front_link, clock, config);
+  clock.advance_ms(2000);
+  front.tick();
+  std::vector<double> z;
+  hal::CanFrame frame;
+  while (unit_link.receive(frame)) {
+    protocol::PulseFrame pulse;
+    ASSERT_EQ(protocol::decode(protocol::to_protocol(frame), pulse), protocol::DecodeError::kOk);
+    z.push_back(pulse.counts[2]);
+  }
+  ASSERT_EQ(z.size(), 20u);
+  // +40 K on z: bias +2000 ug, scale -1200 ppm of 1 g: +800 ug of Ka33 per second, times 0.1 s.
+  const double expected = table2_truth().Ka(2, 2) * 800e-6 * 0.1;
+  const double before = (z[2] + z[3] + z[4] + z[5] + z[6] + z[7]) / 6.0;
+  const double after = (z[12] + z[13] + z[14] + z[15] + z[16] + z[17]) / 6.0;
+  EXPECT_NEAR(after - before, expected, 0.05 * expected + 1.0);
 }
 
 }  // namespace

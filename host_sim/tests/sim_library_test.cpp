@@ -7,6 +7,7 @@
 #include "psocal/sim/random_sensor.hpp"
 #include "psocal/sim/seeding.hpp"
 #include "psocal/sim/table2.hpp"
+#include "psocal/sim/thermal.hpp"
 
 #include <gtest/gtest.h>
 
@@ -166,6 +167,62 @@ TEST(SuccessCriterion, WhiteNoiseVarianceMatchesTheSimulator) {
   std::cout << "error / sqrt(CRB), root mean square: " << rms << "\n";
   EXPECT_GT(rms, 0.75);
   EXPECT_LT(rms, 1.25);
+}
+
+// ---------------------------------------------------------------------------------------
+// Temperature
+
+TEST(Thermal, TheTruthDriftsByTheSensitivityAndNotAtTheReference) {
+  const ForwardModel<double> truth = table2_truth();
+  ThermalSensitivity s = linear_sensitivity(50.0, 30.0, 25.0);
+  s.bias_ug[2] = Vec3<double>(0.01, 0, 0);  // a cubic term on x
+  const ForwardModel<double> at_ref = truth_at(truth, s, 25.0);
+  EXPECT_EQ(at_ref.Ka, truth.Ka);
+  EXPECT_EQ(at_ref.Da, truth.Da);
+
+  const ForwardModel<double> hot = truth_at(truth, s, 35.0);  // +10 K
+  for (int i = 0; i < 3; ++i) {
+    const double scale_ppm = (i == 2 ? -30.0 : 30.0) * 10.0;
+    for (int j = 0; j < 3; ++j) {
+      EXPECT_NEAR(hot.Ka(i, j), truth.Ka(i, j) * (1 + scale_ppm * 1e-6),
+                  1e-12 * std::abs(truth.Ka(i, j)));
+    }
+  }
+  // Bias: 500 ug on x (+10 ug from the cubic 0.01 * 1000), -500 on y, +500 on z, in counts
+  // through each axis's own scale.
+  EXPECT_NEAR(hot.Da(0) - truth.Da(0), truth.Ka(0, 0) * 510e-6, 1e-9 * truth.Ka(0, 0));
+  EXPECT_NEAR(hot.Da(1) - truth.Da(1), -truth.Ka(1, 1) * 500e-6, 1e-9 * truth.Ka(1, 1));
+  EXPECT_NEAR(hot.Da(2) - truth.Da(2), truth.Ka(2, 2) * 500e-6, 1e-9 * truth.Ka(2, 2));
+  // What a calibrated reading of 1 g on z sees: 500 ug of bias and 300 ppm (300 ug) of scale.
+  const Vec3<double> f(0, 0, 1);
+  const Vec3<double> counts = predict(hot, f);
+  const Vec3<double> reference_counts = predict(truth, f);
+  EXPECT_NEAR((counts(2) - reference_counts(2)) / truth.Ka(2, 2), 500e-6 - 300e-6, 2e-6);
+}
+
+TEST(Thermal, AChamberRunRampsAndSoaksAtEachSetpoint) {
+  const TemperatureProfile p = chamber_profile({25, -20, 60}, 2.0, 600);
+  // Soak 600 s at 25, ramp 45 K at 2 K/min (1350 s), soak, ramp 80 K (2400 s), soak.
+  EXPECT_DOUBLE_EQ(p.duration_s(), 600 + 1350 + 600 + 2400 + 600);
+  EXPECT_DOUBLE_EQ(p.ambient_c(0), 25);
+  EXPECT_DOUBLE_EQ(p.ambient_c(599), 25);
+  EXPECT_DOUBLE_EQ(p.ambient_c(600 + 675), 2.5);  // half-way down
+  EXPECT_DOUBLE_EQ(p.ambient_c(600 + 1350 + 300), -20);
+  EXPECT_DOUBLE_EQ(p.ambient_c(600 + 1350 + 600 + 1200), 20);
+  EXPECT_DOUBLE_EQ(p.ambient_c(1e9), 60) << "the last setpoint holds after the run";
+  EXPECT_THROW(chamber_profile({}, 2.0, 600), std::invalid_argument);
+  EXPECT_THROW(chamber_profile({25}, 0.0, 600), std::invalid_argument);
+  EXPECT_THROW(chamber_profile({25}, 1.0, -1), std::invalid_argument);
+}
+
+TEST(Thermal, TheSensorWarmsUpAboveAmbientAfterPowerOn) {
+  const TemperatureProfile p(20.0, {}, WarmUp{8.0, 300.0});
+  EXPECT_DOUBLE_EQ(p.sensor_c(0), 20.0);
+  EXPECT_NEAR(p.sensor_c(300), 20.0 + 8.0 * (1 - std::exp(-1.0)), 1e-12);
+  EXPECT_NEAR(p.sensor_c(1e5), 28.0, 1e-9);
+  EXPECT_DOUBLE_EQ(p.ambient_c(1e5), 20.0);
+  EXPECT_THROW(TemperatureProfile(20.0, {}, WarmUp{8.0, 0.0}), std::invalid_argument);
+  EXPECT_THROW(TemperatureProfile(std::nan(""), {}), std::invalid_argument);
 }
 
 }  // namespace

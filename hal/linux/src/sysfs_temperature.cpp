@@ -39,10 +39,7 @@ TemperatureStatus SysfsTemperature::read(std::int32_t& millicelsius) {
     return TemperatureStatus::kIoError;
   }
   const double value = (static_cast<double>(raw) + config_.offset) * config_.scale;
-  if (!std::isfinite(value) || value < kMinPlausibleMillicelsius ||
-      value > kMaxPlausibleMillicelsius) {
-    return TemperatureStatus::kOutOfRange;
-  }
+  if (!plausible(value)) return TemperatureStatus::kOutOfRange;
   millicelsius = static_cast<std::int32_t>(std::lround(value));
   return TemperatureStatus::kOk;
 }

@@ -21,9 +21,7 @@ TemperatureStatus HostTemperature::read(std::int32_t& millicelsius) {
   if (n == kMaxFileBytes || !parse_decimal_line(text, n, value)) {
     return TemperatureStatus::kIoError;
   }
-  if (value < kMinPlausibleMillicelsius || value > kMaxPlausibleMillicelsius) {
-    return TemperatureStatus::kOutOfRange;
-  }
+  if (!plausible(static_cast<double>(value))) return TemperatureStatus::kOutOfRange;
   millicelsius = static_cast<std::int32_t>(value);
   return TemperatureStatus::kOk;
 }

@@ -36,6 +36,14 @@ void SimFrontEnd::tick() {
   while (next_gate_end_us_ <= now) {
     next_gate_end_us_ += config_.gate_us;
     if (!running_) continue;
+    if (config_.temperature != nullptr) {
+      // The truth of the gate's middle: drift within one gate is far below its noise.
+      const double mid_s =
+          (static_cast<double>(next_gate_end_us_ - config_.power_on_us) -
+           1.5 * static_cast<double>(config_.gate_us)) * 1e-6;
+      sensor_->drift_to(
+          truth_at(config_.sensor.truth, config_.thermal, config_.temperature->sensor_c(mid_s)));
+    }
     const std::optional<Vec3<double>> rate = sensor_->read_gate(up_);
     protocol::PulseFrame pulse;
     pulse.sequence = static_cast<std::uint16_t>(sequence_ & 0x3FFu);

@@ -39,11 +39,10 @@ class TemperatureSensor : public Interface {
   ~TemperatureSensor() = default;
 };
 
-/// kOk when `millicelsius` is plausible, else kOutOfRange (one check every backend shares).
-constexpr TemperatureStatus plausibility(std::int32_t millicelsius) {
-  return millicelsius < kMinPlausibleMillicelsius || millicelsius > kMaxPlausibleMillicelsius
-             ? TemperatureStatus::kOutOfRange
-             : TemperatureStatus::kOk;
+/// Whether a reading (millidegrees, before rounding) lies in the plausible range; false for
+/// NaN. Every backend answers kOutOfRange for what fails this.
+constexpr bool plausible(double millicelsius) {
+  return millicelsius >= kMinPlausibleMillicelsius && millicelsius <= kMaxPlausibleMillicelsius;
 }
 
 }  // namespace psocal::hal

@@ -55,6 +55,9 @@ class SimulatedAccelerometer {
   Vec3<double> observe_pose(const Vec3<double>& f, int gates);
 
   const AccelerometerConfig& config() const { return config_; }
+  /// Changes the true sensor from the next gate on (a drift), keeping the counter's phase
+  /// and the noise stream.
+  void drift_to(const ForwardModel<double>& truth) { config_.truth = truth; }
 
  private:
   AccelerometerConfig config_;

@@ -23,7 +23,7 @@ class SysfsTemperature final : public TemperatureSensor {
   explicit SysfsTemperature(SysfsTemperatureConfig config);
 
   /// kUnavailable when the attribute does not exist; kIoError when it cannot be read or does
-  /// not hold one integer; kOutOfRange for an implausible temperature (see plausibility()).
+  /// not hold one integer; kOutOfRange for an implausible temperature (see plausible()).
   TemperatureStatus read(std::int32_t& millicelsius) override;
 
  private:

@@ -8,6 +8,7 @@
 #include "psocal/hal/can_link.hpp"
 #include "psocal/hal/clock.hpp"
 #include "psocal/sim/accelerometer.hpp"
+#include "psocal/sim/thermal.hpp"
 
 #include <cstdint>
 #include <memory>
@@ -20,6 +21,11 @@ struct FrontEndConfig {
   /// The sensor; its gate_seconds is replaced by gate_us and quantise is forced on.
   AccelerometerConfig sensor{};
   std::uint64_t seed = 1;
+  /// The sensor's temperature against time since power_on_us; null: the truth never drifts.
+  /// Held, not copied: it must outlive the front-end.
+  const TemperatureProfile* temperature = nullptr;
+  ThermalSensitivity thermal{};  ///< How the truth drifts with that temperature.
+  std::uint64_t power_on_us = 0;  ///< Clock time of power-on (the profile's time 0).
 };
 
 class SimFrontEnd {
@@ -33,6 +39,7 @@ class SimFrontEnd {
   const Vec3<double>& up() const { return up_; }
   /// Replaces the true sensor (an aged or damaged one), keeping time and sequence.
   void set_truth(const ForwardModel<double>& truth);
+  /// The truth at the reference temperature (truth_at() gives it at another).
   const ForwardModel<double>& truth() const { return config_.sensor.truth; }
   /// Sends one frame for every gate that has ended since the last call.
   void tick();
