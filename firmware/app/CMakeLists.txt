@@ -4,6 +4,7 @@ add_library(psocal_firmware STATIC
   src/authoriser.cpp
   src/calibration_record.cpp
   src/calibration_store.cpp
+  src/temperature_monitor.cpp
 )
 add_library(psocal::firmware ALIAS psocal_firmware)
 target_include_directories(psocal_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -7,8 +7,10 @@
 #include "psocal/hal/doubles/digital_io_stub.hpp"
 #include "psocal/hal/doubles/entropy_stub.hpp"
 #include "psocal/hal/doubles/storage_fake.hpp"
+#include "psocal/hal/doubles/temperature_stub.hpp"
 #include "psocal/hal/mbedtls/hmac_authenticator.hpp"
 #include "psocal/protocol/auth_message.hpp"
+#include "psocal/protocol/hal_frames.hpp"
 #include "psocal/schedule.hpp"
 
 #include "psocal/sim/table2.hpp"
@@ -40,6 +42,9 @@ struct FirmwareRig {
   hal::HmacAuthenticator mac{kKey, sizeof kKey};
   hal::EntropyStub entropy{0xC0FFEE};  // kept across boots, as a hardware source is
   hal::EntropySource* entropy_fitted = &entropy;
+  hal::TemperatureStub temperature;
+  hal::TemperatureSensor* temperature_fitted = nullptr;  ///< No sensor unless a test fits one.
+  double warming_mc_per_s = 0;  ///< The stub's temperature rises this fast with each gate.
   AppConfig<double> config;
   std::unique_ptr<Application<double>> app;
   ForwardModel<double> sensor = sim::table2_truth();
@@ -74,7 +79,7 @@ struct FirmwareRig {
 
   Status boot() {
     app = std::make_unique<Application<double>>(
-        Platform{clock, can, io, storage, nullptr, &mac, entropy_fitted});
+        Platform{clock, can, io, storage, nullptr, &mac, entropy_fitted, temperature_fitted});
     return app->start(config);
   }
 
@@ -91,6 +96,7 @@ struct FirmwareRig {
     p.sequence = static_cast<std::uint16_t>(sequence++ & 0x3FF);
     deliver(protocol::encode(p, kNode));
     clock.advance_ms(10);
+    temperature.millicelsius += static_cast<std::int32_t>(warming_mc_per_s * 0.01);
     app->poll();
   }
   void dwell(double seconds) {
@@ -256,6 +262,69 @@ TEST(Application, EmptyStorageAtPowerUpSelfCalibratesAndStores) {
   expect_calibration_of(rig.app->store().active(), rig.sensor);
   EXPECT_TRUE(rig.app->calibrated());
   EXPECT_EQ(rig.app->store().active().verdict, 0);
+}
+
+/// The temperature frames the unit sent, oldest first.
+std::vector<protocol::TemperatureFrame> temperature_frames(const hal::CanLinkSpy& can) {
+  std::vector<protocol::TemperatureFrame> out;
+  for (const hal::CanFrame& frame : can.sent) {
+    protocol::TemperatureFrame t;
+    if (protocol::decode(protocol::to_protocol(frame), t) == protocol::DecodeError::kOk) {
+      out.push_back(t);
+    }
+  }
+  return out;
+}
+
+TEST(Application, ASelfCalibrationRecordsTheTemperatureRangeOfItsPoses) {
+  FirmwareRig rig;
+  rig.temperature_fitted = &rig.temperature;
+  rig.temperature.millicelsius = 18000;
+  rig.warming_mc_per_s = 100;  // 0.1 K/s while the poses are taken
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.dwell(3.0);
+  rig.follow_guidance();
+  ASSERT_TRUE(rig.app->store().has_active()) << to_string(rig.app->last_error());
+  const CalibrationRecord& record = rig.app->store().active();
+  ASSERT_TRUE(has_temperature(record));
+  const float end_c = static_cast<float>(rig.temperature.millicelsius) * 1e-3f;
+  // The first pose is taken after at least a second still, the last before the end.
+  EXPECT_GT(record.temperature_min_c, 18.0f);
+  EXPECT_LT(record.temperature_max_c, end_c + 1e-3f);
+  EXPECT_GT(record.temperature_max_c, record.temperature_min_c + 0.5f)
+      << "the poses span more than five seconds of warming";
+
+  // Once a second the unit reports the reading against the record's range; the reading is
+  // now past the range's top (still warming after the last pose).
+  const std::vector<protocol::TemperatureFrame> sent = temperature_frames(rig.can);
+  ASSERT_GE(sent.size(), 10u);
+  const protocol::TemperatureFrame& first = sent.front();
+  EXPECT_EQ(first.state, protocol::TemperatureState::kOk);
+  EXPECT_NEAR(first.temperature_c, 18.0, 0.02);
+  EXPECT_EQ(first.flags, 0) << "no calibration yet, so no range";
+  rig.idle_ms(1500);
+  const protocol::TemperatureFrame last = temperature_frames(rig.can).back();
+  EXPECT_EQ(last.flags, protocol::kTemperatureRangeKnown | protocol::kTemperatureOutsideRange);
+  EXPECT_NEAR(last.range_min_c, record.temperature_min_c, 0.006);
+  EXPECT_NEAR(last.range_max_c, record.temperature_max_c, 0.006);
+  // Back inside the range, and a failing sensor reported by name.
+  rig.temperature.millicelsius =
+      static_cast<std::int32_t>((record.temperature_min_c + record.temperature_max_c) * 500.0f);
+  rig.idle_ms(1000);
+  EXPECT_EQ(temperature_frames(rig.can).back().flags, protocol::kTemperatureRangeKnown);
+  rig.temperature.status = hal::TemperatureStatus::kIoError;
+  rig.idle_ms(1000);
+  EXPECT_EQ(temperature_frames(rig.can).back().state, protocol::TemperatureState::kIoError);
+  EXPECT_EQ(temperature_frames(rig.can).back().flags, protocol::kTemperatureRangeKnown);
+}
+
+TEST(Application, WithoutASensorNoTemperatureIsSentOrStored) {
+  FirmwareRig rig;
+  rig.boot_self_calibrated();
+  EXPECT_FALSE(has_temperature(rig.app->store().active()));
+  rig.idle_ms(2000);
+  EXPECT_TRUE(temperature_frames(rig.can).empty());
+  EXPECT_EQ(rig.temperature.reads, 0u);
 }
 
 TEST(Application, ValidStorageSelfChecksAndFlagsADriftedSensor) {

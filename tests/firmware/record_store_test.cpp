@@ -23,7 +23,33 @@ CalibrationRecord sample_record(double scale) {
   r.residual_rms_ug = 42.5f;
   r.condition = 25.0f;
   r.poses = 12;
+  r.temperature_min_c = 21.5f;
+  r.temperature_max_c = 24.25f;
   return r;
+}
+
+// A record as the version-1 firmware wrote it (its serialise(), before temperatures were
+// stored): counter 7, Ka 560123.25 12.5 -3.75 559876.5 7.125 560001, sigma_Ka 0.5 + 0.25 i,
+// Da 1500.5 -2200.25 300, sigma_Da 1.5 + i, residual 42.5, condition 3.25, 12 poses.
+constexpr std::uint8_t kVersion1Record[kRecordSizeVersion1] = {
+    0x50, 0x53, 0x43, 0x31, 0x01, 0x00, 0x8C, 0x00, 0x07, 0x00, 0x00, 0x00,
+    0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x80, 0xF6, 0x17, 0x21, 0x41,
+    0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x29, 0x40, 0x00, 0x00, 0x00, 0x00,
+    0x00, 0x00, 0x0E, 0xC0, 0x00, 0x00, 0x00, 0x00, 0x09, 0x16, 0x21, 0x41,
+    0x00, 0x00, 0x00, 0x00, 0x00, 0x80, 0x1C, 0x40, 0x00, 0x00, 0x00, 0x00,
+    0x02, 0x17, 0x21, 0x41, 0x00, 0x00, 0x00, 0x00, 0x00, 0x72, 0x97, 0x40,
+    0x00, 0x00, 0x00, 0x00, 0x80, 0x30, 0xA1, 0xC0, 0x00, 0x00, 0x00, 0x00,
+    0x00, 0xC0, 0x72, 0x40, 0x00, 0x00, 0x00, 0x3F, 0x00, 0x00, 0x40, 0x3F,
+    0x00, 0x00, 0x80, 0x3F, 0x00, 0x00, 0xA0, 0x3F, 0x00, 0x00, 0xC0, 0x3F,
+    0x00, 0x00, 0xE0, 0x3F, 0x00, 0x00, 0xC0, 0x3F, 0x00, 0x00, 0x20, 0x40,
+    0x00, 0x00, 0x60, 0x40, 0x00, 0x00, 0x2A, 0x42, 0x00, 0x00, 0x50, 0x40,
+    0x00, 0x0C, 0x00, 0x00, 0x11, 0x1B, 0x93, 0xDC,
+};
+
+/// The version-1 record as a slot holds it: its bytes, then the erased rest of the slot.
+void slot_with_version1(std::uint8_t (&slot)[kRecordSize]) {
+  std::memset(slot, 0xFF, kRecordSize);
+  std::memcpy(slot, kVersion1Record, kRecordSizeVersion1);
 }
 
 TEST(CalibrationRecord, Crc32MatchesTheStandardCheckValue) {
@@ -48,6 +74,90 @@ TEST(CalibrationRecord, RoundTripsEveryField) {
   for (int i = 0; i < 3; ++i) EXPECT_EQ(out.Da[i], in.Da[i]);
   EXPECT_EQ(out.residual_rms_ug, in.residual_rms_ug);
   EXPECT_EQ(out.poses, in.poses);
+  EXPECT_EQ(out.temperature_min_c, 21.5f);
+  EXPECT_EQ(out.temperature_max_c, 24.25f);
+  EXPECT_TRUE(has_temperature(out));
+}
+
+TEST(CalibrationRecord, ARecordWithoutTemperaturesRoundTripsAsUnknown) {
+  CalibrationRecord in = sample_record(5.6e5);
+  in.temperature_min_c = std::nanf("");
+  in.temperature_max_c = std::nanf("");
+  std::uint8_t bytes[kRecordSize];
+  serialise(in, bytes);
+  CalibrationRecord out;
+  ASSERT_EQ(deserialise(bytes, out), Status::kOk);
+  EXPECT_FALSE(has_temperature(out));
+  EXPECT_TRUE(std::isnan(out.temperature_max_c));
+}
+
+TEST(CalibrationRecord, AVersion1RecordLoadsWithEveryFieldAndNoTemperature) {
+  std::uint8_t slot[kRecordSize];
+  slot_with_version1(slot);
+  CalibrationRecord out;
+  ASSERT_EQ(deserialise(slot, out), Status::kOk);
+  EXPECT_EQ(out.write_counter, 7u);
+  const double ka[6] = {560123.25, 12.5, -3.75, 559876.5, 7.125, 560001.0};
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_EQ(out.Ka[i], ka[i]);
+    EXPECT_EQ(out.sigma_Ka[i], 0.5f + 0.25f * static_cast<float>(i));
+  }
+  const double da[3] = {1500.5, -2200.25, 300.0};
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(out.Da[i], da[i]);
+    EXPECT_EQ(out.sigma_Da[i], 1.5f + static_cast<float>(i));
+  }
+  EXPECT_EQ(out.residual_rms_ug, 42.5f);
+  EXPECT_EQ(out.condition, 3.25f);
+  EXPECT_EQ(out.poses, 12);
+  EXPECT_FALSE(has_temperature(out));
+  // Whatever follows a version-1 record in its slot is not part of it.
+  std::memset(slot + kRecordSizeVersion1, 0x00, kRecordSize - kRecordSizeVersion1);
+  EXPECT_EQ(deserialise(slot, out), Status::kOk);
+  // Its own CRC still guards it.
+  slot[20] ^= 0x01;
+  EXPECT_EQ(deserialise(slot, out), Status::kCorruptRecord);
+}
+
+TEST(CalibrationRecord, ALaterVersionIsRefusedByNameAndOutIsUntouched) {
+  std::uint8_t bytes[kRecordSize];
+  serialise(sample_record(5.6e5), bytes);
+  bytes[4] = 3;  // version 3
+  CalibrationRecord out;
+  out.poses = 99;
+  EXPECT_EQ(deserialise(bytes, out), Status::kUnsupportedRecordVersion);
+  EXPECT_EQ(out.poses, 99);
+  EXPECT_STREQ(to_string(Status::kUnsupportedRecordVersion), "unsupported_record_version");
+  // A version-1 header on version-2 bytes (or the reverse) matches neither layout's CRC.
+  serialise(sample_record(5.6e5), bytes);
+  bytes[4] = 1;
+  EXPECT_EQ(deserialise(bytes, out), Status::kCorruptRecord);
+}
+
+TEST(CalibrationStore, AStoredVersion1RecordStaysActiveAndIntactUntilANewerOneIsWritten) {
+  hal::StorageFake storage;
+  std::uint8_t slot[kRecordSize];
+  slot_with_version1(slot);
+  std::memcpy(storage.slots[0].data(), slot, kRecordSize);
+  CalibrationStore store(storage);
+  ASSERT_EQ(store.load(), Status::kOk);
+  ASSERT_TRUE(store.has_active());
+  EXPECT_EQ(store.active().write_counter, 7u);
+  EXPECT_EQ(store.active().Ka[0], 560123.25);
+  EXPECT_EQ(store.corrupt_slots(), 0u);
+  // The new record goes to the other slot; the version-1 one stays byte for byte, as the
+  // previous calibration a revert brings back.
+  ASSERT_EQ(store.store(sample_record(5.6e5)), Status::kOk);
+  EXPECT_EQ(std::memcmp(storage.slots[0].data(), kVersion1Record, kRecordSizeVersion1), 0);
+  CalibrationStore reloaded(storage);
+  ASSERT_EQ(reloaded.load(), Status::kOk);
+  EXPECT_EQ(reloaded.active().write_counter, 8u);
+  EXPECT_TRUE(has_temperature(reloaded.active()));
+  ASSERT_TRUE(reloaded.has_previous());
+  EXPECT_EQ(reloaded.previous().Ka[0], 560123.25);
+  ASSERT_EQ(reloaded.revert(), Status::kOk);
+  EXPECT_EQ(reloaded.active().Ka[0], 560123.25);
+  EXPECT_FALSE(has_temperature(reloaded.active()));
 }
 
 TEST(CalibrationRecord, EverySingleBitFlipIsDetected) {
@@ -59,7 +169,12 @@ TEST(CalibrationRecord, EverySingleBitFlipIsDetected) {
       std::memcpy(copy, bytes, kRecordSize);
       copy[byte] = static_cast<std::uint8_t>(copy[byte] ^ (1u << bit));
       CalibrationRecord out;
-      EXPECT_EQ(deserialise(copy, out), Status::kCorruptRecord) << byte << ":" << bit;
+      // A flip that raises the version field reads as a later layout; refused all the same.
+      const Status expected = byte == 4 && ((2u ^ (1u << bit)) > 2u)
+                                  ? Status::kUnsupportedRecordVersion
+                                  : byte == 5 ? Status::kUnsupportedRecordVersion
+                                              : Status::kCorruptRecord;
+      EXPECT_EQ(deserialise(copy, out), expected) << byte << ":" << bit;
     }
   }
 }
@@ -186,13 +301,18 @@ TEST(CalibrationStore, EraseLeavesNothingAndFailedWritesReport) {
 
 TEST(CalibrationRecord, OneValidationForStoreAndLoad) {
   EXPECT_EQ(validate(sample_record(5.6e5)), Status::kOk);
-  CalibrationRecord bad[5] = {sample_record(5.6e5), sample_record(5.6e5), sample_record(5.6e5),
-                              sample_record(5.6e5), sample_record(5.6e5)};
+  CalibrationRecord bad[10];
+  for (CalibrationRecord& r : bad) r = sample_record(5.6e5);
   bad[0].condition = std::nanf("");
   bad[1].sigma_Ka[2] = -1.0f;
   bad[2].sigma_Da[0] = -0.5f;
   bad[3].Ka[3] = -5.6e5;
   bad[4].residual_rms_ug = std::numeric_limits<float>::infinity();
+  bad[5].temperature_min_c = std::nanf("");  // half a range
+  bad[6].temperature_max_c = std::nanf("");
+  bad[7].temperature_min_c = 30.0f;  // min above max
+  bad[8].temperature_max_c = 250.0f;  // beyond the plausible range
+  bad[9].temperature_min_c = -std::numeric_limits<float>::infinity();
   for (const CalibrationRecord& record : bad) {
     EXPECT_EQ(validate(record), Status::kCorruptRecord);
     std::uint8_t bytes[kRecordSize];

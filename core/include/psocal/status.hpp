@@ -31,6 +31,9 @@ enum class Status : std::uint8_t {
   kPNotPositiveDefinite = 18,   ///< The algebraic fit's P = K^T K / d is not positive definite.
   kScaleNotPositive = 19,       ///< The algebraic fit's s = 1 + q^T P^-1 q is not positive.
   kTooFewIndependentPoses = 20, ///< Fewer than nine independent poses in the algebraic fit.
+  // Temperature work (issue 15); the number is provisional until merged.
+  kUnsupportedRecordVersion = 21,  ///< A stored record of a layout version this build cannot
+                                   ///< read (written by newer firmware); left as it is.
 };
 
 /// Name of a status code ("ok", "too_few_poses", ...); never null.
@@ -57,6 +60,7 @@ constexpr const char* to_string(Status status) {
     case Status::kPNotPositiveDefinite: return "p_not_positive_definite";
     case Status::kScaleNotPositive: return "s_not_positive";
     case Status::kTooFewIndependentPoses: return "too_few_independent_poses";
+    case Status::kUnsupportedRecordVersion: return "unsupported_record_version";
   }
   return "unknown";
 }

@@ -51,7 +51,8 @@ template <typename Scalar>
 Application<Scalar>::Application(const Platform& platform)
     : platform_(platform),
       store_(platform.storage),
-      auth_(platform.io, platform.mac, platform.entropy) {}
+      auth_(platform.io, platform.mac, platform.entropy),
+      temperature_(platform.temperature) {}
 
 template <typename Scalar>
 Status Application<Scalar>::start(const AppConfig<Scalar>& config) {
@@ -151,6 +152,11 @@ void Application<Scalar>::poll() {
     }
   }
   send_periodic();
+  if (temperature_.poll(now_us_, config_.temperature_period_ms)) {
+    const TemperatureRange none{};
+    send(protocol::encode(temperature_.frame(has_active_ ? active_temperatures_ : none),
+                          config_.node_id));
+  }
   drive_led();
   platform_.can.flush();
 }
@@ -394,6 +400,7 @@ void Application<Scalar>::handle_pose(const PoseObservation<Scalar>& pose) {
   ++counters_.poses;
   if (state_ == UnitState::kCollecting) {
     ++poses_seen_;
+    note_pose_temperature();
     PoseAdded what = PoseAdded::kKeptExisting;
     const Status status = pose_set_.add(pose, &what);
     if (status == Status::kOk && what != PoseAdded::kKeptExisting) last_progress_us_ = now_us_;
@@ -437,6 +444,7 @@ void Application<Scalar>::handle_in_use_pose(const PoseObservation<Scalar>& pose
     }
     return;
   }
+  note_pose_temperature();
   if (pose_set_.add(pose) != Status::kOk) return;
   if (!pose_set_.sufficient()) return;
   if (problem_.set(pose_set_.means(), config_.nominal) != Status::kOk ||
@@ -445,6 +453,14 @@ void Application<Scalar>::handle_in_use_pose(const PoseObservation<Scalar>& pose
     return;
   }
   candidate_solving_ = true;
+}
+
+template <typename Scalar>
+void Application<Scalar>::note_pose_temperature() {
+  // The range covers every static pose offered to the set since it was last empty: the
+  // poses it holds, and any it kept an earlier twin of.
+  if (pose_set_.size() == 0) pose_temperatures_.reset();
+  if (temperature_.valid()) pose_temperatures_.extend(temperature_.celsius());
 }
 
 template <typename Scalar>
@@ -556,6 +572,8 @@ void Application<Scalar>::activate(const CalibrationRecord& record) {
   active_ = inverse;
   has_active_ = true;
   suspect_ = false;
+  active_temperatures_.min_c = record.temperature_min_c;
+  active_temperatures_.max_c = record.temperature_max_c;
 }
 
 template <typename Scalar>
@@ -575,6 +593,8 @@ CalibrationRecord Application<Scalar>::record_of(const CalibrationResult<Scalar>
   r.condition = static_cast<float>(quality.condition);
   r.verdict = quality.failures;
   r.poses = static_cast<std::uint8_t>(quality.poses);
+  r.temperature_min_c = pose_temperatures_.min_c;
+  r.temperature_max_c = pose_temperatures_.max_c;
   return r;
 }
 

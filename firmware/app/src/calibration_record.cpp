@@ -11,8 +11,16 @@ constexpr std::size_t kMagicAt = 0, kVersionAt = 4, kLengthAt = 6, kCounterAt = 
 constexpr std::size_t kKaAt = 16, kDaAt = kKaAt + 6 * 8, kSigmaKaAt = kDaAt + 3 * 8;
 constexpr std::size_t kSigmaDaAt = kSigmaKaAt + 6 * 4, kResidualAt = kSigmaDaAt + 3 * 4;
 constexpr std::size_t kConditionAt = kResidualAt + 4, kVerdictAt = kConditionAt + 4;
-constexpr std::size_t kPosesAt = kVerdictAt + 1, kCrcAt = kPosesAt + 3;
+constexpr std::size_t kPosesAt = kVerdictAt + 1;
+// Version 1 ends with its CRC here; version 2 puts the temperatures there and its CRC after.
+constexpr std::size_t kCrcVersion1At = kPosesAt + 3;
+constexpr std::size_t kTemperatureMinAt = kCrcVersion1At, kTemperatureMaxAt = kTemperatureMinAt + 4;
+constexpr std::size_t kCrcAt = kTemperatureMaxAt + 4;
 static_assert(kCrcAt + 4 == kRecordSize, "record layout and size disagree");
+static_assert(kCrcVersion1At + 4 == kRecordSizeVersion1, "version 1 layout and size disagree");
+constexpr std::uint16_t kVersion1 = 1;
+// Plausible temperatures of a record, C: the HAL's plausible range.
+constexpr float kMinRecordTemperatureC = -80.0f, kMaxRecordTemperatureC = 200.0f;
 
 void put_u16(std::uint8_t* p, std::uint16_t v) {
   p[0] = static_cast<std::uint8_t>(v);
@@ -96,6 +104,8 @@ void serialise(const CalibrationRecord& r, std::uint8_t (&out)[kRecordSize]) {
   put_f32(out + kConditionAt, r.condition);
   out[kVerdictAt] = r.verdict;
   out[kPosesAt] = r.poses;
+  put_f32(out + kTemperatureMinAt, r.temperature_min_c);
+  put_f32(out + kTemperatureMaxAt, r.temperature_max_c);
   put_u32(out + kCrcAt, crc32(out, kCrcAt));
 }
 
@@ -109,14 +119,26 @@ Status validate(const CalibrationRecord& r) {
   }
   // A record with NaN parameters or a sign-flipped scale was written by a broken writer.
   sane = sane && r.Ka[0] > 0 && r.Ka[3] > 0 && r.Ka[5] > 0;
+  const bool no_temperature = std::isnan(r.temperature_min_c) && std::isnan(r.temperature_max_c);
+  const bool temperature_range = r.temperature_min_c >= kMinRecordTemperatureC &&
+                                 r.temperature_min_c <= r.temperature_max_c &&
+                                 r.temperature_max_c <= kMaxRecordTemperatureC;
+  sane = sane && (no_temperature || temperature_range);
   return sane ? Status::kOk : Status::kCorruptRecord;
 }
 
 Status deserialise(const std::uint8_t (&in)[kRecordSize], CalibrationRecord& out) {
-  if (get_u32(in + kMagicAt) != kRecordMagic || get_u16(in + kVersionAt) != kRecordVersion ||
-      get_u16(in + kLengthAt) != kRecordSize || get_u32(in + kCrcAt) != crc32(in, kCrcAt)) {
-    return Status::kCorruptRecord;
-  }
+  if (get_u32(in + kMagicAt) != kRecordMagic) return Status::kCorruptRecord;
+  const std::uint16_t version = get_u16(in + kVersionAt);
+  const std::uint16_t length = get_u16(in + kLengthAt);
+  const bool current = version == kRecordVersion && length == kRecordSize &&
+                       get_u32(in + kCrcAt) == crc32(in, kCrcAt);
+  const bool version1 = version == kVersion1 && length == kRecordSizeVersion1 &&
+                        get_u32(in + kCrcVersion1At) == crc32(in, kCrcVersion1At);
+  // A later layout keeps the magic and version fields where they are; its CRC is not ours
+  // to check, so this is all that can be said of it.
+  if (version > kRecordVersion) return Status::kUnsupportedRecordVersion;
+  if (!current && !version1) return Status::kCorruptRecord;
   CalibrationRecord r;
   r.write_counter = get_u32(in + kCounterAt);
   for (int i = 0; i < 6; ++i) {
@@ -131,6 +153,10 @@ Status deserialise(const std::uint8_t (&in)[kRecordSize], CalibrationRecord& out
   r.condition = get_f32(in + kConditionAt);
   r.verdict = in[kVerdictAt];
   r.poses = in[kPosesAt];
+  if (current) {
+    r.temperature_min_c = get_f32(in + kTemperatureMinAt);
+    r.temperature_max_c = get_f32(in + kTemperatureMaxAt);
+  }
   if (validate(r) != Status::kOk) return Status::kCorruptRecord;
   out = r;
   return Status::kOk;

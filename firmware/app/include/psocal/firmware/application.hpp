@@ -11,6 +11,7 @@
 #include "psocal/calibrator.hpp"
 #include "psocal/firmware/authoriser.hpp"
 #include "psocal/firmware/calibration_store.hpp"
+#include "psocal/firmware/temperature_monitor.hpp"
 #include "psocal/hal/can_link.hpp"
 #include "psocal/hal/clock.hpp"
 #include "psocal/hal/digital_io.hpp"
@@ -60,6 +61,8 @@ struct AppConfig {
   std::uint32_t status_period_ms = 100;     ///< Status frames while calibrating.
   std::uint32_t heartbeat_period_ms = 1000; ///< Heartbeats otherwise.
   std::uint32_t force_decimation = 0;  ///< Send a force frame every N samples; 0: never.
+  std::uint32_t temperature_period_ms = 1000;  ///< Read the sensor and send a temperature
+                                               ///< frame this often (with a sensor); 0: never.
   std::uint32_t seed = 0;              ///< Seeds the swarm (never the challenges).
 };
 
@@ -137,6 +140,8 @@ class Application {
   void handle_sample(const hal::PulseSample& sample);
   void handle_pose(const PoseObservation<Scalar>& pose);
   void handle_in_use_pose(const PoseObservation<Scalar>& pose);
+  /// Widens the pose set's temperature range with the reading now (reset when it is empty).
+  void note_pose_temperature();
   void begin_collecting(bool self_calibration, bool auto_commit);
   void begin_solving();
   void finish_solving();
@@ -195,6 +200,10 @@ class Application {
   bool accumulated_ = true;  // counts are per gate (pulse counter), not levels
   bool led_ = false;
   bool led_known_ = false;
+  // Temperature: the sensor, the range the pose set was collected over, the active one's.
+  TemperatureMonitor temperature_;
+  TemperatureRange pose_temperatures_{};
+  TemperatureRange active_temperatures_{};
 };
 
 }  // namespace psocal::firmware

@@ -5,12 +5,16 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 
 namespace psocal::firmware {
 
 constexpr std::uint32_t kRecordMagic = 0x31435350u;  // "PSC1" in memory order
-constexpr std::uint16_t kRecordVersion = 1;
-constexpr std::size_t kRecordSize = 140;
+/// The layout written: version 2 adds the temperature range over the poses. Version 1
+/// records (140 bytes, no temperatures) still load, with the temperatures unknown.
+constexpr std::uint16_t kRecordVersion = 2;
+constexpr std::size_t kRecordSize = 148;  ///< Bytes of the layout written (and read).
+constexpr std::size_t kRecordSizeVersion1 = 140;
 
 /// One calibration as stored: the canonical forward model, its uncertainty and quality.
 struct CalibrationRecord {
@@ -23,7 +27,16 @@ struct CalibrationRecord {
   float condition = 0;        ///< Information condition number of its pose set.
   std::uint8_t verdict = 0;   ///< QualityFailure bits when stored (0: passed).
   std::uint8_t poses = 0;     ///< Poses used.
+  /// Lowest and highest sensor temperature over the poses, degrees Celsius; both NaN when
+  /// unknown (no sensor, or a version-1 record).
+  float temperature_min_c = std::numeric_limits<float>::quiet_NaN();
+  float temperature_max_c = std::numeric_limits<float>::quiet_NaN();
 };
+
+/// True when `record` carries its temperature range.
+inline bool has_temperature(const CalibrationRecord& record) {
+  return record.temperature_min_c == record.temperature_min_c;  // not NaN; validate() pairs them
+}
 
 /// CRC-32 (IEEE 802.3, reflected, init and final xor 0xFFFFFFFF) of `length` bytes.
 std::uint32_t crc32(const std::uint8_t* data, std::size_t length);
@@ -32,11 +45,13 @@ std::uint32_t crc32(const std::uint8_t* data, std::size_t length);
 void serialise(const CalibrationRecord& record, std::uint8_t (&out)[kRecordSize]);
 
 /// The checks every record passes before it is stored or after it is read: every field finite,
-/// every sigma >= 0, and the scale diagonal (Ka 11, 22, 33) > 0. kOk or kCorruptRecord.
+/// every sigma >= 0, the scale diagonal (Ka 11, 22, 33) > 0, and the temperatures either both
+/// NaN or both within -80..200 C with min <= max. kOk or kCorruptRecord.
 Status validate(const CalibrationRecord& record);
 
-/// Reads a record. kCorruptRecord when magic, version, length or CRC do not match, or the
-/// record fails validate(); `out` is untouched then.
+/// Reads a record of version 2, or of version 1 (its temperatures NaN). kUnsupportedRecordVersion
+/// for the magic with a later version; kCorruptRecord when magic, version, length or CRC do not
+/// match, or the record fails validate(); `out` is untouched on error.
 Status deserialise(const std::uint8_t (&in)[kRecordSize], CalibrationRecord& out);
 
 }  // namespace psocal::firmware

@@ -178,7 +178,8 @@ struct ForceFrame {
   std::uint16_t sequence = 0;  ///< Sequence of the pulse frame it came from.
 };
 
-/// What the unit's temperature reading is (the HAL's TemperatureStatus on the bus).
+/// What the unit's temperature reading is: the HAL's TemperatureStatus on the bus, value for
+/// value (the firmware checks the two agree at compile time).
 enum class TemperatureState : std::uint8_t {
   kOk = 0,           ///< temperature_c holds the reading.
   kUnavailable = 1,  ///< The sensor is not there.
