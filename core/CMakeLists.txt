@@ -14,6 +14,7 @@ add_library(psocal_core STATIC
   src/pose_set.cpp
   src/quality.cpp
   src/swarm_optimizer.cpp
+  src/thermal_model.cpp
 )
 add_library(psocal::core ALIAS psocal_core)
 target_include_directories(psocal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -11,6 +11,7 @@ add_executable(psocal_unit_tests
   problem_input_test.cpp
   residuals_test.cpp
   swarm_optimizer_test.cpp
+  thermal_model_test.cpp
 )
 target_include_directories(psocal_unit_tests PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR} ${PSOCAL_SIM_INCLUDE_DIR})

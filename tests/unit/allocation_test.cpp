@@ -8,6 +8,7 @@
 #include "psocal/fisher.hpp"
 #include "psocal/levenberg_marquardt.hpp"
 #include "psocal/newton.hpp"
+#include "psocal/thermal_model.hpp"
 #include "heap_watch.hpp"
 #include "test_support.hpp"
 
@@ -295,6 +296,27 @@ TEST(HeapFree, FisherInformation) {
   EXPECT_GT(from_poses.determinant, 0.0);
   EXPECT_GT(from_schedule.determinant, 0.0);
   EXPECT_GT(from_schedule_f.determinant, 0.0f);
+  EXPECT_EQ(count, 0);
+}
+
+TEST(HeapFree, ThermalModelFitAndEvaluate) {
+  ThermalPoint<float> points[6];
+  for (int i = 0; i < 6; ++i) {
+    points[i].temperature_c = -20.0f + 16.0f * static_cast<float>(i);
+    for (int q = 0; q < kThermalParameters; ++q) {
+      points[i].value[q] = 100.0f * static_cast<float>(q) + 0.5f * points[i].temperature_c;
+      points[i].sigma[q] = 1.0f;
+    }
+  }
+  ThermalModel<float> model;
+  Status status = Status::kBadState;
+  float value = 0;
+  const long count = allocations_during([&] {
+    status = fit_thermal_model(points, 6, ThermalFitConfig<float>{}, model);
+    value = evaluate(model, 12.0f).value[3];
+  });
+  EXPECT_EQ(status, Status::kOk);
+  EXPECT_NEAR(value, 306.0f, 0.01f);
   EXPECT_EQ(count, 0);
 }
 

@@ -1,0 +1,200 @@
+// The thermal model: polynomial orders chosen by the data (held-out and BIC), coefficients
+// recovered within their noise, the range, clipping and the refusals.
+#include "psocal/thermal_model.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <random>
+#include <vector>
+
+namespace psocal {
+namespace {
+
+// The truth: each parameter a polynomial in (T - 25); noise of sigma on every point.
+struct Truth {
+  double c[kThermalParameters][4];
+  double sigma[kThermalParameters];
+};
+
+Truth drifting_sensor() {
+  // Ka 11 12 13 22 23 33, Da x y z of a 5.6e5 counts/g sensor: scale diagonals drift
+  // 30 ppm/K (16.8 counts/K), Ka22 also curves; cross terms stay; the biases drift 50 ug/K
+  // (28 counts/K), Daz with a cubic term. Sigmas as a 12-pose calibration gives them.
+  Truth t{};
+  const double ka = 5.6e5;
+  const double c[kThermalParameters][4] = {
+      {ka, 16.8, 0, 0},       {-235.75, 0, 0, 0}, {-692.85, 0, 0, 0},
+      {ka * 1.005, 16.8, 0.5, 0}, {-267.72, 0, 0, 0}, {ka * 1.007, -16.8, 0, 0},
+      {-3083.2, 28.0, 0, 0},  {11723.0, -28.0, 0, 0}, {6015.5, 28.0, 0, 0.004}};
+  const double sigma[kThermalParameters] = {2.0, 1.0, 1.0, 2.0, 1.0, 2.0, 3.0, 3.0, 3.0};
+  for (int q = 0; q < kThermalParameters; ++q) {
+    for (int k = 0; k < 4; ++k) t.c[q][k] = c[q][k];
+    t.sigma[q] = sigma[q];
+  }
+  return t;
+}
+
+double truth_at(const Truth& t, int q, double temperature_c) {
+  const double dt = temperature_c - 25.0;
+  return t.c[q][0] + dt * (t.c[q][1] + dt * (t.c[q][2] + dt * t.c[q][3]));
+}
+
+std::vector<ThermalPoint<double>> observe(const Truth& t, const std::vector<double>& temps,
+                                          std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  std::vector<ThermalPoint<double>> points;
+  for (double temperature : temps) {
+    ThermalPoint<double> p;
+    p.temperature_c = temperature;
+    for (int q = 0; q < kThermalParameters; ++q) {
+      p.value[q] = truth_at(t, q, temperature) + t.sigma[q] * unit(rng);
+      p.sigma[q] = t.sigma[q];
+    }
+    points.push_back(p);
+  }
+  return points;
+}
+
+const std::vector<double> kChamber = {-20, -10, 0, 10, 20, 25, 30, 40, 50, 60};
+
+TEST(ThermalModel, EachCriterionChoosesTheOrdersTheDriftHasAndRecoversIt) {
+  const Truth truth = drifting_sensor();
+  const std::uint8_t expected[kThermalParameters] = {1, 0, 0, 2, 0, 1, 1, 1, 3};
+  for (OrderCriterion criterion : {OrderCriterion::kHeldOut, OrderCriterion::kBic}) {
+    int agreed = 0, runs = 0;
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+      const std::vector<ThermalPoint<double>> points = observe(truth, kChamber, seed);
+      ThermalFitConfig<double> config;
+      config.criterion = criterion;
+      ThermalModel<double> model;
+      ASSERT_EQ(fit_thermal_model(points.data(), points.size(), config, model), Status::kOk);
+      EXPECT_EQ(model.min_c, -20.0);
+      EXPECT_EQ(model.max_c, 60.0);
+      EXPECT_EQ(model.points, kChamber.size());
+      for (int q = 0; q < kThermalParameters; ++q) {
+        ++runs;
+        if (model.order[q] == expected[q]) ++agreed;
+        // Whatever order was chosen, the model stays within a few sigma of the truth.
+        for (double temperature = -20; temperature <= 60; temperature += 5) {
+          const ThermalEvaluation<double> e = evaluate(model, temperature);
+          EXPECT_FALSE(e.outside);
+          EXPECT_NEAR(e.value[q], truth_at(truth, q, temperature), 4.0 * truth.sigma[q])
+              << "parameter " << q << " at " << temperature << " C, order "
+              << int(model.order[q]);
+        }
+      }
+    }
+    // The truth's orders are what the data say most of the time (not always: noise). Both
+    // criteria agree on 153 of the 180 here.
+    EXPECT_GE(agreed, runs * 8 / 10) << "criterion " << int(criterion);
+  }
+}
+
+TEST(ThermalModel, OutsideTheRangeItClipsAndSaysSo) {
+  const Truth truth = drifting_sensor();
+  const std::vector<ThermalPoint<double>> points = observe(truth, {0, 10, 20, 30, 40}, 3);
+  ThermalModel<double> model;
+  ASSERT_EQ(fit_thermal_model(points.data(), points.size(), ThermalFitConfig<double>{}, model),
+            Status::kOk);
+  const ThermalEvaluation<double> cold = evaluate(model, -15.0);
+  const ThermalEvaluation<double> at_min = evaluate(model, 0.0);
+  EXPECT_TRUE(cold.outside);
+  EXPECT_FALSE(at_min.outside);
+  EXPECT_EQ(cold.applied_c, 0.0);
+  for (int q = 0; q < kThermalParameters; ++q) EXPECT_EQ(cold.value[q], at_min.value[q]);
+  const ThermalEvaluation<double> hot = evaluate(model, 85.0);
+  EXPECT_TRUE(hot.outside);
+  EXPECT_EQ(hot.applied_c, 40.0);
+  const ThermalEvaluation<double> unknown = evaluate(model, std::nan(""));
+  EXPECT_TRUE(unknown.outside);
+  EXPECT_EQ(unknown.applied_c, 25.0) << "the reference, which lies inside the range";
+}
+
+TEST(ThermalModel, OneTemperatureGivesOrderZeroWhateverTheCriterionAllows) {
+  const Truth truth = drifting_sensor();
+  std::vector<ThermalPoint<double>> points = observe(truth, {22, 22, 22.004}, 5);
+  for (OrderCriterion criterion : {OrderCriterion::kHeldOut, OrderCriterion::kBic}) {
+    ThermalFitConfig<double> config;
+    config.criterion = criterion;
+    ThermalModel<double> model;
+    ASSERT_EQ(fit_thermal_model(points.data(), 1, config, model), Status::kOk);
+    for (int q = 0; q < kThermalParameters; ++q) {
+      EXPECT_EQ(model.order[q], 0);
+      EXPECT_NEAR(evaluate(model, 22.0).value[q], points[0].value[q],
+                  1e-12 * std::abs(points[0].value[q]));
+    }
+    ASSERT_EQ(fit_thermal_model(points.data(), 3, config, model), Status::kOk);
+    for (int q = 0; q < kThermalParameters; ++q) EXPECT_EQ(model.order[q], 0);
+    EXPECT_TRUE(evaluate(model, 25.0).outside);
+  }
+}
+
+TEST(ThermalModel, MaxOrderCapsTheChoice) {
+  const std::vector<ThermalPoint<double>> points = observe(drifting_sensor(), kChamber, 9);
+  ThermalFitConfig<double> config;
+  config.max_order = 1;
+  ThermalModel<double> model;
+  ASSERT_EQ(fit_thermal_model(points.data(), points.size(), config, model), Status::kOk);
+  for (int q = 0; q < kThermalParameters; ++q) {
+    EXPECT_LE(model.order[q], 1);
+    EXPECT_EQ(model.coefficient[q][2], 0.0);
+    EXPECT_EQ(model.coefficient[q][3], 0.0);
+  }
+}
+
+TEST(ThermalModel, BadInputIsRefusedByNameAndTheModelUntouched) {
+  std::vector<ThermalPoint<double>> points = observe(drifting_sensor(), kChamber, 11);
+  ThermalModel<double> model;
+  model.points = 77;
+  const ThermalFitConfig<double> config;
+  EXPECT_EQ(fit_thermal_model(points.data(), 0, config, model), Status::kTooFewPoses);
+  EXPECT_EQ(fit_thermal_model<double>(nullptr, 3, config, model), Status::kTooFewPoses);
+  std::vector<ThermalPoint<double>> many(kMaxThermalPoints + 1, points[0]);
+  EXPECT_EQ(fit_thermal_model(many.data(), many.size(), config, model),
+            Status::kCapacityExceeded);
+  ThermalFitConfig<double> bad_order;
+  bad_order.max_order = 4;
+  EXPECT_EQ(fit_thermal_model(points.data(), points.size(), bad_order, model),
+            Status::kInvalidArgument);
+  std::vector<ThermalPoint<double>> broken = points;
+  broken[3].temperature_c = std::nan("");
+  EXPECT_EQ(fit_thermal_model(broken.data(), broken.size(), config, model),
+            Status::kNonFiniteInput);
+  broken = points;
+  broken[4].value[6] = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(fit_thermal_model(broken.data(), broken.size(), config, model),
+            Status::kNonFiniteInput);
+  broken = points;
+  broken[5].sigma[2] = 0.0;
+  EXPECT_EQ(fit_thermal_model(broken.data(), broken.size(), config, model),
+            Status::kInvalidArgument);
+  EXPECT_EQ(model.points, 77);
+}
+
+TEST(ThermalModel, SinglePrecisionFitsTheSameOrdersOnTheChamberRun) {
+  const Truth truth = drifting_sensor();
+  const std::vector<ThermalPoint<double>> points = observe(truth, kChamber, 2);
+  std::vector<ThermalPoint<float>> single(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    single[i].temperature_c = static_cast<float>(points[i].temperature_c);
+    for (int q = 0; q < kThermalParameters; ++q) {
+      // Offsets removed as a unit does for float: the parameters relative to the first.
+      single[i].value[q] = static_cast<float>(points[i].value[q] - points[0].value[q]);
+      single[i].sigma[q] = static_cast<float>(points[i].sigma[q]);
+    }
+  }
+  ThermalModel<double> md;
+  ThermalModel<float> mf;
+  ASSERT_EQ(fit_thermal_model(points.data(), points.size(), ThermalFitConfig<double>{}, md),
+            Status::kOk);
+  ASSERT_EQ(fit_thermal_model(single.data(), single.size(), ThermalFitConfig<float>{}, mf),
+            Status::kOk);
+  for (int q = 0; q < kThermalParameters; ++q) EXPECT_EQ(mf.order[q], md.order[q]) << q;
+}
+
+}  // namespace
+}  // namespace psocal
