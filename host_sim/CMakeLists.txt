@@ -13,6 +13,7 @@ add_library(psocal_host_sim STATIC
   src/poses.cpp
   src/random_sensor.cpp
   src/acquisition.cpp src/crb.cpp src/plot.cpp src/recording.cpp src/stream.cpp
+  src/thermal.cpp
 )
 add_library(psocal::host_sim ALIAS psocal_host_sim)
 target_include_directories(psocal_host_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -585,6 +585,16 @@ json frame_json(const hal::CanFrame& frame) {
       j["f_g"] = {any.force.f[0], any.force.f[1], any.force.f[2]};
       j["sequence"] = any.force.sequence;
       break;
+    case Function::kTemperature: {
+      const protocol::TemperatureFrame& t = any.temperature;
+      j["state"] = protocol::to_string(t.state);
+      if (t.state == protocol::TemperatureState::kOk) j["temperature_c"] = t.temperature_c;
+      if (t.flags & protocol::kTemperatureRangeKnown) {
+        j["range_c"] = {t.range_min_c, t.range_max_c};
+        j["outside_range"] = (t.flags & protocol::kTemperatureOutsideRange) != 0;
+      }
+      break;
+    }
   }
   return j;
 }
@@ -697,12 +707,13 @@ int main(int argc, char** argv) {
     // Everything to and from the node (or the whole bus).
     if (!all_nodes) config.filters.push_back({node, 0x00F});
   } else {
-    // Only what the unit sends: ack, status and heartbeat, results, force.
+    // Only what the unit sends: ack, status and heartbeat, results, force, temperature.
     config.filters.push_back({0x210u | node, 0x7FF});
     config.filters.push_back({0x220u | node, 0x7FF});  // challenges
     config.filters.push_back({0x300u | node, 0x7EF});
     config.filters.push_back({0x400u | node, 0x70F});
     config.filters.push_back({0x500u | node, 0x7FF});
+    config.filters.push_back({0x600u | node, 0x7FF});  // temperature
     config.receive_buffer_bytes = 1 << 18;
   }
   std::string error;

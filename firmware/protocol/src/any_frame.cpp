@@ -19,6 +19,7 @@ bool psocal_function(std::uint32_t id, Function& out) {
     case Function::kStatus:
     case Function::kHeartbeat:
     case Function::kForce:
+    case Function::kTemperature:
       out = static_cast<Function>(function);
       return true;
     case Function::kResult:
@@ -42,6 +43,7 @@ DecodeError decode_any(const Frame& f, AnyFrame& out) {
     case Function::kHeartbeat: error = decode(f, decoded.heartbeat); break;
     case Function::kResult: error = decode(f, decoded.result); break;
     case Function::kForce: error = decode(f, decoded.force); break;
+    case Function::kTemperature: error = decode(f, decoded.temperature); break;
   }
   if (error == DecodeError::kOk) out = decoded;
   return error;

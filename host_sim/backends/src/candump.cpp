@@ -172,6 +172,19 @@ std::string describe(const protocol::ResultFrame& result) {
                 result.sigma);
 }
 
+std::string describe(const protocol::TemperatureFrame& temperature) {
+  std::string s = temperature.state == protocol::TemperatureState::kOk
+                      ? format("temperature: %.2f C", temperature.temperature_c)
+                      : std::string("temperature: ") + protocol::to_string(temperature.state);
+  if (temperature.flags & protocol::kTemperatureRangeKnown) {
+    s += format(", calibration %.2f .. %.2f C", temperature.range_min_c, temperature.range_max_c);
+    if (temperature.flags & protocol::kTemperatureOutsideRange) s += ", OUTSIDE";
+  } else {
+    s += ", calibration range unknown";
+  }
+  return s;
+}
+
 }  // namespace
 
 std::string describe_frame(const hal::CanFrame& frame) {
@@ -196,6 +209,7 @@ std::string describe_frame(const hal::CanFrame& frame) {
     case Function::kResult: return describe(any.result);
     case Function::kForce:
       return format("force: %.4f %.4f %.4f g", any.force.f[0], any.force.f[1], any.force.f[2]);
+    case Function::kTemperature: return describe(any.temperature);
   }
   return "";
 }

@@ -31,6 +31,7 @@ struct AnyFrame {
   HeartbeatFrame heartbeat;
   ResultFrame result;
   ForceFrame force;
+  TemperatureFrame temperature;
 };
 
 /// Decodes whatever psocal frame `f` is: kWrongFunction for an identifier no psocal frame
