@@ -4,6 +4,7 @@ add_library(psocal_core STATIC
   src/calibrator.cpp
   src/certificate.cpp
   src/closed_form.cpp
+  src/outlier_search.cpp
   src/fisher.cpp
   src/fixture_alignment.cpp
   src/gauge.cpp

@@ -189,13 +189,18 @@ void Calibrator<Scalar>::certify_result() {
     return reject_and_refit(result_.normalised);
   }
   if (config_.robust && stage_ == Stage::kLeastSquares) {
-    // The swarm's seed: the least-squares result or the best leave-one-out closed form.
+    // The swarm's seed: the least-squares result, or the exact search's best leave-out fit.
     stage_ = Stage::kRobustSearch;
-    Scalar theta[kMaxDimension];
-    pack(config_.space, result_.normalised, theta);
     seed_model_ = result_.normalised;
-    seed_cost_ = robust_cost_.evaluate(theta);
-    left_out_ = 0;
+    if (!config_.robust_exact || result_.closed_form != Status::kOk) return start_robust_search();
+    // The norm residual r and the algebraic one e: r = -d e / (2 g), d = g^2 - |f0|^2.
+    const Scalar g = active_->gravity();
+    const Scalar d = g * g - result_.normalised.f0.squaredNorm();
+    const Scalar c = Scalar(2) * g * config_.robust_scale / d;
+    if (outlier_search_.start(active_->normalised_poses(), fit_, algebraic_, c * c) !=
+        Status::kOk) {
+      return start_robust_search();
+    }
     phase_ = CalibrationPhase::kRobustSeed;
     return;
   }
@@ -210,25 +215,15 @@ void Calibrator<Scalar>::certify_result() {
 
 template <typename Scalar>
 void Calibrator<Scalar>::robust_seed_step() {
-  // A pose's own residual is shrunk by its leverage in a fit that includes it; left out, an
-  // outlier shows its whole error, so the fit without it scores well on the robust cost.
-  leave_one_out_.reset();
-  for (std::size_t j = 0; j < problem_->pose_count(); ++j) {
-    if (j != left_out_) leave_one_out_.add(problem_->normalised_pose(j));
-  }
-  AlgebraicVector<Scalar> x;
+  if (outlier_search_.step()) return;
+  result_.exact_rejected_poses = outlier_search_.rejected();
   NormalisedModel<Scalar> model;
-  if (leave_one_out_.solve(x) == Status::kOk &&
-      calibration_from_algebraic(x, problem_->gravity(), model) == Status::kOk) {
-    Scalar theta[kMaxDimension];
-    pack(config_.space, model, theta);
-    const Scalar cost = robust_cost_.evaluate(theta);
-    if (cost < seed_cost_) {
-      seed_cost_ = cost;
-      seed_model_ = model;
-    }
+  if (outlier_search_.rejected() != 0 &&
+      calibration_from_algebraic(outlier_search_.solution(), problem_->gravity(), model) ==
+          Status::kOk) {
+    seed_model_ = model;
   }
-  if (++left_out_ >= problem_->pose_count()) start_robust_search();
+  start_robust_search();
 }
 
 template <typename Scalar>

@@ -15,8 +15,10 @@
 #include "psocal/sim/table2.hpp"
 #include "psocal/small_linalg.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <random>
 #include <vector>
@@ -31,7 +33,49 @@ struct OutlierTrial {
   bool named = false;       // every corrupted pose rejected
   bool wrongly_rejected = false;  // a clean pose rejected
   bool certified = false;
+  bool exact_named = false;       // the exact search alone names the corrupted poses exactly
+  bool swarm_only_named = false;  // the swarm seeded with the least-squares result alone
+  bool swarm_only_within = false;
+  std::size_t poses = 0;
+  std::size_t outliers = 0;
+  double smallest_error = 0;  // smallest norm error among the corrupted poses, g
+  // Identifiability: on the noise-free poses, how much better the true set of outliers explains
+  // them than any other set the search may choose (robust cost, square root, g), in units of
+  // the trial's noise. Negative when another set explains them at least as well.
+  double margin_sigma = 0;
 };
+
+// Truncated-quadratic cost of leaving out `set` from noise-free normalised poses, in norm
+// units squared (g^2): the algebraic fit of the rest, refitted, plus penalty per pose left out.
+double leave_out_cost(const std::vector<Vec3<double>>& poses, std::uint32_t set, double to_norm,
+                      double penalty) {
+  AlgebraicFit<double> fit;
+  int left = 0;
+  for (std::size_t j = 0; j < poses.size(); ++j) {
+    if (set & (1u << j)) ++left; else fit.add(poses[j]);
+  }
+  AlgebraicVector<double> x;
+  if (fit.solve(x) != Status::kOk) return HUGE_VAL;
+  return fit.minimum() * to_norm + left * penalty;
+}
+
+// The identifiability margin of the true set `truth_set` (see OutlierTrial::margin_sigma).
+double identifiability_margin(const std::vector<Vec3<double>>& poses, std::uint32_t truth_set,
+                              double to_norm, double penalty, double noise) {
+  const std::size_t n = poses.size();
+  const double truth = leave_out_cost(poses, truth_set, to_norm, penalty);
+  double rival = HUGE_VAL;
+  auto consider = [&](std::uint32_t set) {
+    if (set != truth_set) rival = std::min(rival, leave_out_cost(poses, set, to_norm, penalty));
+  };
+  consider(0);
+  for (std::size_t i = 0; i < n && n >= kMinPoses + 2; ++i) {
+    consider(1u << i);
+    for (std::size_t j = i + 1; j < n && n >= kMinPoses + 3; ++j) consider((1u << i) | (1u << j));
+  }
+  const double gap = rival - truth;
+  return (gap < 0 ? -std::sqrt(-gap) : std::sqrt(gap)) / noise;
+}
 
 OutlierTrial run_outlier_trial(std::uint64_t seed) {
   std::mt19937_64 rng(derive_seed(seed, 7));
@@ -50,33 +94,33 @@ OutlierTrial run_outlier_trial(std::uint64_t seed) {
     up.push_back(Vec3<double>(normal(rng), normal(rng), normal(rng)).normalized());
   }
   std::uint32_t corrupted = 0;
+  double smallest_error = 1.0;
   while (static_cast<std::size_t>(__builtin_popcount(corrupted)) < outliers) {
     corrupted |= 1u << (static_cast<std::size_t>(unit(rng) * static_cast<double>(poses)) % poses);
   }
   std::vector<Vec3<double>> counts;
+  std::vector<Vec3<double>> noise_free_counts;
   std::vector<Vec3<double>> clean_normalised;
   for (std::size_t j = 0; j < poses; ++j) {
     double norm = nominal.gravity;
-    if (corrupted & (1u << j)) norm *= 1.0 + (unit(rng) < 0.5 ? -1 : 1) * (5e-3 + 45e-3 * unit(rng));
+    if (corrupted & (1u << j)) {
+      const double error = 5e-3 + 45e-3 * unit(rng);
+      smallest_error = std::min(smallest_error, error);
+      norm *= 1.0 + (unit(rng) < 0.5 ? -1 : 1) * error;
+    }
     // The pose's noise as a norm error of sigma `noise` plus isotropic per-axis noise.
     const Vec3<double> f = up[j] * (norm + noise * normal(rng));
     counts.push_back(predict(sensor.truth, f));
+    noise_free_counts.push_back(predict(sensor.truth, Vec3<double>(up[j] * norm)));
   }
   OutlierTrial t;
   t.corrupted = outliers > 0;
+  t.poses = poses;
+  t.outliers = outliers;
+  t.smallest_error = smallest_error;
   CalibrationProblem<double> problem;
   if (problem.set({counts.data(), counts.size()}, nominal) != Status::kOk) return t;
-  auto calibrator = std::make_unique<Calibrator<double>>();
-  CalibratorConfig<double> config;
-  config.robust = true;
-  if (calibrator->start(problem, config, static_cast<std::uint32_t>(rng())) != Status::kOk) return t;
-  calibrator->run();
-  const CalibrationResult<double>& result = calibrator->result();
-  t.ok = calibrator->phase() == CalibrationPhase::kDone;
-  if (!t.ok) return t;
-  t.certified = result.certificate.certified;
-  t.named = (result.rejected_poses & corrupted) == corrupted;
-  t.wrongly_rejected = (result.rejected_poses & ~corrupted) != 0;
+  const std::uint32_t calibrator_seed = static_cast<std::uint32_t>(rng());
   // The bound of the clean poses: sigma^2 I^-1 at the truth over the poses not corrupted.
   InverseModel<double> truth_inverse;
   if (to_inverse(sensor.truth, truth_inverse) != Status::kOk) return t;
@@ -90,12 +134,49 @@ OutlierTrial run_outlier_trial(std::uint64_t seed) {
       {clean_normalised.data(), clean_normalised.size()}, truth, nominal.gravity);
   if (!cholesky<double, 9>(info)) return t;
   const Vec<double, 9> sigma = (noise * noise * cholesky_inverse<double, 9>(info).diagonal()).cwiseSqrt();
-  double got[9];
   double want[9];
-  pack(Parameterization::kGaugeFixed9, result.normalised, got);
   pack(Parameterization::kGaugeFixed9, truth, want);
-  t.within_4_sigma = true;
-  for (int k = 0; k < 9; ++k) t.within_4_sigma = t.within_4_sigma && std::abs(got[k] - want[k]) <= 4 * sigma(k);
+  CalibrationProblem<double> noise_free;
+  if (t.corrupted &&
+      noise_free.set({noise_free_counts.data(), noise_free_counts.size()}, nominal) == Status::kOk) {
+    std::vector<Vec3<double>> normalised(noise_free.normalised_poses().begin(),
+                                         noise_free.normalised_poses().end());
+    // Norm residual r = -d e / (2 g) of the algebraic one e.
+    const double g = nominal.gravity;
+    const double d = g * g - truth.f0.squaredNorm();
+    const double scale = CalibratorConfig<double>{}.robust_scale;
+    t.margin_sigma = identifiability_margin(normalised, corrupted, d * d / (4 * g * g),
+                                            scale * scale, noise);
+  }
+  auto calibrator = std::make_unique<Calibrator<double>>();
+  // One robust fit; false when it gave no model.
+  auto fit = [&](bool exact, bool& named, bool& within) {
+    CalibratorConfig<double> config;
+    config.robust = true;
+    config.robust_exact = exact;
+    if (calibrator->start(problem, config, calibrator_seed) != Status::kOk) return false;
+    calibrator->run();
+    if (calibrator->phase() != CalibrationPhase::kDone) return false;
+    const CalibrationResult<double>& result = calibrator->result();
+    named = (result.rejected_poses & corrupted) == corrupted;
+    double got[9];
+    pack(Parameterization::kGaugeFixed9, result.normalised, got);
+    within = true;
+    for (int k = 0; k < 9; ++k) within = within && std::abs(got[k] - want[k]) <= 4 * sigma(k);
+    return true;
+  };
+  bool swarm_only_ok = fit(false, t.swarm_only_named, t.swarm_only_within);
+  t.swarm_only_named = swarm_only_ok && t.swarm_only_named;
+  t.swarm_only_within = swarm_only_ok && t.swarm_only_within;
+  t.ok = fit(true, t.named, t.within_4_sigma);
+  if (!t.ok) {
+    t.named = t.within_4_sigma = false;
+    return t;
+  }
+  const CalibrationResult<double>& result = calibrator->result();
+  t.certified = result.certificate.certified;
+  t.wrongly_rejected = (result.rejected_poses & ~corrupted) != 0;
+  t.exact_named = result.exact_rejected_poses == corrupted;
   return t;
 }
 
@@ -103,15 +184,42 @@ OutlierTrial run_outlier_trial(std::uint64_t seed) {
 
 int run_outlier_montecarlo(const MonteCarloOptions& options, std::ostream& out) {
   std::uint64_t corrupted = 0, clean = 0, ok = 0, within = 0, named = 0, wrong = 0, certified = 0;
-  std::uint64_t within_clean = 0;
+  std::uint64_t within_clean = 0, exact_named = 0, swarm_named = 0, swarm_within = 0;
+  // Corrupted trials by identifiability margin: tied (another set explains the noise-free
+  // poses as well: < 0.01 sigma), below kMargin sigma, and identifiable (>= kMargin sigma).
+  constexpr double kMargin = 8.0;
+  std::uint64_t tied = 0, weak = 0, weak_named = 0, identifiable = 0, identifiable_named = 0,
+                identifiable_within = 0;
+  // The corrupted trials by class: [one or two outliers][12-15 or 16-24 poses].
+  std::uint64_t class_trials[2][2] = {}, class_named[2][2] = {}, class_within[2][2] = {};
   for (std::uint64_t i = 0; i < options.trials; ++i) {
     const OutlierTrial t = run_outlier_trial(options.seed + i);
+    if (t.corrupted) {
+      const std::size_t a = t.outliers - 1, b = t.poses >= 16 ? 1 : 0;
+      ++class_trials[a][b];
+      class_named[a][b] += t.named;
+      class_within[a][b] += t.within_4_sigma;
+      if (!t.named && std::getenv("PSOCAL_OUTLIER_TRACE")) std::fprintf(stderr, "trial %llu poses %zu outliers %zu smallest %.4f within %d margin %.2f exact %d\n", (unsigned long long)i, t.poses, t.outliers, t.smallest_error, t.within_4_sigma, t.margin_sigma, t.exact_named);
+    }
     ok += t.ok;
     certified += t.certified;
     if (t.corrupted) {
       ++corrupted;
       within += t.within_4_sigma;
       named += t.named;
+      exact_named += t.exact_named;
+      swarm_named += t.swarm_only_named;
+      swarm_within += t.swarm_only_within;
+      if (t.margin_sigma >= kMargin) {
+        ++identifiable;
+        identifiable_named += t.named;
+        identifiable_within += t.within_4_sigma;
+      } else if (t.margin_sigma < 0.01) {
+        ++tied;
+      } else {
+        ++weak;
+        weak_named += t.named;
+      }
     } else {
       ++clean;
       within_clean += t.within_4_sigma;
@@ -127,6 +235,14 @@ int run_outlier_montecarlo(const MonteCarloOptions& options, std::ostream& out) 
     j["clean_trials"] = clean;
     j["within_4_sigma_rate"] = pct(within, corrupted) / 100.0;
     j["corrupted_named_rate"] = pct(named, corrupted) / 100.0;
+    j["exact_search_named_rate"] = pct(exact_named, corrupted) / 100.0;
+    j["swarm_from_least_squares_named_rate"] = pct(swarm_named, corrupted) / 100.0;
+    j["swarm_from_least_squares_within_4_sigma_rate"] = pct(swarm_within, corrupted) / 100.0;
+    j["identifiable_trials"] = identifiable;
+    j["identifiable_named_rate"] = pct(identifiable_named, identifiable) / 100.0;
+    j["identifiable_within_4_sigma_rate"] = pct(identifiable_within, identifiable) / 100.0;
+    j["unidentifiable_trials"] = tied;
+    j["weakly_identifiable_trials"] = weak;
     j["clean_within_4_sigma_rate"] = pct(within_clean, clean) / 100.0;
     j["clean_wrongly_rejected_rate"] = pct(wrong, clean) / 100.0;
     j["certified_rate"] = pct(certified, options.trials) / 100.0;
@@ -140,6 +256,23 @@ int run_outlier_montecarlo(const MonteCarloOptions& options, std::ostream& out) 
   std::snprintf(line, sizeof line, "corrupted trials %llu: every parameter within 4 sigma (clean-pose bound) %.2f%%, corrupted poses named %.2f%%\n",
                 static_cast<unsigned long long>(corrupted), pct(within, corrupted), pct(named, corrupted));
   out << line;
+  std::snprintf(line, sizeof line, "  the exact search alone names exactly the corrupted poses in %.2f%%; the swarm seeded with the least-squares result alone: named %.2f%%, within 4 sigma %.2f%%\n",
+                pct(exact_named, corrupted), pct(swarm_named, corrupted), pct(swarm_within, corrupted));
+  out << line;
+  std::snprintf(line, sizeof line, "  identifiable (noise-free margin >= %.0f sigma): %llu trials, named %.2f%%, within 4 sigma %.2f%%\n", kMargin,
+                static_cast<unsigned long long>(identifiable), pct(identifiable_named, identifiable), pct(identifiable_within, identifiable));
+  out << line;
+  std::snprintf(line, sizeof line, "  not identifiable (another set explains the noise-free poses as well or better): %llu trials; margin 0.01-%.0f sigma: %llu trials, named %.2f%%\n",
+                static_cast<unsigned long long>(tied), kMargin, static_cast<unsigned long long>(weak), pct(weak_named, weak));
+  out << line;
+  for (int a = 0; a < 2; ++a) {
+    for (int b = 0; b < 2; ++b) {
+      std::snprintf(line, sizeof line, "  %d corrupted, %s poses: %llu trials, named %.2f%%, within 4 sigma %.2f%%\n", a + 1,
+                    b ? "16-24" : "12-15", static_cast<unsigned long long>(class_trials[a][b]),
+                    pct(class_named[a][b], class_trials[a][b]), pct(class_within[a][b], class_trials[a][b]));
+      out << line;
+    }
+  }
   std::snprintf(line, sizeof line, "clean trials %llu: within 4 sigma %.2f%%, a clean pose wrongly rejected %.2f%%\n",
                 static_cast<unsigned long long>(clean), pct(within_clean, clean), pct(wrong, clean));
   out << line;

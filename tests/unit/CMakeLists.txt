@@ -6,6 +6,7 @@ set(PSOCAL_SIM_INCLUDE_DIR ${CMAKE_SOURCE_DIR}/host_sim/include)
 add_executable(psocal_unit_tests
   calibrator_test.cpp
   closed_form_test.cpp
+  outlier_search_test.cpp
   fisher_test.cpp
   model_gauge_test.cpp
   problem_input_test.cpp

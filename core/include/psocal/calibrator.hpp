@@ -10,6 +10,7 @@
 #include "psocal/calibration_problem.hpp"
 #include "psocal/certificate.hpp"
 #include "psocal/levenberg_marquardt.hpp"
+#include "psocal/outlier_search.hpp"
 #include "psocal/swarm_optimizer.hpp"
 
 namespace psocal {
@@ -36,11 +37,16 @@ struct CalibratorConfig {
   Scalar certify_sigma = Scalar(1);
   /// With kClosedForm: run the seeded swarm when the closed form fails or is not certified.
   bool fallback = true;
-  /// Outlier-robust fit: after the least-squares result, the swarm (seeded with it) minimises
-  /// Tukey's biweight of the norm residuals; poses beyond robust_scale are rejected, and the
-  /// closed form, polish and certificate run again on the poses kept.
+  /// Outlier-robust fit: after the least-squares result, the swarm (seeded with it, and with
+  /// the exact search's fit when robust_exact) minimises Tukey's biweight of the norm
+  /// residuals; poses beyond robust_scale are rejected, and the closed form, polish and
+  /// certificate run again on the poses kept.
   bool robust = false;
   Scalar robust_scale = Scalar(1e-3);  ///< Tukey's c, g: residuals beyond it count as outliers, > 0.
+  /// Robust fit: seed the swarm with the exact search's best fit (outlier_search.hpp: every
+  /// set of one or two poses left out, penalty robust_scale^2 per pose); false seeds it with
+  /// the least-squares result alone.
+  bool robust_exact = true;
 };
 
 enum class CalibrationPhase : std::uint8_t {
@@ -51,7 +57,7 @@ enum class CalibrationPhase : std::uint8_t {
   kFailed,  ///< result().status says why.
   kClosedForm,  ///< Folding poses into the algebraic fit.
   kCertify,     ///< Computing the certificate of the polished result.
-  kRobustSeed,  ///< Robust fit: one leave-one-out closed form per step, the swarm's seed.
+  kRobustSeed,  ///< Robust fit: the exact outlier search (a bounded part per step), the swarm's seed.
 };
 
 template <typename Scalar>
@@ -70,6 +76,8 @@ struct CalibrationResult {
   Certificate<Scalar> certificate{};   ///< Bound, gap and region of the final result.
   bool robust = false;                 ///< The outlier-robust fit produced the result.
   std::uint32_t rejected_poses = 0;    ///< Robust fit: bit j set when pose j was left out.
+  /// Robust fit with robust_exact: the poses the exact search alone would leave out.
+  std::uint32_t exact_rejected_poses = 0;
 };
 
 template <typename Scalar>
@@ -146,10 +154,8 @@ class Calibrator {
   const CalibrationProblem<Scalar>* active_ = nullptr;  // the poses being fitted
   CalibrationProblem<Scalar> kept_{};                  // the robust fit's kept poses
   Stage stage_ = Stage::kLeastSquares;
-  AlgebraicFit<Scalar> leave_one_out_{};
-  std::size_t left_out_ = 0;
+  OutlierSearch<Scalar> outlier_search_{};
   std::uint32_t refits_ = 0;
-  Scalar seed_cost_ = Scalar(0);
   NormalisedModel<Scalar> seed_model_{};
   SwarmOptimizer<Scalar, kMaxDimension, kSwarmSize> swarm_{};
   LevenbergMarquardt<Scalar> polish_{};
