@@ -61,6 +61,8 @@ Status Calibrator<Scalar>::start(const CalibrationProblem<Scalar>& problem,
   stage_ = Stage::kLeastSquares;
   fit_.reset();
   folded_ = 0;
+  certifying_ = false;
+  keep_pending_ = false;
   polish_evaluations_ = 0;
   reported_ = 0;
   phase_ = CalibrationPhase::kClosedForm;
@@ -175,15 +177,26 @@ void Calibrator<Scalar>::finish_polish() {
 }
 
 template <typename Scalar>
-void Calibrator<Scalar>::certify_result() {
-  const Scalar f_max = active_->bias_norm_bound();
-  Certificate<Scalar> certificate;
-  Status status = result_.closed_form == Status::kOk
-                      ? certify(active_->normalised_poses(), active_->gravity(), f_max, fit_,
-                                algebraic_, result_.normalised, config_.certify_sigma, certificate)
-                      : result_.closed_form;
-  result_.certificate = certificate;
-  (void)status;  // an uncomputable certificate is an uncertified one
+void Calibrator<Scalar>::certify_step() {
+  // Three bounded parts (certificate.hpp); an uncomputable certificate is an uncertified one.
+  if (!certifying_) {
+    result_.certificate = Certificate<Scalar>{};
+    certifying_ = result_.closed_form == Status::kOk &&
+                  certificate_work_.start(active_->normalised_poses(), active_->gravity(),
+                                          active_->bias_norm_bound(), fit_, algebraic_,
+                                          result_.normalised,
+                                          config_.certify_sigma) == Status::kOk;
+    if (!certifying_) return judge_certificate();
+  }
+  if (certificate_work_.step()) return;
+  certifying_ = false;
+  result_.certificate = certificate_work_.certificate();
+  judge_certificate();
+}
+
+template <typename Scalar>
+void Calibrator<Scalar>::judge_certificate() {
+  const Certificate<Scalar>& certificate = result_.certificate;
   // Judged again against the fit of the kept poses, an outlier the first fit hid shows.
   if (stage_ == Stage::kRobustRefit && result_.status == Status::kOk) {
     return reject_and_refit(result_.normalised);
@@ -215,6 +228,7 @@ void Calibrator<Scalar>::certify_result() {
 
 template <typename Scalar>
 void Calibrator<Scalar>::robust_seed_step() {
+  if (keep_pending_) return refit_kept();
   if (outlier_search_.step()) return;
   result_.exact_rejected_poses = outlier_search_.rejected();
   NormalisedModel<Scalar> model;
@@ -252,7 +266,6 @@ void Calibrator<Scalar>::finish_robust_search() {
 
 template <typename Scalar>
 void Calibrator<Scalar>::reject_and_refit(const NormalisedModel<Scalar>& best) {
-  std::array<Vec3<Scalar>, kMaxPoses> kept;
   std::size_t count = 0;
   std::uint32_t rejected = 0;
   const NominalSensor<Scalar>& nominal = problem_->nominal();
@@ -262,16 +275,29 @@ void Calibrator<Scalar>::reject_and_refit(const NormalisedModel<Scalar>& best) {
     if (std::abs(r) > config_.robust_scale) {
       rejected |= 1u << j;
     } else {
-      kept[count++] = n.cwiseProduct(nominal.scale) + nominal.zero_g;  // back to counts
+      kept_counts_[count++] = n.cwiseProduct(nominal.scale) + nominal.zero_g;  // back to counts
     }
   }
   // Nothing (more) to reject, or too little left to judge: the latest fit stands.
-  if (rejected == result_.rejected_poses || count < kMinPoses + 1 || ++refits_ > 3 ||
-      kept_.set({kept.data(), count}, nominal) != Status::kOk) {
+  if (rejected == result_.rejected_poses || count < kMinPoses + 1 || ++refits_ > 3) {
     phase_ = CalibrationPhase::kDone;
     return;
   }
-  result_.rejected_poses = rejected;
+  // The kept poses' problem (its observability check) is the next step's work.
+  kept_count_ = count;
+  kept_rejected_ = rejected;
+  keep_pending_ = true;
+  phase_ = CalibrationPhase::kRobustSeed;
+}
+
+template <typename Scalar>
+void Calibrator<Scalar>::refit_kept() {
+  keep_pending_ = false;
+  if (kept_.set({kept_counts_.data(), kept_count_}, problem_->nominal()) != Status::kOk) {
+    phase_ = CalibrationPhase::kDone;  // the kept poses do not observe the nine: the latest fit stands
+    return;
+  }
+  result_.rejected_poses = kept_rejected_;
   active_ = &kept_;
   stage_ = Stage::kRobustRefit;
   fit_.reset();
@@ -280,16 +306,21 @@ void Calibrator<Scalar>::reject_and_refit(const NormalisedModel<Scalar>& best) {
 }
 
 template <typename Scalar>
+void Calibrator<Scalar>::swarm_step() {
+  const std::size_t poses = problem_->pose_count();  // both costs run over every pose
+  const std::size_t particles = poses > 0 ? kSwarmPoseTermsPerStep / poses : 1;
+  if (swarm_.advance(static_cast<int>(particles)) != SwarmStop::kRunning) finish_swarm();
+}
+
+template <typename Scalar>
 CalibrationPhase Calibrator<Scalar>::step() {
   switch (phase_) {
     case CalibrationPhase::kClosedForm: fold_poses(); break;
-    case CalibrationPhase::kSwarm:
-      if (swarm_.step() != SwarmStop::kRunning) finish_swarm();
-      break;
+    case CalibrationPhase::kSwarm: swarm_step(); break;
     case CalibrationPhase::kPolish:
       if (!polish_.step()) finish_polish();
       break;
-    case CalibrationPhase::kCertify: certify_result(); break;
+    case CalibrationPhase::kCertify: certify_step(); break;
     case CalibrationPhase::kRobustSeed: robust_seed_step(); break;
     case CalibrationPhase::kIdle:
     case CalibrationPhase::kDone:
@@ -314,6 +345,8 @@ Status Calibrator<Scalar>::run() {
 template <typename Scalar>
 void Calibrator<Scalar>::abort() {
   phase_ = CalibrationPhase::kIdle;
+  certifying_ = false;
+  keep_pending_ = false;
   result_ = CalibrationResult<Scalar>{};
 }
 

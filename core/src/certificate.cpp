@@ -69,11 +69,12 @@ Scalar bias_bound_of_ball(const AlgebraicVector<Scalar>& x, Scalar eps, Scalar g
 }  // namespace
 
 template <typename Scalar>
-Status certify(Span<Vec3<Scalar>> poses, Scalar gravity, Scalar f_max,
-               const AlgebraicFit<Scalar>& fit, const AlgebraicVector<Scalar>& x,
-               const NormalisedModel<Scalar>& model, Scalar threshold,
-               Certificate<Scalar>& out, Vec<Scalar, 9>* sigma) {
-  out = Certificate<Scalar>{};
+Status CertificateWork<Scalar>::start(Span<Vec3<Scalar>> poses, Scalar gravity, Scalar f_max,
+                                      const AlgebraicFit<Scalar>& fit,
+                                      const AlgebraicVector<Scalar>& x,
+                                      const NormalisedModel<Scalar>& model, Scalar threshold) {
+  out_ = Certificate<Scalar>{};
+  part_ = 3;
   if (!std::isfinite(gravity) || !std::isfinite(f_max) || !std::isfinite(threshold) ||
       !all_finite(x) || !all_finite(model.K) || !all_finite(model.f0)) {
     return Status::kNonFiniteInput;
@@ -82,72 +83,121 @@ Status certify(Span<Vec3<Scalar>> poses, Scalar gravity, Scalar f_max,
       !(threshold > Scalar(0)) || poses.size < 9) {
     return Status::kInvalidArgument;
   }
-  out.bias_bound = f_max;
-  const Scalar g2 = gravity * gravity;
+  out_.bias_bound = f_max;
+  poses_ = poses;
+  gravity_ = gravity;
+  f_max_ = f_max;
+  threshold_ = threshold;
+  fit_ = &fit;
+  x_ = x;
+  model_ = model;
+  sigma_.setZero();
+  part_ = 0;
+  return Status::kOk;
+}
+
+template <typename Scalar>
+void CertificateWork<Scalar>::bound() {
+  const Scalar g2 = gravity_ * gravity_;
   // Both sums directly from the residuals, so neither carries the factor's rounding.
   Scalar cost = Scalar(0);
   Scalar norm_squares = Scalar(0);
-  for (const Vec3<Scalar>& n : poses) {
-    const Vec3<Scalar> f = model.K * n - model.f0;
+  for (const Vec3<Scalar>& n : poses_) {
+    const Vec3<Scalar> f = model_.K * n - model_.f0;
     const Scalar e = g2 - f.squaredNorm();
     cost += e * e;
-    const Scalar r = gravity - f.norm();
+    const Scalar r = gravity_ - f.norm();
     norm_squares += r * r;
   }
-  const Scalar s_min = algebraic_cost(poses, x);
-  const Scalar r_inverse = inverse_frobenius(fit.factor());
+  norm_squares_ = norm_squares;
+  const Scalar s_min = algebraic_cost(poses_, x_);
+  const Scalar r_inverse = inverse_frobenius(fit_->factor());
 
   // Rounds of: the ellipsoid S(x) <= cost / (g^2 - f^2)^2 around x*, then the largest |f0| in
   // the ball that contains it. Each round's f is a valid bound for every better calibration.
-  Scalar f = f_max;
+  Scalar f = f_max_;
   Scalar rho = Scalar(0);
   for (int round = 0; round < 6; ++round) {
     const Scalar c = g2 - f * f;
     const Scalar excess = cost / (c * c) - s_min;
     rho = excess > Scalar(0) ? std::sqrt(excess) : Scalar(0);
-    const Scalar tighter = bias_bound_of_ball(x, rho * r_inverse, gravity);
+    const Scalar tighter = bias_bound_of_ball(x_, rho * r_inverse, gravity_);
     if (!(tighter < f)) break;
     f = tighter;
   }
-  out.tightened_bias_bound = f;
+  rho_ = rho;
+  out_.tightened_bias_bound = f;
   const Scalar c = g2 - f * f;
-  out.lower_bound = c * c * s_min;
-  out.relative_gap = cost > Scalar(0) ? (cost - out.lower_bound) / cost : Scalar(0);
+  out_.lower_bound = c * c * s_min;
+  out_.relative_gap = cost > Scalar(0) ? (cost - out_.lower_bound) / cost : Scalar(0);
+}
 
-  // The region in canonical parameters, to first order: R J dtheta within rho.
-  const Information<Scalar> information = information_matrix(poses, model, gravity);
-  // Lazy (coefficient-wise) products: Eigen's blocked product of 9x9 matrices could reach
-  // for a heap workspace.
-  const Mat<Scalar, 9, 9> m = fit.factor().lazyProduct(algebraic_jacobian(model, gravity));
-  Mat<Scalar, 9, 9> region = m.transpose().lazyProduct(m);
-  Information<Scalar> info_factor = information;
-  const Scalar dof = static_cast<Scalar>(poses.size) - Scalar(9);
-  Vec<Scalar, 9> s;
-  s.setConstant(std::numeric_limits<Scalar>::infinity());
+template <typename Scalar>
+void CertificateWork<Scalar>::uncertainty() {
+  // The nine canonical 1-sigma from the Fisher information and the norm residuals.
+  Information<Scalar> info_factor = information_matrix(poses_, model_, gravity_);
+  const Scalar dof = static_cast<Scalar>(poses_.size) - Scalar(9);
+  sigma_.setConstant(std::numeric_limits<Scalar>::infinity());
   if (dof > Scalar(0) && cholesky<Scalar, 9>(info_factor)) {
-    s = (norm_squares / dof * cholesky_inverse<Scalar, 9>(info_factor).diagonal())
-            .cwiseMax(Scalar(0))
-            .cwiseSqrt();
+    sigma_ = (norm_squares_ / dof * cholesky_inverse<Scalar, 9>(info_factor).diagonal())
+                 .cwiseMax(Scalar(0))
+                 .cwiseSqrt();
   }
-  if (sigma != nullptr) *sigma = s;
+}
+
+template <typename Scalar>
+void CertificateWork<Scalar>::region() {
+  // The region in canonical parameters, to first order: R J dtheta within rho.
   Scalar worst = Scalar(0);
-  if (rho > Scalar(0)) {
+  if (rho_ > Scalar(0)) {
+    // Lazy (coefficient-wise) products: Eigen's blocked product of 9x9 matrices could reach
+    // for a heap workspace.
+    const Mat<Scalar, 9, 9> m = fit_->factor().lazyProduct(algebraic_jacobian(model_, gravity_));
+    Mat<Scalar, 9, 9> region = m.transpose().lazyProduct(m);
     if (!cholesky<Scalar, 9>(region)) {
       worst = std::numeric_limits<Scalar>::infinity();
     } else {
       const Vec<Scalar, 9> c_diag = cholesky_inverse<Scalar, 9>(region).diagonal();
       for (int k = 0; k < 9; ++k) {
-        const Scalar half = rho * std::sqrt(c_diag(k) > Scalar(0) ? c_diag(k) : Scalar(0));
-        const Scalar ratio = half / s(k);
+        const Scalar half = rho_ * std::sqrt(c_diag(k) > Scalar(0) ? c_diag(k) : Scalar(0));
+        const Scalar ratio = half / sigma_(k);
         if (!(ratio <= worst)) worst = ratio;  // NaN (0 / 0 never: half > 0 here) stays worst
       }
     }
   }
-  out.region_sigma = worst;
-  out.certified = worst <= threshold && model.f0.norm() <= f_max;
-  return Status::kOk;
+  out_.region_sigma = worst;
+  out_.certified = worst <= threshold_ && model_.f0.norm() <= f_max_;
 }
 
+template <typename Scalar>
+bool CertificateWork<Scalar>::step() {
+  switch (part_) {
+    case 0: bound(); break;
+    case 1: uncertainty(); break;
+    case 2: region(); break;
+    default: return false;
+  }
+  return ++part_ < 3;
+}
+
+template <typename Scalar>
+Status certify(Span<Vec3<Scalar>> poses, Scalar gravity, Scalar f_max,
+               const AlgebraicFit<Scalar>& fit, const AlgebraicVector<Scalar>& x,
+               const NormalisedModel<Scalar>& model, Scalar threshold,
+               Certificate<Scalar>& out, Vec<Scalar, 9>* sigma) {
+  CertificateWork<Scalar> work;
+  const Status status = work.start(poses, gravity, f_max, fit, x, model, threshold);
+  if (status == Status::kOk) {
+    while (work.step()) {
+    }
+    if (sigma != nullptr) *sigma = work.sigma();
+  }
+  out = work.certificate();
+  return status;
+}
+
+template class CertificateWork<float>;
+template class CertificateWork<double>;
 template Status certify(Span<Vec3<float>>, float, float, const AlgebraicFit<float>&,
                         const AlgebraicVector<float>&, const NormalisedModel<float>&, float,
                         Certificate<float>&, Vec<float, 9>*);

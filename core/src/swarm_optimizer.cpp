@@ -65,6 +65,7 @@ Status SwarmOptimizerBase<Scalar>::start(const Objective<Scalar>& objective, con
   evaluations_ = 0;
   stagnation_since_ = 0;
   initialised_ = false;
+  next_particle_ = 0;
   stop_ = SwarmStop::kRunning;
   return Status::kOk;
 }
@@ -85,31 +86,27 @@ Scalar SwarmOptimizerBase<Scalar>::evaluate(const Scalar* x) {
 }
 
 template <typename Scalar>
-void SwarmOptimizerBase<Scalar>::initialise() {
-  for (int i = 0; i < size_; ++i) {
-    Scalar* x = s_.position + i * capacity_;
-    Scalar* v = s_.velocity + i * capacity_;
-    Scalar* p = s_.personal + i * capacity_;
-    for (int d = 0; d < dim_; ++d) {
-      const Scalar side = s_.upper[d] - s_.lower[d];
-      const Scalar drawn = s_.lower[d] + random_.template uniform<Scalar>() * side;
-      x[d] = i == 0 && seeded_ ? p[d] : drawn;  // a seed waits in particle 0's personal best
-      v[d] = (Scalar(2) * random_.template uniform<Scalar>() - Scalar(1)) * s_.vmax[d];
-      p[d] = x[d];
-    }
-    const Scalar cost = evaluate(x);
-    s_.personal_cost[i] = cost;
-    if (i == 0 || cost < best_cost_) {
-      best_cost_ = cost;
-      for (int d = 0; d < dim_; ++d) best_[d] = x[d];
-    }
+void SwarmOptimizerBase<Scalar>::initialise_particle(int i) {
+  Scalar* x = s_.position + i * capacity_;
+  Scalar* v = s_.velocity + i * capacity_;
+  Scalar* p = s_.personal + i * capacity_;
+  for (int d = 0; d < dim_; ++d) {
+    const Scalar side = s_.upper[d] - s_.lower[d];
+    const Scalar drawn = s_.lower[d] + random_.template uniform<Scalar>() * side;
+    x[d] = i == 0 && seeded_ ? p[d] : drawn;  // a seed waits in particle 0's personal best
+    v[d] = (Scalar(2) * random_.template uniform<Scalar>() - Scalar(1)) * s_.vmax[d];
+    p[d] = x[d];
   }
-  stagnation_reference_ = best_cost_;
-  initialised_ = true;
+  const Scalar cost = evaluate(x);
+  s_.personal_cost[i] = cost;
+  if (i == 0 || cost < best_cost_) {
+    best_cost_ = cost;
+    for (int d = 0; d < dim_; ++d) best_[d] = x[d];
+  }
 }
 
 template <typename Scalar>
-void SwarmOptimizerBase<Scalar>::iterate() {
+void SwarmOptimizerBase<Scalar>::move_particle(int i) {
   // Locals: the particle arrays are written through Scalar pointers, which could alias the
   // configuration as far as the compiler knows; copies keep the inner loop in registers.
   const Scalar w = inertia(iteration_);
@@ -120,38 +117,40 @@ void SwarmOptimizerBase<Scalar>::iterate() {
   const Scalar* const vmax = s_.vmax;
   const Scalar* const best = best_;
   const int dim = dim_;
-  for (int i = 0; i < size_; ++i) {
-    Scalar* x = s_.position + i * capacity_;
-    Scalar* v = s_.velocity + i * capacity_;
-    const Scalar* p = s_.personal + i * capacity_;
-    for (int d = 0; d < dim; ++d) {
-      const Scalar r1 = random_.template uniform<Scalar>();
-      const Scalar r2 = random_.template uniform<Scalar>();
-      // Eq. (8): c1 pulls to the global best, c2 to the particle's own best.
-      Scalar vd = w * v[d] + c1 * r1 * (best[d] - x[d]) + c2 * r2 * (p[d] - x[d]);
-      if (vd > vmax[d]) vd = vmax[d];
-      if (vd < -vmax[d]) vd = -vmax[d];
-      Scalar xd = x[d] + vd;
-      // A particle leaving the box stops at its wall and bounces back with a random part of
-      // its speed. Merely stopping it there (zero velocity) lets the swarm collapse onto a
-      // wall once its bests sit there: no pull and no inertia would carry it back inside.
-      if (xd < lower[d]) {
-        xd = lower[d];
-        vd = -vd * random_.template uniform<Scalar>();
-      } else if (xd > upper[d]) {
-        xd = upper[d];
-        vd = -vd * random_.template uniform<Scalar>();
-      }
-      x[d] = xd;
-      v[d] = vd;
+  Scalar* x = s_.position + i * capacity_;
+  Scalar* v = s_.velocity + i * capacity_;
+  const Scalar* p = s_.personal + i * capacity_;
+  for (int d = 0; d < dim; ++d) {
+    const Scalar r1 = random_.template uniform<Scalar>();
+    const Scalar r2 = random_.template uniform<Scalar>();
+    // Eq. (8): c1 pulls to the global best, c2 to the particle's own best.
+    Scalar vd = w * v[d] + c1 * r1 * (best[d] - x[d]) + c2 * r2 * (p[d] - x[d]);
+    if (vd > vmax[d]) vd = vmax[d];
+    if (vd < -vmax[d]) vd = -vmax[d];
+    Scalar xd = x[d] + vd;
+    // A particle leaving the box stops at its wall and bounces back with a random part of
+    // its speed. Merely stopping it there (zero velocity) lets the swarm collapse onto a
+    // wall once its bests sit there: no pull and no inertia would carry it back inside.
+    if (xd < lower[d]) {
+      xd = lower[d];
+      vd = -vd * random_.template uniform<Scalar>();
+    } else if (xd > upper[d]) {
+      xd = upper[d];
+      vd = -vd * random_.template uniform<Scalar>();
     }
-    const Scalar cost = evaluate(x);
-    if (cost < s_.personal_cost[i]) {
-      s_.personal_cost[i] = cost;
-      Scalar* personal = s_.personal + i * capacity_;
-      for (int d = 0; d < dim; ++d) personal[d] = x[d];
-    }
+    x[d] = xd;
+    v[d] = vd;
   }
+  const Scalar cost = evaluate(x);
+  if (cost < s_.personal_cost[i]) {
+    s_.personal_cost[i] = cost;
+    Scalar* personal = s_.personal + i * capacity_;
+    for (int d = 0; d < dim; ++d) personal[d] = x[d];
+  }
+}
+
+template <typename Scalar>
+void SwarmOptimizerBase<Scalar>::finish_iteration() {
   // Synchronous update: the global best moves once per iteration, after every particle moved.
   for (int i = 0; i < size_; ++i) {
     if (s_.personal_cost[i] < best_cost_) {
@@ -164,13 +163,7 @@ void SwarmOptimizerBase<Scalar>::iterate() {
 }
 
 template <typename Scalar>
-SwarmStop SwarmOptimizerBase<Scalar>::step() {
-  if (stop_ != SwarmStop::kRunning) return stop_;
-  if (!initialised_) {
-    initialise();
-  } else {
-    iterate();
-  }
+void SwarmOptimizerBase<Scalar>::check_stop() {
   if (best_cost_ <= config_.cost_tolerance) {
     stop_ = SwarmStop::kCostTolerance;
   } else if (iteration_ >= config_.max_iterations) {
@@ -184,7 +177,34 @@ SwarmStop SwarmOptimizerBase<Scalar>::step() {
       stop_ = SwarmStop::kStagnation;
     }
   }
+}
+
+template <typename Scalar>
+SwarmStop SwarmOptimizerBase<Scalar>::advance(int particles) {
+  if (stop_ != SwarmStop::kRunning) return stop_;
+  if (particles < 1) particles = 1;
+  for (int k = 0; k < particles && next_particle_ < size_; ++k, ++next_particle_) {
+    if (initialised_) {
+      move_particle(next_particle_);
+    } else {
+      initialise_particle(next_particle_);
+    }
+  }
+  if (next_particle_ < size_) return stop_;
+  next_particle_ = 0;
+  if (initialised_) {
+    finish_iteration();
+  } else {
+    stagnation_reference_ = best_cost_;
+    initialised_ = true;
+  }
+  check_stop();
   return stop_;
+}
+
+template <typename Scalar>
+SwarmStop SwarmOptimizerBase<Scalar>::step() {
+  return advance(size_);
 }
 
 template <typename Scalar>

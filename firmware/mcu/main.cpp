@@ -13,9 +13,10 @@
 //                              (guided) pipeline; ticks_polish is all local work: the closed
 //                              form, polish and certificate (also printed apart:
 //                              ticks_closed_form, ticks_polish_only, ticks_certify)
-//   ticks_step_max             the longest single Calibrator::step() (one poll's work)
+//   ticks_step_max, step_max_phase   the longest single Calibrator::step() (one poll's work)
+//                              and the CalibrationPhase it started in
 //   certified, region_sigma    the guided result's certificate
-//   robust_*, ticks_robust, ticks_robust_step_max   the robust fit of the same poses with
+//   robust_*, ticks_robust, ticks_robust_step_max, robust_step_max_phase   the robust fit of the same poses with
 //                              pose 3 given a 10 mg norm error: status, rejected-pose mask
 //   stack_used, stack_size     bytes
 // Under QEMU's -icount shift=0 every instruction advances virtual time by the same amount, so
@@ -139,6 +140,7 @@ psocal::CalibrationProblem<float> g_robust_problem;
 struct StepTicks {
   std::uint64_t by_phase[8] = {};
   std::uint64_t longest = 0;
+  std::size_t longest_phase = 0;  // the CalibrationPhase the longest step started in
 };
 
 StepTicks run_steps() {
@@ -149,7 +151,10 @@ StepTicks run_steps() {
     g_calibrator.step();
     const std::uint64_t spent = board_ticks() - before;
     t.by_phase[phase] += spent;
-    if (spent > t.longest) t.longest = spent;
+    if (spent > t.longest) {
+      t.longest = spent;
+      t.longest_phase = phase;
+    }
   }
   return t;
 }
@@ -230,6 +235,7 @@ int calibrate() {
   print_count("ticks_polish_only", ticks_polish_only);
   print_count("ticks_certify", ticks_certify);
   print_count("ticks_step_max", guided.longest);
+  print_count("step_max_phase", guided.longest_phase);
   print_count("certified", result.certificate.certified ? 1u : 0u);
   print_real("region_sigma", result.certificate.region_sigma);
   print_count("robust_status", static_cast<std::uint64_t>(robust_status));
@@ -237,6 +243,7 @@ int calibrate() {
   print_count("robust_certified", g_calibrator.result().certificate.certified ? 1u : 0u);
   print_count("ticks_robust", ticks_robust);
   print_count("ticks_robust_step_max", robust.longest);
+  print_count("robust_step_max_phase", robust.longest_phase);
   print_count("stack_used", board_stack_used());
   print_count("stack_size", board_stack_size());
   return status == psocal::Status::kOk ? 0 : 1;

@@ -206,6 +206,26 @@ TEST(SwarmOptimizer, IdenticalSeedsGiveBitIdenticalRuns) {
   EXPECT_EQ(std::memcmp(a.best_position(), c.best_position(), 3 * sizeof(double)), 0);
 }
 
+TEST(SwarmOptimizer, AdvancingAFewParticlesAtATimeGivesTheSameRunBitForBit) {
+  Rastrigin rastrigin(3);
+  Box<3> box(-5.12, 5.12);
+  const SwarmConfig<double> config = long_run(50);
+  SwarmOptimizer<double, 3, 20> whole;
+  ASSERT_EQ(whole.start(rastrigin, box.lower, box.upper, config, 42), Status::kOk);
+  whole.run();
+  for (const int particles : {1, 3, 7, 19}) {
+    SwarmOptimizer<double, 3, 20> split;
+    ASSERT_EQ(split.start(rastrigin, box.lower, box.upper, config, 42), Status::kOk);
+    std::uint32_t calls = 0;
+    while (split.advance(particles) == SwarmStop::kRunning) ++calls;
+    EXPECT_EQ(std::memcmp(whole.best_position(), split.best_position(), 3 * sizeof(double)), 0)
+        << particles;
+    EXPECT_EQ(whole.evaluations(), split.evaluations());
+    EXPECT_EQ(whole.iterations(), split.iterations());
+    EXPECT_GE(calls, whole.evaluations() / static_cast<std::uint32_t>(particles) - 1) << particles;
+  }
+}
+
 TEST(SwarmOptimizer, BookkeepingHoldsAtEveryStep) {
   Rastrigin rastrigin(3);
   Box<3> box(-5.12, 5.12);

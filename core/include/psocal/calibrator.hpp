@@ -19,6 +19,9 @@ namespace psocal {
 constexpr int kSwarmSize = 20;
 /// Poses the closed form folds in per step(): bounds the step on the MCU.
 constexpr std::size_t kClosedFormPosesPerStep = 4;
+/// Pose terms of the cost the swarm evaluates per step() (particles x poses, at least one
+/// particle): bounds the swarm's step on the MCU whatever the number of poses.
+constexpr std::size_t kSwarmPoseTermsPerStep = 48;
 
 /// How the calibrator looks for the minimum.
 enum class Search : std::uint8_t {
@@ -135,12 +138,15 @@ class Calibrator {
   void robust_seed_step();
   void finish_robust_search();
   void reject_and_refit(const NormalisedModel<Scalar>& model);
+  void refit_kept();
   void start_swarm(const NormalisedModel<Scalar>* seed_model);
   void start_polish(const NormalisedModel<Scalar>& model);
   void finish_swarm();
   void finish_polish();
   void finish(const NormalisedModel<Scalar>& model);
-  void certify_result();
+  void certify_step();
+  void judge_certificate();
+  void swarm_step();
   // After a failure of the closed-form path: the swarm if it has not run, else `status`.
   void fall_back(Status status);
   void fail(Status status);
@@ -156,6 +162,12 @@ class Calibrator {
   Stage stage_ = Stage::kLeastSquares;
   OutlierSearch<Scalar> outlier_search_{};
   std::uint32_t refits_ = 0;
+  CertificateWork<Scalar> certificate_work_{};
+  bool certifying_ = false;      // certificate_work_ started for the current result
+  bool keep_pending_ = false;  // a rejection made: the kept poses' problem is the next step
+  std::array<Vec3<Scalar>, kMaxPoses> kept_counts_{};  // the poses a rejection keeps, counts
+  std::size_t kept_count_ = 0;
+  std::uint32_t kept_rejected_ = 0;
   NormalisedModel<Scalar> seed_model_{};
   SwarmOptimizer<Scalar, kMaxDimension, kSwarmSize> swarm_{};
   LevenbergMarquardt<Scalar> polish_{};

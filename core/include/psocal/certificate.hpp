@@ -25,6 +25,43 @@ struct Certificate {
   bool certified = false;  ///< region_sigma <= the configured threshold and |f0| <= bias_bound.
 };
 
+/// The certificate computed in three bounded parts (the bound, the 1-sigma, the region), one
+/// per step(), so a poll loop stays responsive; certify() runs the same parts at once, with
+/// bit-identical results.
+template <typename Scalar>
+class CertificateWork {
+ public:
+  /// Checks the arguments as certify() does and prepares the parts; the poses and the fit
+  /// must outlive the work. kOk when step() has parts to run.
+  Status start(Span<Vec3<Scalar>> poses, Scalar gravity, Scalar f_max,
+               const AlgebraicFit<Scalar>& fit, const AlgebraicVector<Scalar>& x,
+               const NormalisedModel<Scalar>& model, Scalar threshold);
+  /// Runs the next part; false once the certificate is complete (or start() failed).
+  bool step();
+  /// The certificate so far (complete once step() returned false).
+  const Certificate<Scalar>& certificate() const { return out_; }
+  /// The nine canonical 1-sigma (after the second part).
+  const Vec<Scalar, 9>& sigma() const { return sigma_; }
+
+ private:
+  void bound();
+  void uncertainty();
+  void region();
+
+  Span<Vec3<Scalar>> poses_{};
+  Scalar gravity_ = Scalar(0);
+  Scalar threshold_ = Scalar(0);
+  Scalar f_max_ = Scalar(0);
+  const AlgebraicFit<Scalar>* fit_ = nullptr;
+  AlgebraicVector<Scalar> x_ = AlgebraicVector<Scalar>::Zero();
+  NormalisedModel<Scalar> model_{};
+  Scalar rho_ = Scalar(0);
+  Scalar norm_squares_ = Scalar(0);
+  Vec<Scalar, 9> sigma_ = Vec<Scalar, 9>::Zero();
+  Certificate<Scalar> out_{};
+  std::uint8_t part_ = 3;  // 0 bound, 1 uncertainty, 2 region, 3 done
+};
+
 /// Certificate of `model` on `poses` (normalised), given the algebraic fit of the same poses
 /// and its solution x. f_max must be below gravity; `threshold` (sigma) > 0. kInvalidArgument
 /// otherwise; kNonFiniteInput on NaN. `sigma` is written with the nine canonical 1-sigma

@@ -77,6 +77,10 @@ class SwarmOptimizerBase {
 
   /// One iteration (Size evaluations). Returns kRunning until a stop rule fires.
   SwarmStop step();
+  /// Part of an iteration: the next `particles` (>= 1) particles of the initialisation or
+  /// iteration under way, and its end once its last particle moved. Any split gives the
+  /// result of step(), bit for bit: the global best moves only at an iteration's end.
+  SwarmStop advance(int particles);
   /// Steps until a stop rule fires.
   SwarmStop run();
 
@@ -111,8 +115,10 @@ class SwarmOptimizerBase {
 
  private:
   Scalar evaluate(const Scalar* x);
-  void initialise();
-  void iterate();
+  void initialise_particle(int i);
+  void move_particle(int i);
+  void finish_iteration();
+  void check_stop();
 
   Storage s_;
   Scalar* best_;
@@ -127,6 +133,7 @@ class SwarmOptimizerBase {
   std::uint32_t stagnation_since_ = 0;
   std::uint32_t iteration_ = 0;
   std::uint32_t evaluations_ = 0;
+  int next_particle_ = 0;  // first particle the current initialisation or iteration has not moved
   bool initialised_ = false;
   bool seeded_ = false;  // particle 0 starts at the seed held in its personal best
   SwarmStop stop_ = SwarmStop::kNotStarted;
