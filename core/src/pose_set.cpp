@@ -42,6 +42,20 @@ void PoseSet<Scalar>::clear() {
 }
 
 template <typename Scalar>
+void PoseSet<Scalar>::remove(std::uint32_t poses) {
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < count_; ++i) {
+    if (i < 32 && ((poses >> i) & 1u)) continue;
+    poses_[kept] = poses_[i];
+    means_[kept] = means_[i];
+    directions_[kept] = directions_[i];
+    ++kept;
+  }
+  count_ = kept;
+  update_coverage();
+}
+
+template <typename Scalar>
 Vec3<Scalar> PoseSet<Scalar>::direction(const Vec3<Scalar>& mean) const {
   return (mean - config_.zero_g).cwiseQuotient(config_.scale);
 }

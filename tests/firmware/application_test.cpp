@@ -44,6 +44,7 @@ struct FirmwareRig {
   std::unique_ptr<Application<double>> app;
   ForwardModel<double> sensor = sim::table2_truth();
   Eigen::Vector3d up{0, 0, 1};
+  double norm = 1.0;  // specific force in g: above 1 a steady acceleration along gravity
   double carry[3] = {0, 0, 0};
   std::uint16_t sequence = 0;
 
@@ -80,7 +81,7 @@ struct FirmwareRig {
 
   // One 10 ms gate of the front-end: integer pulses, fractions carried.
   void gate(const Eigen::Vector3d& direction) {
-    const Eigen::Vector3d rate = predict(sensor, Vec3<double>(direction.normalized()));
+    const Eigen::Vector3d rate = predict(sensor, Vec3<double>(norm * direction.normalized()));
     protocol::PulseFrame p;
     for (int a = 0; a < 3; ++a) {
       const double pulses = rate(a) * 0.01 + carry[a];
@@ -314,6 +315,41 @@ TEST(Application, CanTriggeredRecalibrationCommitsAndSurvivesAPowerCycle) {
   expect_calibration_of(rig.app->store().active(), rig.sensor);
   EXPECT_EQ(rig.app->store().active().write_counter, 2u);
   EXPECT_NEAR(1.0 / rig.app->active().K(0, 0), rig.sensor.Ka(0, 0), 300.0);
+}
+
+TEST(Application, GuidedCalibrationAsksAgainForAPoseTheRobustFitRejects) {
+  FirmwareRig rig;
+  rig.boot_self_calibrated();
+  rig.io.interlock = true;
+  ASSERT_EQ(rig.command(Opcode::kStartCalibration)->code, AckCode::kOk);
+  rig.dwell(3.0);
+  // The operator follows the guidance, but one pose is taken under a steady 20 mg
+  // acceleration along gravity: static, and 20 mg off in norm.
+  const auto schedule = twelve_position_schedule<double>();
+  std::optional<std::uint8_t> bumped;
+  for (int i = 0; i < 20 && rig.app->state() == UnitState::kCollecting; ++i) {
+    const auto status = rig.last_status();
+    ASSERT_TRUE(status.has_value());
+    ASSERT_LT(status->next_pose, kSchedulePoses);
+    rig.turn_to(schedule[status->next_pose]);
+    if (i == 4) bumped = status->next_pose;
+    rig.norm = i == 4 ? 1.02 : 1.0;
+    rig.dwell(3.0);
+    rig.norm = 1.0;
+  }
+  rig.turn_to(Eigen::Vector3d(0.3, 0.2, 1.0));
+  for (int k = 0; k < 2000 && rig.app->state() == UnitState::kSolving; ++k) rig.idle_ms(1);
+  // Rejected: collecting again, and the next pose asked for is the bumped one.
+  ASSERT_TRUE(bumped.has_value());
+  ASSERT_EQ(rig.app->state(), UnitState::kCollecting) << to_string(rig.app->last_error());
+  rig.idle_ms(200);
+  ASSERT_TRUE(rig.last_status().has_value());
+  EXPECT_EQ(rig.last_status()->next_pose, *bumped);
+  rig.follow_guidance();
+  ASSERT_EQ(rig.app->state(), UnitState::kAwaitingCommit) << to_string(rig.app->last_error());
+  ASSERT_EQ(rig.command(Opcode::kCommit)->code, AckCode::kOk);
+  rig.io.interlock = false;
+  expect_calibration_of(rig.app->store().active(), rig.sensor);
 }
 
 TEST(Application, AbortWorksInEveryCalibratingStateAndIsRefusedWhenIdle) {

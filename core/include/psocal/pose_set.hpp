@@ -37,6 +37,9 @@ class PoseSet {
   Status configure(const PoseSetConfig<Scalar>& config);
   /// Empties the set, keeping the configuration.
   void clear();
+  /// Drops pose i for every bit i set in `poses` (indices as in means()); the rest keep their
+  /// order. Dropped schedule poses are uncovered again, so next_pose() asks for them.
+  void remove(std::uint32_t poses);
   /// Offers a pose. kNonFiniteInput for NaN, kZeroNorm for a pose at zero specific force,
   /// kCapacityExceeded when a new direction finds the set full; on error nothing changes.
   Status add(const PoseObservation<Scalar>& pose, PoseAdded* what = nullptr);

@@ -440,7 +440,7 @@ void Application<Scalar>::handle_in_use_pose(const PoseObservation<Scalar>& pose
   if (pose_set_.add(pose) != Status::kOk) return;
   if (!pose_set_.sufficient()) return;
   if (problem_.set(pose_set_.means(), config_.nominal) != Status::kOk ||
-      calibrator_.start(problem_, config_.calibrator, config_.seed + counters_.poses) != Status::kOk) {
+      calibrator_.start(problem_, solver_config(true), config_.seed + counters_.poses) != Status::kOk) {
     pose_set_.clear();
     return;
   }
@@ -450,6 +450,7 @@ void Application<Scalar>::handle_in_use_pose(const PoseObservation<Scalar>& pose
 template <typename Scalar>
 void Application<Scalar>::begin_collecting(bool self_calibration, bool auto_commit) {
   self_calibration_ = self_calibration;
+  reasks_ = 0;
   auto_commit_run_ = auto_commit;
   candidate_solving_ = false;
   has_candidate_ = false;
@@ -468,9 +469,16 @@ template <typename Scalar>
 void Application<Scalar>::begin_solving() {
   Status status = problem_.set(pose_set_.means(), config_.nominal);
   if (status != Status::kOk) return fail(status);
-  status = calibrator_.start(problem_, config_.calibrator, config_.seed + counters_.poses);
+  status = calibrator_.start(problem_, solver_config(self_calibration_), config_.seed + counters_.poses);
   if (status != Status::kOk) return fail(status);
   state_ = UnitState::kSolving;
+}
+
+template <typename Scalar>
+CalibratorConfig<Scalar> Application<Scalar>::solver_config(bool unattended) const {
+  CalibratorConfig<Scalar> c = config_.calibrator;
+  if (unattended ? config_.robust_unattended : config_.robust_guided) c.robust = true;
+  return c;
 }
 
 template <typename Scalar>
@@ -494,6 +502,16 @@ void Application<Scalar>::finish_solving() {
       holdout_candidate_sq_ = Scalar(0);
     }
     pose_set_.clear();
+    return;
+  }
+  if (!self_calibration_ && result.status == Status::kOk && result.rejected_poses != 0 &&
+      reasks_ < config_.guided_reasks) {
+    // The robust fit named poses that disagree (the unit moved or was bumped): ask for them
+    // again; the status frame's next pose points the operator at them.
+    ++reasks_;
+    pose_set_.remove(result.rejected_poses);
+    last_progress_us_ = now_us_;
+    state_ = UnitState::kCollecting;
     return;
   }
   certificate_ = certificate_frame(result);

@@ -60,6 +60,11 @@ struct AppConfig {
   std::uint32_t heartbeat_period_ms = 1000; ///< Heartbeats otherwise.
   std::uint32_t force_decimation = 0;  ///< Send a force frame every N samples; 0: never.
   std::uint32_t seed = 0;              ///< Seeds the swarm (never the challenges).
+  /// Power-up self-calibration and in-use candidates (no operator) use the outlier-robust fit.
+  bool robust_unattended = true;
+  /// Guided calibration uses the outlier-robust fit and asks again for the poses it rejects.
+  bool robust_guided = true;
+  std::uint8_t guided_reasks = 2;  ///< Rounds of asking again for rejected poses, then it stands.
 };
 
 /// The platform the composition root hands in.
@@ -137,6 +142,9 @@ class Application {
   void handle_in_use_pose(const PoseObservation<Scalar>& pose);
   void begin_collecting(bool self_calibration, bool auto_commit);
   void begin_solving();
+  // The calibrator configuration: config.calibrator, robust as robust_unattended or
+  // robust_guided say.
+  CalibratorConfig<Scalar> solver_config(bool unattended) const;
   void finish_solving();
   void fail(Status status);
   protocol::AckCode commit(const CalibrationRecord& record);
@@ -169,6 +177,7 @@ class Application {
   std::uint64_t last_progress_us_ = 0;
   std::uint64_t next_periodic_us_ = 0;
   bool self_calibration_ = false;
+  std::uint8_t reasks_ = 0;  // rounds of asking again for rejected poses in this calibration
   bool auto_commit_run_ = false;
   bool self_check_pending_ = false;
   bool suspect_ = false;
