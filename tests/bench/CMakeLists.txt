@@ -20,6 +20,8 @@ endif()
 # optimised builds only: instrumented builds run the benchmarks but cannot be held to times.
 set(PSOCAL_BENCH_MAX_CALIBRATION_US 30 CACHE STRING
     "Most CPU microseconds a double calibration of the Table 2 scenario may take")
+set(PSOCAL_BENCH_MIN_SPEEDUP_OVER_CERES 3 CACHE STRING
+    "Fewest times (integer) the double calibration must beat Ceres's LM in the same run")
 set(PSOCAL_BENCH_MIN_POSE_RESIDUALS_PER_S 20e6 CACHE STRING
     "Fewest pose residuals per CPU second the double cost over 12 poses must evaluate")
 if(CMAKE_BUILD_TYPE STREQUAL "Release" AND NOT PSOCAL_SANITIZE)
@@ -37,5 +39,6 @@ add_test(NAME bench.smoke
           -DENFORCE_TARGETS=${PSOCAL_BENCH_ENFORCE_TARGETS}
           -DMAX_CALIBRATION_US=${PSOCAL_BENCH_MAX_CALIBRATION_US}
           -DMIN_POSE_RESIDUALS_PER_S=${PSOCAL_BENCH_MIN_POSE_RESIDUALS_PER_S}
+          -DMIN_SPEEDUP_OVER_CERES=${PSOCAL_BENCH_MIN_SPEEDUP_OVER_CERES}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_targets.cmake)
 set_tests_properties(bench.smoke PROPERTIES LABELS bench TIMEOUT 300)

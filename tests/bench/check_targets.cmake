@@ -1,8 +1,12 @@
 # cmake -DBENCH=<psocal-bench> -DRESULTS=<json> -DENFORCE_TARGETS=ON|OFF
-#       -DMAX_CALIBRATION_US=<us> -DMIN_POSE_RESIDUALS_PER_S=<rate> -P check_targets.cmake
+#       -DMAX_CALIBRATION_US=<us> -DMIN_POSE_RESIDUALS_PER_S=<rate>
+#       -DMIN_SPEEDUP_OVER_CERES=<integer> -P check_targets.cmake
 #
 # Smoke test of psocal-bench: every benchmark must run without error and, when
-# ENFORCE_TARGETS is on, the double calibration and cost must meet their targets.
+# ENFORCE_TARGETS is on, the double calibration and cost must meet their targets. The
+# calibration is judged against its peer in the same run, Ceres's Levenberg-Marquardt on the
+# same poses (a comparison a loaded machine slows on both sides alike); only a build without
+# Ceres falls back to the absolute MAX_CALIBRATION_US.
 #
 # Machine load only ever makes a benchmark slower, so each one runs several short repetitions
 # and the best (least CPU time, highest rate) is compared with the target: a target fails
@@ -22,6 +26,7 @@ if(run_count EQUAL 0)
 endif()
 
 set(best_calibration_us)
+set(best_ceres_us)
 set(best_cost_rate)
 set(errors)
 math(EXPR last "${run_count} - 1")
@@ -46,6 +51,11 @@ foreach(i RANGE ${last})
     if(NOT best_calibration_us OR cpu_time LESS best_calibration_us)
       set(best_calibration_us ${cpu_time})
     endif()
+  elseif(name STREQUAL "ceres_lm/table2/double")
+    string(JSON cpu_time GET "${json}" benchmarks ${i} cpu_time)
+    if(NOT best_ceres_us OR cpu_time LESS best_ceres_us)
+      set(best_ceres_us ${cpu_time})
+    endif()
   elseif(name STREQUAL "cost/12_poses/double")
     string(JSON rate GET "${json}" benchmarks ${i} "pose_residuals/s")
     if(NOT best_cost_rate OR rate GREATER best_cost_rate)
@@ -66,8 +76,29 @@ endif()
 message(STATUS "best of ${repetitions}: calibrate/table2/double ${best_calibration_us} us "
                "(target <= ${MAX_CALIBRATION_US}), cost/12_poses/double "
                "${best_cost_rate} pose residuals/s (target >= ${MIN_POSE_RESIDUALS_PER_S})")
+# Microseconds (JSON decimals) to integer nanoseconds, for math(EXPR).
+function(to_ns value out)
+  string(REGEX MATCH "^([0-9]+)(\\.([0-9]*))?" _ "${value}")
+  set(whole ${CMAKE_MATCH_1})
+  string(SUBSTRING "${CMAKE_MATCH_3}000" 0 3 fraction)
+  math(EXPR ns "${whole} * 1000 + 1${fraction} - 1000")
+  set(${out} ${ns} PARENT_SCOPE)
+endfunction()
+if(best_ceres_us)
+  to_ns(${best_calibration_us} calibration_ns)
+  to_ns(${best_ceres_us} ceres_ns)
+  math(EXPR speedup_x100 "100 * ${ceres_ns} / ${calibration_ns}")
+  message(STATUS "best of ${repetitions}: ceres_lm/table2/double ${best_ceres_us} us, "
+                 "${speedup_x100}/100 times the calibration's (target >= ${MIN_SPEEDUP_OVER_CERES})")
+endif()
 if(ENFORCE_TARGETS)
-  if(best_calibration_us GREATER MAX_CALIBRATION_US)
+  if(best_ceres_us)
+    math(EXPR needed_x100 "100 * ${MIN_SPEEDUP_OVER_CERES}")
+    if(speedup_x100 LESS needed_x100)
+      message(FATAL_ERROR "calibrate/table2/double is only ${speedup_x100}/100 times faster than "
+                          "ceres_lm/table2/double (target >= ${MIN_SPEEDUP_OVER_CERES})")
+    endif()
+  elseif(best_calibration_us GREATER MAX_CALIBRATION_US)
     message(FATAL_ERROR "calibrate/table2/double: ${best_calibration_us} us > ${MAX_CALIBRATION_US} us")
   endif()
   if(best_cost_rate LESS MIN_POSE_RESIDUALS_PER_S)
