@@ -66,11 +66,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   Calibrator<double> calibrator;
   if (calibrator.start(problem, config, in.u32()) != Status::kOk) return 0;
   // Every stage is bounded: the closed form folds a few poses a step, the polish and the swarm
-  // have their budgets, the certificate a few rounds; a fallback or the robust fit's refits
-  // repeat them at most once per pose.
-  const std::uint32_t stage = config.swarm.max_iterations +
+  // have their budgets (a swarm iteration takes up to one step per particle), the certificate
+  // three parts, the outlier search a few poses or one row of pairs a step; a fallback or the
+  // robust fit's refits repeat them at most once per pose.
+  const std::uint32_t stage = (config.swarm.max_iterations + 1) * static_cast<std::uint32_t>(kSwarmSize) +
                               2 * config.polish_config.max_iterations +
-                              static_cast<std::uint32_t>(kMaxPoses) + 16;
+                              2 * static_cast<std::uint32_t>(kMaxPoses) + 16;
   const std::uint32_t bound = static_cast<std::uint32_t>(kMaxPoses + 3) * stage;
   CalibrationPhase phase = calibrator.phase();
   std::uint32_t steps = 0;
