@@ -60,7 +60,11 @@ AppConfig<double> fuzz_config() {
   c.auth.max_backoff_ms = 1600;
   return c;
 }
-constexpr std::uint32_t kMaxSolvingPolls = 25 + 40 + 2;  // swarm + polish budgets
+// Swarm (an iteration takes up to one poll per particle) + the polish, closed form and
+// certificate of the first fit and of up to three robust refits + the outlier search.
+constexpr std::uint32_t kMaxSolvingPolls =
+    (25 + 1) * static_cast<std::uint32_t>(kSwarmSize) + 4 * (40 + 8 + 3) +
+    2 * static_cast<std::uint32_t>(kMaxPoses) + 16;
 
 struct Snapshot {
   bool stored = false;
