@@ -61,6 +61,8 @@ Status Calibrator<Scalar>::start(const CalibrationProblem<Scalar>& problem,
   stage_ = Stage::kLeastSquares;
   fit_.reset();
   folded_ = 0;
+  certifying_ = false;
+  keep_pending_ = false;
   polish_evaluations_ = 0;
   reported_ = 0;
   phase_ = CalibrationPhase::kClosedForm;
@@ -175,27 +177,43 @@ void Calibrator<Scalar>::finish_polish() {
 }
 
 template <typename Scalar>
-void Calibrator<Scalar>::certify_result() {
-  const Scalar f_max = active_->bias_norm_bound();
-  Certificate<Scalar> certificate;
-  Status status = result_.closed_form == Status::kOk
-                      ? certify(active_->normalised_poses(), active_->gravity(), f_max, fit_,
-                                algebraic_, result_.normalised, config_.certify_sigma, certificate)
-                      : result_.closed_form;
-  result_.certificate = certificate;
-  (void)status;  // an uncomputable certificate is an uncertified one
+void Calibrator<Scalar>::certify_step() {
+  // Three bounded parts (certificate.hpp); an uncomputable certificate is an uncertified one.
+  if (!certifying_) {
+    result_.certificate = Certificate<Scalar>{};
+    certifying_ = result_.closed_form == Status::kOk &&
+                  certificate_work_.start(active_->normalised_poses(), active_->gravity(),
+                                          active_->bias_norm_bound(), fit_, algebraic_,
+                                          result_.normalised,
+                                          config_.certify_sigma) == Status::kOk;
+    if (!certifying_) return judge_certificate();
+  }
+  if (certificate_work_.step()) return;
+  certifying_ = false;
+  result_.certificate = certificate_work_.certificate();
+  judge_certificate();
+}
+
+template <typename Scalar>
+void Calibrator<Scalar>::judge_certificate() {
+  const Certificate<Scalar>& certificate = result_.certificate;
   // Judged again against the fit of the kept poses, an outlier the first fit hid shows.
   if (stage_ == Stage::kRobustRefit && result_.status == Status::kOk) {
     return reject_and_refit(result_.normalised);
   }
   if (config_.robust && stage_ == Stage::kLeastSquares) {
-    // The swarm's seed: the least-squares result or the best leave-one-out closed form.
+    // The swarm's seed: the least-squares result, or the exact search's best leave-out fit.
     stage_ = Stage::kRobustSearch;
-    Scalar theta[kMaxDimension];
-    pack(config_.space, result_.normalised, theta);
     seed_model_ = result_.normalised;
-    seed_cost_ = robust_cost_.evaluate(theta);
-    left_out_ = 0;
+    if (!config_.robust_exact || result_.closed_form != Status::kOk) return start_robust_search();
+    // The norm residual r and the algebraic one e: r = -d e / (2 g), d = g^2 - |f0|^2.
+    const Scalar g = active_->gravity();
+    const Scalar d = g * g - result_.normalised.f0.squaredNorm();
+    const Scalar c = Scalar(2) * g * config_.robust_scale / d;
+    if (outlier_search_.start(active_->normalised_poses(), fit_, algebraic_, c * c) !=
+        Status::kOk) {
+      return start_robust_search();
+    }
     phase_ = CalibrationPhase::kRobustSeed;
     return;
   }
@@ -210,25 +228,16 @@ void Calibrator<Scalar>::certify_result() {
 
 template <typename Scalar>
 void Calibrator<Scalar>::robust_seed_step() {
-  // A pose's own residual is shrunk by its leverage in a fit that includes it; left out, an
-  // outlier shows its whole error, so the fit without it scores well on the robust cost.
-  leave_one_out_.reset();
-  for (std::size_t j = 0; j < problem_->pose_count(); ++j) {
-    if (j != left_out_) leave_one_out_.add(problem_->normalised_pose(j));
-  }
-  AlgebraicVector<Scalar> x;
+  if (keep_pending_) return refit_kept();
+  if (outlier_search_.step()) return;
+  result_.exact_rejected_poses = outlier_search_.rejected();
   NormalisedModel<Scalar> model;
-  if (leave_one_out_.solve(x) == Status::kOk &&
-      calibration_from_algebraic(x, problem_->gravity(), model) == Status::kOk) {
-    Scalar theta[kMaxDimension];
-    pack(config_.space, model, theta);
-    const Scalar cost = robust_cost_.evaluate(theta);
-    if (cost < seed_cost_) {
-      seed_cost_ = cost;
-      seed_model_ = model;
-    }
+  if (outlier_search_.rejected() != 0 &&
+      calibration_from_algebraic(outlier_search_.solution(), problem_->gravity(), model) ==
+          Status::kOk) {
+    seed_model_ = model;
   }
-  if (++left_out_ >= problem_->pose_count()) start_robust_search();
+  start_robust_search();
 }
 
 template <typename Scalar>
@@ -257,7 +266,6 @@ void Calibrator<Scalar>::finish_robust_search() {
 
 template <typename Scalar>
 void Calibrator<Scalar>::reject_and_refit(const NormalisedModel<Scalar>& best) {
-  std::array<Vec3<Scalar>, kMaxPoses> kept;
   std::size_t count = 0;
   std::uint32_t rejected = 0;
   const NominalSensor<Scalar>& nominal = problem_->nominal();
@@ -267,16 +275,29 @@ void Calibrator<Scalar>::reject_and_refit(const NormalisedModel<Scalar>& best) {
     if (std::abs(r) > config_.robust_scale) {
       rejected |= 1u << j;
     } else {
-      kept[count++] = n.cwiseProduct(nominal.scale) + nominal.zero_g;  // back to counts
+      kept_counts_[count++] = n.cwiseProduct(nominal.scale) + nominal.zero_g;  // back to counts
     }
   }
   // Nothing (more) to reject, or too little left to judge: the latest fit stands.
-  if (rejected == result_.rejected_poses || count < kMinPoses + 1 || ++refits_ > 3 ||
-      kept_.set({kept.data(), count}, nominal) != Status::kOk) {
+  if (rejected == result_.rejected_poses || count < kMinPoses + 1 || ++refits_ > 3) {
     phase_ = CalibrationPhase::kDone;
     return;
   }
-  result_.rejected_poses = rejected;
+  // The kept poses' problem (its observability check) is the next step's work.
+  kept_count_ = count;
+  kept_rejected_ = rejected;
+  keep_pending_ = true;
+  phase_ = CalibrationPhase::kRobustSeed;
+}
+
+template <typename Scalar>
+void Calibrator<Scalar>::refit_kept() {
+  keep_pending_ = false;
+  if (kept_.set({kept_counts_.data(), kept_count_}, problem_->nominal()) != Status::kOk) {
+    phase_ = CalibrationPhase::kDone;  // the kept poses do not observe the nine: the latest fit stands
+    return;
+  }
+  result_.rejected_poses = kept_rejected_;
   active_ = &kept_;
   stage_ = Stage::kRobustRefit;
   fit_.reset();
@@ -285,16 +306,21 @@ void Calibrator<Scalar>::reject_and_refit(const NormalisedModel<Scalar>& best) {
 }
 
 template <typename Scalar>
+void Calibrator<Scalar>::swarm_step() {
+  const std::size_t poses = problem_->pose_count();  // both costs run over every pose
+  const std::size_t particles = poses > 0 ? kSwarmPoseTermsPerStep / poses : 1;
+  if (swarm_.advance(static_cast<int>(particles)) != SwarmStop::kRunning) finish_swarm();
+}
+
+template <typename Scalar>
 CalibrationPhase Calibrator<Scalar>::step() {
   switch (phase_) {
     case CalibrationPhase::kClosedForm: fold_poses(); break;
-    case CalibrationPhase::kSwarm:
-      if (swarm_.step() != SwarmStop::kRunning) finish_swarm();
-      break;
+    case CalibrationPhase::kSwarm: swarm_step(); break;
     case CalibrationPhase::kPolish:
       if (!polish_.step()) finish_polish();
       break;
-    case CalibrationPhase::kCertify: certify_result(); break;
+    case CalibrationPhase::kCertify: certify_step(); break;
     case CalibrationPhase::kRobustSeed: robust_seed_step(); break;
     case CalibrationPhase::kIdle:
     case CalibrationPhase::kDone:
@@ -319,6 +345,8 @@ Status Calibrator<Scalar>::run() {
 template <typename Scalar>
 void Calibrator<Scalar>::abort() {
   phase_ = CalibrationPhase::kIdle;
+  certifying_ = false;
+  keep_pending_ = false;
   result_ = CalibrationResult<Scalar>{};
 }
 

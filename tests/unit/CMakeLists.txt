@@ -4,6 +4,7 @@
 add_executable(psocal_unit_tests
   calibrator_test.cpp
   closed_form_test.cpp
+  outlier_search_test.cpp
   fisher_test.cpp
   model_gauge_test.cpp
   problem_input_test.cpp

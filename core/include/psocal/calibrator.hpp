@@ -10,6 +10,7 @@
 #include "psocal/calibration_problem.hpp"
 #include "psocal/certificate.hpp"
 #include "psocal/levenberg_marquardt.hpp"
+#include "psocal/outlier_search.hpp"
 #include "psocal/swarm_optimizer.hpp"
 
 namespace psocal {
@@ -18,6 +19,9 @@ namespace psocal {
 constexpr int kSwarmSize = 20;
 /// Poses the closed form folds in per step(): bounds the step on the MCU.
 constexpr std::size_t kClosedFormPosesPerStep = 4;
+/// Pose terms of the cost the swarm evaluates per step() (particles x poses, at least one
+/// particle): bounds the swarm's step on the MCU whatever the number of poses.
+constexpr std::size_t kSwarmPoseTermsPerStep = 48;
 
 /// How the calibrator looks for the minimum.
 enum class Search : std::uint8_t {
@@ -36,11 +40,16 @@ struct CalibratorConfig {
   Scalar certify_sigma = Scalar(1);
   /// With kClosedForm: run the seeded swarm when the closed form fails or is not certified.
   bool fallback = true;
-  /// Outlier-robust fit: after the least-squares result, the swarm (seeded with it) minimises
-  /// Tukey's biweight of the norm residuals; poses beyond robust_scale are rejected, and the
-  /// closed form, polish and certificate run again on the poses kept.
+  /// Outlier-robust fit: after the least-squares result, the swarm (seeded with it, and with
+  /// the exact search's fit when robust_exact) minimises Tukey's biweight of the norm
+  /// residuals; poses beyond robust_scale are rejected, and the closed form, polish and
+  /// certificate run again on the poses kept.
   bool robust = false;
   Scalar robust_scale = Scalar(1e-3);  ///< Tukey's c, g: residuals beyond it count as outliers, > 0.
+  /// Robust fit: seed the swarm with the exact search's best fit (outlier_search.hpp: every
+  /// set of one or two poses left out, penalty robust_scale^2 per pose); false seeds it with
+  /// the least-squares result alone.
+  bool robust_exact = true;
 };
 
 enum class CalibrationPhase : std::uint8_t {
@@ -51,7 +60,7 @@ enum class CalibrationPhase : std::uint8_t {
   kFailed,  ///< result().status says why.
   kClosedForm,  ///< Folding poses into the algebraic fit.
   kCertify,     ///< Computing the certificate of the polished result.
-  kRobustSeed,  ///< Robust fit: one leave-one-out closed form per step, the swarm's seed.
+  kRobustSeed,  ///< Robust fit: the exact outlier search (a bounded part per step), the swarm's seed.
 };
 
 template <typename Scalar>
@@ -70,6 +79,8 @@ struct CalibrationResult {
   Certificate<Scalar> certificate{};   ///< Bound, gap and region of the final result.
   bool robust = false;                 ///< The outlier-robust fit produced the result.
   std::uint32_t rejected_poses = 0;    ///< Robust fit: bit j set when pose j was left out.
+  /// Robust fit with robust_exact: the poses the exact search alone would leave out.
+  std::uint32_t exact_rejected_poses = 0;
 };
 
 template <typename Scalar>
@@ -127,12 +138,15 @@ class Calibrator {
   void robust_seed_step();
   void finish_robust_search();
   void reject_and_refit(const NormalisedModel<Scalar>& model);
+  void refit_kept();
   void start_swarm(const NormalisedModel<Scalar>* seed_model);
   void start_polish(const NormalisedModel<Scalar>& model);
   void finish_swarm();
   void finish_polish();
   void finish(const NormalisedModel<Scalar>& model);
-  void certify_result();
+  void certify_step();
+  void judge_certificate();
+  void swarm_step();
   // After a failure of the closed-form path: the swarm if it has not run, else `status`.
   void fall_back(Status status);
   void fail(Status status);
@@ -146,10 +160,14 @@ class Calibrator {
   const CalibrationProblem<Scalar>* active_ = nullptr;  // the poses being fitted
   CalibrationProblem<Scalar> kept_{};                  // the robust fit's kept poses
   Stage stage_ = Stage::kLeastSquares;
-  AlgebraicFit<Scalar> leave_one_out_{};
-  std::size_t left_out_ = 0;
+  OutlierSearch<Scalar> outlier_search_{};
   std::uint32_t refits_ = 0;
-  Scalar seed_cost_ = Scalar(0);
+  CertificateWork<Scalar> certificate_work_{};
+  bool certifying_ = false;      // certificate_work_ started for the current result
+  bool keep_pending_ = false;  // a rejection made: the kept poses' problem is the next step
+  std::array<Vec3<Scalar>, kMaxPoses> kept_counts_{};  // the poses a rejection keeps, counts
+  std::size_t kept_count_ = 0;
+  std::uint32_t kept_rejected_ = 0;
   NormalisedModel<Scalar> seed_model_{};
   SwarmOptimizer<Scalar, kMaxDimension, kSwarmSize> swarm_{};
   LevenbergMarquardt<Scalar> polish_{};
