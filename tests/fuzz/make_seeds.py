@@ -91,3 +91,32 @@ put("app", self_calibration + commanded + bytes([8, 11, 1]) + commanded + bytes(
     bytes([8, 11, 4, 10, 0, 7, 11, 5, 10, 0]))
 put("app", self_calibration + bytes([9, 2, 40]) + commanded + bytes([7, 11, 1, 9, 0, 11, 1, 10, 0]))
 put("app", self_calibration + bytes([9, 4, 10, 0, 9, 0]) + commanded + bytes([7, 11, 1, 10, 0]))
+
+# slcan: the lines the host side writes to the unit's UART (slcand's set-up "C", "S6", "O",
+# then frames of the log as "tiiildd.."), as raw-byte actions of the harness (slcan_fuzz.cpp:
+# action 0, a length, bytes with the top bit set pass unchanged); then receive() calls
+# (action 3), a send (4) and a flush (6).
+def slcan_line(candump_line):
+    ident, payload = candump_line.split()[2].split("#")
+    return "t%03X%d%s\r" % (int(ident, 16), len(payload) // 2, payload.upper())
+def raw(text):
+    out = b""
+    data = text.encode()
+    for i in range(0, len(data), 47):
+        part = data[i:i + 47]
+        out += bytes([0, len(part)]) + bytes(b | 0x80 for b in part)
+    return out
+receive = bytes([3, 19])
+setup = raw("C\rS6\rO\r") + receive
+frames = "".join(slcan_line(l) for l in lines[:40])
+put("slcan", setup + b"".join(raw(frames[i:i + 47]) + receive for i in range(0, len(frames), 47)))
+put("slcan", setup + raw("V\rN\rF\rZ0\r") + receive + raw("".join(slcan_line(l) for l in others[:30])) +
+    receive * 8 + bytes([4, 1, 0x03, 0x01, 8]) + bytes(range(8)) + bytes([6]) + raw("C\r") + receive)
+put("slcan", raw(frames[:200]) + receive * 4 + setup + raw(frames[:200].lower()) + receive * 8)
+# The same frames as checked lines (action 2: identifier, length, data, style bits: lower-case
+# hex, a timestamp, \r\n), each of which must decode to its frame.
+def checked(candump_line, style):
+    ident, payload = candump_line.split()[2].split("#")
+    body = bytes.fromhex(payload)
+    return bytes([2]) + struct.pack("<HB", int(ident, 16), len(body)) + body + bytes([style, 0x34, 0x12])
+put("slcan", setup + b"".join(checked(l, i % 8) for i, l in enumerate(lines[:24] + others[:24])))

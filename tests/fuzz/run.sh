@@ -11,7 +11,7 @@
 set -u
 build=$1; seconds=$2; shift 2
 here=$(cd "$(dirname "$0")" && pwd)
-targets=${*:-"app storage codec candump recording daemon_config calibrator"}
+targets=${*:-"app storage codec candump recording daemon_config calibrator slcan"}
 status=0
 for t in $targets; do
   bin=$build/bin/psocal-fuzz-$t
