@@ -186,13 +186,16 @@ TEST(CalibrationStore, EraseLeavesNothingAndFailedWritesReport) {
 
 TEST(CalibrationRecord, OneValidationForStoreAndLoad) {
   EXPECT_EQ(validate(sample_record(5.6e5)), Status::kOk);
-  CalibrationRecord bad[5] = {sample_record(5.6e5), sample_record(5.6e5), sample_record(5.6e5),
-                              sample_record(5.6e5), sample_record(5.6e5)};
+  CalibrationRecord bad[7] = {sample_record(5.6e5), sample_record(5.6e5), sample_record(5.6e5),
+                              sample_record(5.6e5), sample_record(5.6e5), sample_record(5.6e5),
+                              sample_record(5.6e5)};
   bad[0].condition = std::nanf("");
   bad[1].sigma_Ka[2] = -1.0f;
   bad[2].sigma_Da[0] = -0.5f;
   bad[3].Ka[3] = -5.6e5;
   bad[4].residual_rms_ug = std::numeric_limits<float>::infinity();
+  bad[5].residual_rms_ug = -1.0f;  // found by the storage fuzz target
+  bad[6].condition = -3.0f;
   for (const CalibrationRecord& record : bad) {
     EXPECT_EQ(validate(record), Status::kCorruptRecord);
     std::uint8_t bytes[kRecordSize];

@@ -100,7 +100,9 @@ void serialise(const CalibrationRecord& r, std::uint8_t (&out)[kRecordSize]) {
 }
 
 Status validate(const CalibrationRecord& r) {
-  bool sane = std::isfinite(r.residual_rms_ug) && std::isfinite(r.condition);
+  // A residual RMS and a condition number are >= 0 by construction.
+  bool sane = std::isfinite(r.residual_rms_ug) && std::isfinite(r.condition) &&
+              r.residual_rms_ug >= 0 && r.condition >= 0;
   for (int i = 0; i < 6; ++i) {
     sane = sane && std::isfinite(r.Ka[i]) && std::isfinite(r.sigma_Ka[i]) && r.sigma_Ka[i] >= 0;
   }

@@ -32,7 +32,7 @@ std::uint32_t crc32(const std::uint8_t* data, std::size_t length);
 void serialise(const CalibrationRecord& record, std::uint8_t (&out)[kRecordSize]);
 
 /// The checks every record passes before it is stored or after it is read: every field finite,
-/// every sigma >= 0, and the scale diagonal (Ka 11, 22, 33) > 0. kOk or kCorruptRecord.
+/// every sigma, the residual RMS and the condition number >= 0, and the scale diagonal (Ka 11, 22, 33) > 0. kOk or kCorruptRecord.
 Status validate(const CalibrationRecord& record);
 
 /// Reads a record. kCorruptRecord when magic, version, length or CRC do not match, or the
