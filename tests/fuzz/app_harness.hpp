@@ -49,7 +49,9 @@ AppConfig<double> fuzz_config() {
   c.calibrator.polish_config.max_iterations = 40;
   c.pose_timeout_ms = 3000;
   c.calibration_timeout_ms = 30000;
-  c.status_period_ms = 100;
+  // Status frames every 500 ms: each summarises the pose set (its information matrix's
+  // eigenvalues), a quarter of an input's time at 100 ms under the sanitizers.
+  c.status_period_ms = 500;
   c.heartbeat_period_ms = 1000;
   // Authorisation by the service interlock only: the harness knows when it is asserted.
   // (Challenge-response, bound to one command since the authorisation rework, is covered by
@@ -62,14 +64,28 @@ AppConfig<double> fuzz_config() {
 }
 constexpr std::uint32_t kMaxSolvingPolls = 25 + 40 + 2;  // swarm + polish budgets
 
+// Every field serialise() writes, bit for bit (so a NaN equals itself); compared after every
+// poll, so without serialising (and its CRC) each time.
+bool same_record(const CalibrationRecord& a, const CalibrationRecord& b) {
+  return a.write_counter == b.write_counter && std::memcmp(a.Ka, b.Ka, sizeof a.Ka) == 0 &&
+         std::memcmp(a.Da, b.Da, sizeof a.Da) == 0 &&
+         std::memcmp(a.sigma_Ka, b.sigma_Ka, sizeof a.sigma_Ka) == 0 &&
+         std::memcmp(a.sigma_Da, b.sigma_Da, sizeof a.sigma_Da) == 0 &&
+         std::memcmp(&a.residual_rms_ug, &b.residual_rms_ug, sizeof a.residual_rms_ug) == 0 &&
+         std::memcmp(&a.condition, &b.condition, sizeof a.condition) == 0 &&
+         a.verdict == b.verdict && a.poses == b.poses;
+}
+
 struct Snapshot {
   bool stored = false;
-  std::uint8_t record[kRecordSize] = {};
+  CalibrationRecord record{};
   bool applied = false;
   double model[12] = {};
+  bool same_store(const Snapshot& o) const {
+    return stored == o.stored && (!stored || same_record(record, o.record));
+  }
   bool operator==(const Snapshot& o) const {
-    return stored == o.stored && std::memcmp(record, o.record, kRecordSize) == 0 &&
-           applied == o.applied && std::memcmp(model, o.model, sizeof model) == 0;
+    return same_store(o) && applied == o.applied && std::memcmp(model, o.model, sizeof model) == 0;
   }
 };
 
@@ -107,9 +123,7 @@ class Harness {
       PSOCAL_FUZZ_CHECK(app_->store().has_active() == expected_store_.stored,
                         "after a power cycle the stored calibration is lost (or reappeared)");
       if (expected_store_.stored) {
-        std::uint8_t bytes[kRecordSize];
-        serialise(app_->store().active(), bytes);
-        PSOCAL_FUZZ_CHECK(std::memcmp(bytes, expected_store_.record, kRecordSize) == 0,
+        PSOCAL_FUZZ_CHECK(same_record(app_->store().active(), expected_store_.record),
                           "after a power cycle another record is active (rolled back)");
       }
     }
@@ -210,8 +224,7 @@ class Harness {
   }
 
   void gate(std::size_t pose) {
-    const auto schedule = twelve_position_schedule<double>();
-    const Vec3<double> rate = predict(truth_, schedule[pose]);
+    const Vec3<double> rate = predict(truth_, schedule_[pose]);
     protocol::PulseFrame p;
     for (int a = 0; a < 3; ++a) {
       const double pulses = rate(a) * 1e-6 * kGateUs + carry_[a];
@@ -242,7 +255,7 @@ class Harness {
   Snapshot snapshot() const {
     Snapshot s;
     s.stored = app_->store().has_active();
-    if (s.stored) serialise(app_->store().active(), s.record);
+    if (s.stored) s.record = app_->store().active();
     s.applied = app_->calibrated();
     if (s.applied) {
       const auto& m = app_->active();
@@ -254,7 +267,7 @@ class Harness {
   void remember_store(const Snapshot& s) {
     expected_store_known_ = true;
     expected_store_.stored = s.stored;
-    std::memcpy(expected_store_.record, s.record, kRecordSize);
+    expected_store_.record = s.record;
   }
 
   void check_applied_in_bounds() const {
@@ -337,8 +350,7 @@ class Harness {
       PSOCAL_FUZZ_CHECK(change_acked || self_commit,
                         "what is stored or applied changed without an authorised command");
     }
-    if (now_state.stored != last_.stored ||
-        std::memcmp(now_state.record, last_.record, kRecordSize) != 0) {
+    if (!now_state.same_store(last_)) {
       remember_store(now_state);
       if (now_state.stored) ++commits_seen_;
     }
@@ -392,6 +404,7 @@ class Harness {
   hal::StorageFake storage_;
   AppConfig<double> config_ = fuzz_config();
   ForwardModel<double> truth_ = sim::table2_truth();
+  decltype(twelve_position_schedule<double>()) schedule_ = twelve_position_schedule<double>();
   std::optional<Application<double>> app_;
   AppCounters counters_{};
   Snapshot last_{};
