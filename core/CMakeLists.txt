@@ -22,3 +22,10 @@ target_link_libraries(psocal_core
   PRIVATE psocal_warnings psocal_embedded_rules)
 # Eigen must never reach for the heap or for a static buffer it owns.
 target_compile_definitions(psocal_core PUBLIC EIGEN_MPL2_ONLY EIGEN_NO_AUTOMATIC_RESIZING)
+
+# Fuzz builds: no comparison tracing in the maths. Under UBSan every Eigen coefficient access
+# carries an alignment check, and tracing those comparisons cost half of an app fuzz input;
+# edge coverage of core stays on.
+if(PSOCAL_FUZZ)
+  target_compile_options(psocal_core PRIVATE -fno-sanitize-coverage=trace-cmp)
+endif()
