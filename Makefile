@@ -31,7 +31,7 @@ PACKAGES += clang-14 libclang-rt-14-dev
 # How long `make fuzz` runs each target, seconds.
 FUZZ_SECONDS ?= 600
 
-.PHONY: all deps build sim test bench size footprint figures fuzz clean
+.PHONY: all deps build sim test rig-long bench size footprint figures fuzz clean
 
 all: build
 
@@ -77,6 +77,10 @@ test: deps
 	cmake --build --preset cortex-m4f --target size
 	cmake --workflow --preset aarch64
 	cmake --workflow --preset armhf
+
+# The rig's long scenarios (label "long", left out of `make test`): sixteen units on one vcan.
+rig-long: build
+	ctest --test-dir build/host -L long --output-on-failure
 
 bench: build
 	./build/host/bin/psocal-bench

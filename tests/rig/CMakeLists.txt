@@ -17,13 +17,24 @@ target_link_libraries(psocal-frontend-log PRIVATE psocal::core psocal::protocol 
 add_executable(psocal-gpio-count gpio_count.cpp)
 target_link_libraries(psocal-gpio-count PRIVATE psocal::hal_gpiod CLI11::CLI11 psocal_warnings)
 
-foreach(scenario recalibration faults)
+# soak: one psocald in real time for about a minute (restarts, storage errors, refused and
+# authorised commits; open files and memory flat).
+foreach(scenario recalibration faults soak)
   add_test(NAME rig.can_${scenario}
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run.sh ${scenario}
                    ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_CURRENT_BINARY_DIR}/${scenario})
   set_tests_properties(rig.can_${scenario} PROPERTIES
     LABELS "rig" TIMEOUT 600 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 endforeach()
+
+# fleet: sixteen psocald on one vcan, calibrated at once by psocalctl fleet. About 2 min of
+# UML's one CPU (133 s boot to result on the loaded 2-core machine): label "long", left out of
+# `make test` (the host test preset excludes it), run by `make rig-long`.
+add_test(NAME rig.can_fleet
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run.sh fleet
+                 ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_CURRENT_BINARY_DIR}/fleet)
+set_tests_properties(rig.can_fleet PROPERTIES
+  LABELS "rig;long" TIMEOUT 900 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 
 # gpio-sim.ko and the guest's initramfs are built once per build tree, into gpio-cache.
 foreach(scenario lines strap pulses)

@@ -287,7 +287,9 @@ scenario_faults() {
 scenario_fleet() {
   # A production line: sixteen units, node ids 0-15, on one bus. Each psocald has its own
   # configuration and storage; each unit its own front-end's pulse frames (the sixteen logs
-  # merged by time); psocalctl fleet calibrates all sixteen at once.
+  # merged by time); psocalctl fleet calibrates all sixteen at once. Kept short for UML's one
+  # CPU: 1 s dwells (0.5 s minimum) and 0.3 s turns, and a 20 ms poll timeout, so sixteen idle
+  # daemons do not wake 16,000 times a second (frames still wake them at once).
   units=$(seq 0 15)
   mkdir -p "$W"
   echo 000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f > "$W/device.key"
@@ -301,15 +303,17 @@ scenario_fleet() {
   "device_key_file": "$W/device.key",
   "pulses": {"source": "can", "gate_us": 10000},
   "sensor": {"scale": [560000, 560000, 560000]},
-  "thresholds": {"max_dwell_s": 2.5},
+  "poll_timeout_ms": 20,
+  "thresholds": {"min_dwell_s": 0.5, "max_dwell_s": 2.5},
   "calibration": {"pose_timeout_ms": 120000, "calibration_timeout_ms": 300000},
   "auth": {"modes": ["interlock", "challenge"]}
 }
 JSON
-    "$BIN/psocal-frontend-log" -n $n -i "$IF" -o "$W/poses$n.log"
+    "$BIN/psocal-frontend-log" -n $n -i "$IF" -o "$W/poses$n.log" --dwell 1 --turn 0.3
   done
   sort -s -k1,1 "$W"/poses*.log > "$W/fleet.log"
-  candump -L "$IF" > "$W/traffic.log" 2>/dev/null &
+  # A large receive buffer: on UML's one CPU candump falls behind sixteen daemons' traffic.
+  candump -r 8388608 -L "$IF" > "$W/traffic.log" 2>/dev/null &
   CANDUMP=$!
   pids=""
   for n in $units; do
@@ -356,10 +360,93 @@ JSON
   say "bus: $("$BIN/psocal-sim" busload "$W/traffic.log")"
 }
 
+scenario_soak() {
+  # A real-time soak of one psocald, bounded to about a minute: recalibrations, commits
+  # without authorisation (refused), commits with challenge-response, commits while the
+  # storage fails (a directory where the slot's temporary file goes: every write fails), and
+  # restarts (SIGTERM and SIGKILL). The committed calibration is never changed by what was
+  # refused or failed, survives every restart, and the daemon's open files and resident
+  # memory stay flat across cycles.
+  setup 20000
+  jq '.poll_timeout_ms = 20 | .thresholds.min_dwell_s = 0.5' "$W/psocald.json" > "$W/soak.json"
+  mv "$W/soak.json" "$W/psocald.json"
+  "$BIN/psocal-frontend-log" -n $NODE -i "$IF" -o "$W/soak-a.log" --dwell 1 --turn 0.3
+  "$BIN/psocal-frontend-log" -n $NODE -i "$IF" -o "$W/soak-b.log" --dwell 1 --turn 0.3 \
+    --scale-change 0.01
+  start_daemon
+  check "soak: the unit self-calibrates at power-up" wait_for_state collecting 5
+  replay "$W/soak-a.log" fast > /dev/null
+  check "soak: self-calibration stored" wait_for_state idle 30
+  ka11() { ctl --json params > "$W/p.json" 2>/dev/null && json_field "$W/p.json" .parameters.Ka11.value; }
+  committed=$(ka11)
+  fds() { ls "/proc/$DAEMON/fd" | wc -l; }
+  rss() { awk '/^VmRSS/ {print $2}' "/proc/$DAEMON/status"; }
+  fds0=$(fds)
+  cycles=0 refused=0 commits=0 storage_errors=0 restarts=0 lost=0 changed=0 leaks=0 failed=0
+  growth=0
+  soak_t0=$(now)  # not t0: replay() sets that
+  # 45 s of cycles, at least three (a storage error and a restart among them).
+  while awk "BEGIN{exit !($(now) - $soak_t0 < 45)}" || [ $cycles -lt 3 ]; do
+    cycles=$((cycles + 1))
+    log=$W/soak-a.log
+    [ $((cycles % 2)) -eq 0 ] && log=$W/soak-b.log
+    ctl calibrate > /dev/null 2>&1 &
+    CAL=$!
+    wait_for_state collecting 10  # psocalctl may start slowly; the poses must not go first
+    replay "$log" fast > /dev/null
+    wait $CAL || { say "cycle $cycles: calibrate exit $?"; failed=$((failed + 1)); }
+    ctl commit > /dev/null 2>&1
+    [ $? -eq 4 ] && refused=$((refused + 1))
+    [ "$(ka11)" = "$committed" ] || changed=$((changed + 1))
+    case $((cycles % 3)) in
+      0)  # the storage fails: the commit must say so and lose nothing
+        mkdir "$W/store/slot0.bin.tmp" "$W/store/slot1.bin.tmp"
+        ctl commit --key-file "$W/device.key" > /dev/null 2>&1 && changed=$((changed + 1))
+        storage_errors=$((storage_errors + 1))
+        rmdir "$W/store/slot0.bin.tmp" "$W/store/slot1.bin.tmp"
+        ctl abort --key-file "$W/device.key" > /dev/null 2>&1
+        [ "$(ka11)" = "$committed" ] || changed=$((changed + 1)) ;;
+      *)
+        if ctl commit --key-file "$W/device.key" > /dev/null 2>&1; then
+          commits=$((commits + 1))
+          committed=$(ka11)
+        fi ;;
+    esac
+    [ "$(fds)" -eq "$fds0" ] || leaks=$((leaks + 1))
+    # Resident memory over one daemon's life (two cycles): after its first and its second.
+    [ $((cycles % 2)) -eq 1 ] && rss_first=$(rss)
+    if [ $((cycles % 2)) -eq 0 ]; then
+      rss_last=$(rss)
+      [ $((rss_last - rss_first)) -gt $growth ] && growth=$((rss_last - rss_first))
+    fi
+    if [ $((cycles % 2)) -eq 0 ]; then  # a restart, every other one a crash
+      if [ $((cycles % 4)) -eq 0 ]; then kill -KILL "$DAEMON"; wait "$DAEMON" 2>/dev/null; else stop_daemon; fi
+      start_daemon
+      restarts=$((restarts + 1))
+      wait_for_state idle 5 || lost=$((lost + 1))
+      [ "$(ka11)" = "$committed" ] || lost=$((lost + 1))
+      [ "$(fds)" -eq "$fds0" ] || leaks=$((leaks + 1))
+    fi
+  done
+  say "soak: $cycles cycles in $(elapsed "$soak_t0") s: $commits commits, $refused unauthorised commits refused, $storage_errors failed writes, $restarts restarts; open files $fds0 -> $(fds), resident memory grew at most $growth kB over a daemon's two cycles"
+  check "soak: at least three cycles" [ $cycles -ge 3 ]
+  check "soak: every recalibration finished" [ $failed -eq 0 ]
+  check "soak: resident memory flat (under 256 kB growth over a daemon's two cycles)" [ $growth -lt 256 ]
+  check "soak: every commit without authorisation refused" [ $refused -eq $cycles ]
+  check "soak: commits with challenge-response" [ $commits -ge 1 ]
+  check "soak: nothing refused or failed changed the calibration" [ $changed -eq 0 ]
+  check "soak: every restart kept the committed calibration" [ $lost -eq 0 ]
+  check "soak: open files flat" [ $leaks -eq 0 ]
+  stop_daemon
+  kill "$CANDUMP" 2>/dev/null
+  check "soak: psocald stops cleanly" [ "$DAEMON_RC" -eq 0 ]
+}
+
 case "$1" in
   recalibration) scenario_recalibration ;;
   faults) scenario_faults ;;
   fleet) scenario_fleet ;;
+  soak) scenario_soak ;;
   *) echo "unknown scenario $1"; exit 2 ;;
 esac
 finish
