@@ -96,11 +96,18 @@ bool counters_grew(const AppCounters& a, const AppCounters& b) {  // b is later
          b.storage_failures >= a.storage_failures;
 }
 
-bool is_command_for_us(const hal::CanFrame& f) {
-  return f.id <= 0x7FFu && protocol::function_of(f.id) ==
-                               static_cast<std::uint8_t>(protocol::Function::kCommand) &&
+bool is_for_us(const hal::CanFrame& f, protocol::Function function) {
+  return f.id <= 0x7FFu && protocol::function_of(f.id) == static_cast<std::uint8_t>(function) &&
          protocol::node_of(f.id) == kNode;
 }
+// The requests the unit answers with one ack each: commands, and responses to a challenge
+// (answered with the opcode they authorise, or kAuthChallenge when refused).
+bool is_command_for_us(const hal::CanFrame& f) {
+  return is_for_us(f, protocol::Function::kCommand) ||
+         is_for_us(f, protocol::Function::kAuthResponse);
+}
+// Expected opcode of an answer to a challenge response: any (its tag is checked).
+constexpr std::uint8_t kAnyOpcode = 0xFF;
 
 class Harness {
  public:
@@ -240,8 +247,11 @@ class Harness {
   void deliver(const protocol::Frame& f) { deliver(protocol::to_hal(f)); }
   void deliver(const hal::CanFrame& f) {
     can_.inbox.push_back(f);
-    if (is_command_for_us(f)) {
+    if (is_for_us(f, protocol::Function::kCommand)) {
       expected_.emplace_back(f.length > 0 ? f.data[0] : 0, f.length > 1 ? f.data[1] : 0);
+      ++queued_commands_;
+    } else if (is_for_us(f, protocol::Function::kAuthResponse)) {
+      expected_.emplace_back(kAnyOpcode, f.length > 0 ? f.data[0] : 0);
       ++queued_commands_;
     }
   }
@@ -326,7 +336,8 @@ class Harness {
       PSOCAL_FUZZ_CHECK(!expected_.empty(), "an answer without a command");
       const auto want = expected_.front();
       expected_.pop_front();
-      PSOCAL_FUZZ_CHECK(static_cast<std::uint8_t>(ack.opcode) == want.first && ack.tag == want.second,
+      PSOCAL_FUZZ_CHECK((want.first == kAnyOpcode || static_cast<std::uint8_t>(ack.opcode) == want.first) &&
+                            ack.tag == want.second,
                         "an answer to another command (opcode or tag)");
       if (ack.tag == tag_) last_ack_ = ack.code;
       if (ack.code != AckCode::kOk) continue;
