@@ -364,6 +364,10 @@ class Harness {
     if (!now_state.same_store(last_)) {
       remember_store(now_state);
       if (now_state.stored) ++commits_seen_;
+    } else if (change_acked) {
+      // An authorised change the snapshot cannot show: a factory reset while the store,
+      // after a failed read at boot, already believed it held nothing.
+      remember_store(now_state);
     }
     can_.sent.clear();  // checked; a long run keeps no history
     last_ = now_state;
