@@ -207,7 +207,15 @@ class Harness {
     const bool open = link_.open();
     CanFrame got;
     bool received = false;
-    for (int i = 0; i < 64 && port_.pending() > 0; ++i) received = receive_once(&got) || received;
+    // Until the port is empty and the queue too: a garbage frame line ended by our leading
+    // \r is delivered first, ours after it.
+    for (int i = 0; i < 64; ++i) {
+      if (receive_once(&got)) {
+        received = true;
+      } else if (port_.pending() == 0) {
+        break;
+      }
+    }
     PSOCAL_FUZZ_CHECK(port_.pending() == 0, "a well-formed line was not read");
     const SlcanCounters& after = link_.counters();
     if (!open || !link_.open()) return;  // a command ended by our \r may have closed it
