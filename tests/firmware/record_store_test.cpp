@@ -376,7 +376,7 @@ TEST(CalibrationStore, EraseLeavesNothingAndFailedWritesReport) {
 
 TEST(CalibrationRecord, OneValidationForStoreAndLoad) {
   EXPECT_EQ(validate(sample_record(5.6e5)), Status::kOk);
-  CalibrationRecord bad[10];
+  CalibrationRecord bad[12];
   for (CalibrationRecord& r : bad) r = sample_record(5.6e5);
   bad[0].condition = std::nanf("");
   bad[1].sigma_Ka[2] = -1.0f;
@@ -388,6 +388,8 @@ TEST(CalibrationRecord, OneValidationForStoreAndLoad) {
   bad[7].temperature_min_c = 30.0f;  // min above max
   bad[8].temperature_max_c = 250.0f;  // beyond the plausible range
   bad[9].temperature_min_c = -std::numeric_limits<float>::infinity();
+  bad[10].residual_rms_ug = -1.0f;  // found by the storage fuzz target
+  bad[11].condition = -3.0f;
   for (const CalibrationRecord& record : bad) {
     EXPECT_EQ(validate(record), Status::kCorruptRecord);
     std::uint8_t bytes[kRecordSize];

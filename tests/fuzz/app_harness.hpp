@@ -49,7 +49,9 @@ AppConfig<double> fuzz_config() {
   c.calibrator.polish_config.max_iterations = 40;
   c.pose_timeout_ms = 3000;
   c.calibration_timeout_ms = 30000;
-  c.status_period_ms = 100;
+  // Status frames every 500 ms: each summarises the pose set (its information matrix's
+  // eigenvalues), a quarter of an input's time at 100 ms under the sanitizers.
+  c.status_period_ms = 500;
   c.heartbeat_period_ms = 1000;
   // Authorisation by the service interlock only: the harness knows when it is asserted.
   // (Challenge-response, bound to one command since the authorisation rework, is covered by
@@ -66,14 +68,28 @@ constexpr std::uint32_t kMaxSolvingPolls =
     (25 + 1) * static_cast<std::uint32_t>(kSwarmSize) + 4 * (40 + 8 + 3) +
     2 * static_cast<std::uint32_t>(kMaxPoses) + 16;
 
+// Every field serialise() writes, bit for bit (so a NaN equals itself); compared after every
+// poll, so without serialising (and its CRC) each time.
+bool same_record(const CalibrationRecord& a, const CalibrationRecord& b) {
+  return a.write_counter == b.write_counter && std::memcmp(a.Ka, b.Ka, sizeof a.Ka) == 0 &&
+         std::memcmp(a.Da, b.Da, sizeof a.Da) == 0 &&
+         std::memcmp(a.sigma_Ka, b.sigma_Ka, sizeof a.sigma_Ka) == 0 &&
+         std::memcmp(a.sigma_Da, b.sigma_Da, sizeof a.sigma_Da) == 0 &&
+         std::memcmp(&a.residual_rms_ug, &b.residual_rms_ug, sizeof a.residual_rms_ug) == 0 &&
+         std::memcmp(&a.condition, &b.condition, sizeof a.condition) == 0 &&
+         a.verdict == b.verdict && a.poses == b.poses;
+}
+
 struct Snapshot {
   bool stored = false;
-  std::uint8_t record[kRecordSize] = {};
+  CalibrationRecord record{};
   bool applied = false;
   double model[12] = {};
+  bool same_store(const Snapshot& o) const {
+    return stored == o.stored && (!stored || same_record(record, o.record));
+  }
   bool operator==(const Snapshot& o) const {
-    return stored == o.stored && std::memcmp(record, o.record, kRecordSize) == 0 &&
-           applied == o.applied && std::memcmp(model, o.model, sizeof model) == 0;
+    return same_store(o) && applied == o.applied && std::memcmp(model, o.model, sizeof model) == 0;
   }
 };
 
@@ -84,11 +100,18 @@ bool counters_grew(const AppCounters& a, const AppCounters& b) {  // b is later
          b.storage_failures >= a.storage_failures;
 }
 
-bool is_command_for_us(const hal::CanFrame& f) {
-  return f.id <= 0x7FFu && protocol::function_of(f.id) ==
-                               static_cast<std::uint8_t>(protocol::Function::kCommand) &&
+bool is_for_us(const hal::CanFrame& f, protocol::Function function) {
+  return f.id <= 0x7FFu && protocol::function_of(f.id) == static_cast<std::uint8_t>(function) &&
          protocol::node_of(f.id) == kNode;
 }
+// The requests the unit answers with one ack each: commands, and responses to a challenge
+// (answered with the opcode they authorise, or kAuthChallenge when refused).
+bool is_command_for_us(const hal::CanFrame& f) {
+  return is_for_us(f, protocol::Function::kCommand) ||
+         is_for_us(f, protocol::Function::kAuthResponse);
+}
+// Expected opcode of an answer to a challenge response: any (its tag is checked).
+constexpr std::uint8_t kAnyOpcode = 0xFF;
 
 class Harness {
  public:
@@ -111,9 +134,7 @@ class Harness {
       PSOCAL_FUZZ_CHECK(app_->store().has_active() == expected_store_.stored,
                         "after a power cycle the stored calibration is lost (or reappeared)");
       if (expected_store_.stored) {
-        std::uint8_t bytes[kRecordSize];
-        serialise(app_->store().active(), bytes);
-        PSOCAL_FUZZ_CHECK(std::memcmp(bytes, expected_store_.record, kRecordSize) == 0,
+        PSOCAL_FUZZ_CHECK(same_record(app_->store().active(), expected_store_.record),
                           "after a power cycle another record is active (rolled back)");
       }
     }
@@ -214,8 +235,7 @@ class Harness {
   }
 
   void gate(std::size_t pose) {
-    const auto schedule = twelve_position_schedule<double>();
-    const Vec3<double> rate = predict(truth_, schedule[pose]);
+    const Vec3<double> rate = predict(truth_, schedule_[pose]);
     protocol::PulseFrame p;
     for (int a = 0; a < 3; ++a) {
       const double pulses = rate(a) * 1e-6 * kGateUs + carry_[a];
@@ -231,8 +251,11 @@ class Harness {
   void deliver(const protocol::Frame& f) { deliver(protocol::to_hal(f)); }
   void deliver(const hal::CanFrame& f) {
     can_.inbox.push_back(f);
-    if (is_command_for_us(f)) {
+    if (is_for_us(f, protocol::Function::kCommand)) {
       expected_.emplace_back(f.length > 0 ? f.data[0] : 0, f.length > 1 ? f.data[1] : 0);
+      ++queued_commands_;
+    } else if (is_for_us(f, protocol::Function::kAuthResponse)) {
+      expected_.emplace_back(kAnyOpcode, f.length > 0 ? f.data[0] : 0);
       ++queued_commands_;
     }
   }
@@ -246,7 +269,7 @@ class Harness {
   Snapshot snapshot() const {
     Snapshot s;
     s.stored = app_->store().has_active();
-    if (s.stored) serialise(app_->store().active(), s.record);
+    if (s.stored) s.record = app_->store().active();
     s.applied = app_->calibrated();
     if (s.applied) {
       const auto& m = app_->active();
@@ -258,7 +281,7 @@ class Harness {
   void remember_store(const Snapshot& s) {
     expected_store_known_ = true;
     expected_store_.stored = s.stored;
-    std::memcpy(expected_store_.record, s.record, kRecordSize);
+    expected_store_.record = s.record;
   }
 
   void check_applied_in_bounds() const {
@@ -317,7 +340,8 @@ class Harness {
       PSOCAL_FUZZ_CHECK(!expected_.empty(), "an answer without a command");
       const auto want = expected_.front();
       expected_.pop_front();
-      PSOCAL_FUZZ_CHECK(static_cast<std::uint8_t>(ack.opcode) == want.first && ack.tag == want.second,
+      PSOCAL_FUZZ_CHECK((want.first == kAnyOpcode || static_cast<std::uint8_t>(ack.opcode) == want.first) &&
+                            ack.tag == want.second,
                         "an answer to another command (opcode or tag)");
       if (ack.tag == tag_) last_ack_ = ack.code;
       if (ack.code != AckCode::kOk) continue;
@@ -341,10 +365,13 @@ class Harness {
       PSOCAL_FUZZ_CHECK(change_acked || self_commit,
                         "what is stored or applied changed without an authorised command");
     }
-    if (now_state.stored != last_.stored ||
-        std::memcmp(now_state.record, last_.record, kRecordSize) != 0) {
+    if (!now_state.same_store(last_)) {
       remember_store(now_state);
       if (now_state.stored) ++commits_seen_;
+    } else if (change_acked) {
+      // An authorised change the snapshot cannot show: a factory reset while the store,
+      // after a failed read at boot, already believed it held nothing.
+      remember_store(now_state);
     }
     can_.sent.clear();  // checked; a long run keeps no history
     last_ = now_state;
@@ -396,6 +423,7 @@ class Harness {
   hal::StorageFake storage_;
   AppConfig<double> config_ = fuzz_config();
   ForwardModel<double> truth_ = sim::table2_truth();
+  decltype(twelve_position_schedule<double>()) schedule_ = twelve_position_schedule<double>();
   std::optional<Application<double>> app_;
   AppCounters counters_{};
   Snapshot last_{};

@@ -45,8 +45,9 @@ std::uint32_t crc32(const std::uint8_t* data, std::size_t length);
 void serialise(const CalibrationRecord& record, std::uint8_t (&out)[kRecordSize]);
 
 /// The checks every record passes before it is stored or after it is read: every field finite,
-/// every sigma >= 0, the scale diagonal (Ka 11, 22, 33) > 0, and the temperatures either both
-/// NaN or both within -80..200 C with min <= max. kOk or kCorruptRecord.
+/// every sigma, the residual RMS and the condition number >= 0, the scale diagonal (Ka 11, 22,
+/// 33) > 0, and the temperatures either both NaN or both within -80..200 C with min <= max.
+/// kOk or kCorruptRecord.
 Status validate(const CalibrationRecord& record);
 
 /// Reads a record of version 2, or of version 1 (its temperatures NaN). kUnsupportedRecordVersion
