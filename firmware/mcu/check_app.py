@@ -202,7 +202,7 @@ def scenario_powerloss(options, work, poses, aged):
     scenario_seed(options, work, poses, aged)
     template = os.path.join(work, "flash-template.bin")
     shutil.copy(os.path.join(work, "flash.bin"), template)
-    operations = 64 + 35  # erase parts and program units of one commit (140-byte record)
+    operations = 64 + 37  # erase parts and program units of one commit (148-byte record)
     outcomes = {"previous": 0, "new": 0, "lost": 0}
     for trial in range(options.trials):
         shutil.copy(template, os.path.join(work, "flash.bin"))
