@@ -15,6 +15,7 @@
 #include "psocal/schedule.hpp"
 #include "psocal/sim/table2.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <deque>
 #include <optional>
@@ -119,11 +120,9 @@ class Harness {
 
   void boot() {
     can_.inbox.clear();
-    // A power cycle loses the commands still queued: they are never answered.
-    while (queued_commands_ > 0 && !expected_.empty()) {
-      expected_.pop_back();
-      --queued_commands_;
-    }
+    // A power cycle loses the commands still queued and those whose answer waited for a
+    // write: they are never answered.
+    expected_.clear();
     queued_commands_ = 0;
     app_.reset();
     app_.emplace(Platform{clock_, can_, io_, storage_, nullptr, nullptr});
@@ -329,7 +328,9 @@ class Harness {
                       "frames_received does not count the frames read");
     counters_ = c;
 
-    // Answers: one per command, in order.
+    // Answers: exactly one per command, paired by opcode and tag as a host pairs them
+    // (docs/can-protocol.md). Not necessarily in order: a command whose write runs is answered
+    // when the write ends, and commands read meanwhile are answered at once.
     bool change_acked = false, reset_run = false;
     for (std::size_t i = sent_before; i < can_.sent.size(); ++i) {
       const protocol::Frame f = protocol::to_protocol(can_.sent[i]);
@@ -337,12 +338,12 @@ class Harness {
                         "sent a frame for another node");
       protocol::AckFrame ack;
       if (protocol::decode(f, ack) != protocol::DecodeError::kOk) continue;
-      PSOCAL_FUZZ_CHECK(!expected_.empty(), "an answer without a command");
-      const auto want = expected_.front();
-      expected_.pop_front();
-      PSOCAL_FUZZ_CHECK((want.first == kAnyOpcode || static_cast<std::uint8_t>(ack.opcode) == want.first) &&
-                            ack.tag == want.second,
-                        "an answer to another command (opcode or tag)");
+      const auto want = std::find_if(expected_.begin(), expected_.end(), [&](const auto& e) {
+        return (e.first == kAnyOpcode || static_cast<std::uint8_t>(ack.opcode) == e.first) &&
+               ack.tag == e.second;
+      });
+      PSOCAL_FUZZ_CHECK(want != expected_.end(), "an answer to no outstanding command");
+      expected_.erase(want);
       if (ack.tag == tag_) last_ack_ = ack.code;
       if (ack.code != AckCode::kOk) continue;
       switch (ack.opcode) {
