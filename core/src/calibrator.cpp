@@ -231,6 +231,7 @@ void Calibrator<Scalar>::robust_seed_step() {
   if (keep_pending_) return refit_kept();
   if (outlier_search_.step()) return;
   result_.exact_rejected_poses = outlier_search_.rejected();
+  result_.ambiguous_poses = outlier_search_.ambiguous();
   NormalisedModel<Scalar> model;
   if (outlier_search_.rejected() != 0 &&
       calibration_from_algebraic(outlier_search_.solution(), problem_->gravity(), model) ==

@@ -26,6 +26,9 @@ Status OutlierSearch<Scalar>::start(Span<Vec3<Scalar>> poses, const AlgebraicFit
   next_ = 0;
   best_set_ = 0;
   best_cost_ = fit.minimum();  // leaving nothing out
+  rivals_ = false;
+  margin_ = Scalar(0);
+  ambiguous_ = 0;
   solution_ = x;
   stage_ = Stage::kLeverage;
   return Status::kOk;
@@ -36,7 +39,9 @@ void OutlierSearch<Scalar>::consider(std::uint32_t set, Scalar reduction, std::s
   Scalar rss = fit_->minimum() - reduction;
   if (rss < Scalar(0)) rss = Scalar(0);  // rounding of a near-exact fit
   const Scalar cost = rss + static_cast<Scalar>(size) * penalty_;
-  if (cost < best_cost_) {
+  if (rivals_) {
+    if (set != best_set_ && cost <= best_cost_ + margin_) ambiguous_ |= set ^ best_set_;
+  } else if (cost < best_cost_) {
     best_cost_ = cost;
     best_set_ = set;
   }
@@ -45,7 +50,6 @@ void OutlierSearch<Scalar>::consider(std::uint32_t set, Scalar reduction, std::s
 template <typename Scalar>
 void OutlierSearch<Scalar>::leverage_step() {
   const auto& r = fit_->factor();
-  const bool may_leave_one = poses_.size >= kMinPoses + 2;
   for (std::size_t i = 0; i < kOutlierLeveragePosesPerStep && next_ < poses_.size; ++i, ++next_) {
     const AlgebraicVector<Scalar> a = algebraic_row(poses_[next_]);
     AlgebraicVector<Scalar>& z = z_[next_];
@@ -55,23 +59,53 @@ void OutlierSearch<Scalar>::leverage_step() {
       z(k) = v / r(k, k);
     }
     e_[next_] = Scalar(1) - a.dot(x_);
-    const Scalar free = Scalar(1) - z.squaredNorm();
-    if (may_leave_one && free > kLeverageFloor<Scalar>) {
-      consider(1u << next_, e_[next_] * e_[next_] / free, 1);
+    free_[next_] = Scalar(1) - z.squaredNorm();
+    if (may_leave_one() && free_[next_] > kLeverageFloor<Scalar>) {
+      consider(1u << next_, e_[next_] * e_[next_] / free_[next_], 1);
     }
   }
   if (next_ < poses_.size) return;
   next_ = 0;
-  stage_ = poses_.size >= kMinPoses + 3 ? Stage::kPairs : Stage::kSolve;
+  if (may_leave_two()) {
+    stage_ = Stage::kPairs;
+  } else {
+    start_rivals();
+  }
+}
+
+template <typename Scalar>
+void OutlierSearch<Scalar>::start_rivals() {
+  // The residual variance of the poses the best set keeps (at least kMinPoses + 1 of them).
+  const std::size_t left = static_cast<std::size_t>(__builtin_popcount(best_set_));
+  const Scalar rss = best_cost_ - static_cast<Scalar>(left) * penalty_;
+  const Scalar dof = static_cast<Scalar>(poses_.size - left - static_cast<std::size_t>(kAlgebraicUnknowns));
+  const Scalar sigmas = static_cast<Scalar>(kAmbiguitySigmas);
+  Scalar margin = sigmas * sigmas * (rss > Scalar(0) ? rss : Scalar(0)) / dof;
+  if (margin < penalty_ / Scalar(100)) margin = penalty_ / Scalar(100);
+  if (margin > penalty_ / Scalar(2)) margin = penalty_ / Scalar(2);
+  margin_ = margin;
+  rivals_ = true;
+  consider(0, Scalar(0), 0);  // leaving nothing out
+  next_ = 0;
+  stage_ = may_leave_one() ? Stage::kRivalSingles : Stage::kSolve;
+}
+
+template <typename Scalar>
+void OutlierSearch<Scalar>::rival_singles_step() {
+  for (std::size_t j = 0; j < poses_.size; ++j) {
+    if (free_[j] > kLeverageFloor<Scalar>) consider(1u << j, e_[j] * e_[j] / free_[j], 1);
+  }
+  next_ = 0;
+  stage_ = may_leave_two() ? Stage::kRivalPairs : Stage::kSolve;
 }
 
 template <typename Scalar>
 void OutlierSearch<Scalar>::pairs_step() {
   // One row i of the pairs (i, j > i): e_S^T (I - H_SS)^-1 e_S by the 2x2 inverse.
   const std::size_t i = next_;
-  const Scalar free_i = Scalar(1) - z_[i].squaredNorm();
+  const Scalar free_i = free_[i];
   for (std::size_t j = i + 1; j < poses_.size; ++j) {
-    const Scalar free_j = Scalar(1) - z_[j].squaredNorm();
+    const Scalar free_j = free_[j];
     const Scalar h = z_[i].dot(z_[j]);
     const Scalar det = free_i * free_j - h * h;
     if (!(det > kLeverageFloor<Scalar>)) continue;
@@ -79,7 +113,12 @@ void OutlierSearch<Scalar>::pairs_step() {
         (free_j * e_[i] * e_[i] + Scalar(2) * h * e_[i] * e_[j] + free_i * e_[j] * e_[j]) / det;
     consider((1u << i) | (1u << j), reduction, 2);
   }
-  if (++next_ + 1 >= poses_.size) stage_ = Stage::kSolve;
+  if (++next_ + 1 < poses_.size) return;
+  if (rivals_) {
+    stage_ = Stage::kSolve;
+  } else {
+    start_rivals();
+  }
 }
 
 template <typename Scalar>
@@ -95,11 +134,11 @@ void OutlierSearch<Scalar>::solve() {
   AlgebraicVector<Scalar> v;
   if (size == 1) {
     const std::size_t k = index[0];
-    v = z_[k] * (e_[k] / (Scalar(1) - z_[k].squaredNorm()));
+    v = z_[k] * (e_[k] / free_[k]);
   } else {
     const std::size_t a = index[0], b = index[1];
-    const Scalar free_a = Scalar(1) - z_[a].squaredNorm();
-    const Scalar free_b = Scalar(1) - z_[b].squaredNorm();
+    const Scalar free_a = free_[a];
+    const Scalar free_b = free_[b];
     const Scalar h = z_[a].dot(z_[b]);
     const Scalar det = free_a * free_b - h * h;
     const Scalar wa = (free_b * e_[a] + h * e_[b]) / det;
@@ -120,7 +159,9 @@ template <typename Scalar>
 bool OutlierSearch<Scalar>::step() {
   switch (stage_) {
     case Stage::kLeverage: leverage_step(); break;
-    case Stage::kPairs: pairs_step(); break;
+    case Stage::kPairs:
+    case Stage::kRivalPairs: pairs_step(); break;
+    case Stage::kRivalSingles: rival_singles_step(); break;
     case Stage::kSolve: solve(); break;
     case Stage::kDone: break;
   }

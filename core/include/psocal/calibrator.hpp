@@ -81,6 +81,13 @@ struct CalibrationResult {
   std::uint32_t rejected_poses = 0;    ///< Robust fit: bit j set when pose j was left out.
   /// Robust fit with robust_exact: the poses the exact search alone would leave out.
   std::uint32_t exact_rejected_poses = 0;
+  /// Robust fit with robust_exact: bit j set when another set of poses left out explains the
+  /// poses as well as the chosen one within the noise and differs from it at pose j
+  /// (OutlierSearch::ambiguous); nonzero: the verdict is ambiguous, and only fresh
+  /// measurements of these poses can decide it.
+  std::uint32_t ambiguous_poses = 0;
+  /// True when the robust fit's verdict is ambiguous (ambiguous_poses names the poses).
+  bool ambiguous() const { return ambiguous_poses != 0; }
 };
 
 template <typename Scalar>
