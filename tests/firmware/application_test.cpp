@@ -418,6 +418,42 @@ TEST(Application, GuidedCalibrationAsksAgainForAPoseTheRobustFitRejects) {
   expect_calibration_of(rig.app->store().active(), rig.sensor);
 }
 
+TEST(Application, GuidedCalibrationAsksAgainForBothPosesOfAnAmbiguousPair) {
+  // Schedule poses 6 and 7 are the only ones that see P12: with one of them 20 mg off, the
+  // fits without 6 and without 7 explain the poses equally well. The unit cannot know which
+  // is bad, so it asks for both again, and the fresh measurements give the truth.
+  FirmwareRig rig;
+  rig.boot_self_calibrated();
+  const auto schedule = twelve_position_schedule<double>();
+  rig.turn_to(schedule[0]);  // every pose a schedule pose, the first one too
+  rig.io.interlock = true;
+  ASSERT_EQ(rig.command(Opcode::kStartCalibration)->code, AckCode::kOk);
+  rig.dwell(3.0);
+  std::size_t collected = 0;
+  for (int i = 0; i < 20 && rig.app->state() == UnitState::kCollecting; ++i) {
+    const auto status = rig.last_status();
+    ASSERT_TRUE(status.has_value());
+    ASSERT_LT(status->next_pose, kSchedulePoses);
+    rig.turn_to(schedule[status->next_pose]);
+    rig.norm = status->next_pose == 7 ? 1.02 : 1.0;
+    rig.dwell(3.0);
+    rig.norm = 1.0;
+    collected = rig.app->poses().size();
+  }
+  rig.turn_to(Eigen::Vector3d(0.3, 0.2, 1.0));
+  for (int k = 0; k < 2000 && rig.app->state() == UnitState::kSolving; ++k) rig.idle_ms(1);
+  ASSERT_EQ(rig.app->state(), UnitState::kCollecting) << to_string(rig.app->last_error());
+  EXPECT_EQ(rig.app->poses().size() + 2, collected) << "both poses of the pair are asked again";
+  rig.idle_ms(200);
+  ASSERT_TRUE(rig.last_status().has_value());
+  EXPECT_TRUE(rig.last_status()->next_pose == 6 || rig.last_status()->next_pose == 7);
+  rig.follow_guidance();
+  ASSERT_EQ(rig.app->state(), UnitState::kAwaitingCommit) << to_string(rig.app->last_error());
+  ASSERT_EQ(rig.command(Opcode::kCommit)->code, AckCode::kOk);
+  rig.io.interlock = false;
+  expect_calibration_of(rig.app->store().active(), rig.sensor);
+}
+
 TEST(Application, AbortWorksInEveryCalibratingStateAndIsRefusedWhenIdle) {
   FirmwareRig rig;
   // The paper's swarm solves over hundreds of polls, long enough to abort it while solving

@@ -49,6 +49,7 @@ struct Searched {
   std::uint32_t rejected;
   double cost;
   AlgebraicVector<double> solution;
+  std::uint32_t ambiguous;
 };
 
 Searched search(const std::vector<Vec3<double>>& poses, double penalty) {
@@ -60,8 +61,14 @@ Searched search(const std::vector<Vec3<double>>& poses, double penalty) {
   EXPECT_EQ(s.start({poses.data(), poses.size()}, fit, x, penalty), Status::kOk);
   int steps = 0;
   while (s.step()) ++steps;
-  EXPECT_LE(steps, 40);
-  return {s.rejected(), s.cost(), s.solution()};
+  EXPECT_LE(steps, 80);  // two passes of at most 40 bounded steps
+  return {s.rejected(), s.cost(), s.solution(), s.ambiguous()};
+}
+
+std::vector<Vec3<double>> schedule_directions() {
+  std::vector<Vec3<double>> up;
+  for (const auto& u : twelve_position_schedule<double>()) up.push_back(u);
+  return up;
 }
 
 TEST(OutlierSearch, FindsTheGlobalMinimumOfEveryRefit) {
@@ -128,6 +135,54 @@ TEST(OutlierSearch, TheTwelvePositionScheduleCannotTellPosesSixAndSevenApart) {
   EXPECT_NEAR(refit_minimum(poses, 1u << 6), 0.0, 1e-20);
   EXPECT_NEAR(refit_minimum(poses, 1u << 7), 0.0, 1e-20);
   EXPECT_GT(refit_minimum(poses, 1u << 5), 1e-6);
+}
+
+TEST(OutlierSearch, NamesATwinPairAmbiguousAndADistinguishablePoseNot) {
+  // Pose 6 is 20 mg off: leaving out 6 or its twin 7 fits equally well, so the verdict names
+  // one of them and marks both ambiguous; pose 5 off is told apart from every other set.
+  test::TestRandom random(3);
+  const std::uint32_t twins = (1u << 6) | (1u << 7);
+  for (int trial = 0; trial < 10; ++trial) {
+    const Searched got = search(poses_along(schedule_directions(), 1u << 6, 1.02, 1e-4, random), 4e-6);
+    EXPECT_TRUE(got.rejected == 1u << 6 || got.rejected == 1u << 7) << trial;
+    EXPECT_EQ(got.ambiguous, twins) << trial;
+    const Searched other = search(poses_along(schedule_directions(), 1u << 5, 1.02, 1e-4, random), 4e-6);
+    EXPECT_EQ(other.rejected, 1u << 5) << trial;
+    EXPECT_EQ(other.ambiguous, 0u) << trial;
+  }
+}
+
+TEST(OutlierSearch, FloatFindsTheSameAmbiguity) {
+  test::TestRandom random(4);
+  const std::vector<Vec3<double>> poses = poses_along(schedule_directions(), 1u << 8, 0.98, 1e-4, random);
+  std::vector<Vec3<float>> narrow;
+  for (const auto& n : poses) narrow.push_back(n.cast<float>());
+  AlgebraicFit<float> fit;
+  for (const auto& n : narrow) fit.add(n);
+  AlgebraicVector<float> x;
+  ASSERT_EQ(fit.solve(x), Status::kOk);
+  OutlierSearch<float> s;
+  ASSERT_EQ(s.start({narrow.data(), narrow.size()}, fit, x, 4e-6f), Status::kOk);
+  while (s.step()) {
+  }
+  EXPECT_TRUE(s.rejected() == 1u << 8 || s.rejected() == 1u << 9);
+  EXPECT_EQ(s.ambiguous(), (1u << 8) | (1u << 9));
+}
+
+TEST(OutlierSearch, CleanPosesAreNotAmbiguous) {
+  // Noise of a tenth of a milli-g (norm) against the calibrator's 1 mg scale: a clean set of
+  // poses names nothing and leaves nothing in doubt (the target: at most 1 % of clean sets).
+  test::TestRandom random(11);
+  int ambiguous = 0, rejected = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const std::vector<Vec3<double>> up = trial % 2 ? schedule_directions()
+                                                   : random_directions(12 + trial % 13, random);
+    const Searched got = search(poses_along(up, 0, 1.0, 1e-4, random), 4e-6);
+    ambiguous += got.ambiguous != 0;
+    rejected += got.rejected != 0;
+  }
+  EXPECT_LE(ambiguous, 2);
+  EXPECT_LE(rejected, 2);
 }
 
 }  // namespace

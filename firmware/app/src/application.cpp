@@ -532,12 +532,15 @@ void Application<Scalar>::finish_solving() {
     pose_set_.clear();
     return;
   }
-  if (!self_calibration_ && result.status == Status::kOk && result.rejected_poses != 0 &&
+  // The poses to measure again: those the robust fit rejected (the unit moved or was bumped),
+  // and every pose of a verdict the poses cannot decide (ambiguous_poses): fresh measurements
+  // decide it.
+  const std::uint32_t ask_again = result.rejected_poses | result.ambiguous_poses;
+  if (!self_calibration_ && result.status == Status::kOk && ask_again != 0 &&
       reasks_ < config_.guided_reasks) {
-    // The robust fit named poses that disagree (the unit moved or was bumped): ask for them
-    // again; the status frame's next pose points the operator at them.
+    // The status frame's next pose points the operator at them.
     ++reasks_;
-    pose_set_.remove(result.rejected_poses);
+    pose_set_.remove(ask_again);
     last_progress_us_ = now_us_;
     state_ = UnitState::kCollecting;
     return;

@@ -67,9 +67,10 @@ struct AppConfig {
   std::uint32_t seed = 0;              ///< Seeds the swarm (never the challenges).
   /// Power-up self-calibration and in-use candidates (no operator) use the outlier-robust fit.
   bool robust_unattended = true;
-  /// Guided calibration uses the outlier-robust fit and asks again for the poses it rejects.
+  /// Guided calibration uses the outlier-robust fit and asks again for the poses it rejects
+  /// and for the poses of an ambiguous verdict (CalibrationResult::ambiguous_poses).
   bool robust_guided = true;
-  std::uint8_t guided_reasks = 2;  ///< Rounds of asking again for rejected poses, then it stands.
+  std::uint8_t guided_reasks = 2;  ///< Rounds of asking again (rejected, ambiguous), then it stands.
 };
 
 /// The platform the composition root hands in.
