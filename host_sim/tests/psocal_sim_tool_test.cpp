@@ -79,6 +79,21 @@ TEST(PsocalSimMonteCarlo, PsoLmSucceedsOnRandomSensors) {
   }
 }
 
+TEST(PsocalSimMonteCarlo, GuidedReAsksRecoverWhatTheSinglePassCannotName) {
+  // 500 outlier trials (about 0.5 s): the guided flow names at least as many as the single
+  // pass and reaches the 99 % target; clean trials are seldom asked again.
+  const Json report = run("montecarlo --outliers --trials 500 --seed 3 --json");
+  const Json& guided = report.at("guided");
+  const double single = report.at("corrupted_named_rate").get<double>();
+  EXPECT_LT(single, 0.99) << "the twelve-position ties: the single pass cannot name them all";
+  EXPECT_GE(guided.at("corrupted_named_rate").get<double>(), 0.99);
+  EXPECT_GE(guided.at("within_4_sigma_rate").get<double>(), 0.99);
+  EXPECT_GT(report.at("ambiguous_rate").get<double>(), 0.0);
+  EXPECT_LE(guided.at("clean_asked_again_rate").get<double>(), 0.02);
+  EXPECT_LE(guided.at("clean_wrongly_rejected_rate").get<double>(), 0.01);
+  EXPECT_GT(guided.at("poses_asked_again_per_corrupted_trial").get<double>(), 1.0);
+}
+
 TEST(PsocalSimMonteCarlo, ResultsDoNotDependOnTheThreadCount) {
   Json one = run("montecarlo --trials 60 --seed 5 --threads 1 --json");
   Json three = run("montecarlo --trials 60 --seed 5 --threads 3 --json");

@@ -218,6 +218,7 @@ Vector certificate(double region, double gap, std::uint8_t flags, std::uint16_t 
               {"swarm_ran", (flags >> 1) & 1u},
               {"robust_fit", (flags >> 2) & 1u},
               {"rejected_beyond_16", (flags >> 3) & 1u},
+              {"ambiguous", (flags >> 4) & 1u},
               {"certificate_known", (flags >> 7) & 1u},
               {"rejected_poses", rejected}};
   v.labels["item"] = "certificate";
@@ -359,6 +360,8 @@ std::vector<Vector> all_vectors() {
   v.push_back(certificate(1e9, 2.0, kRobustFit | kRejectedBeyond16 | kCertificateKnown, 0x8000,
                           655.35, 0.065535));
   v.push_back(certificate(0.0, 0.0, 0, 0, 0.0, 0.0));
+  v.push_back(certificate(0.3, 2e-6, kCertified | kSwarmRan | kRobustFit | kAmbiguous |
+                          kCertificateKnown, 0x0040, 0.3, 2e-6));
 
   // Force: 1 g on each axis, both signs, the steps, the limits and clamping.
   v.push_back(force(0.0, 0.0, 1.0, 0));

@@ -221,6 +221,7 @@ json results_json(const protocol::ResultFrame (&items)[protocol::kResultItems]) 
     certificate["robust_fit"] = (c.certificate_flags & protocol::kRobustFit) != 0;
     certificate["rejected_poses"] = rejected;
     certificate["rejected_beyond_16"] = (c.certificate_flags & protocol::kRejectedBeyond16) != 0;
+    certificate["ambiguous"] = (c.certificate_flags & protocol::kAmbiguous) != 0;
   }
   return {{"parameters", parameters},
           {"residual_rms_ug", q.value},
@@ -251,8 +252,9 @@ void print_results(const json& r) {
   if (c["robust_fit"].get<bool>()) {
     std::string poses;
     for (const auto& j : c["rejected_poses"]) poses += " " + std::to_string(j.get<int>());
-    std::printf("  robust fit: rejected poses%s%s\n", poses.empty() ? " none" : poses.c_str(),
-                c["rejected_beyond_16"].get<bool>() ? " and beyond 16" : "");
+    std::printf("  robust fit: rejected poses%s%s%s\n", poses.empty() ? " none" : poses.c_str(),
+                c["rejected_beyond_16"].get<bool>() ? " and beyond 16" : "",
+                c["ambiguous"].get<bool>() ? " (ambiguous: other poses explain them as well)" : "");
   }
 }
 

@@ -49,6 +49,7 @@ Json to_json(const Calibration& c) {
     out["region_sigma"] = number(certificate->region_sigma);
     out["relative_gap"] = number(certificate->relative_gap);
     out["rejected_poses"] = certificate->rejected_poses;
+    out["ambiguous"] = (certificate->certificate_flags & protocol::kAmbiguous) != 0;
   }
   out["record_counter"] = c.record_counter;
   out["truth_Ka"] = truth_ka;

@@ -20,6 +20,7 @@ protocol::ResultFrame certificate_frame(const CalibrationResult<Scalar>& result)
   if (result.used_swarm) flags |= protocol::kSwarmRan;
   if (result.robust) flags |= protocol::kRobustFit;
   if (result.rejected_poses >> 16) flags |= protocol::kRejectedBeyond16;
+  if (result.ambiguous()) flags |= protocol::kAmbiguous;
   r.certificate_flags = flags;
   r.rejected_poses = static_cast<std::uint16_t>(result.rejected_poses & 0xFFFFu);
   return r;

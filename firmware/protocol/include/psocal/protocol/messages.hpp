@@ -252,6 +252,7 @@ enum CertificateFlags : std::uint8_t {
   kSwarmRan = 1u << 1,          ///< The swarm searched (fallback, robust fit or paper's method).
   kRobustFit = 1u << 2,         ///< The outlier-robust fit produced the result.
   kRejectedBeyond16 = 1u << 3,  ///< A pose past the 16th was rejected (not in the mask).
+  kAmbiguous = 1u << 4,         ///< Another set of poses left out explains them as well.
   kCertificateKnown = 1u << 7,  ///< The fields hold a certificate (a stored record has none).
 };
 
