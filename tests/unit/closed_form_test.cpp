@@ -324,6 +324,9 @@ TEST(RobustFit, NamesOneCorruptedPoseAndKeepsCleanDataWhole) {
     EXPECT_TRUE(calibrator.result().robust);
     EXPECT_EQ(calibrator.result().rejected_poses, 1u << bad);
     EXPECT_EQ(calibrator.fitted_problem().pose_count(), 11u);
+    // Pose 8 has a twin (9: the two 45-degree poses of one plane), pose 3 none.
+    EXPECT_EQ(calibrator.result().ambiguous_poses, bad == 8 ? (1u << 8) | (1u << 9) : 0u);
+    EXPECT_EQ(calibrator.result().ambiguous(), bad == 8);
   }
   CalibrationProblem<double> clean;
   ASSERT_EQ(clean.set(test::span_of(counts), nominal), Status::kOk);
@@ -333,6 +336,7 @@ TEST(RobustFit, NamesOneCorruptedPoseAndKeepsCleanDataWhole) {
   ASSERT_EQ(calibrator.start(clean, config, 3), Status::kOk);
   ASSERT_EQ(calibrator.run(), Status::kOk);
   EXPECT_EQ(calibrator.result().rejected_poses, 0u);
+  EXPECT_EQ(calibrator.result().ambiguous_poses, 0u);
   EXPECT_TRUE(calibrator.result().certificate.certified);
 }
 
