@@ -89,3 +89,30 @@ TEST(PsocalSimMonteCarlo, ResultsDoNotDependOnTheThreadCount) {
 }
 
 }  // namespace
+
+namespace {
+
+// Issue 15 item 7 at a few runs: the model within twice the noise-limited error over its
+// range, the single record far outside it, and a 0 C self-calibration that leaves 25 C as it
+// was when it extends the model but not when it replaces the record.
+TEST(PsocalSimChamber, TheModelHoldsTheNoiseLimitAcrossTheRangeAndASelfCalDoesNotSpoilIt) {
+  const Json report = run("chamber --runs 6 --json");
+  const double limit = report.at("noise_limited_ug").get<double>();
+  EXPECT_GT(limit, 10.0);
+  EXPECT_LT(limit, 200.0);
+  EXPECT_LE(report.at("worst_after_ug").get<double>(), 2.0 * limit);
+  EXPECT_GT(report.at("worst_before_ug").get<double>(), 20.0 * limit);
+  const Json& curve = report.at("curve");
+  ASSERT_GE(curve.size(), 30u);
+  EXPECT_EQ(curve.front().at("t_c").get<double>(), -20.0);
+  EXPECT_EQ(curve.back().at("t_c").get<double>(), 60.0);
+  const Json& self = report.at("self_calibration");
+  EXPECT_LE(self.at("extended_ug").get<double>(), 1.25 * self.at("model_ug").get<double>());
+  EXPECT_GT(self.at("replaced_ug").get<double>(), 10.0 * limit);
+  // The scale diagonals drift linearly: most runs choose order 1 for them.
+  for (const char* name : {"K11", "K22", "K33", "Dox", "Doy", "Doz"}) {
+    EXPECT_GE(report.at("order_counts").at(name).at(1).get<int>(), 4) << name;
+  }
+}
+
+}  // namespace

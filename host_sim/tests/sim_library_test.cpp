@@ -1,6 +1,8 @@
 // The simulator's building blocks, and a check that the noise model the success criterion
 // assumes is the one the simulator produces.
 #include "psocal/calibrator.hpp"
+#include "psocal/gauge.hpp"
+#include "psocal/sim/chamber.hpp"
 #include "psocal/sim/accelerometer.hpp"
 #include "psocal/sim/metrics.hpp"
 #include "psocal/sim/poses.hpp"
@@ -223,6 +225,43 @@ TEST(Thermal, TheSensorWarmsUpAboveAmbientAfterPowerOn) {
   EXPECT_DOUBLE_EQ(p.ambient_c(1e5), 20.0);
   EXPECT_THROW(TemperatureProfile(20.0, {}, WarmUp{8.0, 0.0}), std::invalid_argument);
   EXPECT_THROW(TemperatureProfile(std::nan(""), {}), std::invalid_argument);
+}
+
+TEST(Chamber, NormErrorIsZeroForTheTruthAndABiasOverRootThreeOnAverage) {
+  const ForwardModel<double> truth = table2_truth();
+  InverseModel<double> exact;
+  ASSERT_EQ(to_inverse(truth, exact), Status::kOk);
+  EXPECT_LT(norm_error_ug(truth, exact), 1e-3);
+  // A 1 mg bias along x: |f| - 1 = -u_x 1e-3 to first order, and the mean of u_x^2 over the
+  // 26 cube directions is 1/3, so the RMS is 1000 / sqrt(3) micro-g.
+  ForwardModel<double> shifted = truth;
+  shifted.Da += truth.Ka.col(0) * 1e-3;
+  EXPECT_NEAR(norm_error_ug(shifted, exact), 1000.0 / std::sqrt(3.0), 1.0);
+}
+
+TEST(Chamber, TheEvaluatedModelIsTheCalibrationItsParametersDescribe) {
+  ForwardModel<double> canonical;
+  ASSERT_EQ(canonicalise(table2_truth(), canonical), Status::kOk);
+  const auto p = canonical_parameters(canonical);
+  ThermalEvaluation<double> e;
+  for (int q = 0; q < kThermalParameters; ++q) e.value[q] = p[static_cast<std::size_t>(q)];
+  InverseModel<double> inverse;
+  ASSERT_EQ(to_inverse(e, inverse), Status::kOk);
+  EXPECT_LT(norm_error_ug(table2_truth(), inverse), 1e-3);
+  e.value[0] = 0.0;
+  EXPECT_EQ(to_inverse(e, inverse), Status::kSingularModel);
+}
+
+TEST(Chamber, RefusesBadSettings) {
+  ChamberSettings s;
+  s.runs = 1;
+  EXPECT_THROW(run_chamber(s), std::invalid_argument);
+  s = ChamberSettings{};
+  s.setpoints_c.clear();
+  EXPECT_THROW(run_chamber(s), std::invalid_argument);
+  s = ChamberSettings{};
+  s.noise_ug = 0.0;
+  EXPECT_THROW(run_chamber(s), std::invalid_argument);
 }
 
 }  // namespace

@@ -55,7 +55,22 @@ struct BusOptions {
   bool json = false;            ///< A JSON report instead of the text.
 };
 
+/// psocal-sim chamber: the thermal model measured over a chamber run (chamber_command.cpp).
+struct ChamberOptions {
+  double bias_ug_per_k = 50.0;    ///< Linear bias drift, micro-g per K.
+  double scale_ppm_per_k = 30.0;  ///< Linear scale drift, ppm per K.
+  double noise_ug = 50.0;         ///< White noise of each pose reading, micro-g.
+  int runs = 20;                  ///< Chamber runs (noise draws), >= 2.
+  double self_cal_c = 0.0;        ///< Temperature of the self-calibration.
+  std::uint64_t seed = 1;
+  bool bic = false;               ///< Orders by BIC instead of held-out calibrations.
+  bool json = false;
+  std::string plot_dir;           ///< Non-empty: render the error against temperature here.
+};
+
 int run_table2(const Table2Options& options, std::ostream& out);
+/// 0 when the model's worst error over its range is within twice the noise-limited one, else 3.
+int run_chamber(const ChamberOptions& options, std::ostream& out);
 int run_montecarlo(const MonteCarloOptions& options, std::ostream& out);
 int run_outlier_montecarlo(const MonteCarloOptions& options, std::ostream& out);
 int run_firmware(const FirmwareOptions& options, std::ostream& out);

@@ -127,12 +127,40 @@ int main(int argc, char** argv) {
                  "frame lengths, stuff bits included)");
   busload_cmd->add_option("log", busload_log, "candump -l log")->required();
 
+  ChamberOptions chamber;
+  CLI::App* chamber_cmd = app.add_subcommand(
+      "chamber",
+      "A sensor whose bias and scale drift linearly with temperature, calibrated at chamber "
+      "setpoints -20..60 C; the thermal model fitted; the applied calibration's norm error "
+      "across the range against one record at 25 C and against the noise-limited error; and a "
+      "self-calibration added to the model or replacing the record. Exit status 3 when the "
+      "model's worst error exceeds twice the noise-limited one.");
+  chamber_cmd->add_option("--bias-ug-per-k", chamber.bias_ug_per_k, "Bias drift, micro-g/K")
+      ->capture_default_str();
+  chamber_cmd->add_option("--scale-ppm-per-k", chamber.scale_ppm_per_k, "Scale drift, ppm/K")
+      ->capture_default_str();
+  chamber_cmd->add_option("--noise-ug", chamber.noise_ug, "White noise per pose reading, micro-g")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  chamber_cmd->add_option("--runs", chamber.runs, "Chamber runs (noise draws)")
+      ->check(CLI::Range(2, 100000))
+      ->capture_default_str();
+  chamber_cmd->add_option("--self-cal", chamber.self_cal_c,
+                          "Temperature of the self-calibration, C")
+      ->capture_default_str();
+  chamber_cmd->add_option("--seed", chamber.seed, "Seed of the whole run")->capture_default_str();
+  chamber_cmd->add_flag("--bic", chamber.bic, "Choose the orders by BIC (default: held-out)");
+  chamber_cmd->add_flag("--json", chamber.json, "Print one JSON object instead of the text");
+  chamber_cmd->add_option("--plot", chamber.plot_dir,
+                          "Render the norm error against temperature into this directory");
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (firmware_cmd->parsed()) return run_firmware(firmware, std::cout);
     if (bus_cmd->parsed()) return run_bus(bus, std::cout);
     if (busload_cmd->parsed()) return run_busload(busload_log, std::cout);
     if (table2_cmd->parsed()) return run_table2(table2, std::cout);
+    if (chamber_cmd->parsed()) return run_chamber(chamber, std::cout);
     if (acquisition.parsed()) return acquisition.run(std::cout);
     return montecarlo.outliers ? run_outlier_montecarlo(montecarlo, std::cout)
                                : run_montecarlo(montecarlo, std::cout);
