@@ -13,7 +13,7 @@ add_library(psocal_host_sim STATIC
   src/poses.cpp
   src/random_sensor.cpp
   src/acquisition.cpp src/crb.cpp src/plot.cpp src/recording.cpp src/stream.cpp
-  src/thermal.cpp src/chamber.cpp
+  src/thermal.cpp src/chamber.cpp src/recording_analysis.cpp
 )
 add_library(psocal::host_sim ALIAS psocal_host_sim)
 target_include_directories(psocal_host_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -43,6 +43,7 @@ add_executable(psocal-sim
   tools/firmware_command.cpp tools/firmware/report.cpp tools/firmware/sequence.cpp
   tools/bus_command.cpp
   tools/chamber_command.cpp
+  tools/recording_analysis_command.cpp tools/recording_analysis_plot.cpp
   # psocal-sim stream and calibrate, and the --plot options.
   tools/acquisition_cli.cpp tools/acquisition_plot.cpp tools/calibrate_command.cpp
   tools/montecarlo_plot.cpp tools/stream_command.cpp tools/table2_plot.cpp

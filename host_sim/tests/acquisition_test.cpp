@@ -5,12 +5,14 @@
 #include "psocal/schedule.hpp"
 #include "psocal/sim/acquisition.hpp"
 #include "psocal/sim/recording.hpp"
+#include "psocal/sim/recording_analysis.hpp"
 #include "psocal/sim/stream.hpp"
 #include "psocal/sim/table2.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 #include <cstdio>
 #include <sstream>
 #include <vector>
@@ -278,6 +280,77 @@ TEST(Acquisition, TooFewOrCoplanarPosesAreRefused) {
                             pulse_settings());
   EXPECT_EQ(r.poses.size(), 10u);
   EXPECT_EQ(r.status, Status::kDegeneratePoses);
+}
+
+// The recording analysis on simulated ADC streams (three shuffled passes of the schedule,
+// 100 ug white noise), plain and with an offset drawn afresh for every pose taken: noise
+// between intervals, which no model term explains and block averaging inside an interval
+// cannot see.
+RecordingAnalysis analyse_adc_stream(double between_counts) {
+  StreamConfig config;
+  config.kind = SampleKind::kLevel;
+  config.truth = adc_example_truth();
+  config.repeat = 3;
+  config.shuffle = true;
+  config.pose_error_rad = 2.0 * 3.14159265358979323846 / 180.0;
+  Stream stream = generate_stream(config, schedule(), 4);
+  std::mt19937_64 rng(99);
+  std::normal_distribution<double> offset(0.0, between_counts);
+  for (const StreamPose& pose : stream.poses) {
+    const Vec3<double> o(offset(rng), offset(rng), offset(rng));
+    for (StreamSample& sample : stream.samples) {
+      if (sample.time_s >= pose.start_s - 0.5 && sample.time_s <= pose.end_s + 0.5) {
+        sample.counts += o;
+      }
+    }
+  }
+  AcquisitionSettings settings;
+  settings.nominal.scale.setConstant(4000.0);
+  settings.nominal.zero_g.setConstant(32768.0);
+  settings.nominal.bias_bound = 0.25;
+  settings.detector.kind = SampleKind::kLevel;
+  const Recording recording = through_file(stream, config);
+  const AcquisitionReport report = acquire_and_calibrate(recording, settings);
+  EXPECT_EQ(report.status, Status::kOk) << report.error;
+  return analyse_recording(recording, report, settings);
+}
+
+double chi2_per_dof(const RecordingAnalysis& a, const ModelFit& f, double chi2) {
+  return chi2 / (static_cast<double>(a.intervals.size()) - f.parameters);
+}
+
+TEST(RecordingAnalysis, WhiteNoiseExplainsTheResidualAndTheLinearModelIsChosen) {
+  const RecordingAnalysis a = analyse_adc_stream(0.0);
+  ASSERT_GE(a.intervals.size(), 30u);
+  ASSERT_EQ(a.models.size(), 6u);
+  const ModelFit& linear = a.models.front();
+  EXPECT_EQ(a.models[a.chosen_bic].terms, kLinear);
+  EXPECT_EQ(a.models[a.chosen_held_out].terms, kLinear);
+  EXPECT_GT(chi2_per_dof(a, linear, linear.chi2_white), 0.5);
+  EXPECT_LT(chi2_per_dof(a, linear, linear.chi2_white), 1.7);
+  EXPECT_LT(a.block_expected_ug, 1.3 * a.white_expected_ug);
+  EXPECT_LT(a.between_ug, a.white_expected_ug);
+  // Honest and white agree when the noise is white.
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_LT(linear.f0_sigma_honest_ug(i), 1.5 * linear.f0_sigma_white_ug(i)) << i;
+  }
+  // The swarm finds no better minimum than the polish from the linear fit.
+  for (const ModelFit& f : a.models) EXPECT_GE(f.swarm_cost, 0.999 * f.lm_cost) << f.terms;
+}
+
+TEST(RecordingAnalysis, NoiseBetweenIntervalsIsMeasuredFromRepeatsAndTheSigmaFollowsIt) {
+  // 0.5 counts of 4000 per g: 125 ug per axis, so about 125 ug on the norm.
+  const RecordingAnalysis a = analyse_adc_stream(0.5);
+  const ModelFit& linear = a.models.front();
+  EXPECT_GT(a.between_ug, 70.0);
+  EXPECT_LT(a.between_ug, 190.0);
+  EXPECT_GT(chi2_per_dof(a, linear, linear.chi2_white), 20.0);
+  EXPECT_GT(chi2_per_dof(a, linear, linear.chi2_total), 0.5);
+  EXPECT_LT(chi2_per_dof(a, linear, linear.chi2_total), 1.7);
+  EXPECT_EQ(a.models[a.chosen_bic].terms, kLinear);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_GT(linear.f0_sigma_honest_ug(i), 3.0 * linear.f0_sigma_white_ug(i)) << i;
+  }
 }
 
 }  // namespace

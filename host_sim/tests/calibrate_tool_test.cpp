@@ -172,6 +172,36 @@ TEST(RealRecording, XsensRecordingPassesWithTheDocumentedCommand) {
   EXPECT_LT(j.at("residual_rms_ug").get<double>(), 200.0);
 }
 
+// Issue 15 item 6: what the recording supports. The issue measured 102.6 ug (linear), 99.7
+// (K2) and 95.2 (drift) over the untrimmed intervals; the analysis trims the detector window.
+TEST(RealRecording, AnalyseFindsNoiseBetweenIntervalsRatherThanSecondOrderTerms) {
+  const fs::path data = PSOCAL_XSENS_RECORDING;
+  if (!fs::exists(data)) GTEST_SKIP() << "the real recording " << data.string() << " is absent";
+  const Outcome r = run("calibrate " + quoted(data) +
+                            " --kind adc --scale 4000 --zero-g 32768 --analyse --json",
+                        scratch("xsens_analyse"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json j = Json::parse(r.out);
+  EXPECT_EQ(j.at("intervals").get<int>(), 38);
+  const Json& models = j.at("models");
+  ASSERT_EQ(models.size(), 6u);
+  EXPECT_EQ(models[0].at("model"), "linear");
+  EXPECT_NEAR(models[0].at("rms_ug").get<double>(), 102.6, 3.0);
+  EXPECT_EQ(models[1].at("model"), "K2");
+  EXPECT_NEAR(models[1].at("rms_ug").get<double>(), 99.7, 3.0);
+  EXPECT_EQ(models[4].at("model"), "drift");
+  EXPECT_NEAR(models[4].at("rms_ug").get<double>(), 95.2, 3.0);
+  // K2 fits the intervals it saw better and predicts the ones it did not see worse.
+  EXPECT_GT(models[1].at("held_out_rms_ug").get<double>(),
+            models[0].at("held_out_rms_ug").get<double>());
+  EXPECT_EQ(j.at("chosen_bic"), "linear");
+  EXPECT_EQ(j.at("chosen_held_out"), "linear");
+  EXPECT_GT(j.at("between_ug").get<double>(), 2.0 * j.at("white_expected_ug").get<double>());
+  const double dof = 38 - 9;
+  EXPECT_GT(models[0].at("chi2_white").get<double>() / dof, 10.0);
+  EXPECT_LT(models[0].at("chi2_total").get<double>() / dof, 1.5);
+}
+
 bool have_gnuplot() { return std::system("gnuplot --version > /dev/null 2>&1") == 0; }
 
 void expect_png(const fs::path& png) {

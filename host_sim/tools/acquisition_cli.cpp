@@ -111,6 +111,11 @@ AcquisitionCommands::AcquisitionCommands(CLI::App& app) {
   calibrate_cmd_->add_flag("--json", c.json, "Print one JSON object instead of the report");
   calibrate_cmd_->add_option("--plot", c.plot_dir,
                              "Render the stream with its static intervals into this directory");
+  calibrate_cmd_->add_flag("--analyse", c.analyse,
+                           "Instead of the calibration report: the interval means against the "
+                           "linear model, K2, cross-coupling and a bias drift in time, chosen "
+                           "by held-out intervals and BIC, with white and block-averaged "
+                           "standard errors (with --plot: the residuals per interval)");
 }
 
 bool AcquisitionCommands::parsed() const {

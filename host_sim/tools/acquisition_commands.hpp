@@ -50,6 +50,7 @@ struct CalibrateOptions {
   double fixture_sigma_deg = kByKind;  ///< NaN: no fixture alignment.
   bool json = false;
   std::string plot_dir;
+  bool analyse = false;  ///< The model and noise analysis instead (recording_analysis_command.cpp).
 };
 
 int run_stream(const StreamOptions& options, std::ostream& out);

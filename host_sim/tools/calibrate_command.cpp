@@ -2,6 +2,7 @@
 // Calibrator and assess, reported as text or JSON.
 #include "acquisition_commands.hpp"
 #include "plots.hpp"
+#include "recording_analysis_command.hpp"
 #include "json_models.hpp"
 
 #include "psocal/sim/acquisition.hpp"
@@ -228,6 +229,7 @@ int run_calibrate(const CalibrateOptions& options, std::ostream& out) {
     return 2;
   }
   const AcquisitionReport report = acquire_and_calibrate(recording, settings);
+  if (options.analyse) return run_recording_analysis(options, recording, report, settings, out);
   if (!options.plot_dir.empty()) {
     std::cerr << "plot: " << plot_acquisition(options.plot_dir, recording, report, settings)
               << "\n";

@@ -3,6 +3,7 @@
 
 #include "psocal/calibration_problem.hpp"
 #include "psocal/sim/acquisition.hpp"
+#include "psocal/sim/recording_analysis.hpp"
 
 #include <cstdint>
 #include <string>
@@ -14,6 +15,11 @@ namespace psocal::sim::tool {
 /// the static intervals shaded. Returns the PNG's path.
 std::string plot_acquisition(const std::string& directory, const Recording& recording,
                              const AcquisitionReport& report, const AcquisitionSettings& settings);
+
+/// calibrate --analyse --plot: each interval's norm residual under the linear and the K2
+/// model, with the white-noise, block-averaged and total (with between-interval) 1-sigma. Returns the PNG's path.
+std::string plot_recording_analysis(const std::string& directory,
+                                    const RecordingAnalysis& analysis);
 
 /// table2 --plot: eq. (7) cost against iteration for pso, pso_lm and newton on `problem`.
 std::string plot_table2(const std::string& directory, const CalibrationProblem<double>& problem,
