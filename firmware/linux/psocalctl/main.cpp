@@ -65,6 +65,7 @@ struct Options {
   bool json_output = false;
   double timeout_s = 2.0;
   std::uint32_t unit_id = 0;
+  bool wait_temperature = false;  ///< status: wait for the unit's temperature frame.
 };
 
 class Client {
@@ -163,6 +164,23 @@ json status_json(const protocol::StatusFrame& s) {
     j["next_pose_name"] = schedule_pose_name(s.next_pose);
   }
   return j;
+}
+
+// The 0x60 frame: the reading, and the active calibration's range when the unit knows it.
+json temperature_json(const protocol::TemperatureFrame& t) {
+  json j{{"state", protocol::to_string(t.state)}};
+  if (t.state == protocol::TemperatureState::kOk) j["temperature_c"] = t.temperature_c;
+  if (t.flags & protocol::kTemperatureRangeKnown) {
+    j["range_c"] = {t.range_min_c, t.range_max_c};
+    j["outside_range"] = (t.flags & protocol::kTemperatureOutsideRange) != 0;
+  }
+  return j;
+}
+
+bool decode_temperature(const hal::CanFrame& frame, std::uint8_t node,
+                        protocol::TemperatureFrame& out) {
+  return protocol::node_of(frame.id) == node &&
+         protocol::decode(to_protocol(frame), out) == protocol::DecodeError::kOk;
 }
 
 bool decode_status(const hal::CanFrame& frame, std::uint8_t node, protocol::StatusFrame& out) {
@@ -282,7 +300,23 @@ int cmd_status(Client& client, const Options& o) {
     report_error(o, "no status frame after the ack", kExitTimeout);
     return kExitTimeout;
   }
-  const json j = status_json(status);
+  json j = status_json(status);
+  // The unit sends its temperature frame once a second: one already received, or (with
+  // --temperature) the next within 1.5 s. No frame: a unit without a sensor, "temperature" null.
+  protocol::TemperatureFrame temperature;
+  bool have_temperature = false;
+  for (const auto& f : client.backlog) {
+    have_temperature = decode_temperature(f, client.node(), temperature) || have_temperature;
+  }
+  if (o.wait_temperature && !have_temperature) {
+    const std::uint64_t until = now_ms() + std::min<std::uint64_t>(client.timeout_ms(), 1500);
+    while (!have_temperature && now_ms() < until && client.next(frame, until - now_ms())) {
+      have_temperature = decode_temperature(frame, client.node(), temperature);
+    }
+  }
+  if (o.wait_temperature || have_temperature) {
+    j["temperature"] = have_temperature ? temperature_json(temperature) : json(nullptr);
+  }
   if (o.json_output) {
     std::cout << j.dump() << "\n";
   } else {
@@ -292,6 +326,23 @@ int cmd_status(Client& client, const Options& o) {
     if (status.state == protocol::UnitState::kCollecting) {
       std::printf("  poses %u of 12, next: %s\n", status.poses_accepted,
                   schedule_pose_name(status.next_pose));
+    }
+    if (have_temperature) {
+      std::printf("  temperature: %s", protocol::to_string(temperature.state));
+      if (temperature.state == protocol::TemperatureState::kOk) {
+        std::printf(", %.2f C", temperature.temperature_c);
+      }
+      if (temperature.flags & protocol::kTemperatureRangeKnown) {
+        std::printf("; calibration range %.2f..%.2f C%s", temperature.range_min_c,
+                    temperature.range_max_c,
+                    (temperature.flags & protocol::kTemperatureOutsideRange) ? ", outside it"
+                                                                             : "");
+      } else {
+        std::printf("; calibration range unknown");
+      }
+      std::printf("\n");
+    } else if (o.wait_temperature) {
+      std::printf("  temperature: no temperature frame within 1.5 s\n");
     }
   }
   return kExitOk;
@@ -585,16 +636,7 @@ json frame_json(const hal::CanFrame& frame) {
       j["f_g"] = {any.force.f[0], any.force.f[1], any.force.f[2]};
       j["sequence"] = any.force.sequence;
       break;
-    case Function::kTemperature: {
-      const protocol::TemperatureFrame& t = any.temperature;
-      j["state"] = protocol::to_string(t.state);
-      if (t.state == protocol::TemperatureState::kOk) j["temperature_c"] = t.temperature_c;
-      if (t.flags & protocol::kTemperatureRangeKnown) {
-        j["range_c"] = {t.range_min_c, t.range_max_c};
-        j["outside_range"] = (t.flags & protocol::kTemperatureOutsideRange) != 0;
-      }
-      break;
-    }
+    case Function::kTemperature: j.update(temperature_json(any.temperature)); break;
   }
   return j;
 }
@@ -642,7 +684,10 @@ int main(int argc, char** argv) {
   cli.add_option("--unit-id", o.unit_id, "the unit's configured unit_id, covered by every "
                                          "authorisation")->capture_default_str();
 
-  auto* status = cli.add_subcommand("status", "state, flags, poses and last error");
+  auto* status = cli.add_subcommand("status", "state, flags, poses and last error, and the "
+                                              "temperature with the calibration's range");
+  status->add_flag("--temperature", o.wait_temperature,
+                   "wait up to 1.5 s for the unit's temperature frame (sent once a second)");
   auto* params = cli.add_subcommand("params", "the active calibration with its uncertainties");
   auto* calibrate = cli.add_subcommand("calibrate", "run a guided calibration to its result");
   std::string key_file;
