@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <sys/wait.h>
 
 #include <array>
@@ -235,6 +237,29 @@ TEST(Plot, MontecarloRendersTheErrorHistograms) {
   const Outcome r = run("montecarlo --trials 30 --threads 1 --plot " + quoted(dir), dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   expect_png(dir / "montecarlo_errors.png");
+}
+
+TEST(Plot, ChamberRendersTheErrorAgainstTemperature) {
+  if (!have_gnuplot()) GTEST_SKIP() << "gnuplot is not installed";
+  const fs::path dir = scratch("plot_chamber");
+  const Outcome r = run("chamber --runs 3 --plot " + quoted(dir), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  expect_png(dir / "chamber_error.png");
+  // Before and after at every temperature of the curve, -20 to 60 C every 2.5 C.
+  const std::string data = slurp(dir / "chamber_error.dat");
+  EXPECT_EQ(std::count(data.begin(), data.end(), '\n'), 33);
+}
+
+TEST(Plot, AnalyseRendersTheResidualsPerInterval) {
+  if (!have_gnuplot()) GTEST_SKIP() << "gnuplot is not installed";
+  const fs::path dir = scratch("plot_analyse");
+  const fs::path file = dir / "stream.txt";
+  ASSERT_EQ(run("stream --kind adc --repeat 2 --out " + quoted(file), dir).exit_code, 0);
+  const Outcome r = run("calibrate " + quoted(file) + " --kind adc --analyse --plot " +
+                            quoted(dir / "figures"),
+                        dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  expect_png(dir / "figures" / "recording_residuals.png");
 }
 
 }  // namespace
