@@ -5,6 +5,8 @@ add_library(psocal_firmware STATIC
   src/calibration_record.cpp
   src/calibration_store.cpp
   src/temperature_monitor.cpp
+  src/thermal_record.cpp
+  src/thermal_store.cpp
 )
 add_library(psocal::firmware ALIAS psocal_firmware)
 target_include_directories(psocal_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -3,6 +3,7 @@ add_executable(psocal-firmware-tests
   record_store_test.cpp
   authoriser_test.cpp
   application_test.cpp
+  thermal_store_test.cpp
 )
 # mbedTLS only for the authoriser's tests of the MAC itself; the rest use hal::MacStub.
 target_link_libraries(psocal-firmware-tests PRIVATE

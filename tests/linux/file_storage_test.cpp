@@ -105,6 +105,23 @@ TEST_F(FileStorageTest, SlotFilesAreNamedAsDocumented) {
   EXPECT_EQ(storage.slot_size(), FileStorage::kDefaultSlotSize);
 }
 
+// The thermal model's area lives beside the records in the same directory: its own files,
+// its own slot size, and writing one area leaves the other's files as they were.
+TEST_F(FileStorageTest, ANamedAreaBesideTheRecordsKeepsItsOwnFiles) {
+  FileStorage records(directory().string());
+  FileStorage model(directory().string(), FileStorage::kThermalSlotSize, "thermal");
+  EXPECT_EQ(model.slot_path(1), (directory() / "thermal1.bin").string());
+  EXPECT_EQ(model.slot_size(), FileStorage::kThermalSlotSize);
+  const Bytes record = record_bytes(records.slot_size(), 4);
+  const Bytes big = record_bytes(1236, 9);
+  ASSERT_EQ(records.write(1, record.data(), record.size()), Result::kOk);
+  const Bytes record_file = raw_file(slot_file(1));
+  ASSERT_EQ(model.write(1, big.data(), big.size()), Result::kOk);
+  EXPECT_EQ(read_slot(model, 1, big.size()).bytes, big);
+  EXPECT_EQ(raw_file(slot_file(1)), record_file);
+  EXPECT_EQ(read_slot(records, 1, record.size()).bytes, record);
+}
+
 TEST_F(FileStorageTest, EachSlotReadsBackWhatWasWrittenToIt) {
   FileStorage storage(directory().string());
   for (std::size_t slot = 0; slot < kStorageSlots; ++slot) {

@@ -34,6 +34,10 @@ enum class Status : std::uint8_t {
   // Temperature work (issue 15); the number is provisional until merged.
   kUnsupportedRecordVersion = 21,  ///< A stored record of a layout version this build cannot
                                    ///< read (written by newer firmware); left as it is.
+  // Thermal model storage (issue 15, thermfw); the number is provisional until merged.
+  kInvalidThermalModel = 22,  ///< A thermal model whose contents fail their checks (a count,
+                              ///< an order, a range or a value out of bounds); see
+                              ///< firmware/thermal_record.hpp for the named fault.
 };
 
 /// Name of a status code ("ok", "too_few_poses", ...); never null.
@@ -61,6 +65,7 @@ constexpr const char* to_string(Status status) {
     case Status::kScaleNotPositive: return "s_not_positive";
     case Status::kTooFewIndependentPoses: return "too_few_independent_poses";
     case Status::kUnsupportedRecordVersion: return "unsupported_record_version";
+    case Status::kInvalidThermalModel: return "invalid_thermal_model";
   }
   return "unknown";
 }

@@ -1,10 +1,14 @@
 #include "psocal/firmware/calibration_record.hpp"
 
+#include "byte_layout.hpp"
+
 #include <cmath>
 #include <cstring>
 
 namespace psocal::firmware {
 namespace {
+
+using namespace layout;
 
 // Field offsets of the layout; the static_assert below keeps them and kRecordSize in step.
 constexpr std::size_t kMagicAt = 0, kVersionAt = 4, kLengthAt = 6, kCounterAt = 8;
@@ -21,53 +25,6 @@ static_assert(kCrcVersion1At + 4 == kRecordSizeVersion1, "version 1 layout and s
 constexpr std::uint16_t kVersion1 = 1;
 // Plausible temperatures of a record, C: the HAL's plausible range.
 constexpr float kMinRecordTemperatureC = -80.0f, kMaxRecordTemperatureC = 200.0f;
-
-void put_u16(std::uint8_t* p, std::uint16_t v) {
-  p[0] = static_cast<std::uint8_t>(v);
-  p[1] = static_cast<std::uint8_t>(v >> 8);
-}
-void put_u32(std::uint8_t* p, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
-}
-void put_u64(std::uint8_t* p, std::uint64_t v) {
-  for (int i = 0; i < 8; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
-}
-std::uint16_t get_u16(const std::uint8_t* p) {
-  return static_cast<std::uint16_t>(p[0] | (p[1] << 8));
-}
-std::uint32_t get_u32(const std::uint8_t* p) {
-  std::uint32_t v = 0;
-  for (int i = 0; i < 4; ++i) v |= static_cast<std::uint32_t>(p[i]) << (8 * i);
-  return v;
-}
-std::uint64_t get_u64(const std::uint8_t* p) {
-  std::uint64_t v = 0;
-  for (int i = 0; i < 8; ++i) v |= static_cast<std::uint64_t>(p[i]) << (8 * i);
-  return v;
-}
-// IEEE-754 values travel as their bit patterns, so the layout is the same on every target.
-void put_f64(std::uint8_t* p, double v) {
-  std::uint64_t bits;
-  std::memcpy(&bits, &v, sizeof bits);
-  put_u64(p, bits);
-}
-void put_f32(std::uint8_t* p, float v) {
-  std::uint32_t bits;
-  std::memcpy(&bits, &v, sizeof bits);
-  put_u32(p, bits);
-}
-double get_f64(const std::uint8_t* p) {
-  const std::uint64_t bits = get_u64(p);
-  double v;
-  std::memcpy(&v, &bits, sizeof v);
-  return v;
-}
-float get_f32(const std::uint8_t* p) {
-  const std::uint32_t bits = get_u32(p);
-  float v;
-  std::memcpy(&v, &bits, sizeof v);
-  return v;
-}
 
 }  // namespace
 

@@ -1,16 +1,13 @@
 #include "psocal/firmware/calibration_store.hpp"
 
+#include "byte_layout.hpp"
+
 #include <cstring>
 
 namespace psocal::firmware {
 namespace {
 
-bool erased(const std::uint8_t (&bytes)[kRecordSize]) {
-  for (std::uint8_t b : bytes) {
-    if (b != 0xFF) return false;
-  }
-  return true;
-}
+bool erased(const std::uint8_t (&bytes)[kRecordSize]) { return layout::erased(bytes, kRecordSize); }
 
 }  // namespace
 

@@ -48,11 +48,11 @@ bool write_all(int fd, const std::uint8_t* data, std::size_t length) {
 
 }  // namespace
 
-FileStorage::FileStorage(std::string directory, std::size_t slot_size)
-    : directory_(std::move(directory)), slot_size_(slot_size) {}
+FileStorage::FileStorage(std::string directory, std::size_t slot_size, std::string name)
+    : directory_(std::move(directory)), name_(std::move(name)), slot_size_(slot_size) {}
 
 std::string FileStorage::slot_path(std::size_t slot) const {
-  return directory_ + "/slot" + std::to_string(slot) + ".bin";
+  return directory_ + "/" + name_ + std::to_string(slot) + ".bin";
 }
 
 Result FileStorage::read(std::size_t slot, std::uint8_t* data, std::size_t length) {

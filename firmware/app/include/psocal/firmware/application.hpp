@@ -82,6 +82,9 @@ struct Platform {
   hal::MessageAuthenticator* mac = nullptr; ///< Needed for challenge-response.
   hal::EntropySource* entropy = nullptr;  ///< Challenges; needed for challenge-response.
   hal::TemperatureSensor* temperature = nullptr;  ///< The sensor's temperature; null: none.
+  /// The thermal model's own two slots (beside the records, never the same medium area, at
+  /// least kThermalRecordSize bytes each); null: no model, the record is applied as it is.
+  hal::Storage* thermal_storage = nullptr;
 };
 
 /// Error counters; they only grow.

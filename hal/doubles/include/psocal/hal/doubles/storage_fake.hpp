@@ -11,11 +11,13 @@
 
 namespace psocal::hal {
 
-class StorageFake final : public Storage, public StorageFaults {
+/// Slots of `SlotSize` bytes; StorageFake is the size a calibration record needs.
+template <std::size_t SlotSize>
+class SizedStorageFake final : public Storage, public StorageFaults {
  public:
-  static constexpr std::size_t kSlotSize = 256;
+  static constexpr std::size_t kSlotSize = SlotSize;
 
-  StorageFake() { for (auto& s : slots) s.fill(0xFF); }
+  SizedStorageFake() { for (auto& s : slots) s.fill(0xFF); }
   std::size_t slot_size() const override { return kSlotSize; }
   Result read(std::size_t slot, std::uint8_t* data, std::size_t length) override {
     const Result result = plan_read(slot, length, kSlotSize);
@@ -63,5 +65,7 @@ class StorageFake final : public Storage, public StorageFaults {
   std::size_t landed_ = 0;
   StorageWritePlan plan_{};
 };
+
+using StorageFake = SizedStorageFake<256>;
 
 }  // namespace psocal::hal

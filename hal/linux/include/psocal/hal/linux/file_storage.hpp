@@ -17,8 +17,14 @@ class FileStorage final : public ImmediateStorage {
  public:
   static constexpr std::size_t kDefaultSlotSize = 256;
 
-  /// Slots live in `directory` as slot0.bin and slot1.bin; the directory must exist.
-  explicit FileStorage(std::string directory, std::size_t slot_size = kDefaultSlotSize);
+  /// Slots of the thermal model (a ThermalRecord is 1236 bytes).
+  static constexpr std::size_t kThermalSlotSize = 2048;
+
+  /// Slots live in `directory` as `name`0.bin and `name`1.bin (slot0.bin and slot1.bin for
+  /// the calibration records; another name, such as "thermal", is another storage area beside
+  /// them); the directory must exist.
+  explicit FileStorage(std::string directory, std::size_t slot_size = kDefaultSlotSize,
+                       std::string name = "slot");
 
   std::size_t slot_size() const override { return slot_size_; }
   /// A missing slot file, and the part past a short file's end, read as erased (0xFF); a
@@ -33,6 +39,7 @@ class FileStorage final : public ImmediateStorage {
   Result write_now(std::size_t slot, const std::uint8_t* data, std::size_t length) override;
 
   std::string directory_;
+  std::string name_;
   std::size_t slot_size_;
 };
 

@@ -1,0 +1,72 @@
+// The stored thermal model and its byte layout (little-endian, fixed size, CRC-32): the
+// fitted model (what the unit applies) and the calibrations it was fitted to (so that a new
+// calibration extends it by a refit), beside the calibration record.
+#pragma once
+
+#include "psocal/status.hpp"
+#include "psocal/thermal_model.hpp"
+
+#include <cstddef>
+#include <cstdint>
+
+namespace psocal::firmware {
+
+constexpr std::uint32_t kThermalMagic = 0x4D545350u;  // "PSTM" in memory order
+constexpr std::uint16_t kThermalVersion = 1;
+/// Calibrations a stored model keeps (the fit takes up to kMaxThermalPoints; a unit keeps
+/// fewer so that the record stays small in RAM and flash).
+constexpr std::size_t kThermalRecordPoints = 8;
+/// Bytes of the layout: header 24, model 312, points 8 x 112, CRC 4.
+constexpr std::size_t kThermalRecordSize = 1236;
+
+/// One calibration the model was fitted to, as stored.
+struct ThermalRecordPoint {
+  float temperature_c = 0;                 ///< Mid-point of its record's temperature range.
+  double value[kThermalParameters] = {};   ///< Ka 11 12 13 22 23 33, Da x y z.
+  float sigma[kThermalParameters] = {};    ///< Their 1-sigma, > 0.
+};
+
+/// The thermal model as stored.
+struct ThermalRecord {
+  std::uint32_t write_counter = 0;  ///< Increments with every write; the newest wins.
+  ThermalModel<double> model{};     ///< What the unit applies; model.points == count.
+  std::uint8_t count = 0;           ///< Points held, 1..kThermalRecordPoints.
+  ThermalRecordPoint points[kThermalRecordPoints]{};  ///< The first `count` are used.
+};
+
+/// Why a thermal model's contents are refused (each a named check; kNone: it passes).
+enum class ThermalFault : std::uint8_t {
+  kNone = 0,
+  kPointCount,    ///< count outside 1..kThermalRecordPoints, or model.points != count.
+  kNonFinite,     ///< A NaN or infinite reference, range, coefficient, value or sigma.
+  kOrder,         ///< An order above kMaxThermalOrder.
+  kAboveOrder,    ///< A coefficient above its parameter's order is not zero.
+  kTemperature,   ///< A temperature or the reference outside -80..200 C.
+  kRange,         ///< min_c/max_c are not the lowest and highest point temperatures.
+  kSigma,         ///< A sigma <= 0.
+  kScale,         ///< A scale diagonal (Ka 11, 22, 33) of the model at Tref or of a point <= 0.
+};
+
+/// Name of a fault ("none", "point_count", ...); never null.
+const char* to_string(ThermalFault fault);
+
+/// The checks every thermal record passes before it is stored and after it is read.
+ThermalFault check(const ThermalRecord& record);
+
+/// Writes `record` as kThermalRecordSize bytes (magic, version, length, fields, CRC); points
+/// past `count` are written as zeros.
+void serialise(const ThermalRecord& record, std::uint8_t (&out)[kThermalRecordSize]);
+
+/// Reads a record. kUnsupportedRecordVersion for the magic with a later version;
+/// kCorruptRecord when magic, version, length or CRC do not match; kInvalidThermalModel when
+/// the contents fail check() (`fault`, when given, names the check). `out` is untouched on
+/// error; on success its points past `count` are zero.
+Status deserialise(const std::uint8_t (&in)[kThermalRecordSize], ThermalRecord& out,
+                   ThermalFault* fault = nullptr);
+
+/// The model fitted to `record`'s points (Tref as `reference_c`), with `record.model` set to
+/// it on success; the fit's status (kOk, or fit_thermal_model's errors), `record` untouched on
+/// error.
+Status refit(ThermalRecord& record, double reference_c, OrderCriterion criterion);
+
+}  // namespace psocal::firmware

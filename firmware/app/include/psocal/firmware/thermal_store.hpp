@@ -1,0 +1,78 @@
+// Two-slot storage of the thermal model, with the calibration store's guarantees: a write,
+// torn at any byte, never loses the model that was active before it, and never rolls it back.
+//
+// Each write goes to the slot that does not hold the active model, with a write counter one
+// above it; the newest valid model is active. The store writes only while it knows what both
+// slots hold (after a load() that read them both); a failed load keeps what it knew and
+// refuses writes (kStorageFailed) until a load succeeds. Writes are stepped as the
+// calibration store's are. It keeps only the active model decoded (RAM), not the other slot's.
+#pragma once
+
+#include "psocal/firmware/thermal_record.hpp"
+#include "psocal/hal/storage.hpp"
+
+namespace psocal::firmware {
+
+class ThermalStore {
+ public:
+  /// `storage` null: no model storage (has_active() stays false, writes are kStorageFailed).
+  explicit ThermalStore(hal::Storage* storage) : storage_(storage) {}
+  ThermalStore(const ThermalStore&) = delete;
+  ThermalStore& operator=(const ThermalStore&) = delete;
+
+  /// True when a medium was given.
+  bool present() const { return storage_ != nullptr; }
+  /// Reads both slots and picks the newest valid model. kOk with or without one; kStorageFailed
+  /// when there is no medium, it cannot be read or a slot is too small (what the store knew is
+  /// kept, writes wait for a load that succeeds); kBusy while a write runs.
+  Status load();
+  bool known() const { return known_; }
+  bool has_active() const { return active_slot_ >= 0; }
+  /// The active model (valid when has_active()).
+  const ThermalRecord& active() const { return active_; }
+  /// Slots found corrupt (not erased, failing their checks) by the last load(), and the named
+  /// fault of the last slot whose contents failed check() (kNone when none did).
+  std::uint32_t corrupt_slots() const { return corrupt_slots_; }
+  ThermalFault last_fault() const { return last_fault_; }
+
+  /// Starts storing `record` as the new active model (its write_counter set here, its points
+  /// past `count` cleared); step() finishes it. kInvalidThermalModel when it fails check();
+  /// kBusy while another write runs; kStorageFailed when the slots are not known and a load
+  /// still fails, or the medium refuses at once. On any failure the active model is unchanged.
+  Status begin_store(const ThermalRecord& record);
+  /// Starts erasing both slots, the one not active first.
+  Status begin_erase();
+  /// Advances the running write with bounded work: kBusy while it runs, then kOk (active()
+  /// is the model written, or none after an erase) or kStorageFailed (a write error or a
+  /// slot not reading back identical; the store re-reads what the medium holds). kBadState
+  /// when no write runs.
+  Status step();
+  bool busy() const { return operation_ != Operation::kNone; }
+
+  /// Blocking forms for tools and tests; a poll loop steps.
+  Status store(const ThermalRecord& record);
+  Status erase();
+
+ private:
+  enum class Operation : std::uint8_t { kNone, kStore, kErase };
+
+  Status begin_slot(int slot);
+  Status finish(Status begun);
+  /// True when slot `slot` reads back as written (a store's record decoded into active_).
+  bool reads_back(int slot);
+  void recover();
+
+  hal::Storage* storage_;
+  ThermalRecord active_{};
+  int active_slot_ = -1;
+  std::uint32_t corrupt_slots_ = 0;
+  ThermalFault last_fault_ = ThermalFault::kNone;
+  bool known_ = false;
+  Operation operation_ = Operation::kNone;
+  int target_ = -1;
+  int erase_next_ = -1;
+  std::uint32_t expected_crc_ = 0;
+  std::uint8_t bytes_[kThermalRecordSize]{};  ///< The write's bytes, or a slot being read.
+};
+
+}  // namespace psocal::firmware

@@ -1,0 +1,176 @@
+#include "psocal/firmware/thermal_record.hpp"
+
+#include "psocal/firmware/calibration_record.hpp"
+
+#include "byte_layout.hpp"
+
+#include <cmath>
+#include <cstring>
+
+namespace psocal::firmware {
+namespace {
+
+using namespace layout;
+
+// Field offsets of the layout; the static_assert below keeps them and the size in step.
+constexpr std::size_t kMagicAt = 0, kVersionAt = 4, kLengthAt = 6, kCounterAt = 8;
+constexpr std::size_t kCountAt = 12, kModelPointsAt = 13, kOrderAt = 14;
+constexpr std::size_t kReferenceAt = 24, kMinAt = 32, kMaxAt = 40, kCoefficientAt = 48;
+constexpr std::size_t kCoefficients = kThermalParameters * (kMaxThermalOrder + 1);
+constexpr std::size_t kPointsAt = kCoefficientAt + 8 * kCoefficients;
+constexpr std::size_t kPointSize = 4 + 8 * kThermalParameters + 4 * kThermalParameters;
+constexpr std::size_t kCrcAt = kPointsAt + kPointSize * kThermalRecordPoints;
+static_assert(kOrderAt + kThermalParameters <= kReferenceAt, "orders overlap the reference");
+static_assert(kCrcAt + 4 == kThermalRecordSize, "thermal layout and size disagree");
+// Plausible temperatures, C: the HAL's plausible range, as a calibration record's.
+constexpr double kMinTemperatureC = -80.0, kMaxTemperatureC = 200.0;
+constexpr int kDiagonal[3] = {0, 3, 5};
+
+bool plausible(double t_c) { return t_c >= kMinTemperatureC && t_c <= kMaxTemperatureC; }
+
+}  // namespace
+
+const char* to_string(ThermalFault fault) {
+  switch (fault) {
+    case ThermalFault::kNone: return "none";
+    case ThermalFault::kPointCount: return "point_count";
+    case ThermalFault::kNonFinite: return "non_finite";
+    case ThermalFault::kOrder: return "order";
+    case ThermalFault::kAboveOrder: return "above_order";
+    case ThermalFault::kTemperature: return "temperature";
+    case ThermalFault::kRange: return "range";
+    case ThermalFault::kSigma: return "sigma";
+    case ThermalFault::kScale: return "scale";
+  }
+  return "unknown";
+}
+
+ThermalFault check(const ThermalRecord& r) {
+  const ThermalModel<double>& m = r.model;
+  if (r.count == 0 || r.count > kThermalRecordPoints || m.points != r.count) {
+    return ThermalFault::kPointCount;
+  }
+  bool finite = std::isfinite(m.reference_c) && std::isfinite(m.min_c) && std::isfinite(m.max_c);
+  for (int p = 0; p < kThermalParameters; ++p) {
+    for (int k = 0; k <= kMaxThermalOrder; ++k) finite = finite && std::isfinite(m.coefficient[p][k]);
+  }
+  for (std::size_t i = 0; i < r.count; ++i) {
+    finite = finite && std::isfinite(r.points[i].temperature_c);
+    for (int p = 0; p < kThermalParameters; ++p) {
+      finite = finite && std::isfinite(r.points[i].value[p]) && std::isfinite(r.points[i].sigma[p]);
+    }
+  }
+  if (!finite) return ThermalFault::kNonFinite;
+  for (int p = 0; p < kThermalParameters; ++p) {
+    if (m.order[p] > kMaxThermalOrder) return ThermalFault::kOrder;
+    for (int k = m.order[p] + 1; k <= kMaxThermalOrder; ++k) {
+      if (m.coefficient[p][k] != 0.0) return ThermalFault::kAboveOrder;
+    }
+  }
+  if (!plausible(m.reference_c) || !plausible(m.min_c) || !plausible(m.max_c)) {
+    return ThermalFault::kTemperature;
+  }
+  double lowest = r.points[0].temperature_c, highest = lowest;
+  for (std::size_t i = 0; i < r.count; ++i) {
+    const double t = r.points[i].temperature_c;
+    if (!plausible(t)) return ThermalFault::kTemperature;
+    lowest = std::min(lowest, t);
+    highest = std::max(highest, t);
+    for (int p = 0; p < kThermalParameters; ++p) {
+      if (!(r.points[i].sigma[p] > 0.0f)) return ThermalFault::kSigma;
+    }
+  }
+  if (m.min_c != lowest || m.max_c != highest) return ThermalFault::kRange;
+  for (int d : kDiagonal) {
+    if (!(m.coefficient[d][0] > 0.0)) return ThermalFault::kScale;
+    for (std::size_t i = 0; i < r.count; ++i) {
+      if (!(r.points[i].value[d] > 0.0)) return ThermalFault::kScale;
+    }
+  }
+  return ThermalFault::kNone;
+}
+
+void serialise(const ThermalRecord& r, std::uint8_t (&out)[kThermalRecordSize]) {
+  std::memset(out, 0, kThermalRecordSize);
+  put_u32(out + kMagicAt, kThermalMagic);
+  put_u16(out + kVersionAt, kThermalVersion);
+  put_u16(out + kLengthAt, static_cast<std::uint16_t>(kThermalRecordSize));
+  put_u32(out + kCounterAt, r.write_counter);
+  out[kCountAt] = r.count;
+  out[kModelPointsAt] = r.model.points;
+  for (int p = 0; p < kThermalParameters; ++p) out[kOrderAt + static_cast<std::size_t>(p)] = r.model.order[p];
+  put_f64(out + kReferenceAt, r.model.reference_c);
+  put_f64(out + kMinAt, r.model.min_c);
+  put_f64(out + kMaxAt, r.model.max_c);
+  std::uint8_t* c = out + kCoefficientAt;
+  for (int p = 0; p < kThermalParameters; ++p) {
+    for (int k = 0; k <= kMaxThermalOrder; ++k, c += 8) put_f64(c, r.model.coefficient[p][k]);
+  }
+  const std::size_t used = r.count < kThermalRecordPoints ? r.count : kThermalRecordPoints;
+  for (std::size_t i = 0; i < used; ++i) {
+    std::uint8_t* q = out + kPointsAt + i * kPointSize;
+    put_f32(q, r.points[i].temperature_c);
+    for (int p = 0; p < kThermalParameters; ++p) {
+      put_f64(q + 4 + 8 * static_cast<std::size_t>(p), r.points[i].value[p]);
+      put_f32(q + 4 + 8 * kThermalParameters + 4 * static_cast<std::size_t>(p), r.points[i].sigma[p]);
+    }
+  }
+  put_u32(out + kCrcAt, crc32(out, kCrcAt));
+}
+
+Status deserialise(const std::uint8_t (&in)[kThermalRecordSize], ThermalRecord& out,
+                   ThermalFault* fault) {
+  if (fault != nullptr) *fault = ThermalFault::kNone;
+  if (get_u32(in + kMagicAt) != kThermalMagic) return Status::kCorruptRecord;
+  // A later layout keeps the magic and version fields where they are.
+  if (get_u16(in + kVersionAt) > kThermalVersion) return Status::kUnsupportedRecordVersion;
+  if (get_u16(in + kVersionAt) != kThermalVersion ||
+      get_u16(in + kLengthAt) != kThermalRecordSize || get_u32(in + kCrcAt) != crc32(in, kCrcAt)) {
+    return Status::kCorruptRecord;
+  }
+  ThermalRecord r;
+  r.write_counter = get_u32(in + kCounterAt);
+  r.count = in[kCountAt];
+  r.model.points = in[kModelPointsAt];
+  for (int p = 0; p < kThermalParameters; ++p) r.model.order[p] = in[kOrderAt + static_cast<std::size_t>(p)];
+  r.model.reference_c = get_f64(in + kReferenceAt);
+  r.model.min_c = get_f64(in + kMinAt);
+  r.model.max_c = get_f64(in + kMaxAt);
+  const std::uint8_t* c = in + kCoefficientAt;
+  for (int p = 0; p < kThermalParameters; ++p) {
+    for (int k = 0; k <= kMaxThermalOrder; ++k, c += 8) r.model.coefficient[p][k] = get_f64(c);
+  }
+  const std::size_t used = r.count < kThermalRecordPoints ? r.count : kThermalRecordPoints;
+  for (std::size_t i = 0; i < used; ++i) {
+    const std::uint8_t* q = in + kPointsAt + i * kPointSize;
+    r.points[i].temperature_c = get_f32(q);
+    for (int p = 0; p < kThermalParameters; ++p) {
+      r.points[i].value[p] = get_f64(q + 4 + 8 * static_cast<std::size_t>(p));
+      r.points[i].sigma[p] = get_f32(q + 4 + 8 * kThermalParameters + 4 * static_cast<std::size_t>(p));
+    }
+  }
+  const ThermalFault found = check(r);
+  if (fault != nullptr) *fault = found;
+  if (found != ThermalFault::kNone) return Status::kInvalidThermalModel;
+  out = r;
+  return Status::kOk;
+}
+
+Status refit(ThermalRecord& record, double reference_c, OrderCriterion criterion) {
+  if (record.count == 0) return Status::kTooFewPoses;
+  if (record.count > kThermalRecordPoints) return Status::kCapacityExceeded;
+  ThermalPoint<double> points[kThermalRecordPoints];
+  for (std::size_t i = 0; i < record.count; ++i) {
+    points[i].temperature_c = static_cast<double>(record.points[i].temperature_c);
+    for (int p = 0; p < kThermalParameters; ++p) {
+      points[i].value[p] = record.points[i].value[p];
+      points[i].sigma[p] = static_cast<double>(record.points[i].sigma[p]);
+    }
+  }
+  ThermalFitConfig<double> config;
+  config.reference_c = reference_c;
+  config.criterion = criterion;
+  return fit_thermal_model(points, record.count, config, record.model);
+}
+
+}  // namespace psocal::firmware

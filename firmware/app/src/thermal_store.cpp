@@ -1,0 +1,138 @@
+#include "psocal/firmware/thermal_store.hpp"
+
+#include "byte_layout.hpp"
+
+#include <cstring>
+
+namespace psocal::firmware {
+
+Status ThermalStore::load() {
+  if (busy()) return Status::kBusy;
+  if (storage_ == nullptr || storage_->slot_size() < kThermalRecordSize) return Status::kStorageFailed;
+  // First pass: which slots hold a valid model and their counters; the second decodes the
+  // newest. Nothing changes until both passes succeed.
+  bool valid[hal::kStorageSlots] = {false, false};
+  std::uint32_t counter[hal::kStorageSlots] = {0, 0};
+  std::uint32_t corrupt = 0;
+  ThermalFault fault = ThermalFault::kNone;
+  ThermalRecord decoded;
+  for (std::size_t slot = 0; slot < hal::kStorageSlots; ++slot) {
+    if (storage_->read(slot, bytes_, kThermalRecordSize) != hal::Result::kOk) {
+      known_ = false;
+      return Status::kStorageFailed;
+    }
+    ThermalFault slot_fault = ThermalFault::kNone;
+    valid[slot] = deserialise(bytes_, decoded, &slot_fault) == Status::kOk;
+    counter[slot] = decoded.write_counter;
+    if (slot_fault != ThermalFault::kNone) fault = slot_fault;
+    if (!valid[slot] && !layout::erased(bytes_, kThermalRecordSize)) ++corrupt;
+  }
+  int winner = -1;
+  if (valid[0] && valid[1]) {
+    winner = static_cast<std::int32_t>(counter[0] - counter[1]) > 0 ? 0 : 1;  // may wrap
+  } else if (valid[0] || valid[1]) {
+    winner = valid[0] ? 0 : 1;
+  }
+  if (winner >= 0) {
+    if (storage_->read(static_cast<std::size_t>(winner), bytes_, kThermalRecordSize) !=
+            hal::Result::kOk ||
+        deserialise(bytes_, decoded) != Status::kOk) {
+      known_ = false;
+      return Status::kStorageFailed;
+    }
+    active_ = decoded;
+  }
+  active_slot_ = winner;
+  corrupt_slots_ = corrupt;
+  last_fault_ = fault;
+  known_ = true;
+  return Status::kOk;
+}
+
+void ThermalStore::recover() {
+  known_ = false;
+  if (load() != Status::kOk) active_slot_ = -1;  // unknown: nothing applied, writes wait
+}
+
+Status ThermalStore::begin_slot(int slot) {
+  target_ = slot;
+  const hal::Result result =
+      storage_->begin_write(static_cast<std::size_t>(slot), bytes_, kThermalRecordSize);
+  if (result == hal::Result::kOk) return Status::kOk;
+  operation_ = Operation::kNone;
+  if (result == hal::Result::kBusy) return Status::kBusy;
+  recover();  // the medium may have started on the slot before refusing
+  return Status::kStorageFailed;
+}
+
+Status ThermalStore::begin_store(const ThermalRecord& record) {
+  if (busy()) return Status::kBusy;
+  if (check(record) != ThermalFault::kNone) return Status::kInvalidThermalModel;
+  if (storage_ == nullptr || (!known_ && load() != Status::kOk)) return Status::kStorageFailed;
+  ThermalRecord writing = record;
+  for (std::size_t i = writing.count; i < kThermalRecordPoints; ++i) writing.points[i] = {};
+  writing.write_counter = has_active() ? active_.write_counter + 1u : 1u;
+  serialise(writing, bytes_);
+  expected_crc_ = layout::get_u32(bytes_ + kThermalRecordSize - 4);
+  operation_ = Operation::kStore;
+  return begin_slot(active_slot_ == 0 ? 1 : 0);
+}
+
+Status ThermalStore::begin_erase() {
+  if (busy()) return Status::kBusy;
+  if (storage_ == nullptr) return Status::kStorageFailed;
+  std::memset(bytes_, 0xFF, kThermalRecordSize);
+  erase_next_ = active_slot_ == 0 ? 0 : 1;
+  operation_ = Operation::kErase;
+  return begin_slot(active_slot_ == 0 ? 1 : 0);
+}
+
+bool ThermalStore::reads_back(int slot) {
+  // Read back into the write's own buffer (no second 1.2 KiB copy): an erase must read
+  // erased, a store must read a record that passes every check with the CRC written; it is
+  // decoded straight into active_ (deserialise() leaves it untouched when it fails).
+  if (storage_->read(static_cast<std::size_t>(slot), bytes_, kThermalRecordSize) != hal::Result::kOk) {
+    return false;
+  }
+  if (operation_ == Operation::kErase) return layout::erased(bytes_, kThermalRecordSize);
+  return layout::get_u32(bytes_ + kThermalRecordSize - 4) == expected_crc_ &&
+         deserialise(bytes_, active_) == Status::kOk;
+}
+
+Status ThermalStore::step() {
+  if (!busy()) return Status::kBadState;
+  const hal::Result result = storage_->step_write();
+  if (result == hal::Result::kBusy) return Status::kBusy;
+  const int slot = target_;
+  if (result != hal::Result::kOk || !reads_back(slot)) {
+    operation_ = Operation::kNone;
+    recover();
+    return Status::kStorageFailed;
+  }
+  if (operation_ == Operation::kStore) {
+    active_slot_ = slot;
+  } else if (operation_ == Operation::kErase) {
+    if (active_slot_ == slot) active_slot_ = -1;
+    if (erase_next_ >= 0) {
+      const int next = erase_next_;
+      erase_next_ = -1;
+      const Status begun = begin_slot(next);
+      return begun == Status::kOk ? Status::kBusy : Status::kStorageFailed;
+    }
+    known_ = true;
+  }
+  operation_ = Operation::kNone;
+  return Status::kOk;
+}
+
+Status ThermalStore::finish(Status begun) {
+  if (begun != Status::kOk) return begun;
+  Status status = step();
+  while (status == Status::kBusy) status = step();
+  return status;
+}
+
+Status ThermalStore::store(const ThermalRecord& record) { return finish(begin_store(record)); }
+Status ThermalStore::erase() { return finish(begin_erase()); }
+
+}  // namespace psocal::firmware
