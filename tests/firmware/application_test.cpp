@@ -11,6 +11,7 @@
 #include "psocal/hal/doubles/mac_stub.hpp"
 #include "psocal/hal/doubles/pulse_source_script.hpp"
 #include "psocal/hal/doubles/temperature_stub.hpp"
+#include "psocal/firmware/thermal_store.hpp"
 #include "psocal/protocol/auth_message.hpp"
 #include "psocal/protocol/auth_response.hpp"
 #include "psocal/protocol/hal_frames.hpp"
@@ -50,6 +51,8 @@ struct FirmwareRig {
   hal::EntropySource* entropy_fitted = &entropy;
   hal::TemperatureStub temperature;
   hal::TemperatureSensor* temperature_fitted = nullptr;  ///< No sensor unless a test fits one.
+  hal::SizedStorageFake<2048> thermal_storage;  ///< The thermal model's area.
+  hal::Storage* thermal_fitted = nullptr;        ///< No model area unless a test fits one.
   double warming_mc_per_s = 0;  ///< The stub's temperature rises this fast with each gate.
   AppConfig<double> config;
   std::unique_ptr<Application<double>> app;
@@ -86,7 +89,8 @@ struct FirmwareRig {
 
   Status boot() {
     app = std::make_unique<Application<double>>(
-        Platform{clock, can, io, storage, source_fitted, &mac, entropy_fitted, temperature_fitted});
+        Platform{clock, can, io, storage, source_fitted, &mac, entropy_fitted, temperature_fitted,
+                 thermal_fitted});
     return app->start(config);
   }
 
@@ -348,6 +352,202 @@ TEST(Application, ValidStorageSelfChecksAndFlagsADriftedSensor) {
   EXPECT_TRUE(rig.app->flags() & protocol::kFlagSuspect);
   EXPECT_EQ(rig.app->state(), UnitState::kIdle);
   EXPECT_EQ(rig.app->store().active().write_counter, 1u);
+}
+
+/// The canonical parameters of `sensor` with its scale diagonals drifting `ppm_per_k` from
+/// 25 C, at `t_c`.
+void drifted(const ForwardModel<double>& sensor, double ppm_per_k, double t_c, double (&value)[9]) {
+  ForwardModel<double> canonical;
+  ASSERT_EQ(canonicalise(sensor, canonical), Status::kOk);
+  int k = 0;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = i; j < 3; ++j, ++k) {
+      value[k] = canonical.Ka(i, j) * (i == j ? 1.0 + ppm_per_k * 1e-6 * (t_c - 25.0) : 1.0);
+    }
+    value[6 + i] = canonical.Da(i);
+  }
+}
+
+/// A thermal model of `sensor` drifting `ppm_per_k` in scale, fitted at `temps`.
+ThermalRecord thermal_model_of(const ForwardModel<double>& sensor, double ppm_per_k,
+                               std::initializer_list<float> temps) {
+  ThermalRecord r;
+  for (float t : temps) {
+    ThermalRecordPoint& p = r.points[r.count++];
+    p.temperature_c = t;
+    drifted(sensor, ppm_per_k, static_cast<double>(t), p.value);
+    for (float& sigma : p.sigma) sigma = 1.0f;
+  }
+  EXPECT_EQ(refit(r, 25.0, OrderCriterion::kHeldOut), Status::kOk);
+  return r;
+}
+
+/// The sensor as the model says it is at `t_c`.
+ForwardModel<double> sensor_at(const ForwardModel<double>& sensor, double ppm_per_k, double t_c) {
+  double v[9];
+  drifted(sensor, ppm_per_k, t_c, v);
+  ForwardModel<double> f;
+  f.Ka << v[0], v[1], v[2], 0, v[3], v[4], 0, 0, v[5];
+  f.Da << v[6], v[7], v[8];
+  return f;
+}
+
+/// Worst | |f| - g | of `app`'s applied calibration over the twelve poses of `sensor`, ug.
+double worst_norm_error_ug(const Application<double>& app, const ForwardModel<double>& sensor) {
+  double worst = 0;
+  for (const Vec3<double>& g : twelve_position_schedule<double>()) {
+    const Vec3<double> f = apply(app.active(), predict(sensor, Vec3<double>(g.normalized())));
+    worst = std::max(worst, std::abs(f.norm() - 1.0) * 1e6);
+  }
+  return worst;
+}
+
+// A stored model (1000 ppm/K in scale, fitted from -10 to 60 C) is applied at the temperature
+// read, clipped outside its range and said so; without a model the record is applied as it is.
+TEST(Application, TheUnitAppliesTheModelAtTheTemperatureReadAndClipsOutsideItsRange) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  rig.temperature_fitted = &rig.temperature;
+  rig.temperature.millicelsius = 25000;
+  rig.boot_self_calibrated();  // the factory record, at 25 C
+  {
+    ThermalStore factory(&rig.thermal_storage);
+    ASSERT_EQ(factory.load(), Status::kOk);
+    ASSERT_EQ(factory.store(thermal_model_of(rig.sensor, kDrift, {-10, 5, 25, 40, 60})), Status::kOk);
+  }
+  rig.thermal_fitted = &rig.thermal_storage;
+  const ForwardModel<double> at_25 = rig.sensor;
+  for (double t_c : {50.0, -5.0}) {
+    rig.temperature.millicelsius = static_cast<std::int32_t>(t_c * 1000.0);
+    ASSERT_EQ(rig.boot(), Status::kOk);
+    EXPECT_EQ(rig.app->last_error(), Status::kOk) << to_string(rig.app->last_error());
+    rig.idle_ms(1100);
+    ASSERT_TRUE(rig.app->model_applied()) << t_c;
+    EXPECT_FALSE(rig.app->model_outside());
+    const ForwardModel<double> sensor = sensor_at(at_25, kDrift, t_c);
+    // The model at T corrects the drifted sensor as the 25 C record corrected it at 25 C;
+    // the record alone is 2.5 % off in scale.
+    EXPECT_LT(worst_norm_error_ug(*rig.app, sensor), 100.0) << t_c;
+    const protocol::TemperatureFrame frame = temperature_frames(rig.can).back();
+    EXPECT_EQ(frame.flags, protocol::kTemperatureRangeKnown);
+    EXPECT_NEAR(frame.range_min_c, -10.0, 0.006);
+    EXPECT_NEAR(frame.range_max_c, 60.0, 0.006);
+  }
+  // At 75 C the model is clipped at 60 C and the unit says it is outside the range.
+  rig.temperature.millicelsius = 75000;
+  rig.idle_ms(1000);
+  EXPECT_TRUE(rig.app->model_applied());
+  EXPECT_TRUE(rig.app->model_outside());
+  EXPECT_LT(worst_norm_error_ug(*rig.app, sensor_at(at_25, kDrift, 60.0)), 100.0);
+  EXPECT_EQ(temperature_frames(rig.can).back().flags,
+            protocol::kTemperatureRangeKnown | protocol::kTemperatureOutsideRange);
+
+  // Without a model area, the same unit applies its record as it is.
+  rig.thermal_fitted = nullptr;
+  rig.temperature.millicelsius = 50000;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.idle_ms(1100);
+  EXPECT_FALSE(rig.app->model_applied());
+  EXPECT_GT(worst_norm_error_ug(*rig.app, sensor_at(at_25, kDrift, 50.0)), 10000.0);
+  EXPECT_LT(worst_norm_error_ug(*rig.app, at_25), 100.0);
+}
+
+// At 50 C a sensor drifting as its model says passes the power-up self-check (the record
+// alone would call it suspect); a sensor that drifted away from its model is still flagged.
+TEST(Application, TheSelfCheckComparesWithTheModelAtTheTemperatureRead) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  rig.temperature_fitted = &rig.temperature;
+  rig.boot_self_calibrated();
+  const ForwardModel<double> at_25 = rig.sensor;
+  rig.sensor = sensor_at(at_25, kDrift, 50.0);
+  rig.temperature.millicelsius = 50000;
+  // No model: the 2.5 % drift is suspect.
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.dwell(3.0);
+  rig.turn_to({1, 0, 0});
+  EXPECT_TRUE(rig.app->flags() & protocol::kFlagSuspect);
+  // With the model: it passes.
+  {
+    ThermalStore factory(&rig.thermal_storage);
+    ASSERT_EQ(factory.load(), Status::kOk);
+    ASSERT_EQ(factory.store(thermal_model_of(at_25, kDrift, {0, 25, 60})), Status::kOk);
+  }
+  rig.thermal_fitted = &rig.thermal_storage;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.turn_to({0, 0, 1});
+  rig.dwell(3.0);
+  rig.turn_to({1, 0, 0});
+  ASSERT_TRUE(rig.app->model_applied());
+  EXPECT_FALSE(rig.app->flags() & protocol::kFlagSuspect);
+  // The sensor's z scale moved 3 % away from what the model predicts: flagged.
+  rig.sensor.Ka(2, 2) *= 1.03;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.turn_to({0, 0, 1});
+  rig.dwell(3.0);
+  rig.turn_to({1, 0, 0});
+  EXPECT_TRUE(rig.app->flags() & protocol::kFlagSuspect);
+  EXPECT_EQ(rig.app->store().active().write_counter, 1u);
+}
+
+// A model area holding a hostile model (valid CRC, an order of 7) is refused by name at boot
+// and the record is applied as it is.
+TEST(Application, AHostileStoredModelIsRefusedByNameAndTheRecordApplied) {
+  FirmwareRig rig;
+  rig.temperature_fitted = &rig.temperature;
+  rig.boot_self_calibrated();
+  ThermalRecord hostile = thermal_model_of(rig.sensor, 1000.0, {0, 25, 60});
+  hostile.model.order[4] = 7;
+  hostile.write_counter = 1;
+  std::uint8_t bytes[kThermalRecordSize];
+  serialise(hostile, bytes);
+  std::memcpy(rig.thermal_storage.slots[0].data(), bytes, kThermalRecordSize);
+  rig.thermal_fitted = &rig.thermal_storage;
+  rig.temperature.millicelsius = 50000;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  EXPECT_EQ(rig.app->last_error(), Status::kInvalidThermalModel);
+  EXPECT_EQ(rig.app->thermal_store().last_fault(), ThermalFault::kOrder);
+  rig.idle_ms(1100);
+  EXPECT_FALSE(rig.app->model_applied());
+  EXPECT_TRUE(rig.app->calibrated());
+}
+
+// A factory reset (authorised) erases the model with the records; refused, it erases nothing.
+TEST(Application, AFactoryResetErasesTheModelTooAndOnlyWhenAuthorised) {
+  FirmwareRig rig;
+  rig.temperature_fitted = &rig.temperature;
+  rig.boot_self_calibrated();
+  {
+    ThermalStore factory(&rig.thermal_storage);
+    ASSERT_EQ(factory.load(), Status::kOk);
+    ASSERT_EQ(factory.store(thermal_model_of(rig.sensor, 1000.0, {0, 25, 60})), Status::kOk);
+  }
+  rig.thermal_fitted = &rig.thermal_storage;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.idle_ms(1100);
+  ASSERT_TRUE(rig.app->model_applied());
+  EXPECT_EQ(rig.command(Opcode::kFactoryReset)->code, AckCode::kNotAuthorised);
+  EXPECT_TRUE(rig.app->thermal_store().has_active());
+  rig.idle_ms(1100);  // the back-off after the refusal
+  rig.io.interlock = true;
+  const std::size_t mark = rig.can.sent.size();
+  // The records' erase, then the model's: the ack waits for the second to end.
+  EXPECT_FALSE(rig.command(Opcode::kFactoryReset).has_value());
+  rig.idle_ms(2);
+  std::optional<protocol::AckFrame> reset;
+  for (std::size_t i = mark; i < rig.can.sent.size(); ++i) {
+    protocol::AckFrame ack;
+    if (protocol::decode(rig.sent_frame(i), ack) == protocol::DecodeError::kOk) reset = ack;
+  }
+  ASSERT_TRUE(reset);
+  EXPECT_EQ(reset->opcode, Opcode::kFactoryReset);
+  EXPECT_EQ(reset->code, AckCode::kOk);
+  rig.io.interlock = false;
+  EXPECT_FALSE(rig.app->thermal_store().has_active());
+  EXPECT_FALSE(rig.app->calibrated());
+  ThermalStore after(&rig.thermal_storage);
+  ASSERT_EQ(after.load(), Status::kOk);
+  EXPECT_FALSE(after.has_active());
 }
 
 TEST(Application, CanTriggeredRecalibrationCommitsAndSurvivesAPowerCycle) {

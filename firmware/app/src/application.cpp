@@ -52,7 +52,8 @@ Application<Scalar>::Application(const Platform& platform)
     : platform_(platform),
       store_(platform.storage),
       auth_(platform.io, platform.mac, platform.entropy),
-      temperature_(platform.temperature) {}
+      temperature_(platform.temperature),
+      thermal_(platform.thermal_storage) {}
 
 template <typename Scalar>
 Status Application<Scalar>::start(const AppConfig<Scalar>& config) {
@@ -92,6 +93,14 @@ Status Application<Scalar>::start(const AppConfig<Scalar>& config) {
   const Status loaded = store_.load();
   if (loaded != Status::kOk) last_error_ = loaded;
   if (store_.corrupt_slots() > 0) last_error_ = Status::kCorruptRecord;
+  if (thermal_.present()) {
+    const Status model = thermal_.load();
+    if (model != Status::kOk) last_error_ = model;
+    if (thermal_.corrupt_slots() > 0) {
+      last_error_ = thermal_.last_fault() != ThermalFault::kNone ? Status::kInvalidThermalModel
+                                                                 : Status::kCorruptRecord;
+    }
+  }
   if (store_.has_active()) activate(store_.active());
   bool strap = false;
   const bool strap_read =
@@ -164,9 +173,15 @@ void Application<Scalar>::poll() {
   }
   send_periodic();
   if (temperature_.poll(now_us_, config_.temperature_period_ms)) {
-    const TemperatureRange none{};
-    send(protocol::encode(temperature_.frame(has_active_ ? active_temperatures_ : none),
-                          config_.node_id));
+    apply_temperature();
+    TemperatureRange range{};
+    if (model_applied_) {
+      range.min_c = static_cast<float>(thermal_.active().model.min_c);
+      range.max_c = static_cast<float>(thermal_.active().model.max_c);
+    } else if (has_active_) {
+      range = active_temperatures_;
+    }
+    send(protocol::encode(temperature_.frame(range), config_.node_id));
   }
   drive_led();
   platform_.can.flush();
@@ -576,7 +591,7 @@ AckCode Application<Scalar>::begin_storing(StoreJob job, Status begun) {
 
 template <typename Scalar>
 AckCode Application<Scalar>::step_storing() {
-  const Status status = store_.step();
+  const Status status = store_job_ == StoreJob::kEraseModel ? thermal_.step() : store_.step();
   if (status == Status::kBusy) {
     defer_ack_ = true;
     return AckCode::kOk;
@@ -592,13 +607,22 @@ AckCode Application<Scalar>::end_storing(StoreJob job, Status status) {
     last_error_ = status;
     state_ = job == StoreJob::kCommit && has_pending_ ? UnitState::kAwaitingCommit
                                                      : UnitState::kIdle;
+    if (job == StoreJob::kEraseModel) {  // the records are erased already
+      has_active_ = false;
+      model_applied_ = false;
+    }
     return AckCode::kStorageError;
   }
   state_ = UnitState::kIdle;
   has_candidate_ = false;
-  if (job == StoreJob::kFactoryReset) {
+  if (job == StoreJob::kFactoryReset || job == StoreJob::kEraseModel) {
     has_active_ = false;
+    model_applied_ = false;
     suspect_ = false;
+    // The model goes with the records it extends; the command's ack waits for both.
+    if (job == StoreJob::kFactoryReset && thermal_.has_active()) {
+      return begin_storing(StoreJob::kEraseModel, thermal_.begin_erase());
+    }
     return AckCode::kOk;
   }
   activate(store_.active());
@@ -610,20 +634,23 @@ AckCode Application<Scalar>::end_storing(StoreJob job, Status status) {
 }
 
 template <typename Scalar>
-void Application<Scalar>::activate(const CalibrationRecord& record) {
-  if (!within_nominal(record, config_.nominal)) {
-    has_active_ = false;
-    last_error_ = Status::kCorruptRecord;
-    return;
-  }
+bool Application<Scalar>::inverse_of(const CalibrationRecord& record,
+                                     InverseModel<Scalar>& out) const {
+  if (!within_nominal(record, config_.nominal)) return false;
   ForwardModel<Scalar> forward;
   forward.Ka << static_cast<Scalar>(record.Ka[0]), static_cast<Scalar>(record.Ka[1]),
       static_cast<Scalar>(record.Ka[2]), Scalar(0), static_cast<Scalar>(record.Ka[3]),
       static_cast<Scalar>(record.Ka[4]), Scalar(0), Scalar(0), static_cast<Scalar>(record.Ka[5]);
   forward.Da << static_cast<Scalar>(record.Da[0]), static_cast<Scalar>(record.Da[1]),
       static_cast<Scalar>(record.Da[2]);
+  return to_inverse(forward, out) == Status::kOk;
+}
+
+template <typename Scalar>
+void Application<Scalar>::activate(const CalibrationRecord& record) {
   InverseModel<Scalar> inverse;
-  if (to_inverse(forward, inverse) != Status::kOk) {
+  model_applied_ = false;
+  if (!inverse_of(record, inverse)) {
     has_active_ = false;
     last_error_ = Status::kCorruptRecord;
     return;
@@ -633,6 +660,30 @@ void Application<Scalar>::activate(const CalibrationRecord& record) {
   suspect_ = false;
   active_temperatures_.min_c = record.temperature_min_c;
   active_temperatures_.max_c = record.temperature_max_c;
+  apply_temperature();
+}
+
+template <typename Scalar>
+void Application<Scalar>::apply_temperature() {
+  // The model refines a stored calibration; with no record (never calibrated, or reset) it
+  // is not applied, and without a reading what is applied stays as it is.
+  if (!thermal_.has_active() || !store_.has_active() || !has_active_ || !temperature_.valid()) {
+    return;
+  }
+  const ThermalEvaluation<double> at =
+      evaluate(thermal_.active().model, static_cast<double>(temperature_.celsius()));
+  CalibrationRecord record = store_.active();
+  for (int k = 0; k < 6; ++k) record.Ka[k] = at.value[k];
+  for (int a = 0; a < 3; ++a) record.Da[a] = at.value[6 + a];
+  InverseModel<Scalar> inverse;
+  if (!inverse_of(record, inverse)) {
+    // The model says the sensor is not the one configured here: keep what is applied.
+    last_error_ = Status::kInvalidThermalModel;
+    return;
+  }
+  active_ = inverse;
+  model_applied_ = true;
+  model_outside_ = at.outside;
 }
 
 template <typename Scalar>

@@ -135,6 +135,8 @@ int run(const DaemonConfig& config) {
 
   hal::MonotonicClock clock;
   hal::FileStorage storage(config.storage_dir);
+  // The thermal model's two slots beside the records' (thermal0.bin, thermal1.bin).
+  hal::FileStorage thermal_storage(config.storage_dir, hal::FileStorage::kThermalSlotSize, "thermal");
   hal::DigitalIo& io = gpio_io ? static_cast<hal::DigitalIo&>(*gpio_io) : no_io;
   std::unique_ptr<hal::SysfsTemperature> temperature;
   if (!config.temperature.path.empty()) {
@@ -142,7 +144,7 @@ int run(const DaemonConfig& config) {
   }
   firmware::Application<double> app(firmware::Platform{clock, *can, io, storage,
                                                        gpio_pulses.get(), mac.get(), &entropy,
-                                                       temperature.get()});
+                                                       temperature.get(), &thermal_storage});
 
   const int signal_fd = blocked_signal_fd();
   if (signal_fd < 0) {

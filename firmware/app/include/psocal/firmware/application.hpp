@@ -13,6 +13,7 @@
 #include "psocal/firmware/authoriser.hpp"
 #include "psocal/firmware/calibration_store.hpp"
 #include "psocal/firmware/temperature_monitor.hpp"
+#include "psocal/firmware/thermal_store.hpp"
 #include "psocal/hal/can_link.hpp"
 #include "psocal/hal/clock.hpp"
 #include "psocal/hal/digital_io.hpp"
@@ -129,6 +130,12 @@ class Application {
   const PoseSet<Scalar>& poses() const { return pose_set_; }
   /// The stored records.
   const CalibrationStore& store() const { return store_; }
+  /// The stored thermal model.
+  const ThermalStore& thermal_store() const { return thermal_; }
+  /// True when active() is the thermal model at the last temperature read (not the record
+  /// as stored), and whether that temperature lay outside the model's range (clipped there).
+  bool model_applied() const { return model_applied_; }
+  bool model_outside() const { return model_outside_; }
 
  private:
   void handle_frame(const hal::CanFrame& frame);
@@ -162,7 +169,7 @@ class Application {
   void fail(Status status);
   protocol::AckCode commit(const CalibrationRecord& record);
   /// What a running store write is for.
-  enum class StoreJob : std::uint8_t { kCommit, kRevert, kFactoryReset };
+  enum class StoreJob : std::uint8_t { kCommit, kRevert, kFactoryReset, kEraseModel };
   /// Enters kStoring for the write `begun` (the store's begin_* outcome) and steps it once;
   /// a write that ends at once is answered at once, otherwise its ack waits (defer_ack_).
   protocol::AckCode begin_storing(StoreJob job, Status begun);
@@ -170,6 +177,11 @@ class Application {
   protocol::AckCode step_storing();
   protocol::AckCode end_storing(StoreJob job, Status status);
   void activate(const CalibrationRecord& record);
+  /// The inverse model of `record`, when it describes the configured sensor.
+  bool inverse_of(const CalibrationRecord& record, InverseModel<Scalar>& out) const;
+  /// With a stored model, a stored record applied and a temperature read: applies the model
+  /// at that temperature (clipped to its range) in place of the record.
+  void apply_temperature();
   CalibrationRecord record_of(const CalibrationResult<Scalar>& result,
                               const QualityReport<Scalar>& quality) const;
   Scalar norm_error_g(const InverseModel<Scalar>& m, const Vec3<Scalar>& mean) const;
@@ -231,6 +243,10 @@ class Application {
   TemperatureMonitor temperature_;
   TemperatureRange pose_temperatures_{};
   TemperatureRange active_temperatures_{};
+  // The thermal model: stored beside the records, applied at the temperature read.
+  ThermalStore thermal_;
+  bool model_applied_ = false;
+  bool model_outside_ = false;
 };
 
 }  // namespace psocal::firmware
