@@ -550,6 +550,109 @@ TEST(Application, AFactoryResetErasesTheModelTooAndOnlyWhenAuthorised) {
   EXPECT_FALSE(after.has_active());
 }
 
+/// A unit self-calibrated at 25 C (the factory record) with a stored model fitted at `temps`
+/// of its sensor drifting `ppm_per_k`, booted again with the model.
+void factory_unit_with_model(FirmwareRig& rig, double ppm_per_k, std::initializer_list<float> temps) {
+  rig.temperature_fitted = &rig.temperature;
+  rig.temperature.millicelsius = 25000;
+  rig.boot_self_calibrated();
+  ThermalStore factory(&rig.thermal_storage);
+  ASSERT_EQ(factory.load(), Status::kOk);
+  ASSERT_EQ(factory.store(thermal_model_of(rig.sensor, ppm_per_k, temps)), Status::kOk);
+  rig.thermal_fitted = &rig.thermal_storage;
+}
+
+// A power-up self-calibration in the cold, beyond the model's 10..40 C, extends the model to
+// 0 C and keeps the factory record; the output is good at 0 C and at 25 C as before.
+TEST(Application, ASelfCalibrationBeyondTheModelsRangeExtendsItAndKeepsTheFactoryRecord) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  factory_unit_with_model(rig, kDrift, {10, 25, 40});
+  const ForwardModel<double> at_25 = rig.sensor;
+  const CalibrationRecord factory = rig.app->store().active();
+  rig.sensor = sensor_at(at_25, kDrift, 0.0);
+  rig.temperature.millicelsius = 0;
+  rig.io.strap = true;  // calibrate at power-up
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.io.strap = false;
+  ASSERT_EQ(rig.app->state(), UnitState::kCollecting);
+  rig.dwell(3.0);
+  rig.follow_guidance();
+  for (int k = 0; k < 10 && rig.app->state() == UnitState::kStoring; ++k) rig.idle_ms(1);
+  ASSERT_EQ(rig.app->state(), UnitState::kIdle) << to_string(rig.app->last_error());
+  // The factory record stands; the model holds the new point and reaches 0 C now.
+  EXPECT_EQ(rig.app->store().active().write_counter, factory.write_counter);
+  EXPECT_EQ(rig.app->store().active().Ka[0], factory.Ka[0]);
+  const ThermalRecord& model = rig.app->thermal_store().active();
+  EXPECT_EQ(model.write_counter, 2u);
+  EXPECT_EQ(model.count, 4);
+  EXPECT_EQ(model.model.min_c, 0.0);
+  EXPECT_EQ(model.model.max_c, 40.0);
+  EXPECT_EQ(model.model.order[0], 1) << "the scale drift stays linear";
+  rig.idle_ms(1100);
+  ASSERT_TRUE(rig.app->model_applied());
+  EXPECT_FALSE(rig.app->model_outside());
+  EXPECT_LT(worst_norm_error_ug(*rig.app, rig.sensor), 100.0);
+  // Back at 25 C after a power cycle: as good as before the cold calibration.
+  rig.sensor = at_25;
+  rig.temperature.millicelsius = 25000;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.idle_ms(1100);
+  EXPECT_LT(worst_norm_error_ug(*rig.app, at_25), 100.0);
+  EXPECT_EQ(rig.app->thermal_store().active().model.min_c, 0.0);
+}
+
+// A CAN-triggered calibration at 0 C changes the model only when its commit is authorised:
+// refused, neither the record nor the model moves; authorised, both do (the record replaced,
+// the model extended to 0 C).
+TEST(Application, AModelChangeIsAuthorisedExactlyAsACommit) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  factory_unit_with_model(rig, kDrift, {10, 25, 40});
+  rig.sensor = sensor_at(rig.sensor, kDrift, 0.0);
+  rig.temperature.millicelsius = 0;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.recalibrate_to_pending();
+  rig.idle_ms(1100);  // the back-off window of any earlier refusal is over
+  EXPECT_EQ(rig.command(Opcode::kCommit)->code, AckCode::kNotAuthorised);
+  EXPECT_EQ(rig.app->thermal_store().active().write_counter, 1u);
+  EXPECT_EQ(rig.app->thermal_store().active().model.min_c, 10.0);
+  EXPECT_EQ(rig.app->store().active().write_counter, 1u);
+  // A challenge taken now is bound to the model as well as the record.
+  rig.idle_ms(1100);
+  const auto ack = rig.authorised(Opcode::kCommit);
+  ASSERT_TRUE(ack);
+  for (int k = 0; k < 10 && rig.app->state() == UnitState::kStoring; ++k) rig.idle_ms(1);
+  EXPECT_EQ(rig.app->state(), UnitState::kIdle);
+  EXPECT_EQ(rig.app->store().active().write_counter, 2u);
+  EXPECT_EQ(rig.app->thermal_store().active().write_counter, 2u);
+  EXPECT_EQ(rig.app->thermal_store().active().model.min_c, 0.0);
+  EXPECT_EQ(rig.app->thermal_store().active().count, 4);
+}
+
+// A torn model write during a commit keeps the model and the record as they were, and the
+// result still awaits its commit.
+TEST(Application, ATornModelWriteKeepsTheModelTheRecordAndTheResult) {
+  FirmwareRig rig;
+  factory_unit_with_model(rig, 1000.0, {10, 25, 40});
+  rig.sensor = sensor_at(rig.sensor, 1000.0, 0.0);
+  rig.temperature.millicelsius = 0;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.recalibrate_to_pending();
+  rig.thermal_storage.tear_at = 300;
+  rig.io.interlock = true;
+  const auto ack = rig.command(Opcode::kCommit);
+  rig.io.interlock = false;
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->code, AckCode::kStorageError);
+  EXPECT_EQ(rig.app->state(), UnitState::kAwaitingCommit);
+  EXPECT_EQ(rig.app->store().active().write_counter, 1u);
+  ThermalStore after(&rig.thermal_storage);
+  ASSERT_EQ(after.load(), Status::kOk);
+  EXPECT_EQ(after.active().write_counter, 1u);
+  EXPECT_EQ(after.active().model.min_c, 10.0);
+}
+
 TEST(Application, CanTriggeredRecalibrationCommitsAndSurvivesAPowerCycle) {
   FirmwareRig rig;
   ASSERT_EQ(rig.boot(), Status::kOk);

@@ -4,6 +4,7 @@
 #include "psocal/protocol/hal_frames.hpp"
 #include "psocal/schedule.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace psocal::firmware {
@@ -267,7 +268,7 @@ void Application<Scalar>::handle_response(const protocol::Frame& f) {
     std::uint8_t subject[protocol::kAuthSubjectSize];
     subject_of(bound, subject);
     protocol::CommandFrame command;
-    ack.code = auth_.respond(now_us_, response, next_record_counter(), subject, command);
+    ack.code = auth_.respond(now_us_, response, binding_counter(), subject, command);
     if (ack.code == AckCode::kOk) ack.code = execute(command, true, detail);
   }
   ack.detail = detail;
@@ -309,6 +310,11 @@ void Application<Scalar>::subject_of(Opcode opcode,
 template <typename Scalar>
 std::uint32_t Application<Scalar>::next_record_counter() const {
   return store_.has_active() ? store_.active().write_counter + 1u : 1u;
+}
+
+template <typename Scalar>
+std::uint32_t Application<Scalar>::binding_counter() const {
+  return next_record_counter() + (thermal_.has_active() ? thermal_.active().write_counter : 0u);
 }
 
 template <typename Scalar>
@@ -377,7 +383,7 @@ AckCode Application<Scalar>::execute(const protocol::CommandFrame& c, bool autho
         default: return AckCode::kBadArgument;  // nothing else needs (or gets) authorising
       }
       for (std::size_t i = 0; i < protocol::kAuthArgBytes; ++i) request.args[i] = c.arg[1 + i];
-      request.record_counter = next_record_counter();
+      request.record_counter = binding_counter();
       subject_of(request.opcode, request.subject);
       protocol::AuthChallengeFrame challenge;
       challenge.tag = c.tag;
@@ -576,8 +582,44 @@ void Application<Scalar>::fail(Status status) {
 }
 
 template <typename Scalar>
+bool Application<Scalar>::point_of(const CalibrationRecord& record, ThermalRecordPoint& out) {
+  if (!has_temperature(record)) return false;
+  out.temperature_c = 0.5f * (record.temperature_min_c + record.temperature_max_c);
+  // A noise-free fit can report sigma 0; the model's weights need sigma > 0.
+  constexpr float kSigmaFloor = 1e-3f;
+  for (int k = 0; k < 6; ++k) {
+    out.value[k] = record.Ka[k];
+    out.sigma[k] = std::max(record.sigma_Ka[k], kSigmaFloor);
+  }
+  for (int a = 0; a < 3; ++a) {
+    out.value[6 + a] = record.Da[a];
+    out.sigma[6 + a] = std::max(record.sigma_Da[a], kSigmaFloor);
+  }
+  return true;
+}
+
+template <typename Scalar>
 AckCode Application<Scalar>::commit(const CalibrationRecord& record) {
   if (!within_nominal(record, config_.nominal)) return AckCode::kBadArgument;
+  // With a stored model, the calibration becomes one of its points (what the commit changes
+  // in the model), written before the record so that a write torn between the two leaves the
+  // new calibration applied through the model. A power-up self-calibration beyond the model's
+  // range extends the model only: the factory record stays.
+  ThermalRecordPoint point;
+  if (thermal_.has_active() && point_of(record, point)) {
+    ThermalRecord extended = thermal_.active();
+    const double t_c = static_cast<double>(point.temperature_c);
+    const bool beyond = t_c < extended.model.min_c || t_c > extended.model.max_c;
+    const Status fitted = extend(extended, point);
+    if (fitted == Status::kOk) {
+      if (beyond && self_calibration_ && has_pending_ && store_.has_active()) {
+        return begin_storing(StoreJob::kExtendModel, thermal_.begin_store(extended));
+      }
+      chained_ = record;
+      return begin_storing(StoreJob::kModelThenRecord, thermal_.begin_store(extended));
+    }
+    last_error_ = fitted;  // the model cannot take it: the record is stored as it would be
+  }
   return begin_storing(StoreJob::kCommit, store_.begin_store(record));
 }
 
@@ -591,7 +633,9 @@ AckCode Application<Scalar>::begin_storing(StoreJob job, Status begun) {
 
 template <typename Scalar>
 AckCode Application<Scalar>::step_storing() {
-  const Status status = store_job_ == StoreJob::kEraseModel ? thermal_.step() : store_.step();
+  const bool model = store_job_ == StoreJob::kEraseModel || store_job_ == StoreJob::kExtendModel ||
+                     store_job_ == StoreJob::kModelThenRecord;
+  const Status status = model ? thermal_.step() : store_.step();
   if (status == Status::kBusy) {
     defer_ack_ = true;
     return AckCode::kOk;
@@ -605,13 +649,18 @@ AckCode Application<Scalar>::end_storing(StoreJob job, Status status) {
     // Nothing is lost: the previous record is intact and a result still awaits a commit.
     ++counters_.storage_failures;
     last_error_ = status;
-    state_ = job == StoreJob::kCommit && has_pending_ ? UnitState::kAwaitingCommit
-                                                     : UnitState::kIdle;
+    const bool committing = job == StoreJob::kCommit || job == StoreJob::kExtendModel ||
+                            job == StoreJob::kModelThenRecord;
+    state_ = committing && has_pending_ ? UnitState::kAwaitingCommit : UnitState::kIdle;
+    if (job == StoreJob::kCommit && thermal_.has_active()) activate(store_.active());
     if (job == StoreJob::kEraseModel) {  // the records are erased already
       has_active_ = false;
       model_applied_ = false;
     }
     return AckCode::kStorageError;
+  }
+  if (job == StoreJob::kModelThenRecord) {
+    return begin_storing(StoreJob::kCommit, store_.begin_store(chained_));
   }
   state_ = UnitState::kIdle;
   has_candidate_ = false;
@@ -626,7 +675,7 @@ AckCode Application<Scalar>::end_storing(StoreJob job, Status status) {
     return AckCode::kOk;
   }
   activate(store_.active());
-  if (job == StoreJob::kCommit) {
+  if (job == StoreJob::kCommit || job == StoreJob::kExtendModel) {
     has_pending_ = false;
     pose_set_.clear();
   }

@@ -173,4 +173,27 @@ Status refit(ThermalRecord& record, double reference_c, OrderCriterion criterion
   return fit_thermal_model(points, record.count, config, record.model);
 }
 
+Status extend(ThermalRecord& record, const ThermalRecordPoint& point) {
+  if (record.count == 0 || record.count > kThermalRecordPoints) return Status::kInvalidThermalModel;
+  ThermalRecord next = record;
+  std::size_t nearest = 0;
+  float nearest_k = std::abs(next.points[0].temperature_c - point.temperature_c);
+  for (std::size_t i = 1; i < next.count; ++i) {
+    const float k = std::abs(next.points[i].temperature_c - point.temperature_c);
+    if (k < nearest_k) {
+      nearest = i;
+      nearest_k = k;
+    }
+  }
+  const bool replace = nearest_k < kThermalSameTemperatureC || next.count == kThermalRecordPoints;
+  const std::size_t at = replace ? nearest : next.count;
+  next.points[at] = point;
+  if (!replace) ++next.count;
+  const Status fitted = refit(next, record.model.reference_c, OrderCriterion::kHeldOut);
+  if (fitted != Status::kOk) return fitted;
+  if (check(next) != ThermalFault::kNone) return Status::kInvalidThermalModel;
+  record = next;
+  return Status::kOk;
+}
+
 }  // namespace psocal::firmware

@@ -153,6 +153,12 @@ class Application {
   void subject_of(protocol::Opcode opcode, std::uint8_t (&out)[protocol::kAuthSubjectSize]) const;
   /// The write counter the next stored record gets.
   std::uint32_t next_record_counter() const;
+  /// What a challenge is bound to: the next record counter plus the model's write counter,
+  /// so that any write (record or model) between challenge and response makes it stale.
+  std::uint32_t binding_counter() const;
+  /// `record` as a point of the thermal model (its mid temperature, its parameters, its
+  /// sigmas floored above 0). False when it carries no temperature.
+  static bool point_of(const CalibrationRecord& record, ThermalRecordPoint& out);
   protocol::Frame result_frame(const CalibrationRecord& record, std::uint8_t item,
                                bool latest_result = false) const;
   void handle_sample(const hal::PulseSample& sample);
@@ -169,7 +175,12 @@ class Application {
   void fail(Status status);
   protocol::AckCode commit(const CalibrationRecord& record);
   /// What a running store write is for.
-  enum class StoreJob : std::uint8_t { kCommit, kRevert, kFactoryReset, kEraseModel };
+  enum class StoreJob : std::uint8_t {
+    kCommit, kRevert, kFactoryReset,
+    kEraseModel,        ///< The model's erase after a factory reset's.
+    kExtendModel,       ///< A self-calibration beyond the model's range: the model only.
+    kModelThenRecord,   ///< The model with the committed calibration in it, then the record.
+  };
   /// Enters kStoring for the write `begun` (the store's begin_* outcome) and steps it once;
   /// a write that ends at once is answered at once, otherwise its ack waits (defer_ack_).
   protocol::AckCode begin_storing(StoreJob job, Status begun);
@@ -247,6 +258,7 @@ class Application {
   ThermalStore thermal_;
   bool model_applied_ = false;
   bool model_outside_ = false;
+  CalibrationRecord chained_{};  ///< The record a kModelThenRecord job stores second.
 };
 
 }  // namespace psocal::firmware

@@ -69,4 +69,14 @@ Status deserialise(const std::uint8_t (&in)[kThermalRecordSize], ThermalRecord& 
 /// error.
 Status refit(ThermalRecord& record, double reference_c, OrderCriterion criterion);
 
+/// Temperatures closer than this are one calibration temperature: a new calibration replaces
+/// the point it is this close to rather than adding one.
+constexpr float kThermalSameTemperatureC = 1.0f;
+
+/// Adds `point` to `record` and refits (Tref and held-out order choice kept): it replaces the
+/// point within kThermalSameTemperatureC of it, or is appended, or, with every slot used,
+/// replaces the point nearest in temperature. The refit's status; `record` untouched on
+/// error, and kInvalidThermalModel when the result would fail check().
+Status extend(ThermalRecord& record, const ThermalRecordPoint& point);
+
 }  // namespace psocal::firmware
