@@ -589,6 +589,19 @@ TEST(Application, ASelfCalibrationBeyondTheModelsRangeExtendsItAndKeepsTheFactor
   EXPECT_EQ(model.model.min_c, 0.0);
   EXPECT_EQ(model.model.max_c, 40.0);
   EXPECT_EQ(model.model.order[0], 1) << "the scale drift stays linear";
+  // The unit said so on the bus: the new range, the points, the orders, the record kept.
+  std::optional<protocol::ThermalModelFrame> said;
+  for (const hal::CanFrame& frame : rig.can.sent) {
+    protocol::ThermalModelFrame m;
+    if (protocol::decode(protocol::to_protocol(frame), m) == protocol::DecodeError::kOk) said = m;
+  }
+  ASSERT_TRUE(said);
+  EXPECT_EQ(said->change, protocol::ModelChange::kExtended);
+  EXPECT_TRUE(said->record_kept);
+  EXPECT_EQ(said->min_c, 0.0);
+  EXPECT_EQ(said->max_c, 40.0);
+  EXPECT_EQ(said->points, 4);
+  for (int p = 0; p < 9; ++p) EXPECT_EQ(said->order[p], model.model.order[p]) << p;
   rig.idle_ms(1100);
   ASSERT_TRUE(rig.app->model_applied());
   EXPECT_FALSE(rig.app->model_outside());

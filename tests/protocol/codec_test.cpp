@@ -653,5 +653,42 @@ TEST(ProtocolErrors, OutIsUntouchedOnError) {
   EXPECT_EQ(s.counter, 9);
 }
 
+TEST(Codec, ThermalModelFrameRoundTripsAndRefusesAnUndefinedChange) {
+  ThermalModelFrame m;
+  m.min_c = -12.345;  // -1234.5 steps -> -12.35 (half away from zero) or -12.34
+  m.max_c = 61.5;
+  m.points = 7;
+  m.change = ModelChange::kExtended;
+  const std::uint8_t orders[9] = {1, 0, 0, 2, 0, 3, 1, 1, 0};
+  for (int p = 0; p < 9; ++p) m.order[p] = orders[p];
+  m.record_kept = true;
+  const Frame f = encode(m, 4);
+  EXPECT_EQ(f.id, 0x614u);
+  ThermalModelFrame back;
+  ASSERT_EQ(decode(f, back), DecodeError::kOk);
+  EXPECT_NEAR(back.min_c, -12.345, 0.006);
+  EXPECT_DOUBLE_EQ(back.max_c, 61.5);
+  EXPECT_EQ(back.points, 7);
+  EXPECT_EQ(back.change, ModelChange::kExtended);
+  for (int p = 0; p < 9; ++p) EXPECT_EQ(back.order[p], orders[p]) << p;
+  EXPECT_TRUE(back.record_kept);
+  // Byte 4: points 7 in the low nibble, change 1 in the high one; byte 5 the first four
+  // orders (1, 0, 0, 2 from bit 0 up); bits 59-63 zero.
+  EXPECT_EQ(f.data[4], 0x17);
+  EXPECT_EQ(f.data[5], 0x81);
+  EXPECT_EQ(f.data[7] & 0xF8, 0);
+  Frame bad = f;
+  bad.data[4] = static_cast<std::uint8_t>((bad.data[4] & 0x0F) | 0x30);  // change 3
+  ThermalModelFrame untouched;
+  untouched.points = 9;
+  EXPECT_EQ(decode(bad, untouched), DecodeError::kOutOfRange);
+  EXPECT_EQ(untouched.points, 9);
+  bad = f;
+  bad.length = 7;
+  EXPECT_EQ(decode(bad, untouched), DecodeError::kBadLength);
+  EXPECT_STREQ(to_string(ModelChange::kErased), "erased");
+  EXPECT_STREQ(to_string(Function::kThermalModel), "thermal_model");
+}
+
 }  // namespace
 }  // namespace psocal::protocol

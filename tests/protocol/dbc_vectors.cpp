@@ -266,6 +266,27 @@ Vector temperature(double t, double range_min, double range_max, TemperatureStat
   return temperature(t, range_min, range_max, state, flags, t, range_min);
 }
 
+/// A thermal model frame; `min_seen` is what clamping leaves of min_c.
+Vector thermal_model(double min_c, double max_c, std::uint8_t points, ModelChange change,
+                     const std::uint8_t (&order)[9], bool record_kept, double min_seen) {
+  ThermalModelFrame m;
+  m.min_c = min_c;
+  m.max_c = max_c;
+  m.points = points;
+  m.change = change;
+  for (int p = 0; p < 9; ++p) m.order[p] = order[p];
+  m.record_kept = record_kept;
+  Vector v{"psocal_thermal_model", encode(m, kNode)};
+  v.expect = {{"range_min", min_seen}, {"range_max", max_c},
+              {"points", points},      {"change", static_cast<int>(change)},
+              {"order_Ka11", order[0]}, {"order_Ka12", order[1]}, {"order_Ka13", order[2]},
+              {"order_Ka22", order[3]}, {"order_Ka23", order[4]}, {"order_Ka33", order[5]},
+              {"order_Dax", order[6]},  {"order_Day", order[7]},  {"order_Daz", order[8]},
+              {"record_kept", record_kept ? 1 : 0}};
+  v.labels = {{"change", to_string(change)}};
+  return v;
+}
+
 std::vector<Vector> all_vectors() {
   std::vector<Vector> v;
   // Pulse: zero, the 18-bit limits, small signed values, a mixed case, clamping and wrap.
@@ -377,6 +398,14 @@ std::vector<Vector> all_vectors() {
   v.push_back(temperature(327.67, -327.68, 0.0, TemperatureState::kOutOfRange, 0));
   v.push_back(temperature(500.0, -500.0, 100.0, TemperatureState::kOk, kTemperatureRangeKnown,
                           327.67, -327.68));
+  v.push_back(thermal_model(0.0, 40.0, 4, ModelChange::kExtended, {1, 0, 0, 1, 0, 1, 0, 0, 0},
+                            true, 0.0));
+  v.push_back(thermal_model(-20.0, 60.0, 8, ModelChange::kRefitted, {3, 2, 1, 0, 3, 2, 1, 0, 3},
+                            false, -20.0));
+  v.push_back(thermal_model(0.0, 0.0, 0, ModelChange::kErased, {0, 0, 0, 0, 0, 0, 0, 0, 0}, false,
+                            0.0));
+  v.push_back(thermal_model(-400.0, 327.67, 15, ModelChange::kRefitted,
+                            {3, 3, 3, 3, 3, 3, 3, 3, 3}, false, -327.68));
   return v;
 }
 

@@ -612,6 +612,7 @@ AckCode Application<Scalar>::commit(const CalibrationRecord& record) {
     const bool beyond = t_c < extended.model.min_c || t_c > extended.model.max_c;
     const Status fitted = extend(extended, point);
     if (fitted == Status::kOk) {
+      model_change_ = beyond ? protocol::ModelChange::kExtended : protocol::ModelChange::kRefitted;
       if (beyond && self_calibration_ && has_pending_ && store_.has_active()) {
         return begin_storing(StoreJob::kExtendModel, thermal_.begin_store(extended));
       }
@@ -659,6 +660,9 @@ AckCode Application<Scalar>::end_storing(StoreJob job, Status status) {
     }
     return AckCode::kStorageError;
   }
+  if (job == StoreJob::kExtendModel || job == StoreJob::kModelThenRecord) {
+    send_model_change(job == StoreJob::kExtendModel);
+  }
   if (job == StoreJob::kModelThenRecord) {
     return begin_storing(StoreJob::kCommit, store_.begin_store(chained_));
   }
@@ -671,6 +675,10 @@ AckCode Application<Scalar>::end_storing(StoreJob job, Status status) {
     // The model goes with the records it extends; the command's ack waits for both.
     if (job == StoreJob::kFactoryReset && thermal_.has_active()) {
       return begin_storing(StoreJob::kEraseModel, thermal_.begin_erase());
+    }
+    if (job == StoreJob::kEraseModel) {
+      model_change_ = protocol::ModelChange::kErased;
+      send_model_change(false);
     }
     return AckCode::kOk;
   }
@@ -755,6 +763,21 @@ CalibrationRecord Application<Scalar>::record_of(const CalibrationResult<Scalar>
   r.temperature_min_c = pose_temperatures_.min_c;
   r.temperature_max_c = pose_temperatures_.max_c;
   return r;
+}
+
+template <typename Scalar>
+void Application<Scalar>::send_model_change(bool record_kept) {
+  protocol::ThermalModelFrame m;
+  m.change = model_change_;
+  m.record_kept = record_kept;
+  if (thermal_.has_active() && model_change_ != protocol::ModelChange::kErased) {
+    const ThermalModel<double>& model = thermal_.active().model;
+    m.min_c = model.min_c;
+    m.max_c = model.max_c;
+    m.points = model.points;
+    for (int p = 0; p < kThermalParameters; ++p) m.order[p] = model.order[p];
+  }
+  send(protocol::encode(m, config_.node_id));
 }
 
 template <typename Scalar>

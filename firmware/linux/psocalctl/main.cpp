@@ -595,6 +595,17 @@ json frame_json(const hal::CanFrame& frame) {
       }
       break;
     }
+    case Function::kThermalModel: {
+      const protocol::ThermalModelFrame& m = any.thermal_model;
+      j["change"] = protocol::to_string(m.change);
+      if (m.change != protocol::ModelChange::kErased) {
+        j["range_c"] = {m.min_c, m.max_c};
+        j["points"] = m.points;
+        j["orders"] = std::vector<int>(std::begin(m.order), std::end(m.order));
+        j["record_kept"] = m.record_kept;
+      }
+      break;
+    }
   }
   return j;
 }

@@ -20,6 +20,7 @@ bool psocal_function(std::uint32_t id, Function& out) {
     case Function::kHeartbeat:
     case Function::kForce:
     case Function::kTemperature:
+    case Function::kThermalModel:
       out = static_cast<Function>(function);
       return true;
     case Function::kResult:
@@ -44,6 +45,7 @@ DecodeError decode_any(const Frame& f, AnyFrame& out) {
     case Function::kResult: error = decode(f, decoded.result); break;
     case Function::kForce: error = decode(f, decoded.force); break;
     case Function::kTemperature: error = decode(f, decoded.temperature); break;
+    case Function::kThermalModel: error = decode(f, decoded.thermal_model); break;
   }
   if (error == DecodeError::kOk) out = decoded;
   return error;

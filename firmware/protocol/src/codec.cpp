@@ -430,4 +430,42 @@ DecodeError decode(const Frame& f, TemperatureFrame& out) {
   return DecodeError::kOk;
 }
 
+// --- Thermal model: range min, range max int16 (0.01 C) at bits 0, 16; points (4 bits) at
+// 32, change (4 bits) at 36; nine orders of 2 bits from bit 40; record_kept at bit 58; bits
+// 59-63 reserved (0). ---
+
+Frame encode(const ThermalModelFrame& m, std::uint8_t node) {
+  Frame f = empty_frame(static_cast<std::uint8_t>(Function::kThermalModel), node);
+  std::uint64_t word = 0;
+  const double values[2] = {m.min_c, m.max_c};
+  for (unsigned i = 0; i < 2; ++i) {
+    const std::int64_t steps = to_steps(values[i], kCentidegreesPerC, -32768, 32767, 0);
+    put_field(word, 16 * i, 16, static_cast<std::uint64_t>(steps));
+  }
+  put_field(word, 32, 4, m.points > 15 ? 15u : m.points);
+  put_field(word, 36, 4, static_cast<std::uint8_t>(m.change));
+  for (unsigned p = 0; p < 9; ++p) put_field(word, 40 + 2 * p, 2, m.order[p] > 3 ? 3u : m.order[p]);
+  put_field(word, 58, 1, m.record_kept ? 1u : 0u);
+  store_word(word, f.data);
+  return f;
+}
+
+DecodeError decode(const Frame& f, ThermalModelFrame& out) {
+  const DecodeError error = check_frame(f, Function::kThermalModel);
+  if (error != DecodeError::kOk) return error;
+  const std::uint64_t word = load_word(f.data);
+  if (get_field(word, 36, 4) > static_cast<std::uint8_t>(ModelChange::kErased)) {
+    return DecodeError::kOutOfRange;
+  }
+  ThermalModelFrame m;
+  m.min_c = static_cast<double>(sign_extend(get_field(word, 0, 16), 16)) / kCentidegreesPerC;
+  m.max_c = static_cast<double>(sign_extend(get_field(word, 16, 16), 16)) / kCentidegreesPerC;
+  m.points = static_cast<std::uint8_t>(get_field(word, 32, 4));
+  m.change = static_cast<ModelChange>(get_field(word, 36, 4));
+  for (unsigned p = 0; p < 9; ++p) m.order[p] = static_cast<std::uint8_t>(get_field(word, 40 + 2 * p, 2));
+  m.record_kept = get_field(word, 58, 1) != 0;
+  out = m;
+  return DecodeError::kOk;
+}
+
 }  // namespace psocal::protocol

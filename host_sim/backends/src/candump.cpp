@@ -185,6 +185,16 @@ std::string describe(const protocol::TemperatureFrame& temperature) {
   return s;
 }
 
+std::string describe(const protocol::ThermalModelFrame& m) {
+  if (m.change == protocol::ModelChange::kErased) return "thermal model: erased";
+  std::string s = format("thermal model: %s, %.2f .. %.2f C, %u points, orders",
+                         protocol::to_string(m.change), m.min_c, m.max_c,
+                         static_cast<unsigned>(m.points));
+  for (std::uint8_t order : m.order) s += format(" %u", static_cast<unsigned>(order));
+  if (m.record_kept) s += ", record kept";
+  return s;
+}
+
 }  // namespace
 
 std::string describe_frame(const hal::CanFrame& frame) {
@@ -210,6 +220,7 @@ std::string describe_frame(const hal::CanFrame& frame) {
     case Function::kForce:
       return format("force: %.4f %.4f %.4f g", any.force.f[0], any.force.f[1], any.force.f[2]);
     case Function::kTemperature: return describe(any.temperature);
+    case Function::kThermalModel: return describe(any.thermal_model);
   }
   return "";
 }

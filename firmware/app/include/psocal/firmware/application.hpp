@@ -259,6 +259,9 @@ class Application {
   bool model_applied_ = false;
   bool model_outside_ = false;
   CalibrationRecord chained_{};  ///< The record a kModelThenRecord job stores second.
+  protocol::ModelChange model_change_ = protocol::ModelChange::kRefitted;  ///< Of the write.
+  /// Sends the thermal model frame: what the model write just ended changed.
+  void send_model_change(bool record_kept);
 };
 
 }  // namespace psocal::firmware

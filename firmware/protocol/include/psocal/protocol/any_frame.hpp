@@ -32,6 +32,7 @@ struct AnyFrame {
   ResultFrame result;
   ForceFrame force;
   TemperatureFrame temperature;
+  ThermalModelFrame thermal_model;
 };
 
 /// Decodes whatever psocal frame `f` is: kWrongFunction for an identifier no psocal frame

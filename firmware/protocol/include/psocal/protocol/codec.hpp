@@ -68,6 +68,7 @@ Frame encode(const HeartbeatFrame& m, std::uint8_t node);
 Frame encode(const ResultFrame& m, std::uint8_t node);
 Frame encode(const ForceFrame& m, std::uint8_t node);
 Frame encode(const TemperatureFrame& m, std::uint8_t node);
+Frame encode(const ThermalModelFrame& m, std::uint8_t node);
 
 DecodeError decode(const Frame& f, PulseFrame& out);
 DecodeError decode(const Frame& f, CommandFrame& out);
@@ -79,5 +80,6 @@ DecodeError decode(const Frame& f, HeartbeatFrame& out);
 DecodeError decode(const Frame& f, ResultFrame& out);
 DecodeError decode(const Frame& f, ForceFrame& out);
 DecodeError decode(const Frame& f, TemperatureFrame& out);
+DecodeError decode(const Frame& f, ThermalModelFrame& out);
 
 }  // namespace psocal::protocol

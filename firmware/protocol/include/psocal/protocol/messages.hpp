@@ -24,6 +24,8 @@ enum class Function : std::uint8_t {
   kForce = 0x50,      ///< Unit to host: calibrated specific force (optional output).
   kTemperature = 0x60,  ///< Unit to host: the sensor's temperature and the calibration's
                         ///< temperature range, 1 Hz when the unit has a sensor.
+  kThermalModel = 0x61,  ///< Unit to host: what a write changed in the stored thermal model,
+                         ///< once, when the write ends.
 };
 
 // Names of the enumerations, one table each, for every log and tool that prints them:
@@ -42,6 +44,7 @@ constexpr const char* to_string(Function function) {
     case Function::kResult: return "result";
     case Function::kForce: return "force";
     case Function::kTemperature: return "temperature";
+    case Function::kThermalModel: return "thermal_model";
   }
   return "unknown";
 }
@@ -310,6 +313,35 @@ struct TemperatureFrame {
   double range_max_c = 0;    ///< Highest temperature of the active calibration; as above.
   TemperatureState state = TemperatureState::kOk;
   std::uint8_t flags = 0;    ///< TemperatureFlags; bits 2-7 reserved.
+};
+
+/// What a write did to the stored thermal model.
+enum class ModelChange : std::uint8_t {
+  kRefitted = 0,  ///< A calibration inside its range replaced or joined a point; refitted.
+  kExtended = 1,  ///< A calibration beyond its range joined it: the range grew.
+  kErased = 2,    ///< Erased (a factory reset): no model; range, points and orders are 0.
+};
+
+/// "refitted", "extended", "erased" (the DBC's value labels); "unknown" else.
+constexpr const char* to_string(ModelChange c) {
+  switch (c) {
+    case ModelChange::kRefitted: return "refitted";
+    case ModelChange::kExtended: return "extended";
+    case ModelChange::kErased: return "erased";
+  }
+  return "unknown";
+}
+
+/// The stored thermal model after a write: its range, points and the order of each of the
+/// nine parameters (Ka 11 12 13 22 23 33, Da x y z).
+struct ThermalModelFrame {
+  double min_c = 0;  ///< Lowest calibration temperature; 0.01 C per step, int16.
+  double max_c = 0;  ///< Highest; as above.
+  std::uint8_t points = 0;  ///< Calibrations fitted, 0..15 (4 bits).
+  ModelChange change = ModelChange::kRefitted;
+  std::uint8_t order[9] = {};  ///< 0..3 each (2 bits).
+  bool record_kept = false;  ///< The calibration went into the model only (the factory record
+                             ///< stays): a power-up self-calibration beyond the range.
 };
 
 }  // namespace psocal::protocol
