@@ -666,6 +666,51 @@ TEST(Application, ATornModelWriteKeepsTheModelTheRecordAndTheResult) {
   EXPECT_EQ(after.active().model.min_c, 10.0);
 }
 
+// In use at 0 C, below a model fitted from 10 to 40 C: the chance poses give a candidate
+// that beats the clipped model on held-out poses; its authorised commit fills the model to
+// 0 C (records and model both written, the refused commit writing neither).
+TEST(Application, AnInUseCandidateAtANewTemperatureFillsTheModelWhenCommitted) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  factory_unit_with_model(rig, kDrift, {10, 25, 40});
+  rig.sensor = sensor_at(rig.sensor, kDrift, 0.0);
+  rig.temperature.millicelsius = 0;
+  rig.config.in_use = true;
+  rig.config.in_use_auto_commit = true;
+  rig.config.in_use_holdout = 3;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  ASSERT_EQ(rig.app->state(), UnitState::kIdle);
+  const auto schedule = twelve_position_schedule<double>();
+  for (std::size_t k = 0; k < kSchedulePoses && !(rig.app->flags() & protocol::kFlagCandidateReady);
+       ++k) {
+    rig.turn_to(schedule[k]);
+    rig.dwell(3.0);
+  }
+  rig.turn_to(Eigen::Vector3d(0.2, 0.3, 0.9));
+  rig.idle_ms(200);
+  ASSERT_TRUE(rig.app->flags() & protocol::kFlagCandidateReady);
+  ASSERT_TRUE(rig.app->model_outside()) << "0 C is below the model's range";
+  const Eigen::Vector3d held_out[] = {{0.6, 0.7, 0.4}, {-0.5, 0.8, -0.3}, {0.3, -0.9, 0.3}};
+  for (const auto& up : held_out) {
+    rig.turn_to(up);
+    rig.dwell(3.0);
+  }
+  rig.turn_to(Eigen::Vector3d(0, 0, 1));
+  ASSERT_TRUE(rig.app->flags() & protocol::kFlagCandidateReady);
+  EXPECT_EQ(rig.command(Opcode::kCommit)->code, AckCode::kNotAuthorised);
+  EXPECT_EQ(rig.app->thermal_store().active().write_counter, 1u);
+  rig.clock.advance_ms(1100);
+  const auto ack = rig.authorised(Opcode::kCommit);
+  for (int k = 0; k < 10 && rig.app->state() == UnitState::kStoring; ++k) rig.idle_ms(1);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(rig.app->store().active().write_counter, 2u);
+  EXPECT_EQ(rig.app->thermal_store().active().write_counter, 2u);
+  EXPECT_EQ(rig.app->thermal_store().active().model.min_c, 0.0);
+  rig.idle_ms(1100);
+  EXPECT_FALSE(rig.app->model_outside());
+  EXPECT_LT(worst_norm_error_ug(*rig.app, rig.sensor), 200.0);
+}
+
 TEST(Application, CanTriggeredRecalibrationCommitsAndSurvivesAPowerCycle) {
   FirmwareRig rig;
   ASSERT_EQ(rig.boot(), Status::kOk);
