@@ -653,7 +653,10 @@ AckCode Application<Scalar>::end_storing(StoreJob job, Status status) {
     const bool committing = job == StoreJob::kCommit || job == StoreJob::kExtendModel ||
                             job == StoreJob::kModelThenRecord;
     state_ = committing && has_pending_ ? UnitState::kAwaitingCommit : UnitState::kIdle;
-    if (job == StoreJob::kCommit && thermal_.has_active()) activate(store_.active());
+    // The model may hold the new calibration already (written first): apply it.
+    if (job == StoreJob::kCommit && thermal_.has_active() && store_.has_active()) {
+      activate(store_.active());
+    }
     if (job == StoreJob::kEraseModel) {  // the records are erased already
       has_active_ = false;
       model_applied_ = false;
