@@ -228,6 +228,32 @@ struct FirmwareRig {
     }
     return std::nullopt;
   }
+  // The first static pose after a boot (z up), where the self-check runs, then a turn.
+  void first_pose_after_boot() {
+    turn_to({0, 0, 1});
+    dwell(3.0);
+    turn_to({1, 0, 0});
+  }
+  // In use: chance poses of the schedule until the unit has a candidate.
+  void offer_schedule_until_candidate() {
+    const auto schedule = twelve_position_schedule<double>();
+    for (std::size_t k = 0; k < kSchedulePoses && !(app->flags() & protocol::kFlagCandidateReady);
+         ++k) {
+      turn_to(schedule[k]);
+      dwell(3.0);
+    }
+    turn_to(Eigen::Vector3d(0.2, 0.3, 0.9));
+    idle_ms(200);
+  }
+  // In use: three poses away from the schedule's, to judge a candidate on.
+  void offer_held_out_poses() {
+    const Eigen::Vector3d held_out[] = {{0.6, 0.7, 0.4}, {-0.5, 0.8, -0.3}, {0.3, -0.9, 0.3}};
+    for (const auto& pose : held_out) {
+      turn_to(pose);
+      dwell(3.0);
+    }
+    turn_to(Eigen::Vector3d(0, 0, 1));
+  }
   // Turns the unit as the status frames ask until it stops collecting.
   void follow_guidance(int max_poses = 20) {
     const auto schedule = twelve_position_schedule<double>();
@@ -464,8 +490,7 @@ TEST(Application, TheSelfCheckComparesWithTheModelAtTheTemperatureRead) {
   rig.temperature.millicelsius = 50000;
   // No model: the 2.5 % drift is suspect.
   ASSERT_EQ(rig.boot(), Status::kOk);
-  rig.dwell(3.0);
-  rig.turn_to({1, 0, 0});
+  rig.first_pose_after_boot();
   EXPECT_TRUE(rig.app->flags() & protocol::kFlagSuspect);
   // With the model: it passes.
   {
@@ -475,17 +500,13 @@ TEST(Application, TheSelfCheckComparesWithTheModelAtTheTemperatureRead) {
   }
   rig.thermal_fitted = &rig.thermal_storage;
   ASSERT_EQ(rig.boot(), Status::kOk);
-  rig.turn_to({0, 0, 1});
-  rig.dwell(3.0);
-  rig.turn_to({1, 0, 0});
+  rig.first_pose_after_boot();
   ASSERT_TRUE(rig.app->model_applied());
   EXPECT_FALSE(rig.app->flags() & protocol::kFlagSuspect);
   // The sensor's z scale moved 3 % away from what the model predicts: flagged.
   rig.sensor.Ka(2, 2) *= 1.03;
   ASSERT_EQ(rig.boot(), Status::kOk);
-  rig.turn_to({0, 0, 1});
-  rig.dwell(3.0);
-  rig.turn_to({1, 0, 0});
+  rig.first_pose_after_boot();
   EXPECT_TRUE(rig.app->flags() & protocol::kFlagSuspect);
   EXPECT_EQ(rig.app->store().active().write_counter, 1u);
 }
@@ -680,22 +701,10 @@ TEST(Application, AnInUseCandidateAtANewTemperatureFillsTheModelWhenCommitted) {
   rig.config.in_use_holdout = 3;
   ASSERT_EQ(rig.boot(), Status::kOk);
   ASSERT_EQ(rig.app->state(), UnitState::kIdle);
-  const auto schedule = twelve_position_schedule<double>();
-  for (std::size_t k = 0; k < kSchedulePoses && !(rig.app->flags() & protocol::kFlagCandidateReady);
-       ++k) {
-    rig.turn_to(schedule[k]);
-    rig.dwell(3.0);
-  }
-  rig.turn_to(Eigen::Vector3d(0.2, 0.3, 0.9));
-  rig.idle_ms(200);
+  rig.offer_schedule_until_candidate();
   ASSERT_TRUE(rig.app->flags() & protocol::kFlagCandidateReady);
   ASSERT_TRUE(rig.app->model_outside()) << "0 C is below the model's range";
-  const Eigen::Vector3d held_out[] = {{0.6, 0.7, 0.4}, {-0.5, 0.8, -0.3}, {0.3, -0.9, 0.3}};
-  for (const auto& up : held_out) {
-    rig.turn_to(up);
-    rig.dwell(3.0);
-  }
-  rig.turn_to(Eigen::Vector3d(0, 0, 1));
+  rig.offer_held_out_poses();
   ASSERT_TRUE(rig.app->flags() & protocol::kFlagCandidateReady);
   EXPECT_EQ(rig.command(Opcode::kCommit)->code, AckCode::kNotAuthorised);
   EXPECT_EQ(rig.app->thermal_store().active().write_counter, 1u);
@@ -1326,23 +1335,10 @@ TEST(Application, InUseModeCommitsACandidateThatWinsOnHeldOutPoses) {
   rig.sensor.Ka(1, 1) *= 1.01;  // the sensor drifted: the stored calibration is 1 % off on y
   ASSERT_EQ(rig.boot(), Status::kOk);
   ASSERT_EQ(rig.app->state(), UnitState::kIdle);
-  const auto schedule = twelve_position_schedule<double>();
-  for (std::size_t k = 0; k < kSchedulePoses && !(rig.app->flags() & protocol::kFlagCandidateReady);
-       ++k) {
-    rig.turn_to(schedule[k]);
-    rig.dwell(3.0);
-  }
-  rig.turn_to(Eigen::Vector3d(0.2, 0.3, 0.9));
-  rig.idle_ms(200);
+  rig.offer_schedule_until_candidate();
   ASSERT_TRUE(rig.app->flags() & protocol::kFlagCandidateReady);
   EXPECT_EQ(rig.app->store().active().write_counter, 1u) << "not committed before judged";
-  // Held-out poses, away from the schedule's.
-  const Eigen::Vector3d held_out[] = {{0.6, 0.7, 0.4}, {-0.5, 0.8, -0.3}, {0.3, -0.9, 0.3}};
-  for (const auto& up : held_out) {
-    rig.turn_to(up);
-    rig.dwell(3.0);
-  }
-  rig.turn_to(Eigen::Vector3d(0, 0, 1));
+  rig.offer_held_out_poses();  // away from the schedule's
   // Counts from the bus could be forged: the winner waits for an authorised commit.
   EXPECT_EQ(rig.app->store().active().write_counter, 1u);
   ASSERT_TRUE(rig.app->flags() & protocol::kFlagCandidateReady);
