@@ -11,6 +11,7 @@
 #include "psocal/hal/doubles/mac_stub.hpp"
 #include "psocal/hal/doubles/pulse_source_script.hpp"
 #include "psocal/hal/doubles/temperature_stub.hpp"
+#include "psocal/firmware/thermal_store.hpp"
 #include "psocal/protocol/auth_message.hpp"
 #include "psocal/protocol/auth_response.hpp"
 #include "psocal/protocol/hal_frames.hpp"
@@ -50,6 +51,8 @@ struct FirmwareRig {
   hal::EntropySource* entropy_fitted = &entropy;
   hal::TemperatureStub temperature;
   hal::TemperatureSensor* temperature_fitted = nullptr;  ///< No sensor unless a test fits one.
+  hal::SizedStorageFake<2048> thermal_storage;  ///< The thermal model's area.
+  hal::Storage* thermal_fitted = nullptr;        ///< No model area unless a test fits one.
   double warming_mc_per_s = 0;  ///< The stub's temperature rises this fast with each gate.
   AppConfig<double> config;
   std::unique_ptr<Application<double>> app;
@@ -86,7 +89,8 @@ struct FirmwareRig {
 
   Status boot() {
     app = std::make_unique<Application<double>>(
-        Platform{clock, can, io, storage, source_fitted, &mac, entropy_fitted, temperature_fitted});
+        Platform{clock, can, io, storage, source_fitted, &mac, entropy_fitted, temperature_fitted,
+                 thermal_fitted});
     return app->start(config);
   }
 
@@ -224,6 +228,32 @@ struct FirmwareRig {
     }
     return std::nullopt;
   }
+  // The first static pose after a boot (z up), where the self-check runs, then a turn.
+  void first_pose_after_boot() {
+    turn_to({0, 0, 1});
+    dwell(3.0);
+    turn_to({1, 0, 0});
+  }
+  // In use: chance poses of the schedule until the unit has a candidate.
+  void offer_schedule_until_candidate() {
+    const auto schedule = twelve_position_schedule<double>();
+    for (std::size_t k = 0; k < kSchedulePoses && !(app->flags() & protocol::kFlagCandidateReady);
+         ++k) {
+      turn_to(schedule[k]);
+      dwell(3.0);
+    }
+    turn_to(Eigen::Vector3d(0.2, 0.3, 0.9));
+    idle_ms(200);
+  }
+  // In use: three poses away from the schedule's, to judge a candidate on.
+  void offer_held_out_poses() {
+    const Eigen::Vector3d held_out[] = {{0.6, 0.7, 0.4}, {-0.5, 0.8, -0.3}, {0.3, -0.9, 0.3}};
+    for (const auto& pose : held_out) {
+      turn_to(pose);
+      dwell(3.0);
+    }
+    turn_to(Eigen::Vector3d(0, 0, 1));
+  }
   // Turns the unit as the status frames ask until it stops collecting.
   void follow_guidance(int max_poses = 20) {
     const auto schedule = twelve_position_schedule<double>();
@@ -348,6 +378,346 @@ TEST(Application, ValidStorageSelfChecksAndFlagsADriftedSensor) {
   EXPECT_TRUE(rig.app->flags() & protocol::kFlagSuspect);
   EXPECT_EQ(rig.app->state(), UnitState::kIdle);
   EXPECT_EQ(rig.app->store().active().write_counter, 1u);
+}
+
+/// The canonical parameters of `sensor` with its scale diagonals drifting `ppm_per_k` from
+/// 25 C, at `t_c`.
+void drifted(const ForwardModel<double>& sensor, double ppm_per_k, double t_c, double (&value)[9]) {
+  ForwardModel<double> canonical;
+  ASSERT_EQ(canonicalise(sensor, canonical), Status::kOk);
+  int k = 0;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = i; j < 3; ++j, ++k) {
+      value[k] = canonical.Ka(i, j) * (i == j ? 1.0 + ppm_per_k * 1e-6 * (t_c - 25.0) : 1.0);
+    }
+    value[6 + i] = canonical.Da(i);
+  }
+}
+
+/// A thermal model of `sensor` drifting `ppm_per_k` in scale, fitted at `temps`.
+ThermalRecord thermal_model_of(const ForwardModel<double>& sensor, double ppm_per_k,
+                               std::initializer_list<float> temps) {
+  ThermalRecord r;
+  for (float t : temps) {
+    ThermalRecordPoint& p = r.points[r.count++];
+    p.temperature_c = t;
+    drifted(sensor, ppm_per_k, static_cast<double>(t), p.value);
+    for (float& sigma : p.sigma) sigma = 1.0f;
+  }
+  EXPECT_EQ(refit(r, 25.0, OrderCriterion::kHeldOut), Status::kOk);
+  return r;
+}
+
+/// The sensor as the model says it is at `t_c`.
+ForwardModel<double> sensor_at(const ForwardModel<double>& sensor, double ppm_per_k, double t_c) {
+  double v[9];
+  drifted(sensor, ppm_per_k, t_c, v);
+  ForwardModel<double> f;
+  f.Ka << v[0], v[1], v[2], 0, v[3], v[4], 0, 0, v[5];
+  f.Da << v[6], v[7], v[8];
+  return f;
+}
+
+/// Worst | |f| - g | of `app`'s applied calibration over the twelve poses of `sensor`, ug.
+double worst_norm_error_ug(const Application<double>& app, const ForwardModel<double>& sensor) {
+  double worst = 0;
+  for (const Vec3<double>& g : twelve_position_schedule<double>()) {
+    const Vec3<double> f = apply(app.active(), predict(sensor, Vec3<double>(g.normalized())));
+    worst = std::max(worst, std::abs(f.norm() - 1.0) * 1e6);
+  }
+  return worst;
+}
+
+// A stored model (1000 ppm/K in scale, fitted from -10 to 60 C) is applied at the temperature
+// read, clipped outside its range and said so; without a model the record is applied as it is.
+TEST(Application, TheUnitAppliesTheModelAtTheTemperatureReadAndClipsOutsideItsRange) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  rig.temperature_fitted = &rig.temperature;
+  rig.temperature.millicelsius = 25000;
+  rig.boot_self_calibrated();  // the factory record, at 25 C
+  {
+    ThermalStore factory(&rig.thermal_storage);
+    ASSERT_EQ(factory.load(), Status::kOk);
+    ASSERT_EQ(factory.store(thermal_model_of(rig.sensor, kDrift, {-10, 5, 25, 40, 60})), Status::kOk);
+  }
+  rig.thermal_fitted = &rig.thermal_storage;
+  const ForwardModel<double> at_25 = rig.sensor;
+  for (double t_c : {50.0, -5.0}) {
+    rig.temperature.millicelsius = static_cast<std::int32_t>(t_c * 1000.0);
+    ASSERT_EQ(rig.boot(), Status::kOk);
+    EXPECT_EQ(rig.app->last_error(), Status::kOk) << to_string(rig.app->last_error());
+    rig.idle_ms(1100);
+    ASSERT_TRUE(rig.app->model_applied()) << t_c;
+    EXPECT_FALSE(rig.app->model_outside());
+    const ForwardModel<double> sensor = sensor_at(at_25, kDrift, t_c);
+    // The model at T corrects the drifted sensor as the 25 C record corrected it at 25 C;
+    // the record alone is 2.5 % off in scale.
+    EXPECT_LT(worst_norm_error_ug(*rig.app, sensor), 100.0) << t_c;
+    const protocol::TemperatureFrame frame = temperature_frames(rig.can).back();
+    EXPECT_EQ(frame.flags, protocol::kTemperatureRangeKnown);
+    EXPECT_NEAR(frame.range_min_c, -10.0, 0.006);
+    EXPECT_NEAR(frame.range_max_c, 60.0, 0.006);
+  }
+  // At 75 C the model is clipped at 60 C and the unit says it is outside the range.
+  rig.temperature.millicelsius = 75000;
+  rig.idle_ms(1000);
+  EXPECT_TRUE(rig.app->model_applied());
+  EXPECT_TRUE(rig.app->model_outside());
+  EXPECT_LT(worst_norm_error_ug(*rig.app, sensor_at(at_25, kDrift, 60.0)), 100.0);
+  EXPECT_EQ(temperature_frames(rig.can).back().flags,
+            protocol::kTemperatureRangeKnown | protocol::kTemperatureOutsideRange);
+
+  // Without a model area, the same unit applies its record as it is.
+  rig.thermal_fitted = nullptr;
+  rig.temperature.millicelsius = 50000;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.idle_ms(1100);
+  EXPECT_FALSE(rig.app->model_applied());
+  EXPECT_GT(worst_norm_error_ug(*rig.app, sensor_at(at_25, kDrift, 50.0)), 10000.0);
+  EXPECT_LT(worst_norm_error_ug(*rig.app, at_25), 100.0);
+}
+
+// At 50 C a sensor drifting as its model says passes the power-up self-check (the record
+// alone would call it suspect); a sensor that drifted away from its model is still flagged.
+TEST(Application, TheSelfCheckComparesWithTheModelAtTheTemperatureRead) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  rig.temperature_fitted = &rig.temperature;
+  rig.boot_self_calibrated();
+  const ForwardModel<double> at_25 = rig.sensor;
+  rig.sensor = sensor_at(at_25, kDrift, 50.0);
+  rig.temperature.millicelsius = 50000;
+  // No model: the 2.5 % drift is suspect.
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.first_pose_after_boot();
+  EXPECT_TRUE(rig.app->flags() & protocol::kFlagSuspect);
+  // With the model: it passes.
+  {
+    ThermalStore factory(&rig.thermal_storage);
+    ASSERT_EQ(factory.load(), Status::kOk);
+    ASSERT_EQ(factory.store(thermal_model_of(at_25, kDrift, {0, 25, 60})), Status::kOk);
+  }
+  rig.thermal_fitted = &rig.thermal_storage;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.first_pose_after_boot();
+  ASSERT_TRUE(rig.app->model_applied());
+  EXPECT_FALSE(rig.app->flags() & protocol::kFlagSuspect);
+  // The sensor's z scale moved 3 % away from what the model predicts: flagged.
+  rig.sensor.Ka(2, 2) *= 1.03;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.first_pose_after_boot();
+  EXPECT_TRUE(rig.app->flags() & protocol::kFlagSuspect);
+  EXPECT_EQ(rig.app->store().active().write_counter, 1u);
+}
+
+// A model area holding a hostile model (valid CRC, an order of 7) is refused by name at boot
+// and the record is applied as it is.
+TEST(Application, AHostileStoredModelIsRefusedByNameAndTheRecordApplied) {
+  FirmwareRig rig;
+  rig.temperature_fitted = &rig.temperature;
+  rig.boot_self_calibrated();
+  ThermalRecord hostile = thermal_model_of(rig.sensor, 1000.0, {0, 25, 60});
+  hostile.model.order[4] = 7;
+  hostile.write_counter = 1;
+  std::uint8_t bytes[kThermalRecordSize];
+  serialise(hostile, bytes);
+  std::memcpy(rig.thermal_storage.slots[0].data(), bytes, kThermalRecordSize);
+  rig.thermal_fitted = &rig.thermal_storage;
+  rig.temperature.millicelsius = 50000;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  EXPECT_EQ(rig.app->last_error(), Status::kInvalidThermalModel);
+  EXPECT_EQ(rig.app->thermal_store().last_fault(), ThermalFault::kOrder);
+  rig.idle_ms(1100);
+  EXPECT_FALSE(rig.app->model_applied());
+  EXPECT_TRUE(rig.app->calibrated());
+}
+
+// A factory reset (authorised) erases the model with the records; refused, it erases nothing.
+TEST(Application, AFactoryResetErasesTheModelTooAndOnlyWhenAuthorised) {
+  FirmwareRig rig;
+  rig.temperature_fitted = &rig.temperature;
+  rig.boot_self_calibrated();
+  {
+    ThermalStore factory(&rig.thermal_storage);
+    ASSERT_EQ(factory.load(), Status::kOk);
+    ASSERT_EQ(factory.store(thermal_model_of(rig.sensor, 1000.0, {0, 25, 60})), Status::kOk);
+  }
+  rig.thermal_fitted = &rig.thermal_storage;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.idle_ms(1100);
+  ASSERT_TRUE(rig.app->model_applied());
+  EXPECT_EQ(rig.command(Opcode::kFactoryReset)->code, AckCode::kNotAuthorised);
+  EXPECT_TRUE(rig.app->thermal_store().has_active());
+  rig.idle_ms(1100);  // the back-off after the refusal
+  rig.io.interlock = true;
+  const std::size_t mark = rig.can.sent.size();
+  // The records' erase, then the model's: the ack waits for the second to end.
+  EXPECT_FALSE(rig.command(Opcode::kFactoryReset).has_value());
+  rig.idle_ms(2);
+  std::optional<protocol::AckFrame> reset;
+  for (std::size_t i = mark; i < rig.can.sent.size(); ++i) {
+    protocol::AckFrame ack;
+    if (protocol::decode(rig.sent_frame(i), ack) == protocol::DecodeError::kOk) reset = ack;
+  }
+  ASSERT_TRUE(reset);
+  EXPECT_EQ(reset->opcode, Opcode::kFactoryReset);
+  EXPECT_EQ(reset->code, AckCode::kOk);
+  rig.io.interlock = false;
+  EXPECT_FALSE(rig.app->thermal_store().has_active());
+  EXPECT_FALSE(rig.app->calibrated());
+  ThermalStore after(&rig.thermal_storage);
+  ASSERT_EQ(after.load(), Status::kOk);
+  EXPECT_FALSE(after.has_active());
+}
+
+/// A unit self-calibrated at 25 C (the factory record) with a stored model fitted at `temps`
+/// of its sensor drifting `ppm_per_k`, booted again with the model.
+void factory_unit_with_model(FirmwareRig& rig, double ppm_per_k, std::initializer_list<float> temps) {
+  rig.temperature_fitted = &rig.temperature;
+  rig.temperature.millicelsius = 25000;
+  rig.boot_self_calibrated();
+  ThermalStore factory(&rig.thermal_storage);
+  ASSERT_EQ(factory.load(), Status::kOk);
+  ASSERT_EQ(factory.store(thermal_model_of(rig.sensor, ppm_per_k, temps)), Status::kOk);
+  rig.thermal_fitted = &rig.thermal_storage;
+}
+
+// A power-up self-calibration in the cold, beyond the model's 10..40 C, extends the model to
+// 0 C and keeps the factory record; the output is good at 0 C and at 25 C as before.
+TEST(Application, ASelfCalibrationBeyondTheModelsRangeExtendsItAndKeepsTheFactoryRecord) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  factory_unit_with_model(rig, kDrift, {10, 25, 40});
+  const ForwardModel<double> at_25 = rig.sensor;
+  const CalibrationRecord factory = rig.app->store().active();
+  rig.sensor = sensor_at(at_25, kDrift, 0.0);
+  rig.temperature.millicelsius = 0;
+  rig.io.strap = true;  // calibrate at power-up
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.io.strap = false;
+  ASSERT_EQ(rig.app->state(), UnitState::kCollecting);
+  rig.dwell(3.0);
+  rig.follow_guidance();
+  for (int k = 0; k < 10 && rig.app->state() == UnitState::kStoring; ++k) rig.idle_ms(1);
+  ASSERT_EQ(rig.app->state(), UnitState::kIdle) << to_string(rig.app->last_error());
+  // The factory record stands; the model holds the new point and reaches 0 C now.
+  EXPECT_EQ(rig.app->store().active().write_counter, factory.write_counter);
+  EXPECT_EQ(rig.app->store().active().Ka[0], factory.Ka[0]);
+  const ThermalRecord& model = rig.app->thermal_store().active();
+  EXPECT_EQ(model.write_counter, 2u);
+  EXPECT_EQ(model.count, 4);
+  EXPECT_EQ(model.model.min_c, 0.0);
+  EXPECT_EQ(model.model.max_c, 40.0);
+  EXPECT_EQ(model.model.order[0], 1) << "the scale drift stays linear";
+  // The unit said so on the bus: the new range, the points, the orders, the record kept.
+  std::optional<protocol::ThermalModelFrame> said;
+  for (const hal::CanFrame& frame : rig.can.sent) {
+    protocol::ThermalModelFrame m;
+    if (protocol::decode(protocol::to_protocol(frame), m) == protocol::DecodeError::kOk) said = m;
+  }
+  ASSERT_TRUE(said);
+  EXPECT_EQ(said->change, protocol::ModelChange::kExtended);
+  EXPECT_TRUE(said->record_kept);
+  EXPECT_EQ(said->min_c, 0.0);
+  EXPECT_EQ(said->max_c, 40.0);
+  EXPECT_EQ(said->points, 4);
+  for (int p = 0; p < 9; ++p) EXPECT_EQ(said->order[p], model.model.order[p]) << p;
+  rig.idle_ms(1100);
+  ASSERT_TRUE(rig.app->model_applied());
+  EXPECT_FALSE(rig.app->model_outside());
+  EXPECT_LT(worst_norm_error_ug(*rig.app, rig.sensor), 100.0);
+  // Back at 25 C after a power cycle: as good as before the cold calibration.
+  rig.sensor = at_25;
+  rig.temperature.millicelsius = 25000;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.idle_ms(1100);
+  EXPECT_LT(worst_norm_error_ug(*rig.app, at_25), 100.0);
+  EXPECT_EQ(rig.app->thermal_store().active().model.min_c, 0.0);
+}
+
+// A CAN-triggered calibration at 0 C changes the model only when its commit is authorised:
+// refused, neither the record nor the model moves; authorised, both do (the record replaced,
+// the model extended to 0 C).
+TEST(Application, AModelChangeIsAuthorisedExactlyAsACommit) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  factory_unit_with_model(rig, kDrift, {10, 25, 40});
+  rig.sensor = sensor_at(rig.sensor, kDrift, 0.0);
+  rig.temperature.millicelsius = 0;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.recalibrate_to_pending();
+  rig.idle_ms(1100);  // the back-off window of any earlier refusal is over
+  EXPECT_EQ(rig.command(Opcode::kCommit)->code, AckCode::kNotAuthorised);
+  EXPECT_EQ(rig.app->thermal_store().active().write_counter, 1u);
+  EXPECT_EQ(rig.app->thermal_store().active().model.min_c, 10.0);
+  EXPECT_EQ(rig.app->store().active().write_counter, 1u);
+  // A challenge taken now is bound to the model as well as the record.
+  rig.idle_ms(1100);
+  const auto ack = rig.authorised(Opcode::kCommit);
+  ASSERT_TRUE(ack);
+  for (int k = 0; k < 10 && rig.app->state() == UnitState::kStoring; ++k) rig.idle_ms(1);
+  EXPECT_EQ(rig.app->state(), UnitState::kIdle);
+  EXPECT_EQ(rig.app->store().active().write_counter, 2u);
+  EXPECT_EQ(rig.app->thermal_store().active().write_counter, 2u);
+  EXPECT_EQ(rig.app->thermal_store().active().model.min_c, 0.0);
+  EXPECT_EQ(rig.app->thermal_store().active().count, 4);
+}
+
+// A torn model write during a commit keeps the model and the record as they were, and the
+// result still awaits its commit.
+TEST(Application, ATornModelWriteKeepsTheModelTheRecordAndTheResult) {
+  FirmwareRig rig;
+  factory_unit_with_model(rig, 1000.0, {10, 25, 40});
+  rig.sensor = sensor_at(rig.sensor, 1000.0, 0.0);
+  rig.temperature.millicelsius = 0;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.recalibrate_to_pending();
+  rig.thermal_storage.tear_at = 300;
+  rig.io.interlock = true;
+  const auto ack = rig.command(Opcode::kCommit);
+  rig.io.interlock = false;
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->code, AckCode::kStorageError);
+  EXPECT_EQ(rig.app->state(), UnitState::kAwaitingCommit);
+  EXPECT_EQ(rig.app->store().active().write_counter, 1u);
+  ThermalStore after(&rig.thermal_storage);
+  ASSERT_EQ(after.load(), Status::kOk);
+  EXPECT_EQ(after.active().write_counter, 1u);
+  EXPECT_EQ(after.active().model.min_c, 10.0);
+}
+
+// In use at 0 C, below a model fitted from 10 to 40 C: the chance poses give a candidate
+// that beats the clipped model on held-out poses; its authorised commit fills the model to
+// 0 C (records and model both written, the refused commit writing neither).
+TEST(Application, AnInUseCandidateAtANewTemperatureFillsTheModelWhenCommitted) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  factory_unit_with_model(rig, kDrift, {10, 25, 40});
+  rig.sensor = sensor_at(rig.sensor, kDrift, 0.0);
+  rig.temperature.millicelsius = 0;
+  rig.config.in_use = true;
+  rig.config.in_use_auto_commit = true;
+  rig.config.in_use_holdout = 3;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  ASSERT_EQ(rig.app->state(), UnitState::kIdle);
+  rig.offer_schedule_until_candidate();
+  ASSERT_TRUE(rig.app->flags() & protocol::kFlagCandidateReady);
+  ASSERT_TRUE(rig.app->model_outside()) << "0 C is below the model's range";
+  rig.offer_held_out_poses();
+  ASSERT_TRUE(rig.app->flags() & protocol::kFlagCandidateReady);
+  EXPECT_EQ(rig.command(Opcode::kCommit)->code, AckCode::kNotAuthorised);
+  EXPECT_EQ(rig.app->thermal_store().active().write_counter, 1u);
+  rig.clock.advance_ms(1100);
+  const auto ack = rig.authorised(Opcode::kCommit);
+  for (int k = 0; k < 10 && rig.app->state() == UnitState::kStoring; ++k) rig.idle_ms(1);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(rig.app->store().active().write_counter, 2u);
+  EXPECT_EQ(rig.app->thermal_store().active().write_counter, 2u);
+  EXPECT_EQ(rig.app->thermal_store().active().model.min_c, 0.0);
+  rig.idle_ms(1100);
+  EXPECT_FALSE(rig.app->model_outside());
+  EXPECT_LT(worst_norm_error_ug(*rig.app, rig.sensor), 200.0);
 }
 
 TEST(Application, CanTriggeredRecalibrationCommitsAndSurvivesAPowerCycle) {
@@ -1001,23 +1371,10 @@ TEST(Application, InUseModeCommitsACandidateThatWinsOnHeldOutPoses) {
   rig.sensor.Ka(1, 1) *= 1.01;  // the sensor drifted: the stored calibration is 1 % off on y
   ASSERT_EQ(rig.boot(), Status::kOk);
   ASSERT_EQ(rig.app->state(), UnitState::kIdle);
-  const auto schedule = twelve_position_schedule<double>();
-  for (std::size_t k = 0; k < kSchedulePoses && !(rig.app->flags() & protocol::kFlagCandidateReady);
-       ++k) {
-    rig.turn_to(schedule[k]);
-    rig.dwell(3.0);
-  }
-  rig.turn_to(Eigen::Vector3d(0.2, 0.3, 0.9));
-  rig.idle_ms(200);
+  rig.offer_schedule_until_candidate();
   ASSERT_TRUE(rig.app->flags() & protocol::kFlagCandidateReady);
   EXPECT_EQ(rig.app->store().active().write_counter, 1u) << "not committed before judged";
-  // Held-out poses, away from the schedule's.
-  const Eigen::Vector3d held_out[] = {{0.6, 0.7, 0.4}, {-0.5, 0.8, -0.3}, {0.3, -0.9, 0.3}};
-  for (const auto& up : held_out) {
-    rig.turn_to(up);
-    rig.dwell(3.0);
-  }
-  rig.turn_to(Eigen::Vector3d(0, 0, 1));
+  rig.offer_held_out_poses();  // away from the schedule's
   // Counts from the bus could be forged: the winner waits for an authorised commit.
   EXPECT_EQ(rig.app->store().active().write_counter, 1u);
   ASSERT_TRUE(rig.app->flags() & protocol::kFlagCandidateReady);

@@ -4,6 +4,7 @@
 #include "psocal/protocol/hal_frames.hpp"
 #include "psocal/schedule.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace psocal::firmware {
@@ -52,7 +53,8 @@ Application<Scalar>::Application(const Platform& platform)
     : platform_(platform),
       store_(platform.storage),
       auth_(platform.io, platform.mac, platform.entropy),
-      temperature_(platform.temperature) {}
+      temperature_(platform.temperature),
+      thermal_(platform.thermal_storage) {}
 
 template <typename Scalar>
 Status Application<Scalar>::start(const AppConfig<Scalar>& config) {
@@ -92,6 +94,14 @@ Status Application<Scalar>::start(const AppConfig<Scalar>& config) {
   const Status loaded = store_.load();
   if (loaded != Status::kOk) last_error_ = loaded;
   if (store_.corrupt_slots() > 0) last_error_ = Status::kCorruptRecord;
+  if (thermal_.present()) {
+    const Status model = thermal_.load();
+    if (model != Status::kOk) last_error_ = model;
+    if (thermal_.corrupt_slots() > 0) {
+      last_error_ = thermal_.last_fault() != ThermalFault::kNone ? Status::kInvalidThermalModel
+                                                                 : Status::kCorruptRecord;
+    }
+  }
   if (store_.has_active()) activate(store_.active());
   bool strap = false;
   const bool strap_read =
@@ -164,9 +174,15 @@ void Application<Scalar>::poll() {
   }
   send_periodic();
   if (temperature_.poll(now_us_, config_.temperature_period_ms)) {
-    const TemperatureRange none{};
-    send(protocol::encode(temperature_.frame(has_active_ ? active_temperatures_ : none),
-                          config_.node_id));
+    apply_temperature();
+    TemperatureRange range{};
+    if (model_applied_) {
+      range.min_c = static_cast<float>(thermal_.active().model.min_c);
+      range.max_c = static_cast<float>(thermal_.active().model.max_c);
+    } else if (has_active_) {
+      range = active_temperatures_;
+    }
+    send(protocol::encode(temperature_.frame(range), config_.node_id));
   }
   drive_led();
   platform_.can.flush();
@@ -252,7 +268,7 @@ void Application<Scalar>::handle_response(const protocol::Frame& f) {
     std::uint8_t subject[protocol::kAuthSubjectSize];
     subject_of(bound, subject);
     protocol::CommandFrame command;
-    ack.code = auth_.respond(now_us_, response, next_record_counter(), subject, command);
+    ack.code = auth_.respond(now_us_, response, binding_counter(), subject, command);
     if (ack.code == AckCode::kOk) ack.code = execute(command, true, detail);
   }
   ack.detail = detail;
@@ -294,6 +310,11 @@ void Application<Scalar>::subject_of(Opcode opcode,
 template <typename Scalar>
 std::uint32_t Application<Scalar>::next_record_counter() const {
   return store_.has_active() ? store_.active().write_counter + 1u : 1u;
+}
+
+template <typename Scalar>
+std::uint32_t Application<Scalar>::binding_counter() const {
+  return next_record_counter() + (thermal_.has_active() ? thermal_.active().write_counter : 0u);
 }
 
 template <typename Scalar>
@@ -362,7 +383,7 @@ AckCode Application<Scalar>::execute(const protocol::CommandFrame& c, bool autho
         default: return AckCode::kBadArgument;  // nothing else needs (or gets) authorising
       }
       for (std::size_t i = 0; i < protocol::kAuthArgBytes; ++i) request.args[i] = c.arg[1 + i];
-      request.record_counter = next_record_counter();
+      request.record_counter = binding_counter();
       subject_of(request.opcode, request.subject);
       protocol::AuthChallengeFrame challenge;
       challenge.tag = c.tag;
@@ -564,8 +585,45 @@ void Application<Scalar>::fail(Status status) {
 }
 
 template <typename Scalar>
+bool Application<Scalar>::point_of(const CalibrationRecord& record, ThermalRecordPoint& out) {
+  if (!has_temperature(record)) return false;
+  out.temperature_c = 0.5f * (record.temperature_min_c + record.temperature_max_c);
+  // A noise-free fit can report sigma 0; the model's weights need sigma > 0.
+  constexpr float kSigmaFloor = 1e-3f;
+  for (int k = 0; k < 6; ++k) {
+    out.value[k] = record.Ka[k];
+    out.sigma[k] = std::max(record.sigma_Ka[k], kSigmaFloor);
+  }
+  for (int a = 0; a < 3; ++a) {
+    out.value[6 + a] = record.Da[a];
+    out.sigma[6 + a] = std::max(record.sigma_Da[a], kSigmaFloor);
+  }
+  return true;
+}
+
+template <typename Scalar>
 AckCode Application<Scalar>::commit(const CalibrationRecord& record) {
   if (!within_nominal(record, config_.nominal)) return AckCode::kBadArgument;
+  // With a stored model, the calibration becomes one of its points (what the commit changes
+  // in the model), written before the record so that a write torn between the two leaves the
+  // new calibration applied through the model. A power-up self-calibration beyond the model's
+  // range extends the model only: the factory record stays.
+  ThermalRecordPoint point;
+  if (thermal_.has_active() && point_of(record, point)) {
+    ThermalRecord extended = thermal_.active();
+    const double t_c = static_cast<double>(point.temperature_c);
+    const bool beyond = t_c < extended.model.min_c || t_c > extended.model.max_c;
+    const Status fitted = extend(extended, point);
+    if (fitted == Status::kOk) {
+      model_change_ = beyond ? protocol::ModelChange::kExtended : protocol::ModelChange::kRefitted;
+      if (beyond && self_calibration_ && has_pending_ && store_.has_active()) {
+        return begin_storing(StoreJob::kExtendModel, thermal_.begin_store(extended));
+      }
+      chained_ = record;
+      return begin_storing(StoreJob::kModelThenRecord, thermal_.begin_store(extended));
+    }
+    last_error_ = fitted;  // the model cannot take it: the record is stored as it would be
+  }
   return begin_storing(StoreJob::kCommit, store_.begin_store(record));
 }
 
@@ -579,7 +637,9 @@ AckCode Application<Scalar>::begin_storing(StoreJob job, Status begun) {
 
 template <typename Scalar>
 AckCode Application<Scalar>::step_storing() {
-  const Status status = store_.step();
+  const bool model = store_job_ == StoreJob::kEraseModel || store_job_ == StoreJob::kExtendModel ||
+                     store_job_ == StoreJob::kModelThenRecord;
+  const Status status = model ? thermal_.step() : store_.step();
   if (status == Status::kBusy) {
     defer_ack_ = true;
     return AckCode::kOk;
@@ -593,19 +653,43 @@ AckCode Application<Scalar>::end_storing(StoreJob job, Status status) {
     // Nothing is lost: the previous record is intact and a result still awaits a commit.
     ++counters_.storage_failures;
     last_error_ = status;
-    state_ = job == StoreJob::kCommit && has_pending_ ? UnitState::kAwaitingCommit
-                                                     : UnitState::kIdle;
+    const bool committing = job == StoreJob::kCommit || job == StoreJob::kExtendModel ||
+                            job == StoreJob::kModelThenRecord;
+    state_ = committing && has_pending_ ? UnitState::kAwaitingCommit : UnitState::kIdle;
+    // The model may hold the new calibration already (written first): apply it.
+    if (job == StoreJob::kCommit && thermal_.has_active() && store_.has_active()) {
+      activate(store_.active());
+    }
+    if (job == StoreJob::kEraseModel) {  // the records are erased already
+      has_active_ = false;
+      model_applied_ = false;
+    }
     return AckCode::kStorageError;
+  }
+  if (job == StoreJob::kExtendModel || job == StoreJob::kModelThenRecord) {
+    send_model_change(job == StoreJob::kExtendModel);
+  }
+  if (job == StoreJob::kModelThenRecord) {
+    return begin_storing(StoreJob::kCommit, store_.begin_store(chained_));
   }
   state_ = UnitState::kIdle;
   has_candidate_ = false;
-  if (job == StoreJob::kFactoryReset) {
+  if (job == StoreJob::kFactoryReset || job == StoreJob::kEraseModel) {
     has_active_ = false;
+    model_applied_ = false;
     suspect_ = false;
+    // The model goes with the records it extends; the command's ack waits for both.
+    if (job == StoreJob::kFactoryReset && thermal_.has_active()) {
+      return begin_storing(StoreJob::kEraseModel, thermal_.begin_erase());
+    }
+    if (job == StoreJob::kEraseModel) {
+      model_change_ = protocol::ModelChange::kErased;
+      send_model_change(false);
+    }
     return AckCode::kOk;
   }
   activate(store_.active());
-  if (job == StoreJob::kCommit) {
+  if (job == StoreJob::kCommit || job == StoreJob::kExtendModel) {
     has_pending_ = false;
     pose_set_.clear();
   }
@@ -613,20 +697,23 @@ AckCode Application<Scalar>::end_storing(StoreJob job, Status status) {
 }
 
 template <typename Scalar>
-void Application<Scalar>::activate(const CalibrationRecord& record) {
-  if (!within_nominal(record, config_.nominal)) {
-    has_active_ = false;
-    last_error_ = Status::kCorruptRecord;
-    return;
-  }
+bool Application<Scalar>::inverse_of(const CalibrationRecord& record,
+                                     InverseModel<Scalar>& out) const {
+  if (!within_nominal(record, config_.nominal)) return false;
   ForwardModel<Scalar> forward;
   forward.Ka << static_cast<Scalar>(record.Ka[0]), static_cast<Scalar>(record.Ka[1]),
       static_cast<Scalar>(record.Ka[2]), Scalar(0), static_cast<Scalar>(record.Ka[3]),
       static_cast<Scalar>(record.Ka[4]), Scalar(0), Scalar(0), static_cast<Scalar>(record.Ka[5]);
   forward.Da << static_cast<Scalar>(record.Da[0]), static_cast<Scalar>(record.Da[1]),
       static_cast<Scalar>(record.Da[2]);
+  return to_inverse(forward, out) == Status::kOk;
+}
+
+template <typename Scalar>
+void Application<Scalar>::activate(const CalibrationRecord& record) {
   InverseModel<Scalar> inverse;
-  if (to_inverse(forward, inverse) != Status::kOk) {
+  model_applied_ = false;
+  if (!inverse_of(record, inverse)) {
     has_active_ = false;
     last_error_ = Status::kCorruptRecord;
     return;
@@ -636,6 +723,30 @@ void Application<Scalar>::activate(const CalibrationRecord& record) {
   suspect_ = false;
   active_temperatures_.min_c = record.temperature_min_c;
   active_temperatures_.max_c = record.temperature_max_c;
+  apply_temperature();
+}
+
+template <typename Scalar>
+void Application<Scalar>::apply_temperature() {
+  // The model refines a stored calibration; with no record (never calibrated, or reset) it
+  // is not applied, and without a reading what is applied stays as it is.
+  if (!thermal_.has_active() || !store_.has_active() || !has_active_ || !temperature_.valid()) {
+    return;
+  }
+  const ThermalEvaluation<double> at =
+      evaluate(thermal_.active().model, static_cast<double>(temperature_.celsius()));
+  CalibrationRecord record = store_.active();
+  for (int k = 0; k < 6; ++k) record.Ka[k] = at.value[k];
+  for (int a = 0; a < 3; ++a) record.Da[a] = at.value[6 + a];
+  InverseModel<Scalar> inverse;
+  if (!inverse_of(record, inverse)) {
+    // The model says the sensor is not the one configured here: keep what is applied.
+    last_error_ = Status::kInvalidThermalModel;
+    return;
+  }
+  active_ = inverse;
+  model_applied_ = true;
+  model_outside_ = at.outside;
 }
 
 template <typename Scalar>
@@ -658,6 +769,21 @@ CalibrationRecord Application<Scalar>::record_of(const CalibrationResult<Scalar>
   r.temperature_min_c = pose_temperatures_.min_c;
   r.temperature_max_c = pose_temperatures_.max_c;
   return r;
+}
+
+template <typename Scalar>
+void Application<Scalar>::send_model_change(bool record_kept) {
+  protocol::ThermalModelFrame m;
+  m.change = model_change_;
+  m.record_kept = record_kept;
+  if (thermal_.has_active() && model_change_ != protocol::ModelChange::kErased) {
+    const ThermalModel<double>& model = thermal_.active().model;
+    m.min_c = model.min_c;
+    m.max_c = model.max_c;
+    m.points = model.points;
+    for (int p = 0; p < kThermalParameters; ++p) m.order[p] = model.order[p];
+  }
+  send(protocol::encode(m, config_.node_id));
 }
 
 template <typename Scalar>

@@ -13,6 +13,7 @@
 #include "psocal/firmware/authoriser.hpp"
 #include "psocal/firmware/calibration_store.hpp"
 #include "psocal/firmware/temperature_monitor.hpp"
+#include "psocal/firmware/thermal_store.hpp"
 #include "psocal/hal/can_link.hpp"
 #include "psocal/hal/clock.hpp"
 #include "psocal/hal/digital_io.hpp"
@@ -83,6 +84,9 @@ struct Platform {
   hal::MessageAuthenticator* mac = nullptr; ///< Needed for challenge-response.
   hal::EntropySource* entropy = nullptr;  ///< Challenges; needed for challenge-response.
   hal::TemperatureSensor* temperature = nullptr;  ///< The sensor's temperature; null: none.
+  /// The thermal model's own two slots (beside the records, never the same medium area, at
+  /// least kThermalRecordSize bytes each); null: no model, the record is applied as it is.
+  hal::Storage* thermal_storage = nullptr;
 };
 
 /// Error counters; they only grow.
@@ -127,6 +131,12 @@ class Application {
   const PoseSet<Scalar>& poses() const { return pose_set_; }
   /// The stored records.
   const CalibrationStore& store() const { return store_; }
+  /// The stored thermal model.
+  const ThermalStore& thermal_store() const { return thermal_; }
+  /// True when active() is the thermal model at the last temperature read (not the record
+  /// as stored), and whether that temperature lay outside the model's range (clipped there).
+  bool model_applied() const { return model_applied_; }
+  bool model_outside() const { return model_outside_; }
 
  private:
   void handle_frame(const hal::CanFrame& frame);
@@ -144,6 +154,12 @@ class Application {
   void subject_of(protocol::Opcode opcode, std::uint8_t (&out)[protocol::kAuthSubjectSize]) const;
   /// The write counter the next stored record gets.
   std::uint32_t next_record_counter() const;
+  /// What a challenge is bound to: the next record counter plus the model's write counter,
+  /// so that any write (record or model) between challenge and response makes it stale.
+  std::uint32_t binding_counter() const;
+  /// `record` as a point of the thermal model (its mid temperature, its parameters, its
+  /// sigmas floored above 0). False when it carries no temperature.
+  static bool point_of(const CalibrationRecord& record, ThermalRecordPoint& out);
   protocol::Frame result_frame(const CalibrationRecord& record, std::uint8_t item,
                                bool latest_result = false) const;
   void handle_sample(const hal::PulseSample& sample);
@@ -160,7 +176,12 @@ class Application {
   void fail(Status status);
   protocol::AckCode commit(const CalibrationRecord& record);
   /// What a running store write is for.
-  enum class StoreJob : std::uint8_t { kCommit, kRevert, kFactoryReset };
+  enum class StoreJob : std::uint8_t {
+    kCommit, kRevert, kFactoryReset,
+    kEraseModel,        ///< The model's erase after a factory reset's.
+    kExtendModel,       ///< A self-calibration beyond the model's range: the model only.
+    kModelThenRecord,   ///< The model with the committed calibration in it, then the record.
+  };
   /// Enters kStoring for the write `begun` (the store's begin_* outcome) and steps it once;
   /// a write that ends at once is answered at once, otherwise its ack waits (defer_ack_).
   protocol::AckCode begin_storing(StoreJob job, Status begun);
@@ -168,6 +189,11 @@ class Application {
   protocol::AckCode step_storing();
   protocol::AckCode end_storing(StoreJob job, Status status);
   void activate(const CalibrationRecord& record);
+  /// The inverse model of `record`, when it describes the configured sensor.
+  bool inverse_of(const CalibrationRecord& record, InverseModel<Scalar>& out) const;
+  /// With a stored model, a stored record applied and a temperature read: applies the model
+  /// at that temperature (clipped to its range) in place of the record.
+  void apply_temperature();
   CalibrationRecord record_of(const CalibrationResult<Scalar>& result,
                               const QualityReport<Scalar>& quality) const;
   Scalar norm_error_g(const InverseModel<Scalar>& m, const Vec3<Scalar>& mean) const;
@@ -229,6 +255,14 @@ class Application {
   TemperatureMonitor temperature_;
   TemperatureRange pose_temperatures_{};
   TemperatureRange active_temperatures_{};
+  // The thermal model: stored beside the records, applied at the temperature read.
+  ThermalStore thermal_;
+  bool model_applied_ = false;
+  bool model_outside_ = false;
+  CalibrationRecord chained_{};  ///< The record a kModelThenRecord job stores second.
+  protocol::ModelChange model_change_ = protocol::ModelChange::kRefitted;  ///< Of the write.
+  /// Sends the thermal model frame: what the model write just ended changed.
+  void send_model_change(bool record_kept);
 };
 
 }  // namespace psocal::firmware
