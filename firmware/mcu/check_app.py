@@ -3,22 +3,28 @@
 
   check_app.py --qemu Q --image ELF --frontend-log BIN --work DIR scenario
     unit        garbage on the serial line, power-up self-calibration, power cycle with the
-                record self-checked, CAN-triggered recalibration, commit refused then allowed by
+                record self-checked (and the temperature frame following the MPS2 stand-in's
+                file), CAN-triggered recalibration, commit refused then allowed by
                 challenge-response, read_parameters, revert, abort, a flash that refuses to
                 erase, factory reset
     seed        a flash with records 1 and 2 (two power-up self-calibrations, the second
                 forced by the strap, of the aged sensor), left as DIR/flash.bin for the rig
-    powerloss   N trials: power lost at a random flash operation (erase part or program unit)
+    powerloss   seeds a flash as `seed` does (or takes the one --seeded names), then
+                N trials: power lost at a random flash operation (erase part or program unit)
                 of a commit, or the emulator SIGKILLed at a random moment of it; the next boot
-                must have the previous record or the new one active, never neither
+                must have the previous record or the new one active, never neither; the
+                trials are independent and run on --parallel emulators at once (default 2),
+                each with a work directory, flash image and UART socket of its own
 Exit status 0 when every check passed. Prints `rig:`-style lines and the measured figures."""
 
 import argparse
 import os
 import random
 import shutil
+import struct
 import subprocess
 import sys
+import threading
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -104,10 +110,14 @@ def scenario_unit(options, work, poses, aged):
                                                            calibration["instructions"]))
     unit.kill()
 
-    unit, booted = boot(options, work)
-    check("power cycle: record 1 active at boot, calibrated, idle",
+    # This power-on has the MPS2 temperature stand-in: a host file of millidegrees C.
+    chip = os.path.join(work, "chip-temperature")
+    with open(chip, "w") as f:
+        f.write("23450\n")
+    unit, booted = boot(options, work, ["temperature=" + chip])
+    check("power cycle: record 1 active at boot, calibrated, idle, with a temperature sensor",
           booted is not None and booted["record"] == 1 and booted["calibrated"] == 1
-          and booted["state"] == 1)
+          and booted["state"] == 1 and booted["temperature"] == 1)
     first = unit.report("first_output", timeout=5)
     check("first calibrated output reported", first is not None)
     if first:
@@ -116,6 +126,16 @@ def scenario_unit(options, work, poses, aged):
     beat = unit.heartbeat()
     check("heartbeat: idle, calibration valid, record 1",
           beat is not None and beat["state"] == "idle" and beat["flags"] & 1 and beat["record"] == 1)
+    reading = unit.temperature()
+    check("temperature frame (0x60n): 23.45 C read from the stand-in, state ok",
+          reading is not None and reading["celsius"] == 23.45 and reading["state"] == 0)
+    with open(chip + ".new", "w") as f:
+        f.write("-5250\n")
+    os.replace(chip + ".new", chip)
+    # The unit re-reads the file at each reading (1 Hz): the next different one.
+    reading = unit.temperature(lambda d: d[0:2] != struct.pack("<h", 2345), timeout=5)
+    check("... and it follows the stand-in: -5.25 C", reading is not None
+          and reading["celsius"] == -5.25 and reading["state"] == 0)
 
     ack = unit.command("start", 2)
     check("start_calibration acknowledged", ack is not None and ack[0] == 0)
@@ -195,47 +215,89 @@ def scenario_seed(options, work, poses, aged):
         unit.kill()
 
 
+def powerloss_trial(options, work, poses, template, trial, at, delay):
+    """One trial in its own work directory (its flash image, UART socket and key); returns
+    (outcome, its line)."""
+    shutil.copy(template, os.path.join(work, "flash.bin"))
+    injected = delay is None
+    args = ["strap=1"] + (["powerloss=%d" % at] if injected else [])
+    unit, booted = boot(options, work, args)
+    unit.open_channel()
+    mark = unit.mark()
+    unit.replay(poses)
+    if injected:
+        lost = unit.report("powerloss", timeout=90, since=mark)
+        unit.wait_exit(5)
+        how = "at flash operation %d (%s)" % (at, lost["word"] if lost else "?")
+    else:
+        solving = unit.report("state", lambda v: v["to"] == 3, timeout=90, since=mark)
+        # The solve is a few hundred ms; the commit's erase 250 ms after it.
+        time.sleep(delay)
+        how = "SIGKILL %.2f s after the solve began" % delay
+        if solving is None:
+            how += " (solve not seen)"
+    unit.kill()
+    unit, booted = boot(options, work)
+    record = booted["record"] if booted else -1
+    outcome = "previous" if record == 2 else "new" if record == 3 else "lost"
+    unit.kill()
+    return outcome, "trial %2d: power lost %s -> boot: record %d active (%s)" % (
+        trial + 1, how, record, outcome)
+
+
 def scenario_powerloss(options, work, poses, aged):
     rng = random.Random(options.seed)
     # The commit under test (record 3) erases and programs the slot of record 1 while
-    # record 2 is active.
-    scenario_seed(options, work, poses, aged)
+    # record 2 is active: the seed's flash (made here, or by the seed scenario before).
     template = os.path.join(work, "flash-template.bin")
-    shutil.copy(os.path.join(work, "flash.bin"), template)
+    if options.seeded:
+        shutil.copy(options.seeded, template)
+    else:
+        scenario_seed(options, work, poses, aged)
+        shutil.copy(os.path.join(work, "flash.bin"), template)
     operations = 64 + 37  # erase parts and program units of one commit (148-byte record)
+    # Each trial's loss, drawn up front so a seed gives the same trials however many
+    # emulators run them: every fourth trial a real SIGKILL at a random moment (a delay),
+    # the others power lost at a random flash operation.
+    plans = []
+    for trial in range(options.trials):
+        at = rng.randint(1, operations)
+        delay = rng.uniform(0.0, 1.5) if trial % 4 == 3 else None
+        plans.append((trial, at, delay))
+    # The trials are independent: `--parallel` emulators run them at once, each in a work
+    # directory of its own.
+    workers = max(1, options.parallel)
+    queue = list(plans)
+    lock = threading.Lock()
+    results = {}
+
+    def worker(index):
+        own = os.path.join(work, "trials-%d" % index)
+        os.makedirs(own, exist_ok=True)
+        while True:
+            with lock:
+                if not queue:
+                    return
+                trial, at, delay = queue.pop(0)
+            try:
+                results[trial] = powerloss_trial(options, own, poses, template, trial, at,
+                                                 delay)
+            except Exception as error:  # noqa: BLE001 -- reported as a lost trial
+                results[trial] = ("lost", "trial %2d: error %r" % (trial + 1, error))
+            with lock:
+                print(results[trial][1], flush=True)
+
+    threads = [threading.Thread(target=worker, args=(i,)) for i in range(workers)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
     outcomes = {"previous": 0, "new": 0, "lost": 0}
     for trial in range(options.trials):
-        shutil.copy(template, os.path.join(work, "flash.bin"))
-        injected = trial % 4 != 3  # every fourth trial: a real SIGKILL at a random moment
-        at = rng.randint(1, operations)
-        args = ["strap=1"] + (["powerloss=%d" % at] if injected else [])
-        unit, booted = boot(options, work, args)
-        unit.open_channel()
-        mark = unit.mark()
-        unit.replay(poses)
-        if injected:
-            lost = unit.report("powerloss", timeout=90, since=mark)
-            unit.wait_exit(5)
-            how = "at flash operation %d (%s)" % (at, lost["word"] if lost else "?")
-        else:
-            solving = unit.report("state", lambda v: v["to"] == 3, timeout=90, since=mark)
-            # The solve is a few hundred ms; the commit's erase 250 ms after it.
-            delay = rng.uniform(0.0, 1.5)
-            time.sleep(delay)
-            how = "SIGKILL %.2f s after the solve began" % delay
-            if solving is None:
-                how += " (solve not seen)"
-        unit.kill()
-        unit, booted = boot(options, work)
-        record = booted["record"] if booted else -1
-        outcome = "previous" if record == 2 else "new" if record == 3 else "lost"
-        outcomes[outcome] += 1
-        print("trial %2d: power lost %s -> boot: record %d active (%s)" % (trial + 1, how,
-                                                                          record, outcome))
-        unit.kill()
+        outcomes[results.get(trial, ("lost", ""))[0]] += 1
     check("%d power losses during a commit: the previous record never lost (%s)"
           % (options.trials, ", ".join("%s %d" % kv for kv in outcomes.items())),
-          outcomes["lost"] == 0)
+          outcomes["lost"] == 0 and len(results) == options.trials)
 
 
 def main():
@@ -246,6 +308,10 @@ def main():
     parser.add_argument("--work", required=True)
     parser.add_argument("--trials", type=int, default=20)
     parser.add_argument("--seed", type=int, default=12)
+    parser.add_argument("--seeded", help="powerloss: start from this flash of records 1 and "
+                        "2 (left by the seed scenario) instead of seeding one")
+    parser.add_argument("--parallel", type=int, default=2,
+                        help="power-loss trials run by this many emulators at once")
     parser.add_argument("scenario", choices=["unit", "seed", "powerloss"])
     options = parser.parse_args()
     shutil.rmtree(options.work, ignore_errors=True)

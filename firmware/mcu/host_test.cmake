@@ -11,7 +11,9 @@
 #   mcu.app           drives the unit image over its SLCAN UART (check_app.py unit): garbage on
 #                     the line, self-calibration, power cycles, recalibration, commit by
 #                     challenge-response, revert, abort, a failing flash, factory reset;
-#   mcu.app_powerloss 20 power losses during a commit (check_app.py powerloss).
+#   mcu.app_seed      a flash with records 1 and 2 (check_app.py seed), for the next two;
+#   mcu.app_powerloss 20 power losses during a commit (check_app.py powerloss), two
+#                     emulators at once.
 # Both carry the label "mcu". Without qemu-system-arm, arm-none-eabi-g++ or python3 they are
 # skipped, and configure says why.
 add_executable(psocal-mcu-reference ${CMAKE_CURRENT_SOURCE_DIR}/host_reference.cpp)
@@ -73,17 +75,29 @@ add_test(NAME mcu.app.build
 set_tests_properties(mcu.app.build PROPERTIES
   LABELS mcu FIXTURES_REQUIRED mcu_image FIXTURES_SETUP mcu_app TIMEOUT 1200
   RESOURCE_LOCK mcu_image)
-foreach(_scenario IN ITEMS unit powerloss)
-  set(_name mcu.app)
-  if(_scenario STREQUAL "powerloss")
-    set(_name mcu.app_powerloss)
+# The flash with records 1 and 2 (two power-up self-calibrations) is made once, by
+# mcu.app_seed, for mcu.app_powerloss and the rig (rig.mcu_unit), which copy it.
+set(PSOCAL_MCU_SEED_FLASH ${CMAKE_BINARY_DIR}/mcu-seed/flash.bin)
+foreach(_scenario IN ITEMS unit seed powerloss)
+  set(_name mcu.app_${_scenario})
+  set(_work ${CMAKE_CURRENT_BINARY_DIR}/app-${_scenario})
+  set(_extra)
+  set(_fixtures mcu_app)
+  if(_scenario STREQUAL "unit")
+    set(_name mcu.app)
+  elseif(_scenario STREQUAL "seed")
+    get_filename_component(_work ${PSOCAL_MCU_SEED_FLASH} DIRECTORY)
+  elseif(_scenario STREQUAL "powerloss")
+    set(_extra --seeded ${PSOCAL_MCU_SEED_FLASH})
+    set(_fixtures mcu_app mcu_seed)
   endif()
   add_test(NAME ${_name}
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_app.py
             --qemu ${PSOCAL_QEMU_SYSTEM_ARM}
             --image ${_image_dir}/bin/psocal-mcu-app.elf
             --frontend-log $<TARGET_FILE:psocal-frontend-log>
-            --work ${CMAKE_CURRENT_BINARY_DIR}/app-${_scenario} ${_scenario})
+            --work ${_work} ${_extra} ${_scenario})
   set_tests_properties(${_name} PROPERTIES
-    LABELS mcu FIXTURES_REQUIRED mcu_app TIMEOUT 600 RESOURCE_LOCK mcu_image)
+    LABELS mcu FIXTURES_REQUIRED "${_fixtures}" TIMEOUT 600 RESOURCE_LOCK mcu_image)
 endforeach()
+set_tests_properties(mcu.app_seed PROPERTIES FIXTURES_SETUP mcu_seed)

@@ -20,7 +20,7 @@ QEMU_ARGS = ["-machine", "mps2-an386", "-cpu", "cortex-m4", "-nographic", "-moni
              "-icount", "shift=0,sleep=on"]
 
 COMMAND, ACK, STATUS, HEARTBEAT = 0x200, 0x210, 0x300, 0x310
-AUTH_CHALLENGE, AUTH_RESPONSE, RESULT = 0x220, 0x230, 0x400
+AUTH_CHALLENGE, AUTH_RESPONSE, RESULT, TEMPERATURE = 0x220, 0x230, 0x400, 0x600
 OPCODES = {"start": 1, "abort": 2, "status": 3, "read_parameters": 4, "commit": 5,
            "revert": 6, "factory_reset": 7, "auth_challenge": 8}
 STATES = ["boot", "idle", "collecting", "solving", "awaiting_commit", "storing", "fault"]
@@ -228,6 +228,15 @@ class Unit:
             return None
         return {"state": STATES[d[0]] if d[0] < len(STATES) else d[0], "flags": d[1],
                 "record": struct.unpack("<H", d[6:8])[0]}
+
+    def temperature(self, predicate=lambda d: True, timeout=5.0):
+        """The next temperature frame (0x60n, docs/can-protocol.md) whose data satisfies
+        predicate: {"celsius", "min", "max", "state", "flags"}, or None."""
+        d = self.frame(TEMPERATURE + self.node, predicate, timeout, since=self.frame_mark())
+        if d is None:
+            return None
+        celsius, low, high = (v / 100.0 for v in struct.unpack("<hhh", d[0:6]))
+        return {"celsius": celsius, "min": low, "max": high, "state": d[6], "flags": d[7]}
 
     def results(self, tag, pending=False, timeout=5.0):
         """The data bytes of result frames 0..9 (read_parameters; arg0 = 1: the pending

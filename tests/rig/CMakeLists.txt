@@ -49,7 +49,8 @@ endforeach()
 
 # The MCU unit image end to end (mcu-run.sh, mcu-scenarios.sh): qemu-system-arm runs
 # psocal-mcu-app in the UML guest with its UART on a pty, slcand makes it slcan0, psocalctl
-# drives it. The image is built by mcu.app.build (firmware/mcu/host_test.cmake) into mcu-image/.
+# drives it. The image is built by mcu.app.build (firmware/mcu/host_test.cmake) into mcu-image/,
+# the flash with records 1 and 2 it starts from by mcu.app_seed into mcu-seed/.
 find_program(PSOCAL_RIG_QEMU_SYSTEM_ARM qemu-system-arm)
 if(PSOCAL_RIG_QEMU_SYSTEM_ARM)
   add_test(NAME rig.mcu_unit
@@ -57,7 +58,9 @@ if(PSOCAL_RIG_QEMU_SYSTEM_ARM)
                    ${PROJECT_SOURCE_DIR}/firmware/mcu/check_app.py ${PSOCAL_RIG_QEMU_SYSTEM_ARM}
                    ${CMAKE_BINARY_DIR}/mcu-image/bin/psocal-mcu-app.elf
                    $<TARGET_FILE:psocal-frontend-log>
-                   ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_CURRENT_BINARY_DIR}/mcu-unit)
+                   ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_CURRENT_BINARY_DIR}/mcu-unit
+                   ${CMAKE_BINARY_DIR}/mcu-seed/flash.bin)
   set_tests_properties(rig.mcu_unit PROPERTIES
-    LABELS "rig;mcu" TIMEOUT 900 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE FIXTURES_REQUIRED mcu_app)
+    LABELS "rig;mcu" TIMEOUT 900 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
+    FIXTURES_REQUIRED "mcu_app;mcu_seed")
 endif()

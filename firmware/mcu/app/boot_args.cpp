@@ -36,6 +36,7 @@ bool take(BootArgs& args, const char* word, std::size_t length) {
   std::uint32_t number = 0;
   if (is("flash")) return copy_path(value, value_length, args.flash);
   if (is("key")) return copy_path(value, value_length, args.key);
+  if (is("temperature")) return copy_path(value, value_length, args.temperature);
   if (!parse_unsigned(value, value_length, number)) return false;
   if (is("node") && number <= 15u) {
     args.node = number;

@@ -1,6 +1,8 @@
 // The image's boot arguments (QEMU: -semihosting-config ...,arg=WORD,...), `key=value` words:
 //   flash=PATH      the NOR flash image file (created erased when missing); default psocal-flash.bin
 //   key=PATH        the device key, hex text as psocald's key file; none: challenge-response off
+//   temperature=PATH the chip temperature, a host file of millidegrees C (hal/mps2
+//                   HostTemperature, re-read at each reading); none: the unit has no sensor
 //   node=N          CAN node id, 0..15 (default 3)
 //   strap=0|1       calibrate strap at boot;  interlock=0|1  service interlock (stand-ins)
 //   powerloss=N     power lost after the N-th flash operation (erase part or program unit)
@@ -16,6 +18,7 @@ namespace psocal::mcu {
 struct BootArgs {
   char flash[128] = "psocal-flash.bin";
   char key[128] = "";
+  char temperature[128] = "";
   std::uint32_t node = 3;
   bool strap = false;
   bool interlock = false;

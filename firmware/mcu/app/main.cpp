@@ -2,7 +2,9 @@
 // of firmware::Application<float>, the same application psocald runs on a Linux board, on
 // the board's backends: SysTick clock, SLCAN over UART0 (the host attaches slcand to the
 // UART's pty and sees an ordinary SocketCAN interface), the STM32F4-like NOR flash stand-in,
-// the FPGA LED and boot-argument lines, the host's entropy, HMAC-SHA-256 from mbedTLS.
+// the FPGA LED and boot-argument lines, the host's entropy, HMAC-SHA-256 from mbedTLS, and
+// the chip temperature from a host file (boot argument temperature=PATH; without it the unit
+// has no sensor and sends no temperature frame).
 //
 // It also measures itself for docs/footprint.md: under QEMU's -icount shift=0 every
 // instruction advances virtual time by 1 ns, so SysTick ticks around each poll() count its
@@ -25,6 +27,7 @@
 #include "psocal/hal/mps2/cmsdk_uart.hpp"
 #include "psocal/hal/mps2/emulated_nor_flash.hpp"
 #include "psocal/hal/mps2/host_entropy.hpp"
+#include "psocal/hal/mps2/host_temperature.hpp"
 #include "psocal/hal/mps2/nor_flash_storage.hpp"
 #include "psocal/hal/mps2/semihosting.hpp"
 #include "psocal/hal/mps2/systick_clock.hpp"
@@ -176,6 +179,9 @@ int main() {
 
   static hal::SlcanLink can(g_uart, g_clock);
   static hal::mps2::BoardLines lines(args.strap, args.interlock);
+  // `args` lives as long as the unit (main never returns): the sensor may hold its path.
+  const bool have_temperature = args.temperature[0] != '\0';
+  static hal::mps2::HostTemperature temperature(have_temperature ? args.temperature : nullptr);
 
   g_uart.start();
   volatile std::uint32_t& iser0 = *reinterpret_cast<volatile std::uint32_t*>(kNvicIser0);
@@ -187,7 +193,7 @@ int main() {
 
   static firmware::Application<float> app(firmware::Platform{
       g_clock, can, lines, storage, nullptr, key_length > 0 ? &mac : nullptr,
-      have_entropy ? &entropy : nullptr});
+      have_entropy ? &entropy : nullptr, have_temperature ? &temperature : nullptr});
   const std::uint64_t boot_start = g_clock.ticks();
   const Status started = app.start(app_config(args, seed));
   const std::uint64_t boot_end = g_clock.ticks();
@@ -200,7 +206,8 @@ int main() {
       .field("calibrated", app.calibrated() ? 1u : 0u)
       .field("last_error", static_cast<unsigned>(app.last_error()))
       .field("flash", have_flash ? 1u : 0u).field("key", key_length)
-      .field("entropy", have_entropy ? 1u : 0u).field("unknown_args", args.unknown)
+      .field("entropy", have_entropy ? 1u : 0u)
+      .field("temperature", have_temperature ? 1u : 0u).field("unknown_args", args.unknown)
       .field("ticks_spin", spin_ticks).field("spin_iterations", kSpinIterations)
       .field("instructions_per_tick", instructions_per_tick)
       .field("ticks_start", boot_end - boot_start).field("ticks_to_start", boot_end);
