@@ -58,6 +58,7 @@ int main(int argc, char** argv) {
   int swap_every = 0;
   double scale_change = 0.0;
   double log_gap_ms = 1.0;
+  double gate_s = Generator{}.gate_s;
   cli.add_option("-n,--node", node, "unit node id")->check(CLI::Range(0, 15));
   cli.add_option("-i,--interface", interface, "interface name written in the log");
   cli.add_option("-o,--out", out_path, "log file ('-': stdout)");
@@ -67,6 +68,8 @@ int main(int argc, char** argv) {
   cli.add_option("--drop-every", drop_every, "leave out every Nth frame (lost frames)");
   cli.add_option("--swap-every", swap_every, "swap every Nth frame with the next (reordering)");
   cli.add_option("--scale-change", scale_change, "relative change of the x scale factor (ageing)");
+  cli.add_option("--gate", gate_s, "seconds of each pulse frame's gate interval")
+      ->capture_default_str()->check(CLI::Range(0.001, 1.0));
   cli.add_option("--log-gap", log_gap_ms,
                  "milliseconds between frames' timestamps in the log (canplayer's pace)")
       ->capture_default_str();
@@ -74,6 +77,7 @@ int main(int argc, char** argv) {
 
   Generator g;
   g.node = static_cast<std::uint8_t>(node);
+  g.gate_s = gate_s;
   g.sensor.Ka(0, 0) *= 1.0 + scale_change;
   const auto schedule = twelve_position_schedule<double>();
   const int dwell_gates = static_cast<int>(std::lround(dwell_s / g.gate_s));

@@ -5,20 +5,34 @@
 #
 #   mcu-scenarios.sh unit    (RIG_BIN, RIG_WORK, RIG_MCU_IMAGE, RIG_MCU_FLASH set)
 #
-# The flash starts with records 1 and 2 (RIG_MCU_FLASH, made on the host by check_app.py seed):
-# the guest's pty carries only about 100 bytes/s into the emulator. QEMU's CMSDK APB UART model
-# takes one byte at a time (can_receive is 1 only while its one-byte receive register is
-# empty) and a guest read of DATA does not call qemu_chr_fe_accept_input, so the character
-# backend offers the next byte only at the main loop's next turn; in the guest a turn waits
-# for the kernel's tick. The 2400 pulse frames of a calibration would take 9 minutes. With RIG_MCU_CALIBRATE=1
-# the scenario also runs a CAN-triggered recalibration with the pulse frames replayed on
-# slcan0 and commits it by challenge-response.
+# The flash starts with records 1 and 2 (RIG_MCU_FLASH, made on the host by check_app.py
+# seed). Then: status, params, the temperature frame, a guided CAN-triggered recalibration with
+# the pulse frames replayed on slcan0, commit by challenge-response, a power cycle that
+# self-checks the committed record, abort, revert, power losses during a revert, factory reset.
+#
+# The serial line into the emulator is slow in this guest. QEMU's CMSDK APB UART model has a
+# one-byte receive register: it takes a byte only while that is empty, and a guest read of
+# DATA does not ask the character backend for the next byte (no qemu_chr_fe_accept_input), so
+# the pty is read again only at the next turn of QEMU's main loop. On the host a turn comes
+# at once (13-15 KB/s over a Unix socket, check_app.py); in the UML guest a turn waits for a
+# timer or another wakeup, each paid in the guest's slow system calls: about 100 bytes/s
+# without -icount, less on a loaded machine. With -icount shift=0,sleep=on, as here, the line
+# carried about 140 bytes/s on the loaded machine (going idle after a byte wakes the main
+# loop's icount timer). A calibration at the front-end's 10 ms gate is 2409 pulse frames
+# (53 KB, minutes on this line), so the rig runs the unit and the front-end at a 100 ms gate
+# with a 10-sample static window (boot arguments gate=100000 window=10, psocal-frontend-log
+# --gate 0.1 --dwell 2): 20 frames per pose, 350 in all; the host test mcu.app calibrates at
+# the 10 ms gate.
 set -u
 IF=slcan0
 BIN=$RIG_BIN
 W=$RIG_WORK
 NODE=3
 IMAGE=$RIG_MCU_IMAGE
+# The front-end's gate here: 100 ms (the unit's default is 10 ms), with a 10-sample static
+# window, so a pose takes 20 pulse frames of 2 s instead of 200 (see the top).
+GATE_US=100000
+WINDOW=10
 . "$(dirname "$0")/common.sh"
 # Answers wait behind the serial line and, for commands that store, the write (a 250 ms sector
 # erase, stepped by the polls; the ack goes out when it has ended).
@@ -28,9 +42,11 @@ QEMU=
 SLCAND=
 start_unit() {  # start_unit [BOOT-ARG...]: power on, attach slcand, bring slcan0 up
   args="arg=psocal,arg=flash=$W/flash.bin,arg=node=$NODE,arg=key=$W/device.key"
+  args="$args,arg=gate=$GATE_US,arg=window=$WINDOW"
   for a in "$@"; do args="$args,arg=$a"; done
   : > "$W/qemu.log"
   qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -monitor none -serial pty \
+    -icount shift=0,sleep=on \
     -semihosting-config "enable=on,target=native,$args" -kernel "$IMAGE" >> "$W/qemu.log" 2>&1 &
   QEMU=$!
   pty=
@@ -60,11 +76,11 @@ stop_unit() {  # power off: slcand closes the channel, the emulator is killed (n
   while ip link show "$IF" > /dev/null 2>&1 && [ $i -lt 50 ]; do sleep 0.1; i=$((i + 1)); done
 }
 
-record_counter() {  # the record counter of the next heartbeat candump records (10 s at most)
+record_counter() {  # the record counter of the next heartbeat candump records (30 s at most)
   n=$(wc -l < "$W/traffic.log")
   line=
   i=0
-  while [ -z "$line" ] && [ $i -lt 50 ]; do
+  while [ -z "$line" ] && [ $i -lt 150 ]; do
     sleep 0.2
     line=$(tail -n +$((n + 1)) "$W/traffic.log" | grep " 313#" | tail -n 1)
     i=$((i + 1))
@@ -74,39 +90,67 @@ record_counter() {  # the record counter of the next heartbeat candump records (
   printf '%d\n' "0x$(echo "$data" | cut -c15-16)$(echo "$data" | cut -c13-14)"
 }
 
+wait_for_line() {  # wait_for_line REGEX SECONDS: candump has recorded a matching frame
+  i=0
+  while [ $i -lt $(($2 * 5)) ]; do
+    grep -Eq "$1" "$W/traffic.log" && return 0
+    sleep 0.2
+    i=$((i + 1))
+  done
+  return 1
+}
+
 ka11() { ctl --json params | jq -r .parameters.Ka11.value; }
 
 scenario_unit() {
   echo 000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f > "$W/device.key"
   chmod 600 "$W/device.key"  # group- or world-readable key files are refused
   cp "$RIG_MCU_FLASH" "$W/flash.bin"
+  # The MPS2 temperature stand-in: a host file of millidegrees C, here 21.50 C.
+  echo 21500 > "$W/chip-temperature"
   : > "$W/traffic.log"
   t0=$(now)
-  check "qemu-system-arm runs the image, slcand attaches its UART as $IF" start_unit
+  check "qemu-system-arm runs the image, slcand attaches its UART as $IF" \
+    start_unit "temperature=$W/chip-temperature"
   say "power-on to $IF up: $(elapsed "$t0") s"
   check "status: idle on the stored record" wait_for_state idle 60
   check "heartbeat: record 2 active" [ "$(record_counter)" = 2 ]
-  second=$(ka11)
-  check "params: the active calibration read back" [ -n "$second" ] && [ "$second" != null ]
-  say "power-on to params read: $(elapsed "$t0") s; Ka11 = $second"
+  stored=$(ka11)
+  check "params: the active calibration read back" [ -n "$stored" ] && [ "$stored" != null ]
+  say "power-on to params read: $(elapsed "$t0") s; Ka11 = $stored"
+  # 0x603: temperature 2150 (0.01 C, int16 little-endian: 66 08), state ok (byte 6).
+  check "candump: the temperature frame, 21.50 C from the stand-in, state ok" \
+    wait_for_line ' 603#6608.{8}00' 30
+  say "temperature frame: $(grep ' 603#' "$W/traffic.log" | tail -n 1)"
 
-  if [ "${RIG_MCU_CALIBRATE:-0}" = 1 ]; then
-    "$BIN/psocal-frontend-log" -n $NODE -i "$IF" -o "$W/aged.log" --dwell 1.5 --turn 0.5 \
-      --log-gap 10 --scale-change 0.01
-    t1=$(now)
-    ctl --json calibrate > "$W/calibrate.json" &
-    CAL=$!
-    sleep 1
-    canplayer -I "$W/aged.log" "$IF=$IF"
-    wait $CAL
-    check "CAN-triggered recalibration: psocalctl calibrate exits 0" [ $? -eq 0 ]
-    say "CAN-triggered recalibration: $(elapsed "$t1") s"
-    ctl commit > /dev/null 2>&1
-    check "commit without unlock refused (exit 4)" [ $? -eq 4 ]
-    ctl commit --key-file "$W/device.key"
-    check "commit with challenge-response" [ $? -eq 0 ]
-    second=$(ka11)
-  fi
+  # Guided CAN-triggered recalibration, the front-end's pulse frames (an aged sensor: x scale
+  # +1 %) replayed on the same bus at their pace, 10 frames/s (100 ms gates); slcan0's queue
+  # takes up what the serial line has not yet carried.
+  "$BIN/psocal-frontend-log" -n $NODE -i "$IF" -o "$W/aged.log" --dwell 2 --turn 0.5 \
+    --gate 0.1 --log-gap 100 --scale-change 0.01
+  t1=$(now)
+  ctl --json calibrate --stall 60 > "$W/calibrate.json" &
+  CAL=$!
+  sleep 1
+  canplayer -I "$W/aged.log" "$IF=$IF"
+  wait $CAL
+  check "CAN-triggered recalibration: psocalctl calibrate exits 0" [ $? -eq 0 ]
+  say "CAN-triggered recalibration ($(wc -l < "$W/aged.log") pulse frames): $(elapsed "$t1") s; $(grep -a '^slcan' "$W/qemu.log" | tail -n 1 | cut -d' ' -f2-7)"
+  ctl commit > /dev/null 2>&1
+  check "commit without unlock refused (exit 4)" [ $? -eq 4 ]
+  ctl commit --key-file "$W/device.key"
+  check "commit with challenge-response" [ $? -eq 0 ]
+  second=$(ka11)
+  check "params: the committed calibration differs from the one before" \
+    sh -c "[ -n '$second' ] && [ '$second' != null ] && [ '$second' != '$stored' ]"
+  say "committed Ka11 = $second"
+  t1=$(now)
+  stop_unit
+  start_unit
+  check "power cycle: the committed record self-checked, idle" wait_for_state idle 60
+  check "power cycle: the committed calibration active (record 3)" \
+    sh -c "[ '$(ka11)' = '$second' ] && [ '$(record_counter)' = 3 ]"
+  say "power cycle to idle on the committed record: $(elapsed "$t1") s"
 
   ctl --json calibrate --stall 60 > "$W/aborted.json" 2>/dev/null &
   CAL=$!
@@ -134,7 +178,7 @@ scenario_unit() {
   check "power cycle: the same calibration active" [ "$(ka11)" = "$first" ]
   before=$(record_counter)
   say "heartbeat after the power cycle: record $before"
-  check "heartbeat: record 3 active" [ "$before" = 3 ]
+  check "heartbeat: record 4 active (the revert's rewrite)" [ "$before" = 4 ]
 
   # Power lost while the unit rewrites its record in a revert (erase 250 ms, then the program):
   # first at the random flash operation armed at the power cycle, then by a SIGKILL of the
@@ -181,5 +225,7 @@ scenario_unit() {
   say "whole scenario: $(elapsed "$t0") s"
   finish
 }
+
+
 
 "scenario_$1"

@@ -41,7 +41,7 @@ timeout 900 "$uml" mem=384M root=/dev/root rootfstype=hostfs rootflags=/ rw \
   RIG_SCENARIO="$scenario" RIG_BIN="$bin_dir" RIG_WORK="$work_dir" RIG_HERE="$here" \
   RIG_MODULES="$modules" RIG_SCRIPT="${RIG_SCRIPT:-scenarios.sh}" \
   RIG_MCU_IMAGE="${RIG_MCU_IMAGE:-}" RIG_MCU_FLASH="${RIG_MCU_FLASH:-}" \
-  RIG_MCU_CALIBRATE="${RIG_MCU_CALIBRATE:-0}" </dev/null >"$work_dir/console.log" 2>&1 || true
+  </dev/null >"$work_dir/console.log" 2>&1 || true
 end=$(date +%s.%N)
 grep -v '^\s*$' "$work_dir/console.log" | sed -n '/RIG-BEGIN/,/RIG-END/p' | grep -v 'RIG-BEGIN\|RIG-END' || true
 echo "rig: UML boot to result $(awk "BEGIN{printf \"%.1f\", $end - $start}") s"

@@ -44,6 +44,10 @@ bool take(BootArgs& args, const char* word, std::size_t length) {
     args.strap = number == 1u;
   } else if (is("interlock") && number <= 1u) {
     args.interlock = number == 1u;
+  } else if (is("gate") && number >= 1000u && number <= 1000000u) {
+    args.gate_us = number;
+  } else if (is("window") && number >= 2u) {
+    args.window = number;
   } else if (is("powerloss")) {
     args.power_loss_after = number;
   } else if (is("flashfail") && number <= 1u) {

@@ -5,6 +5,9 @@
 //                   HostTemperature, re-read at each reading); none: the unit has no sensor
 //   node=N          CAN node id, 0..15 (default 3)
 //   strap=0|1       calibrate strap at boot;  interlock=0|1  service interlock (stand-ins)
+//   gate=US         the front-end's pulse gate, microseconds (default 10000); window=N the
+//                   static detector's window, samples (default the detector's): a longer gate
+//                   with a shorter window needs fewer pulse frames per pose (the slow rig line)
 //   powerloss=N     power lost after the N-th flash operation (erase part or program unit)
 //   flashfail=1     every erase fails (a worn-out flash)
 // The parsing is the composition root's: firmware logic never sees it.
@@ -22,6 +25,8 @@ struct BootArgs {
   std::uint32_t node = 3;
   bool strap = false;
   bool interlock = false;
+  std::uint32_t gate_us = 10000;
+  std::uint32_t window = 0;  ///< 0: the detector's default.
   std::uint32_t power_loss_after = 0;
   bool flash_fails = false;
   std::uint32_t unknown = 0;  ///< Words not understood (reported, ignored).

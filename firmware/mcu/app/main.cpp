@@ -95,7 +95,8 @@ std::size_t load_key(const char* path, std::uint8_t* key, std::size_t capacity) 
 firmware::AppConfig<float> app_config(const mcu::BootArgs& args, std::uint32_t seed) {
   firmware::AppConfig<float> config;
   config.node_id = static_cast<std::uint8_t>(args.node);
-  config.can_gate_us = 10000;
+  config.can_gate_us = args.gate_us;
+  if (args.window != 0) config.detector.window = args.window;  // start() checks its range
   config.nominal.scale = Vec3<float>::Constant(560000.0f);
   config.quality.max_residual_rms_ug = 2000.0f;
   config.detector.max_dwell_s = 2.5f;
