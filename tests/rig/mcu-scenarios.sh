@@ -123,11 +123,11 @@ scenario_unit() {
     wait_for_line ' 603#6608.{8}00' 30
   say "temperature frame: $(grep ' 603#' "$W/traffic.log" | tail -n 1)"
 
-  # Guided CAN-triggered recalibration, the front-end's pulse frames (an aged sensor: x scale
-  # +1 %) replayed on the same bus at their pace, 10 frames/s (100 ms gates); slcan0's queue
-  # takes up what the serial line has not yet carried.
+  # Guided CAN-triggered recalibration, the front-end's pulse frames (a sensor aged further
+  # than record 2's: x scale +2 %, record 2's +1 %) replayed on the same bus at their pace,
+  # 10 frames/s (100 ms gates); slcan0's queue takes up what the line has not yet carried.
   "$BIN/psocal-frontend-log" -n $NODE -i "$IF" -o "$W/aged.log" --dwell 2 --turn 0.5 \
-    --gate 0.1 --log-gap 100 --scale-change 0.01
+    --gate 0.1 --log-gap 100 --scale-change 0.02
   t1=$(now)
   ctl --json calibrate --stall 60 > "$W/calibrate.json" &
   CAL=$!
@@ -135,14 +135,14 @@ scenario_unit() {
   canplayer -I "$W/aged.log" "$IF=$IF"
   wait $CAL
   check "CAN-triggered recalibration: psocalctl calibrate exits 0" [ $? -eq 0 ]
-  say "CAN-triggered recalibration ($(wc -l < "$W/aged.log") pulse frames): $(elapsed "$t1") s; $(grep -a '^slcan' "$W/qemu.log" | tail -n 1 | cut -d' ' -f2-7)"
+  say "CAN-triggered recalibration ($(wc -l < "$W/aged.log") pulse frames): $(elapsed "$t1") s"
   ctl commit > /dev/null 2>&1
   check "commit without unlock refused (exit 4)" [ $? -eq 4 ]
   ctl commit --key-file "$W/device.key"
   check "commit with challenge-response" [ $? -eq 0 ]
   second=$(ka11)
-  check "params: the committed calibration differs from the one before" \
-    sh -c "[ -n '$second' ] && [ '$second' != null ] && [ '$second' != '$stored' ]"
+  check "params: the committed Ka11 is about 1 % above the one before (0.5-1.5 %)" \
+    awk "BEGIN{r = ($second) / ($stored) - 1; exit !(r > 0.005 && r < 0.015)}"
   say "committed Ka11 = $second"
   t1=$(now)
   stop_unit
@@ -165,7 +165,8 @@ scenario_unit() {
   ctl revert --key-file "$W/device.key" > /dev/null
   check "revert with challenge-response" [ $? -eq 0 ]
   first=$(ka11)
-  check "revert makes the other calibration active" [ "$first" != "$second" ]
+  check "revert makes the other calibration active (record 2's Ka11 again)" \
+    awk "BEGIN{r = ($first) / ($stored) - 1; exit !(r > -0.001 && r < 0.001)}"
 
   # The power cycle's boot also arms the first power loss (powerloss=N: the image stops itself
   # at its N-th flash operation, which no read and no status touches).
