@@ -229,17 +229,23 @@ def powerloss_trial(options, work, poses, template, trial, at, delay):
         lost = unit.report("powerloss", timeout=90, since=mark)
         unit.wait_exit(5)
         how = "at flash operation %d (%s)" % (at, lost["word"] if lost else "?")
+        tested = lost is not None
     else:
         solving = unit.report("state", lambda v: v["to"] == 3, timeout=90, since=mark)
         # The solve is a few hundred ms; the commit's erase 250 ms after it.
         time.sleep(delay)
         how = "SIGKILL %.2f s after the solve began" % delay
+        tested = solving is not None
         if solving is None:
             how += " (solve not seen)"
+    # A trial whose loss did not come during the commit (no powerloss report, no solve seen)
+    # tested nothing: it is counted apart ("untested") and fails the test.
     unit.kill()
     unit, booted = boot(options, work)
     record = booted["record"] if booted else -1
     outcome = "previous" if record == 2 else "new" if record == 3 else "lost"
+    if not tested:
+        outcome = "untested"
     unit.kill()
     return outcome, "trial %2d: power lost %s -> boot: record %d active (%s)" % (
         trial + 1, how, record, outcome)
@@ -292,12 +298,13 @@ def scenario_powerloss(options, work, poses, aged):
         thread.start()
     for thread in threads:
         thread.join()
-    outcomes = {"previous": 0, "new": 0, "lost": 0}
+    outcomes = {"previous": 0, "new": 0, "lost": 0, "untested": 0}
     for trial in range(options.trials):
         outcomes[results.get(trial, ("lost", ""))[0]] += 1
     check("%d power losses during a commit: the previous record never lost (%s)"
           % (options.trials, ", ".join("%s %d" % kv for kv in outcomes.items())),
-          outcomes["lost"] == 0 and len(results) == options.trials)
+          outcomes["lost"] == 0 and outcomes["untested"] == 0
+          and len(results) == options.trials)
 
 
 def main():
