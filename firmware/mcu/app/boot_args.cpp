@@ -36,6 +36,7 @@ bool take(BootArgs& args, const char* word, std::size_t length) {
   std::uint32_t number = 0;
   if (is("flash")) return copy_path(value, value_length, args.flash);
   if (is("key")) return copy_path(value, value_length, args.key);
+  if (is("temperature")) return copy_path(value, value_length, args.temperature);
   if (!parse_unsigned(value, value_length, number)) return false;
   if (is("node") && number <= 15u) {
     args.node = number;
@@ -43,6 +44,10 @@ bool take(BootArgs& args, const char* word, std::size_t length) {
     args.strap = number == 1u;
   } else if (is("interlock") && number <= 1u) {
     args.interlock = number == 1u;
+  } else if (is("gate") && number >= 1000u && number <= 1000000u) {
+    args.gate_us = number;
+  } else if (is("window") && number >= 2u) {
+    args.window = number;
   } else if (is("powerloss")) {
     args.power_loss_after = number;
   } else if (is("flashfail") && number <= 1u) {
