@@ -318,7 +318,8 @@ TEST(Candump, FormatsAndParsesBackTheLogFormat) {
   EXPECT_TRUE(protocol::is_psocal_id(0x303));
   EXPECT_TRUE(protocol::is_psocal_id(0x493));
   EXPECT_TRUE(protocol::is_psocal_id(0x603));
-  EXPECT_FALSE(protocol::is_psocal_id(0x613));
+  EXPECT_TRUE(protocol::is_psocal_id(0x613));   // the thermal model frame
+  EXPECT_FALSE(protocol::is_psocal_id(0x623));  // function 0x62: not assigned
   EXPECT_NE(describe_frame(f).find("status"), std::string::npos);
 }
 

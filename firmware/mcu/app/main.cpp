@@ -26,6 +26,7 @@
 #include "psocal/hal/mps2/board_lines.hpp"
 #include "psocal/hal/mps2/cmsdk_uart.hpp"
 #include "psocal/hal/mps2/emulated_nor_flash.hpp"
+#include "psocal/hal/mps2/flash_layout.hpp"
 #include "psocal/hal/mps2/host_entropy.hpp"
 #include "psocal/hal/mps2/host_temperature.hpp"
 #include "psocal/hal/mps2/nor_flash_storage.hpp"
@@ -169,9 +170,11 @@ int main() {
   flash_config.power_loss_after = args.power_loss_after;
   flash_config.refuse_erase = args.flash_fails;
   flash_config.power_lost = on_power_lost;
+  flash_config.sectors = hal::mps2::kLayoutSectors;
   static hal::mps2::EmulatedNorFlash flash(g_clock, flash_config);
   const bool have_flash = flash.attach(args.flash);
-  static hal::mps2::NorFlashStorage storage(flash, 0);
+  static hal::mps2::NorFlashStorage storage(flash, hal::mps2::kRecordFirstSector);
+  static hal::mps2::NorFlashStorage thermal_storage(flash, hal::mps2::kThermalFirstSector);
 
   std::uint8_t key[hal::HmacAuthenticator::kMaxKey];
   const std::size_t key_length = load_key(args.key, key, sizeof key);
@@ -194,7 +197,8 @@ int main() {
 
   static firmware::Application<float> app(firmware::Platform{
       g_clock, can, lines, storage, nullptr, key_length > 0 ? &mac : nullptr,
-      have_entropy ? &entropy : nullptr, have_temperature ? &temperature : nullptr});
+      have_entropy ? &entropy : nullptr, have_temperature ? &temperature : nullptr,
+      &thermal_storage});
   const std::uint64_t boot_start = g_clock.ticks();
   const Status started = app.start(app_config(args, seed));
   const std::uint64_t boot_end = g_clock.ticks();

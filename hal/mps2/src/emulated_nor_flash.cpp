@@ -9,14 +9,22 @@ namespace psocal::hal::mps2 {
 bool EmulatedNorFlash::attach(const char* path) {
   file_ = semihosting::open(path, semihosting::OpenMode::kReadWriteBinary);
   const long expected = static_cast<long>(config_.sectors * config_.sector_size);
-  if (file_ >= 0 && semihosting::length(file_) == expected) return true;
-  if (file_ >= 0) semihosting::close(file_);
-  // Missing or of another size: a new part, fully erased.
-  file_ = semihosting::open(path, semihosting::OpenMode::kCreateBinary);
-  if (file_ < 0) return false;
+  long done = file_ >= 0 ? semihosting::length(file_) : -1;
+  if (done == expected) return true;
+  // A part with fewer sectors (an image made before the layout grew) keeps them and gains
+  // erased ones; a missing, unreadable or longer file is a new part, fully erased.
+  const bool grow = done >= 0 && done < expected &&
+                    done % static_cast<long>(config_.sector_size) == 0 &&
+                    semihosting::seek(file_, static_cast<std::uint32_t>(done));
+  if (!grow) {
+    if (file_ >= 0) semihosting::close(file_);
+    file_ = semihosting::open(path, semihosting::OpenMode::kCreateBinary);
+    if (file_ < 0) return false;
+    done = 0;
+  }
   std::uint8_t blank[256];
   std::memset(blank, 0xFF, sizeof blank);
-  for (long done = 0; done < expected; done += static_cast<long>(sizeof blank)) {
+  for (; done < expected; done += static_cast<long>(sizeof blank)) {
     if (semihosting::write(file_, blank, sizeof blank) != sizeof blank) return false;
   }
   return true;

@@ -86,7 +86,7 @@ struct Platform {
   hal::TemperatureSensor* temperature = nullptr;  ///< The sensor's temperature; null: none.
   /// The thermal model's own two slots (beside the records, never the same medium area, at
   /// least kThermalRecordSize bytes each); null: no model, the record is applied as it is.
-  hal::Storage* thermal_storage = nullptr;
+  hal::Storage* thermal_storage = nullptr;  ///< The thermal model's two slots; null: none.
 };
 
 /// Error counters; they only grow.
