@@ -1,7 +1,5 @@
 #include "psocal/calibration_problem.hpp"
 
-#include "psocal/fisher.hpp"
-
 namespace psocal {
 namespace {
 
@@ -30,7 +28,16 @@ constexpr Scalar degenerate_condition() {
 template <typename Scalar>
 Status CalibrationProblem<Scalar>::set(Span<Vec3<Scalar>> poses,
                                        const NominalSensor<Scalar>& nominal) {
+  Status status = begin_set(poses, nominal);
+  while (status == Status::kBusy) status = step_set();
+  return status;
+}
+
+template <typename Scalar>
+Status CalibrationProblem<Scalar>::begin_set(Span<Vec3<Scalar>> poses,
+                                             const NominalSensor<Scalar>& nominal) {
   count_ = 0;
+  setting_ = false;
   if (poses.size < kMinPoses) return Status::kTooFewPoses;
   if (poses.size > kMaxPoses) return Status::kCapacityExceeded;
   // The documented order: every non-finite value first, then every zero norm, then ranges.
@@ -49,11 +56,24 @@ Status CalibrationProblem<Scalar>::set(Span<Vec3<Scalar>> poses,
   if (!nominal_in_range(nominal)) return Status::kInvalidArgument;
   // Observability is judged at the nominal sensor: a pose set that is degenerate there (all
   // alike, coplanar) is degenerate for every sensor within the tolerances.
-  const FisherReport<Scalar> fisher = fisher_information(
-      Span<Vec3<Scalar>>{poses_.data(), poses.size}, NormalisedModel<Scalar>{}, nominal.gravity);
+  observability_.start(information_matrix(Span<Vec3<Scalar>>{poses_.data(), poses.size},
+                                          NormalisedModel<Scalar>{}, nominal.gravity));
+  setting_nominal_ = nominal;
+  setting_count_ = poses.size;
+  setting_ = true;
+  return Status::kBusy;
+}
+
+template <typename Scalar>
+Status CalibrationProblem<Scalar>::step_set() {
+  if (!setting_) return Status::kBadState;
+  if (observability_.step()) return Status::kBusy;
+  setting_ = false;
+  FisherReport<Scalar> fisher;
+  summarise(fisher, observability_.eigenvalues());
   if (!(fisher.condition < degenerate_condition<Scalar>())) return Status::kDegeneratePoses;
-  nominal_ = nominal;
-  count_ = poses.size;
+  nominal_ = setting_nominal_;
+  count_ = setting_count_;
   return Status::kOk;
 }
 

@@ -63,6 +63,7 @@ Status Calibrator<Scalar>::start(const CalibrationProblem<Scalar>& problem,
   folded_ = 0;
   certifying_ = false;
   keep_pending_ = false;
+  kept_setting_ = false;
   polish_evaluations_ = 0;
   reported_ = 0;
   phase_ = CalibrationPhase::kClosedForm;
@@ -292,8 +293,14 @@ void Calibrator<Scalar>::reject_and_refit(const NormalisedModel<Scalar>& best) {
 
 template <typename Scalar>
 void Calibrator<Scalar>::refit_kept() {
+  // The kept poses' observability check, one sweep a step (calibration_problem.hpp).
+  const Status status = kept_setting_ ? kept_.step_set()
+                                      : kept_.begin_set({kept_counts_.data(), kept_count_},
+                                                        problem_->nominal());
+  kept_setting_ = status == Status::kBusy;
+  if (kept_setting_) return;
   keep_pending_ = false;
-  if (kept_.set({kept_counts_.data(), kept_count_}, problem_->nominal()) != Status::kOk) {
+  if (status != Status::kOk) {
     phase_ = CalibrationPhase::kDone;  // the kept poses do not observe the nine: the latest fit stands
     return;
   }
@@ -347,6 +354,7 @@ void Calibrator<Scalar>::abort() {
   phase_ = CalibrationPhase::kIdle;
   certifying_ = false;
   keep_pending_ = false;
+  kept_setting_ = false;
   result_ = CalibrationResult<Scalar>{};
 }
 

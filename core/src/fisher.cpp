@@ -8,7 +8,11 @@ namespace psocal {
 
 template <typename Scalar>
 void summarise(FisherReport<Scalar>& report) {
-  const Vec<Scalar, 9> lambda = symmetric_eigenvalues<Scalar, 9>(report.information);
+  summarise(report, symmetric_eigenvalues<Scalar, 9>(report.information));
+}
+
+template <typename Scalar>
+void summarise(FisherReport<Scalar>& report, const Vec<Scalar, 9>& lambda) {
   report.determinant = lambda.prod();
   const Scalar smallest = lambda(0);
   report.condition = smallest > Scalar(0) ? lambda(8) / smallest
@@ -38,22 +42,33 @@ FisherReport<Scalar> fisher_information(Span<Vec3<Scalar>> poses,
 }
 
 template <typename Scalar>
-FisherReport<Scalar> score_schedule(Span<Vec3<Scalar>> up, Scalar gravity) {
-  FisherReport<Scalar> report;
+Information<Scalar> schedule_information(Span<Vec3<Scalar>> up, Scalar gravity) {
+  Information<Scalar> information = Information<Scalar>::Zero();
   const NormalisedModel<Scalar> nominal;
   Vec<Scalar, 9> row;
   for (const Vec3<Scalar>& u : up) {
     const Vec3<Scalar> n = gravity * u.normalized();
     residual_row(ResidualKind::kNorm, Parameterization::kGaugeFixed9, nominal, n, gravity,
                  row.data());
-    report.information.noalias() += row * row.transpose();
+    information.noalias() += row * row.transpose();
   }
+  return information;
+}
+
+template <typename Scalar>
+FisherReport<Scalar> score_schedule(Span<Vec3<Scalar>> up, Scalar gravity) {
+  FisherReport<Scalar> report;
+  report.information = schedule_information(up, gravity);
   summarise(report);
   return report;
 }
 
 template void summarise(FisherReport<float>&);
 template void summarise(FisherReport<double>&);
+template void summarise(FisherReport<float>&, const Vec<float, 9>&);
+template void summarise(FisherReport<double>&, const Vec<double, 9>&);
+template Information<float> schedule_information(Span<Vec3<float>>, float);
+template Information<double> schedule_information(Span<Vec3<double>>, double);
 template Information<float> information_matrix(Span<Vec3<float>>, const NormalisedModel<float>&,
                                                float);
 template Information<double> information_matrix(Span<Vec3<double>>,

@@ -39,6 +39,7 @@ void PoseSet<Scalar>::clear() {
   count_ = 0;
   coverage_ = 0;
   next_valid_ = false;
+  search_k_ = 0;
 }
 
 template <typename Scalar>
@@ -97,6 +98,7 @@ Status PoseSet<Scalar>::add(const PoseObservation<Scalar>& pose, PoseAdded* what
 template <typename Scalar>
 void PoseSet<Scalar>::update_coverage() {
   next_valid_ = false;  // every change of the set passes through here
+  search_k_ = 0;
   const auto schedule = twelve_position_schedule<Scalar>();
   const Scalar within = cos_deg(config_.coverage_deg);
   coverage_ = 0;
@@ -119,12 +121,27 @@ std::uint32_t PoseSet<Scalar>::covered_count() const {
 
 template <typename Scalar>
 std::size_t PoseSet<Scalar>::next_pose() const {
-  if (next_valid_) return next_;
+  search_next(kSchedulePoses);
+  return next_;
+}
+
+template <typename Scalar>
+bool PoseSet<Scalar>::advance_next_pose(std::size_t candidates) {
+  return search_next(candidates);
+}
+
+template <typename Scalar>
+bool PoseSet<Scalar>::search_next(std::size_t candidates) const {
+  if (next_valid_) return true;
+  if (search_k_ == 0) {
+    search_best_ = 0;
+    search_best_log_det_ = -std::numeric_limits<Scalar>::infinity();
+  }
   const auto schedule = twelve_position_schedule<Scalar>();
   const NormalisedModel<Scalar> nominal;
   Vec<Scalar, 9> row;
   // A small ridge keeps the determinant informative while the set is still rank-deficient
-  // (regularised D-optimal design).
+  // (regularised D-optimal design). Built again each call: the same sums, no state to keep.
   Information<Scalar> ridge = Scalar(1e-3) * Information<Scalar>::Identity();
   for (std::size_t i = 0; i < count_; ++i) {
     residual_row(ResidualKind::kNorm, Parameterization::kGaugeFixed9, nominal,
@@ -132,34 +149,60 @@ std::size_t PoseSet<Scalar>::next_pose() const {
     ridge.noalias() += row * row.transpose();
   }
   const bool all_covered = covered_count() == kSchedulePoses;
-  std::size_t best = 0;
-  Scalar best_log_det = -std::numeric_limits<Scalar>::infinity();
-  for (std::size_t k = 0; k < kSchedulePoses; ++k) {
+  for (std::size_t n = 0; search_k_ < kSchedulePoses && n < candidates; ++search_k_) {
+    const std::size_t k = search_k_;
     if (!all_covered && ((coverage_ >> k) & 1u)) continue;
+    ++n;
     residual_row(ResidualKind::kNorm, Parameterization::kGaugeFixed9, nominal,
                  Vec3<Scalar>(config_.gravity * schedule[k]), config_.gravity, row.data());
     Information<Scalar> factor = ridge + row * row.transpose();
     if (!cholesky<Scalar, 9>(factor)) continue;  // cannot happen: the ridge keeps it definite
     const Scalar log_det = cholesky_log_det<Scalar, 9>(factor);
-    if (log_det > best_log_det) {
-      best_log_det = log_det;
-      best = k;
+    if (log_det > search_best_log_det_) {
+      search_best_log_det_ = log_det;
+      search_best_ = k;
     }
   }
-  next_ = best;
+  if (search_k_ < kSchedulePoses) return false;
+  next_ = search_best_;
   next_valid_ = true;
-  return best;
+  search_k_ = 0;
+  return true;
 }
 
 template <typename Scalar>
 bool PoseSet<Scalar>::sufficient() const {
-  if (count_ < config_.min_poses) return false;
-  const FisherReport<Scalar> report =
-      score_schedule(Span<Vec3<Scalar>>{directions_.data(), count_}, config_.gravity);
-  return report.condition <= config_.max_condition;
+  SufficiencyCheck<Scalar> check;
+  check.start(*this);
+  while (check.step()) {
+  }
+  return check.sufficient();
+}
+
+template <typename Scalar>
+void SufficiencyCheck<Scalar>::start(const PoseSet<Scalar>& set) {
+  sufficient_ = false;
+  running_ = set.count_ >= set.config_.min_poses;
+  if (!running_) return;
+  max_condition_ = set.config_.max_condition;
+  jacobi_.start(schedule_information(Span<Vec3<Scalar>>{set.directions_.data(), set.count_},
+                                     set.config_.gravity));
+}
+
+template <typename Scalar>
+bool SufficiencyCheck<Scalar>::step() {
+  if (!running_) return false;
+  if (jacobi_.step()) return true;
+  running_ = false;
+  FisherReport<Scalar> report;
+  summarise(report, jacobi_.eigenvalues());
+  sufficient_ = report.condition <= max_condition_;
+  return false;
 }
 
 template class PoseSet<float>;
 template class PoseSet<double>;
+template class SufficiencyCheck<float>;
+template class SufficiencyCheck<double>;
 
 }  // namespace psocal

@@ -67,49 +67,89 @@ void propagate(const CalibrationProblem<Scalar>& problem, const NormalisedModel<
 template <typename Scalar>
 Status assess(const CalibrationProblem<Scalar>& problem, const CalibrationResult<Scalar>& result,
               const QualityConfig<Scalar>& config, QualityReport<Scalar>& report) {
-  report = QualityReport<Scalar>{};
+  QualityWork<Scalar> work;
+  Status status = work.start(problem, result, config);
+  while (status == Status::kBusy) status = work.step();
+  report = work.report();
+  return status;
+}
+
+template <typename Scalar>
+Status QualityWork<Scalar>::start(const CalibrationProblem<Scalar>& problem,
+                                  const CalibrationResult<Scalar>& result,
+                                  const QualityConfig<Scalar>& config) {
+  part_ = Part::kIdle;
+  report_ = QualityReport<Scalar>{};
   if (!(config.max_residual_rms_ug > Scalar(0)) || !(config.max_condition >= Scalar(1)) ||
       config.min_poses <= 9) {
     return Status::kInvalidArgument;
   }
   if (result.status != Status::kOk || problem.pose_count() == 0) return Status::kBadState;
-  const NormalisedModel<Scalar>& m = result.normalised;
+  problem_ = &problem;
+  model_ = result.normalised;
+  config_ = config;
+  const NormalisedModel<Scalar>& m = model_;
   const std::size_t poses = problem.pose_count();
-  report.poses = static_cast<std::uint32_t>(poses);
+  report_.poses = static_cast<std::uint32_t>(poses);
 
-  Scalar sum_squares = Scalar(0);
+  sum_squares_ = Scalar(0);
   for (std::size_t j = 0; j < poses; ++j) {
     const Scalar r = residual(ResidualKind::kNorm, m, problem.normalised_pose(j), problem.gravity());
-    sum_squares += r * r;
+    sum_squares_ += r * r;
   }
-  report.residual_rms_ug = std::sqrt(sum_squares / static_cast<Scalar>(poses)) * Scalar(1e6);
+  report_.residual_rms_ug = std::sqrt(sum_squares_ / static_cast<Scalar>(poses)) * Scalar(1e6);
 
-  FisherReport<Scalar> fisher = fisher_information(problem.normalised_poses(), m, problem.gravity());
-  report.condition = fisher.condition;
-  const Scalar dof = static_cast<Scalar>(poses) - Scalar(9);
-  Information<Scalar> factor = fisher.information;
-  if (dof > Scalar(0) && std::isfinite(fisher.condition) && cholesky<Scalar, 9>(factor)) {
-    const Scalar variance = sum_squares / dof;
-    const Information<Scalar> covariance = variance * cholesky_inverse<Scalar, 9>(factor);
-    report.covariance = covariance;
-    report.sigma_normalised = covariance.diagonal().cwiseMax(Scalar(0)).cwiseSqrt();
-    propagate(problem, m, covariance, report);
-  } else {
-    report.sigma_normalised.setConstant(std::numeric_limits<Scalar>::infinity());
-    report.covariance.setConstant(std::numeric_limits<Scalar>::infinity());
+  fisher_ = FisherReport<Scalar>{};
+  fisher_.information = information_matrix(problem.normalised_poses(), m, problem.gravity());
+  jacobi_.start(fisher_.information);
+  part_ = Part::kEigenvalues;
+  return Status::kBusy;
+}
+
+template <typename Scalar>
+Status QualityWork<Scalar>::step() {
+  switch (part_) {
+    case Part::kIdle: return Status::kBadState;
+    case Part::kEigenvalues:
+      if (jacobi_.step()) return Status::kBusy;
+      summarise(fisher_, jacobi_.eigenvalues());
+      report_.condition = fisher_.condition;
+      part_ = Part::kCovariance;
+      return Status::kBusy;
+    case Part::kCovariance: {
+      const Scalar dof = static_cast<Scalar>(report_.poses) - Scalar(9);
+      Information<Scalar> factor = fisher_.information;
+      has_covariance_ = false;
+      if (dof > Scalar(0) && std::isfinite(fisher_.condition) && cholesky<Scalar, 9>(factor)) {
+        const Scalar variance = sum_squares_ / dof;
+        report_.covariance = variance * cholesky_inverse<Scalar, 9>(factor);
+        report_.sigma_normalised = report_.covariance.diagonal().cwiseMax(Scalar(0)).cwiseSqrt();
+        has_covariance_ = true;
+      } else {
+        report_.sigma_normalised.setConstant(std::numeric_limits<Scalar>::infinity());
+        report_.covariance.setConstant(std::numeric_limits<Scalar>::infinity());
+      }
+      part_ = Part::kVerdict;
+      return Status::kBusy;
+    }
+    case Part::kVerdict: break;
   }
-
+  part_ = Part::kIdle;
+  const CalibrationProblem<Scalar>& problem = *problem_;
+  if (has_covariance_) propagate(problem, model_, report_.covariance, report_);
   // Checks: each adds its reason; more than one may fail.
-  if (poses < config.min_poses) report.failures |= kTooFewPosesForQuality;
-  if (!(fisher.condition <= config.max_condition)) report.failures |= kPoorlyConditioned;
-  if (!(report.residual_rms_ug <= config.max_residual_rms_ug)) report.failures |= kResidualTooHigh;
+  if (report_.poses < config_.min_poses) report_.failures |= kTooFewPosesForQuality;
+  if (!(fisher_.condition <= config_.max_condition)) report_.failures |= kPoorlyConditioned;
+  if (!(report_.residual_rms_ug <= config_.max_residual_rms_ug)) {
+    report_.failures |= kResidualTooHigh;
+  }
   Scalar lower[kMaxDimension];
   Scalar upper[kMaxDimension];
   Scalar theta[kMaxDimension];
   problem.search_box(Parameterization::kGaugeFixed9, lower, upper);
-  pack(Parameterization::kGaugeFixed9, m, theta);
+  pack(Parameterization::kGaugeFixed9, model_, theta);
   for (int k = 0; k < 9; ++k) {
-    if (!(theta[k] >= lower[k] && theta[k] <= upper[k])) report.failures |= kParameterOutOfBounds;
+    if (!(theta[k] >= lower[k] && theta[k] <= upper[k])) report_.failures |= kParameterOutOfBounds;
   }
   return Status::kOk;
 }
@@ -118,5 +158,7 @@ template Status assess(const CalibrationProblem<float>&, const CalibrationResult
                        const QualityConfig<float>&, QualityReport<float>&);
 template Status assess(const CalibrationProblem<double>&, const CalibrationResult<double>&,
                        const QualityConfig<double>&, QualityReport<double>&);
+template class QualityWork<float>;
+template class QualityWork<double>;
 
 }  // namespace psocal

@@ -1,8 +1,10 @@
 // One calibration problem: the static poses, the nominal sensor, and eq. (7) over them.
 #pragma once
 
+#include "psocal/fisher.hpp"
 #include "psocal/model.hpp"
 #include "psocal/residuals.hpp"
+#include "psocal/small_linalg.hpp"
 #include "psocal/status.hpp"
 
 #include <array>
@@ -38,6 +40,14 @@ class CalibrationProblem {
   /// kInvalidArgument (tolerance or bounds out of range), kDegeneratePoses (the poses do not
   /// observe all nine parameters). On error the problem is left empty.
   Status set(Span<Vec3<Scalar>> poses, const NominalSensor<Scalar>& nominal);
+  /// set() in bounded steps, for a poll loop: begin_set() makes every check but the last
+  /// (returning its error, or kBusy), then each step_set() runs one sweep of the observability
+  /// check's eigenvalues (at most kSetSteps calls), returning kBusy until it ends with what
+  /// set() returns. The problem stays empty until then; begin_set() or set() again restarts.
+  Status begin_set(Span<Vec3<Scalar>> poses, const NominalSensor<Scalar>& nominal);
+  Status step_set();
+  /// Most step_set() calls a begin_set() needs.
+  static constexpr int kSetSteps = JacobiEigenvalues<Scalar, 9>::kMaxSweeps + 1;
 
   /// Number of poses held; 0 before a successful set().
   std::size_t pose_count() const { return count_; }
@@ -71,6 +81,11 @@ class CalibrationProblem {
   std::array<Vec3<Scalar>, kMaxPoses> poses_{};
   std::size_t count_ = 0;
   NominalSensor<Scalar> nominal_{};
+  // A begin_set() under way: its poses are in poses_, its checks but the last made.
+  bool setting_ = false;
+  std::size_t setting_count_ = 0;
+  NominalSensor<Scalar> setting_nominal_{};
+  JacobiEigenvalues<Scalar, 9> observability_{};
 };
 
 }  // namespace psocal

@@ -3,8 +3,9 @@
 // the closed form, only when the closed form fails or the result is not certified. With
 // `search = Search::kSwarm`, the seed paper's method exactly: the swarm from a random start,
 // then the polish (and the certificate beside it). step() does bounded work (a few poses of
-// the fit, one swarm iteration, one polish iteration or one part of the certificate), so it
-// can run inside a poll loop.
+// the fit, a few particles of a swarm iteration, one polish iteration, one part of the
+// certificate, or one sweep of the kept poses' observability check), so it can run inside a
+// poll loop.
 #pragma once
 
 #include "psocal/calibration_problem.hpp"
@@ -165,6 +166,7 @@ class Calibrator {
   CertificateWork<Scalar> certificate_work_{};
   bool certifying_ = false;      // certificate_work_ started for the current result
   bool keep_pending_ = false;  // a rejection made: the kept poses' problem is the next step
+  bool kept_setting_ = false;  // the kept poses' problem is being set, a step at a time
   std::array<Vec3<Scalar>, kMaxPoses> kept_counts_{};  // the poses a rejection keeps, counts
   std::size_t kept_count_ = 0;
   std::uint32_t kept_rejected_ = 0;

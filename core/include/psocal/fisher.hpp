@@ -35,8 +35,16 @@ FisherReport<Scalar> fisher_information(Span<Vec3<Scalar>> normalised_poses,
 template <typename Scalar>
 FisherReport<Scalar> score_schedule(Span<Vec3<Scalar>> up, Scalar gravity);
 
+/// The information matrix score_schedule() summarises (no eigen-summary).
+template <typename Scalar>
+Information<Scalar> schedule_information(Span<Vec3<Scalar>> up, Scalar gravity);
+
 /// Eigen-decomposition summary of a symmetric information matrix: determinant and condition.
 template <typename Scalar>
 void summarise(FisherReport<Scalar>& report);
+/// The same summary from the information's eigenvalues, ascending (a JacobiEigenvalues run in
+/// steps, for a poll loop).
+template <typename Scalar>
+void summarise(FisherReport<Scalar>& report, const Vec<Scalar, 9>& lambda);
 
 }  // namespace psocal

@@ -30,6 +30,9 @@ enum class PoseAdded : std::uint8_t {
 };
 
 template <typename Scalar>
+class SufficiencyCheck;
+
+template <typename Scalar>
 class PoseSet {
  public:
   /// Checks and takes the configuration and empties the set. kZeroNorm for a non-positive
@@ -56,12 +59,20 @@ class PoseSet {
   /// determinant of the Fisher information; uncovered poses first. Computed once per change
   /// of the set, so asking often (every status frame) costs nothing.
   std::size_t next_pose() const;
+  /// Advances next_pose()'s search by up to `candidates` schedule poses, so a poll loop can
+  /// spread it; true once next_pose() is known (and then costs nothing).
+  bool advance_next_pose(std::size_t candidates);
+  /// True when next_pose() is known (costs nothing).
+  bool next_pose_known() const { return next_valid_; }
   /// Enough poses, and well enough conditioned, to calibrate.
   bool sufficient() const;
 
  private:
+  friend class SufficiencyCheck<Scalar>;
   Vec3<Scalar> direction(const Vec3<Scalar>& mean) const;
   void update_coverage();
+  // next_pose()'s search over at most `candidates` more schedule poses; true when it ended.
+  bool search_next(std::size_t candidates) const;
 
   PoseSetConfig<Scalar> config_{};
   std::array<PoseObservation<Scalar>, kMaxPoses> poses_{};
@@ -72,6 +83,31 @@ class PoseSet {
   // Cache of next_pose(): a pure function of the held poses.
   mutable bool next_valid_ = false;
   mutable std::size_t next_ = 0;
+  // The search under way: the schedule pose it looks at next and the best so far.
+  mutable std::size_t search_k_ = 0;
+  mutable std::size_t search_best_ = 0;
+  mutable Scalar search_best_log_det_ = Scalar(0);
+};
+
+/// PoseSet::sufficient() in bounded steps, for a poll loop: start() judges the set as it is
+/// then (it reads nothing of it afterwards), each step() runs one sweep of the schedule
+/// information's eigenvalues (at most kSteps calls), and sufficient() is the verdict once
+/// step() returns false.
+template <typename Scalar>
+class SufficiencyCheck {
+ public:
+  static constexpr int kSteps = JacobiEigenvalues<Scalar, 9>::kMaxSweeps + 1;
+  void start(const PoseSet<Scalar>& set);
+  /// True while work remains.
+  bool step();
+  /// The verdict (false before start()'s check has ended).
+  bool sufficient() const { return sufficient_; }
+
+ private:
+  JacobiEigenvalues<Scalar, 9> jacobi_{};
+  Scalar max_condition_ = Scalar(0);
+  bool running_ = false;
+  bool sufficient_ = false;
 };
 
 }  // namespace psocal

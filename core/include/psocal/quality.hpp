@@ -4,6 +4,7 @@
 
 #include "psocal/calibrator.hpp"
 #include "psocal/fisher.hpp"
+#include "psocal/small_linalg.hpp"
 
 #include <cstdint>
 
@@ -56,6 +57,33 @@ struct QualityReport {
 template <typename Scalar>
 Status assess(const CalibrationProblem<Scalar>& problem, const CalibrationResult<Scalar>& result,
               const QualityConfig<Scalar>& config, QualityReport<Scalar>& report);
+
+/// assess() in bounded steps, for a poll loop: start() makes the checks of the arguments (its
+/// error, or kBusy) and the residuals, then each step() runs one sweep of the information's
+/// eigenvalues, then the covariance, then its propagation and the verdict (at most kSteps
+/// calls), returning kBusy until it ends with kOk; report() then holds what assess() writes.
+/// `problem` must outlive the run.
+template <typename Scalar>
+class QualityWork {
+ public:
+  static constexpr int kSteps = JacobiEigenvalues<Scalar, 9>::kMaxSweeps + 3;
+  Status start(const CalibrationProblem<Scalar>& problem, const CalibrationResult<Scalar>& result,
+               const QualityConfig<Scalar>& config);
+  Status step();
+  const QualityReport<Scalar>& report() const { return report_; }
+
+ private:
+  enum class Part : std::uint8_t { kIdle, kEigenvalues, kCovariance, kVerdict };
+  const CalibrationProblem<Scalar>* problem_ = nullptr;
+  NormalisedModel<Scalar> model_{};
+  QualityConfig<Scalar> config_{};
+  Scalar sum_squares_ = Scalar(0);
+  FisherReport<Scalar> fisher_{};
+  JacobiEigenvalues<Scalar, 9> jacobi_{};
+  QualityReport<Scalar> report_{};
+  bool has_covariance_ = false;  // the information was definite: sigmas to propagate
+  Part part_ = Part::kIdle;
+};
 
 /// Name of the first failure in `failures` ("pass", "residual_too_high", ...).
 constexpr const char* verdict_name(std::uint8_t failures) {

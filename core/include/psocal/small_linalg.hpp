@@ -65,54 +65,95 @@ Scalar cholesky_log_det(const Mat<Scalar, N, N>& l) {
   return Scalar(2) * sum;
 }
 
-/// Eigenvalues of a symmetric matrix, ascending, by cyclic Jacobi rotations (at most 30
-/// sweeps; each sweep at least squares the off-diagonal mass once it is small).
+/// The eigenvalues of a symmetric matrix by cyclic Jacobi rotations, one sweep per step(), so
+/// a poll loop can run it in bounded slices: start(a), step() until it returns false, then
+/// eigenvalues(). At most kMaxSweeps sweeps (each at least squares the off-diagonal mass once
+/// it is small) and one last convergence test: at most kMaxSweeps + 1 calls of step().
 template <typename Scalar, int N>
-Vec<Scalar, N> symmetric_eigenvalues(Mat<Scalar, N, N> a) {
-  const Scalar eps = Eigen::NumTraits<Scalar>::epsilon();
-  for (int sweep = 0; sweep < 30; ++sweep) {
+class JacobiEigenvalues {
+ public:
+  static constexpr int kMaxSweeps = 30;
+
+  /// Starts on the symmetric matrix `a` (copied).
+  void start(const Mat<Scalar, N, N>& a) {
+    a_ = a;
+    sweeps_ = 0;
+    done_ = false;
+  }
+  /// One sweep of N (N - 1) / 2 rotations, or the test that ends the run; true while work
+  /// remains.
+  bool step() {
+    if (done_) return false;
+    const Scalar eps = Eigen::NumTraits<Scalar>::epsilon();
     Scalar off = Scalar(0);
     Scalar total = Scalar(0);
     for (int i = 0; i < N; ++i) {
       for (int j = 0; j < N; ++j) {
-        total += a(i, j) * a(i, j);
-        if (i != j) off += a(i, j) * a(i, j);
+        total += a_(i, j) * a_(i, j);
+        if (i != j) off += a_(i, j) * a_(i, j);
       }
     }
-    if (!(off > eps * eps * total)) break;
+    if (sweeps_ == kMaxSweeps || !(off > eps * eps * total)) {
+      done_ = true;
+      return false;
+    }
     for (int p = 0; p < N - 1; ++p) {
-      for (int q = p + 1; q < N; ++q) {
-        const Scalar apq = a(p, q);
-        if (apq == Scalar(0)) continue;
-        // Rotation in the (p, q) plane that zeroes a(p, q).
-        const Scalar theta = (a(q, q) - a(p, p)) / (Scalar(2) * apq);
-        const Scalar t = (theta >= Scalar(0) ? Scalar(1) : Scalar(-1)) /
-                         (std::abs(theta) + std::sqrt(theta * theta + Scalar(1)));
-        const Scalar c = Scalar(1) / std::sqrt(t * t + Scalar(1));
-        const Scalar s = t * c;
-        for (int k = 0; k < N; ++k) {
-          const Scalar akp = a(k, p);
-          const Scalar akq = a(k, q);
-          a(k, p) = c * akp - s * akq;
-          a(k, q) = s * akp + c * akq;
-        }
-        for (int k = 0; k < N; ++k) {
-          const Scalar apk = a(p, k);
-          const Scalar aqk = a(q, k);
-          a(p, k) = c * apk - s * aqk;
-          a(q, k) = s * apk + c * aqk;
-        }
-      }
+      for (int q = p + 1; q < N; ++q) rotate(p, q);
+    }
+    ++sweeps_;
+    return true;
+  }
+  /// True once step() has returned false.
+  bool done() const { return done_; }
+  /// The eigenvalues, ascending (meaningful once done()).
+  Vec<Scalar, N> eigenvalues() const {
+    Vec<Scalar, N> lambda = a_.diagonal();
+    for (int i = 1; i < N; ++i) {  // insertion sort: N is small
+      const Scalar v = lambda(i);
+      int j = i - 1;
+      for (; j >= 0 && lambda(j) > v; --j) lambda(j + 1) = lambda(j);
+      lambda(j + 1) = v;
+    }
+    return lambda;
+  }
+
+ private:
+  // The rotation in the (p, q) plane that zeroes a(p, q).
+  void rotate(int p, int q) {
+    const Scalar apq = a_(p, q);
+    if (apq == Scalar(0)) return;
+    const Scalar theta = (a_(q, q) - a_(p, p)) / (Scalar(2) * apq);
+    const Scalar t = (theta >= Scalar(0) ? Scalar(1) : Scalar(-1)) /
+                     (std::abs(theta) + std::sqrt(theta * theta + Scalar(1)));
+    const Scalar c = Scalar(1) / std::sqrt(t * t + Scalar(1));
+    const Scalar s = t * c;
+    for (int k = 0; k < N; ++k) {
+      const Scalar akp = a_(k, p);
+      const Scalar akq = a_(k, q);
+      a_(k, p) = c * akp - s * akq;
+      a_(k, q) = s * akp + c * akq;
+    }
+    for (int k = 0; k < N; ++k) {
+      const Scalar apk = a_(p, k);
+      const Scalar aqk = a_(q, k);
+      a_(p, k) = c * apk - s * aqk;
+      a_(q, k) = s * apk + c * aqk;
     }
   }
-  Vec<Scalar, N> lambda = a.diagonal();
-  for (int i = 1; i < N; ++i) {  // insertion sort: N is small
-    const Scalar v = lambda(i);
-    int j = i - 1;
-    for (; j >= 0 && lambda(j) > v; --j) lambda(j + 1) = lambda(j);
-    lambda(j + 1) = v;
+
+  Mat<Scalar, N, N> a_ = Mat<Scalar, N, N>::Zero();
+  int sweeps_ = 0;
+  bool done_ = true;
+};
+
+/// Eigenvalues of a symmetric matrix, ascending: JacobiEigenvalues run to its end in one call.
+template <typename Scalar, int N>
+Vec<Scalar, N> symmetric_eigenvalues(const Mat<Scalar, N, N>& a) {
+  JacobiEigenvalues<Scalar, N> jacobi;
+  jacobi.start(a);
+  while (jacobi.step()) {
   }
-  return lambda;
+  return jacobi.eigenvalues();
 }
 
 /// QR decomposition of a 3x3 matrix by Givens rotations: k = q u, q orthogonal (det +1),
