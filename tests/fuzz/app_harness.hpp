@@ -63,10 +63,14 @@ AppConfig<double> fuzz_config() {
   return c;
 }
 // Swarm (an iteration takes up to one poll per particle) + the polish, closed form and
-// certificate of the first fit and of up to three robust refits + the outlier search.
+// certificate of the first fit and of up to three robust refits + the outlier search + the
+// observability check of the poses and of each refit's kept poses (a sweep a poll) + the
+// result's assessment (a sweep a poll, then its covariance and verdict).
 constexpr std::uint32_t kMaxSolvingPolls =
     (25 + 1) * static_cast<std::uint32_t>(kSwarmSize) + 4 * (40 + 8 + 3) +
-    2 * static_cast<std::uint32_t>(kMaxPoses) + 16;
+    2 * static_cast<std::uint32_t>(kMaxPoses) + 16 +
+    4 * static_cast<std::uint32_t>(CalibrationProblem<double>::kSetSteps) +
+    static_cast<std::uint32_t>(QualityWork<double>::kSteps);
 
 // Every field serialise() writes, bit for bit (so a NaN equals itself); compared after every
 // poll, so without serialising (and its CRC) each time.

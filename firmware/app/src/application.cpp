@@ -20,6 +20,8 @@ namespace {
 // a slow loop still returns in bounded time.
 constexpr int kFramesPerPoll = 16;
 constexpr int kSamplesPerPoll = 8;
+// Schedule poses the "next pose" search of the guidance weighs per poll (pose_set.hpp).
+constexpr std::size_t kNextPoseCandidatesPerPoll = 4;
 
 std::uint64_t ms(std::uint32_t milliseconds) { return std::uint64_t{milliseconds} * 1000u; }
 
@@ -152,9 +154,11 @@ void Application<Scalar>::poll() {
     }
     defer_ack_ = false;
   }
-  if (state_ == UnitState::kSolving || candidate_solving_) {
+  if (work_ != SolverWork::kNone) {
+    step_work();
+  } else if (state_ == UnitState::kSolving || candidate_solving_) {
     const CalibrationPhase phase = calibrator_.step();
-    if (phase == CalibrationPhase::kDone || phase == CalibrationPhase::kFailed) finish_solving();
+    if (phase == CalibrationPhase::kDone || phase == CalibrationPhase::kFailed) begin_finishing();
   }
   if (state_ == UnitState::kCollecting) {
     if (now_us_ - calibration_started_us_ > ms(config_.calibration_timeout_ms) ||
@@ -162,6 +166,7 @@ void Application<Scalar>::poll() {
       fail(Status::kTimeout);
     }
   }
+  if (state_ == UnitState::kCollecting) pose_set_.advance_next_pose(kNextPoseCandidatesPerPoll);
   send_periodic();
   if (temperature_.poll(now_us_, config_.temperature_period_ms)) {
     const TemperatureRange none{};
@@ -315,6 +320,7 @@ AckCode Application<Scalar>::execute(const protocol::CommandFrame& c, bool autho
       if (!calibrating()) return AckCode::kBadState;
       if ((has_pending_ || self_calibration_) && !authorised) return AckCode::kNotAuthorised;
       calibrator_.abort();
+      work_ = SolverWork::kNone;
       has_pending_ = false;
       pose_set_.clear();
       state_ = UnitState::kIdle;
@@ -416,9 +422,9 @@ void Application<Scalar>::handle_pose(const PoseObservation<Scalar>& pose) {
     PoseAdded what = PoseAdded::kKeptExisting;
     const Status status = pose_set_.add(pose, &what);
     if (status == Status::kOk && what != PoseAdded::kKeptExisting) last_progress_us_ = now_us_;
-    if (status == Status::kCapacityExceeded && !pose_set_.sufficient()) return fail(status);
     if (status != Status::kOk && status != Status::kCapacityExceeded) last_error_ = status;
-    if (pose_set_.sufficient()) begin_solving();
+    // Sufficient: solve; a full set that is not fails the run.
+    begin_check(status == Status::kCapacityExceeded, false);
     return;
   }
   if (state_ != UnitState::kIdle) return;
@@ -434,7 +440,10 @@ void Application<Scalar>::handle_pose(const PoseObservation<Scalar>& pose) {
 
 template <typename Scalar>
 void Application<Scalar>::handle_in_use_pose(const PoseObservation<Scalar>& pose) {
-  if (!config_.in_use || !has_active_ || candidate_solving_) return;
+  if (!config_.in_use || !has_active_ || candidate_solving_ ||
+      work_ == SolverWork::kSettingProblem) {
+    return;
+  }
   if (has_candidate_) {
     // Judge the candidate on poses it was not fitted to.
     const Scalar ea = norm_error_g(active_, pose.mean);
@@ -458,13 +467,7 @@ void Application<Scalar>::handle_in_use_pose(const PoseObservation<Scalar>& pose
   }
   note_pose_temperature();
   if (pose_set_.add(pose) != Status::kOk) return;
-  if (!pose_set_.sufficient()) return;
-  if (problem_.set(pose_set_.means(), config_.nominal) != Status::kOk ||
-      calibrator_.start(problem_, solver_config(true), config_.seed + counters_.poses) != Status::kOk) {
-    pose_set_.clear();
-    return;
-  }
-  candidate_solving_ = true;
+  begin_check(false, true);  // sufficient: a candidate is solved
 }
 
 template <typename Scalar>
@@ -484,6 +487,7 @@ void Application<Scalar>::begin_collecting(bool self_calibration, bool auto_comm
   has_candidate_ = false;
   has_pending_ = false;
   calibrator_.abort();
+  work_ = SolverWork::kNone;
   pose_set_.clear();
   detector_.reset();
   poses_seen_ = 0;
@@ -494,12 +498,68 @@ void Application<Scalar>::begin_collecting(bool self_calibration, bool auto_comm
 }
 
 template <typename Scalar>
-void Application<Scalar>::begin_solving() {
-  Status status = problem_.set(pose_set_.means(), config_.nominal);
-  if (status != Status::kOk) return fail(status);
-  status = calibrator_.start(problem_, solver_config(self_calibration_), config_.seed + counters_.poses);
-  if (status != Status::kOk) return fail(status);
-  state_ = UnitState::kSolving;
+void Application<Scalar>::begin_check(bool full, bool candidate) {
+  work_full_ = full;
+  work_candidate_ = candidate;
+  work_seed_ = config_.seed + counters_.poses;
+  sufficiency_.start(pose_set_);
+  work_ = SolverWork::kCheckingPoses;
+  step_work();  // too few poses ends it at once; otherwise its first sweep
+}
+
+template <typename Scalar>
+void Application<Scalar>::end_check() {
+  work_ = SolverWork::kNone;
+  if (sufficiency_.sufficient()) return begin_problem();
+  if (work_full_ && !work_candidate_) fail(Status::kCapacityExceeded);
+}
+
+template <typename Scalar>
+void Application<Scalar>::step_work() {
+  switch (work_) {
+    case SolverWork::kNone: return;
+    case SolverWork::kCheckingPoses:
+      if (!sufficiency_.step()) end_check();
+      return;
+    case SolverWork::kSettingProblem: {
+      const Status status = problem_.step_set();
+      if (status != Status::kBusy) end_problem(status);
+      return;
+    }
+    case SolverWork::kAssessing: {
+      const Status status = quality_.step();
+      if (status == Status::kBusy) return;
+      work_ = SolverWork::kNone;
+      return finish_solving(status);
+    }
+  }
+}
+
+template <typename Scalar>
+void Application<Scalar>::begin_problem() {
+  calibrator_.abort();
+  if (!work_candidate_) state_ = UnitState::kSolving;
+  const Status status = problem_.begin_set(pose_set_.means(), config_.nominal);
+  if (status != Status::kBusy) return end_problem(status);
+  work_ = SolverWork::kSettingProblem;
+}
+
+template <typename Scalar>
+void Application<Scalar>::end_problem(Status status) {
+  work_ = SolverWork::kNone;
+  if (status == Status::kOk) {
+    status = calibrator_.start(problem_, solver_config(work_candidate_ || self_calibration_),
+                               work_seed_);
+  }
+  if (!work_candidate_) {
+    if (status != Status::kOk) fail(status);
+    return;
+  }
+  if (status != Status::kOk) {
+    pose_set_.clear();
+    return;
+  }
+  candidate_solving_ = true;
 }
 
 template <typename Scalar>
@@ -510,16 +570,21 @@ CalibratorConfig<Scalar> Application<Scalar>::solver_config(bool unattended) con
 }
 
 template <typename Scalar>
-void Application<Scalar>::finish_solving() {
+void Application<Scalar>::begin_finishing() {
+  const CalibrationResult<Scalar>& result = calibrator_.result();
+  if (result.status != Status::kOk) return finish_solving(result.status);
+  const Status status = quality_.start(calibrator_.fitted_problem(), result, config_.quality);
+  if (status != Status::kBusy) return finish_solving(status);
+  work_ = SolverWork::kAssessing;
+}
+
+template <typename Scalar>
+void Application<Scalar>::finish_solving(Status status) {
   const bool candidate = candidate_solving_;
   candidate_solving_ = false;
   const CalibrationResult<Scalar>& result = calibrator_.result();
-  QualityReport<Scalar> quality;
-  Status status = result.status;
-  if (status == Status::kOk) {
-    status = assess(calibrator_.fitted_problem(), result, config_.quality, quality);
-    if (status == Status::kOk && !quality.pass()) status = Status::kQualityFailed;
-  }
+  const QualityReport<Scalar>& quality = quality_.report();
+  if (status == Status::kOk && !quality.pass()) status = Status::kQualityFailed;
   if (candidate) {
     if (status == Status::kOk) {
       candidate_ = record_of(result, quality);
@@ -555,6 +620,7 @@ template <typename Scalar>
 void Application<Scalar>::fail(Status status) {
   last_error_ = status;
   calibrator_.abort();
+  work_ = SolverWork::kNone;
   has_pending_ = false;
   pose_set_.clear();
   state_ = UnitState::kIdle;
@@ -718,6 +784,9 @@ void Application<Scalar>::send_results(const CalibrationRecord& record, bool lat
 template <typename Scalar>
 void Application<Scalar>::send_periodic() {
   if (now_us_ < next_periodic_us_) return;
+  // A status frame while collecting names the next pose: it waits the poll or two its search
+  // takes after the pose set changed.
+  if (state_ == UnitState::kCollecting && !pose_set_.next_pose_known()) return;
   const bool busy = calibrating();
   next_periodic_us_ = now_us_ + ms(busy ? config_.status_period_ms : config_.heartbeat_period_ms);
   if (busy) return send_status();

@@ -151,11 +151,23 @@ class Application {
   /// Widens the pose set's temperature range with the reading now (reset when it is empty).
   void note_pose_temperature();
   void begin_collecting(bool self_calibration, bool auto_commit);
-  void begin_solving();
+  /// Starts judging whether the pose set suffices (a step a poll); `full`: the set had no
+  /// room for the last pose, so an insufficient set fails the run; `candidate`: for an
+  /// in-use candidate.
+  void begin_check(bool full, bool candidate);
+  void end_check();
+  /// One bounded step of work_ (the sufficiency check, the problem's set, the assessment).
+  void step_work();
+  /// Sets problem_ from the pose set (a step a poll), then starts the calibrator.
+  void begin_problem();
+  void end_problem(Status status);
   // The calibrator configuration: config.calibrator, robust as robust_unattended or
   // robust_guided say.
   CalibratorConfig<Scalar> solver_config(bool unattended) const;
-  void finish_solving();
+  /// The solver ended: the result's assessment starts (a step a poll).
+  void begin_finishing();
+  /// The assessment ended with `status`: the verdict, results frames, the auto-commit.
+  void finish_solving(Status status);
   void fail(Status status);
   protocol::AckCode commit(const CalibrationRecord& record);
   /// What a running store write is for.
@@ -186,6 +198,19 @@ class Application {
   PoseSet<Scalar> pose_set_{};
   CalibrationProblem<Scalar> problem_{};
   Calibrator<Scalar> calibrator_{};
+  /// Work around the solver that a poll does one bounded step of (each poll at most one).
+  enum class SolverWork : std::uint8_t {
+    kNone,
+    kCheckingPoses,   ///< sufficiency_: does the pose set suffice?
+    kSettingProblem,  ///< problem_.step_set(): the poses' observability check.
+    kAssessing,       ///< quality_: the result's quality.
+  };
+  SolverWork work_ = SolverWork::kNone;
+  bool work_full_ = false;       // the check began on a full set: insufficient fails the run
+  bool work_candidate_ = false;  // the work is for an in-use candidate
+  std::uint32_t work_seed_ = 0;  // the seed the calibrator starts with
+  SufficiencyCheck<Scalar> sufficiency_{};
+  QualityWork<Scalar> quality_{};
   protocol::UnitState state_ = protocol::UnitState::kBoot;
   StoreJob store_job_ = StoreJob::kCommit;
   bool defer_ack_ = false;          ///< The command just run answers when its write ends.
