@@ -8,7 +8,8 @@
 
 #define MBEDTLS_MD_C
 #define MBEDTLS_SHA256_C
-#define MBEDTLS_SHA256_SMALLER
+/* SHA-256's unrolled rounds (MBEDTLS_SHA256_SMALLER left unset): some flash for a
+ * response's HMAC that fits one poll's instruction budget. */
 #define MBEDTLS_PLATFORM_C
 #define MBEDTLS_PLATFORM_MEMORY
 #define MBEDTLS_PLATFORM_CALLOC_MACRO psocal_mbedtls_calloc
