@@ -9,6 +9,7 @@ add_executable(psocal_unit_tests
   model_gauge_test.cpp
   problem_input_test.cpp
   residuals_test.cpp
+  stepped_work_test.cpp
   swarm_optimizer_test.cpp
   thermal_model_test.cpp
 )
