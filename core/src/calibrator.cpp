@@ -293,7 +293,7 @@ void Calibrator<Scalar>::reject_and_refit(const NormalisedModel<Scalar>& best) {
 
 template <typename Scalar>
 void Calibrator<Scalar>::refit_kept() {
-  // The kept poses' observability check, one sweep a step (calibration_problem.hpp).
+  // The kept poses' observability check, nine rotations a step (calibration_problem.hpp).
   const Status status = kept_setting_ ? kept_.step_set()
                                       : kept_.begin_set({kept_counts_.data(), kept_count_},
                                                         problem_->nominal());

@@ -64,8 +64,8 @@ AppConfig<double> fuzz_config() {
 }
 // Swarm (an iteration takes up to one poll per particle) + the polish, closed form and
 // certificate of the first fit and of up to three robust refits + the outlier search + the
-// observability check of the poses and of each refit's kept poses (a sweep a poll) + the
-// result's assessment (a sweep a poll, then its covariance and verdict).
+// observability check of the poses and of each refit's kept poses (nine rotations a poll) + the
+// result's assessment (nine rotations a poll, then its covariance and verdict).
 constexpr std::uint32_t kMaxSolvingPolls =
     (25 + 1) * static_cast<std::uint32_t>(kSwarmSize) + 4 * (40 + 8 + 3) +
     2 * static_cast<std::uint32_t>(kMaxPoses) + 16 +

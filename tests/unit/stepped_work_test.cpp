@@ -1,5 +1,5 @@
 // The long calls of a solve's start and end run in bounded steps for the poll loop: each
-// stepped form ends within its step bound, does at most one sweep of the eigenvalues a step,
+// stepped form ends within its step bound, does at most nine rotations of the eigenvalues a step,
 // and gives exactly what the one-call form gives (which is itself checked against Eigen here).
 #include "psocal/calibrator.hpp"
 #include "psocal/pose_set.hpp"
@@ -47,8 +47,8 @@ TEST(SteppedWork, JacobiStepsEndWithinTheirBoundAtEigensEigenvalues) {
     jacobi.start(a);
     int steps = 1;
     while (jacobi.step()) ++steps;
-    EXPECT_LE(steps, (JacobiEigenvalues<double, 9>::kMaxSweeps + 1));
-    EXPECT_GT(steps, 1) << "a full matrix needs at least one sweep";
+    EXPECT_LE(steps, (JacobiEigenvalues<double, 9>::kMaxSteps));
+    EXPECT_GT(steps, 1) << "a full matrix needs at least one sweep of several steps";
     EXPECT_TRUE(jacobi.done());
     EXPECT_FALSE(jacobi.step()) << "a finished run stays finished";
     const Vec<double, 9> stepped = jacobi.eigenvalues();

@@ -41,13 +41,14 @@ class CalibrationProblem {
   /// observe all nine parameters). On error the problem is left empty.
   Status set(Span<Vec3<Scalar>> poses, const NominalSensor<Scalar>& nominal);
   /// set() in bounded steps, for a poll loop: begin_set() makes every check but the last
-  /// (returning its error, or kBusy), then each step_set() runs one sweep of the observability
-  /// check's eigenvalues (at most kSetSteps calls), returning kBusy until it ends with what
-  /// set() returns. The problem stays empty until then; begin_set() or set() again restarts.
+  /// (returning its error, or kBusy), then each step_set() runs one JacobiEigenvalues step
+  /// (nine rotations) of the observability check's eigenvalues (at most kSetSteps calls),
+  /// returning kBusy until it ends with what set() returns. The problem stays empty until
+  /// then; begin_set() or set() again restarts.
   Status begin_set(Span<Vec3<Scalar>> poses, const NominalSensor<Scalar>& nominal);
   Status step_set();
   /// Most step_set() calls a begin_set() needs.
-  static constexpr int kSetSteps = JacobiEigenvalues<Scalar, 9>::kMaxSweeps + 1;
+  static constexpr int kSetSteps = JacobiEigenvalues<Scalar, 9>::kMaxSteps;
 
   /// Number of poses held; 0 before a successful set().
   std::size_t pose_count() const { return count_; }

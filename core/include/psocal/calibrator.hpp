@@ -4,7 +4,7 @@
 // `search = Search::kSwarm`, the seed paper's method exactly: the swarm from a random start,
 // then the polish (and the certificate beside it). step() does bounded work (a few poses of
 // the fit, a few particles of a swarm iteration, one polish iteration, one part of the
-// certificate, or one sweep of the kept poses' observability check), so it can run inside a
+// certificate, or nine rotations of the kept poses' observability check), so it can run inside a
 // poll loop.
 #pragma once
 

@@ -90,13 +90,13 @@ class PoseSet {
 };
 
 /// PoseSet::sufficient() in bounded steps, for a poll loop: start() judges the set as it is
-/// then (it reads nothing of it afterwards), each step() runs one sweep of the schedule
-/// information's eigenvalues (at most kSteps calls), and sufficient() is the verdict once
-/// step() returns false.
+/// then (it reads nothing of it afterwards), each step() runs one JacobiEigenvalues step
+/// (nine rotations) of the schedule information's eigenvalues (at most kSteps calls), and
+/// sufficient() is the verdict once step() returns false.
 template <typename Scalar>
 class SufficiencyCheck {
  public:
-  static constexpr int kSteps = JacobiEigenvalues<Scalar, 9>::kMaxSweeps + 1;
+  static constexpr int kSteps = JacobiEigenvalues<Scalar, 9>::kMaxSteps;
   void start(const PoseSet<Scalar>& set);
   /// True while work remains.
   bool step();

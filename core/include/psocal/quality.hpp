@@ -59,14 +59,15 @@ Status assess(const CalibrationProblem<Scalar>& problem, const CalibrationResult
               const QualityConfig<Scalar>& config, QualityReport<Scalar>& report);
 
 /// assess() in bounded steps, for a poll loop: start() makes the checks of the arguments (its
-/// error, or kBusy) and the residuals, then each step() runs one sweep of the information's
-/// eigenvalues, then the covariance, then its propagation and the verdict (at most kSteps
-/// calls), returning kBusy until it ends with kOk; report() then holds what assess() writes.
+/// error, or kBusy) and the residuals, then each step() runs one JacobiEigenvalues step (nine
+/// rotations) of the information's eigenvalues, then the covariance, then its propagation and
+/// the verdict (at most kSteps calls), returning kBusy until it ends with kOk; report() then
+/// holds what assess() writes.
 /// `problem` must outlive the run.
 template <typename Scalar>
 class QualityWork {
  public:
-  static constexpr int kSteps = JacobiEigenvalues<Scalar, 9>::kMaxSweeps + 3;
+  static constexpr int kSteps = JacobiEigenvalues<Scalar, 9>::kMaxSteps + 2;
   Status start(const CalibrationProblem<Scalar>& problem, const CalibrationResult<Scalar>& result,
                const QualityConfig<Scalar>& config);
   Status step();

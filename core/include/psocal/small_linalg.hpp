@@ -65,42 +65,49 @@ Scalar cholesky_log_det(const Mat<Scalar, N, N>& l) {
   return Scalar(2) * sum;
 }
 
-/// The eigenvalues of a symmetric matrix by cyclic Jacobi rotations, one sweep per step(), so
-/// a poll loop can run it in bounded slices: start(a), step() until it returns false, then
-/// eigenvalues(). At most kMaxSweeps sweeps (each at least squares the off-diagonal mass once
-/// it is small) and one last convergence test: at most kMaxSweeps + 1 calls of step().
+/// The eigenvalues of a symmetric matrix by cyclic Jacobi rotations, a few rotations per
+/// step(), so a poll loop can run it in bounded slices: start(a), step() until it returns
+/// false, then eigenvalues(). At most kMaxSweeps sweeps of N (N - 1) / 2 rotations (each sweep
+/// at least squares the off-diagonal mass once it is small), each sweep begun by the
+/// convergence test; a step makes at most kRotationsPerStep rotations, so at most kMaxSteps
+/// calls of step() in all.
 template <typename Scalar, int N>
 class JacobiEigenvalues {
  public:
   static constexpr int kMaxSweeps = 30;
+  static constexpr int kRotationsPerStep = N;
+  static constexpr int kRotationsPerSweep = N * (N - 1) / 2;
+  static constexpr int kMaxSteps =
+      kMaxSweeps * ((kRotationsPerSweep + kRotationsPerStep - 1) / kRotationsPerStep) + 1;
 
   /// Starts on the symmetric matrix `a` (copied).
   void start(const Mat<Scalar, N, N>& a) {
     a_ = a;
     sweeps_ = 0;
+    p_ = 0;
+    q_ = 1;
     done_ = false;
   }
-  /// One sweep of N (N - 1) / 2 rotations, or the test that ends the run; true while work
-  /// remains.
+  /// Up to kRotationsPerStep rotations of the sweep under way (a sweep begins with the test
+  /// that may end the run); true while work remains.
   bool step() {
     if (done_) return false;
-    const Scalar eps = Eigen::NumTraits<Scalar>::epsilon();
-    Scalar off = Scalar(0);
-    Scalar total = Scalar(0);
-    for (int i = 0; i < N; ++i) {
-      for (int j = 0; j < N; ++j) {
-        total += a_(i, j) * a_(i, j);
-        if (i != j) off += a_(i, j) * a_(i, j);
-      }
-    }
-    if (sweeps_ == kMaxSweeps || !(off > eps * eps * total)) {
+    if (p_ == 0 && q_ == 1 && !converging()) {
       done_ = true;
       return false;
     }
-    for (int p = 0; p < N - 1; ++p) {
-      for (int q = p + 1; q < N; ++q) rotate(p, q);
+    for (int r = 0; r < kRotationsPerStep && p_ < N - 1; ++r) {
+      rotate(p_, q_);
+      if (++q_ == N) {
+        ++p_;
+        q_ = p_ + 1;
+      }
     }
-    ++sweeps_;
+    if (p_ == N - 1) {  // the sweep is complete
+      ++sweeps_;
+      p_ = 0;
+      q_ = 1;
+    }
     return true;
   }
   /// True once step() has returned false.
@@ -141,8 +148,25 @@ class JacobiEigenvalues {
     }
   }
 
+  // Another sweep is due: sweeps remain and the off-diagonal mass is not yet negligible.
+  bool converging() const {
+    if (sweeps_ == kMaxSweeps) return false;
+    const Scalar eps = Eigen::NumTraits<Scalar>::epsilon();
+    Scalar off = Scalar(0);
+    Scalar total = Scalar(0);
+    for (int i = 0; i < N; ++i) {
+      for (int j = 0; j < N; ++j) {
+        total += a_(i, j) * a_(i, j);
+        if (i != j) off += a_(i, j) * a_(i, j);
+      }
+    }
+    return off > eps * eps * total;
+  }
+
   Mat<Scalar, N, N> a_ = Mat<Scalar, N, N>::Zero();
   int sweeps_ = 0;
+  int p_ = 0;  // the next rotation of the sweep under way, in the (p, q) plane
+  int q_ = 1;
   bool done_ = true;
 };
 

@@ -504,7 +504,7 @@ void Application<Scalar>::begin_check(bool full, bool candidate) {
   work_seed_ = config_.seed + counters_.poses;
   sufficiency_.start(pose_set_);
   work_ = SolverWork::kCheckingPoses;
-  step_work();  // too few poses ends it at once; otherwise its first sweep
+  step_work();  // too few poses ends it at once; otherwise its first rotations
 }
 
 template <typename Scalar>
