@@ -1,6 +1,7 @@
 // Where each stored object lives on the MPS2 board's NOR flash: one NorFlashStorage per
 // area, each area two sectors (one per slot), so a write to one area never touches another.
-// On an STM32F4 the same layout is sectors 1-4 of 16 KiB (sector 0 holds the vectors).
+// On an STM32F405 the same layout is sectors 1-2 (16 KiB each) and 3-4 (16 and 64 KiB: any
+// size above the object's works); sector 0 holds the vectors.
 #pragma once
 
 #include <cstddef>
