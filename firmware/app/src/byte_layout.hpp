@@ -8,6 +8,10 @@
 
 namespace psocal::firmware::layout {
 
+// The header every stored layout begins with: magic, version, length, write counter. A later
+// version keeps the magic and version where they are, so a reader can name it.
+constexpr std::size_t kMagicAt = 0, kVersionAt = 4, kLengthAt = 6, kCounterAt = 8;
+
 inline void put_u16(std::uint8_t* p, std::uint16_t v) {
   p[0] = static_cast<std::uint8_t>(v);
   p[1] = static_cast<std::uint8_t>(v >> 8);
@@ -60,6 +64,15 @@ inline bool erased(const std::uint8_t* bytes, std::size_t length) {
     if (bytes[i] != 0xFF) return false;
   }
   return true;
+}
+
+/// Writes the header fields (the rest of the layout is the caller's).
+inline void put_header(std::uint8_t* out, std::uint32_t magic, std::uint16_t version,
+                       std::uint16_t length, std::uint32_t write_counter) {
+  put_u32(out + kMagicAt, magic);
+  put_u16(out + kVersionAt, version);
+  put_u16(out + kLengthAt, length);
+  put_u32(out + kCounterAt, write_counter);
 }
 
 }  // namespace psocal::firmware::layout

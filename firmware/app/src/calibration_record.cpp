@@ -11,7 +11,6 @@ namespace {
 using namespace layout;
 
 // Field offsets of the layout; the static_assert below keeps them and kRecordSize in step.
-constexpr std::size_t kMagicAt = 0, kVersionAt = 4, kLengthAt = 6, kCounterAt = 8;
 constexpr std::size_t kKaAt = 16, kDaAt = kKaAt + 6 * 8, kSigmaKaAt = kDaAt + 3 * 8;
 constexpr std::size_t kSigmaDaAt = kSigmaKaAt + 6 * 4, kResidualAt = kSigmaDaAt + 3 * 4;
 constexpr std::size_t kConditionAt = kResidualAt + 4, kVerdictAt = kConditionAt + 4;
@@ -45,10 +44,7 @@ std::uint32_t crc32(const std::uint8_t* data, std::size_t length) {
 
 void serialise(const CalibrationRecord& r, std::uint8_t (&out)[kRecordSize]) {
   std::memset(out, 0, kRecordSize);
-  put_u32(out + kMagicAt, kRecordMagic);
-  put_u16(out + kVersionAt, kRecordVersion);
-  put_u16(out + kLengthAt, static_cast<std::uint16_t>(kRecordSize));
-  put_u32(out + kCounterAt, r.write_counter);
+  put_header(out, kRecordMagic, kRecordVersion, static_cast<std::uint16_t>(kRecordSize), r.write_counter);
   for (int i = 0; i < 6; ++i) {
     put_f64(out + kKaAt + 8 * i, r.Ka[i]);
     put_f32(out + kSigmaKaAt + 4 * i, r.sigma_Ka[i]);

@@ -13,7 +13,6 @@ namespace {
 using namespace layout;
 
 // Field offsets of the layout; the static_assert below keeps them and the size in step.
-constexpr std::size_t kMagicAt = 0, kVersionAt = 4, kLengthAt = 6, kCounterAt = 8;
 constexpr std::size_t kCountAt = 12, kModelPointsAt = 13, kOrderAt = 14;
 constexpr std::size_t kReferenceAt = 24, kMinAt = 32, kMaxAt = 40, kCoefficientAt = 48;
 constexpr std::size_t kCoefficients = kThermalParameters * (kMaxThermalOrder + 1);
@@ -92,10 +91,7 @@ ThermalFault check(const ThermalRecord& r) {
 
 void serialise(const ThermalRecord& r, std::uint8_t (&out)[kThermalRecordSize]) {
   std::memset(out, 0, kThermalRecordSize);
-  put_u32(out + kMagicAt, kThermalMagic);
-  put_u16(out + kVersionAt, kThermalVersion);
-  put_u16(out + kLengthAt, static_cast<std::uint16_t>(kThermalRecordSize));
-  put_u32(out + kCounterAt, r.write_counter);
+  put_header(out, kThermalMagic, kThermalVersion, static_cast<std::uint16_t>(kThermalRecordSize), r.write_counter);
   out[kCountAt] = r.count;
   out[kModelPointsAt] = r.model.points;
   for (int p = 0; p < kThermalParameters; ++p) out[kOrderAt + static_cast<std::size_t>(p)] = r.model.order[p];
