@@ -29,6 +29,9 @@ add_subdirectory(hal)
 add_subdirectory(firmware)
 
 if(PSOCAL_BUILD_HOST)
+  # The Cortex-M4F tree the host's mcu and rig tests build and run: the cortex-m4f preset's
+  # (firmware/mcu/build_image.cmake), so `make test`'s cortex-m4f stage finds it built.
+  set(PSOCAL_MCU_IMAGE_DIR ${PROJECT_SOURCE_DIR}/build/cortex-m4f)
   enable_testing()
   add_subdirectory(host_sim)
   add_subdirectory(tests)

@@ -1,9 +1,9 @@
 # The host side, in a native host configuration (included by CMakeLists.txt here): the double
 # reference and the ctest of the Cortex-M4F image.
 #
-#   mcu.image.build   configures and builds the image in a nested arm-none-eabi configuration
-#                     (toolchains/arm-none-eabi-cortex-m4f.cmake, MinSizeRel, the heap check
-#                     runs on its link) under this build tree's mcu-image/;
+#   mcu.image.build   configures and builds the image in the cortex-m4f preset's tree
+#                     (PSOCAL_MCU_IMAGE_DIR: toolchains/arm-none-eabi-cortex-m4f.cmake,
+#                     MinSizeRel, the heap check runs on its link);
 #   mcu.table2        runs it under qemu-system-arm (mps2-an386, semihosting, -icount
 #                     shift=0) and compares its canonical result with the double reference;
 #   mcu.app.build     builds the unit image psocal-mcu-app the same way (it fetches Debian's
@@ -46,15 +46,13 @@ if(_missing)
   return()
 endif()
 
-set(_image_dir ${CMAKE_BINARY_DIR}/mcu-image)
+set(_image_dir ${PSOCAL_MCU_IMAGE_DIR})
 add_test(NAME mcu.image.build
-  COMMAND ${CMAKE_COMMAND}
-          -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${_image_dir}
-          -DGENERATOR=${CMAKE_GENERATOR}
-          -DTOOLCHAIN=${PROJECT_SOURCE_DIR}/toolchains/arm-none-eabi-cortex-m4f.cmake
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/build_image.cmake)
+# COST: the image is the first link of the chain to the MCU rig, so it starts first.
 set_tests_properties(mcu.image.build PROPERTIES
-  LABELS mcu FIXTURES_SETUP mcu_image TIMEOUT 1200 RESOURCE_LOCK mcu_image)
+  LABELS mcu FIXTURES_SETUP mcu_image TIMEOUT 1200 RESOURCE_LOCK mcu_image COST 200)
 
 add_test(NAME mcu.table2
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_table2.py
@@ -101,3 +99,5 @@ foreach(_scenario IN ITEMS unit seed powerloss)
     LABELS mcu FIXTURES_REQUIRED "${_fixtures}" TIMEOUT 600 RESOURCE_LOCK mcu_image)
 endforeach()
 set_tests_properties(mcu.app_seed PROPERTIES FIXTURES_SETUP mcu_seed)
+# The longest after the rigs: started early, beside a CAN rig.
+set_tests_properties(mcu.app_powerloss PROPERTIES COST 90)
