@@ -49,8 +49,8 @@ add_executable(psocal-sim
   tools/montecarlo_plot.cpp tools/stream_command.cpp tools/table2_plot.cpp
 )
 target_link_libraries(psocal-sim PRIVATE
-  psocal_host_sim psocal_sim_backends psocal::firmware psocal::hal_mbedtls psocal::hal_doubles
-  CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads psocal_warnings)
+  psocal_host_sim psocal_sim_backends psocal::host_client psocal::firmware psocal::hal_mbedtls
+  psocal::hal_doubles CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads psocal_warnings)
 
 add_subdirectory(tests)
 include(tests/firmware_sim_tests.cmake)

@@ -10,6 +10,7 @@ endif()
 add_subdirectory(acquisition)
 add_subdirectory(protocol)
 add_subdirectory(firmware)
+add_subdirectory(host_client)
 # Fuzz targets: replayed on their corpora here; libFuzzer binaries in the fuzz preset.
 if(PSOCAL_BUILD_TOOLS OR PSOCAL_FUZZ)
   add_subdirectory(fuzz)

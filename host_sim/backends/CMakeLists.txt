@@ -1,11 +1,11 @@
 # Simulated HAL backends (ArduPilot SITL style): ordinary implementations of the HAL
 # interfaces for the host, with fault knobs, plus the simulated nodes on the bus (pulse
-# front-end, pose fixture, host) and candump formatting. Host only.
+# front-end, pose fixture) and candump formatting. The host on that bus is psocal::host_client,
+# the client psocalctl uses too. Host only.
 add_library(psocal_sim_backends STATIC
   src/bus_model.cpp
   src/candump.cpp
   src/front_end.cpp
-  src/host_node.cpp
   src/pose_fixture.cpp
   src/sim_can_bus.cpp
   src/sim_digital_io.cpp

@@ -7,7 +7,6 @@
 #include "psocal/schedule.hpp"
 #include "psocal/sim/backends/candump.hpp"
 #include "psocal/sim/backends/front_end.hpp"
-#include "psocal/sim/backends/host_node.hpp"
 #include "psocal/sim/backends/pose_fixture.hpp"
 #include "psocal/sim/backends/sim_can_bus.hpp"
 #include "psocal/sim/backends/sim_clock.hpp"
@@ -266,39 +265,6 @@ TEST(PoseFixture, TurnsToThePoseTheStatusAsksForAfterTheDwell) {
   EXPECT_FALSE(fixture.moving());
   EXPECT_NEAR((front_end.up() - twelve_position_schedule<double>()[1]).norm(), 0.0, 1e-9);
   EXPECT_EQ(fixture.turns(), 1u);
-}
-
-// The forged-challenge oracle closed: the host node signs only a challenge answering its own
-// request, and none when a second one (a forger's) arrives for the same tag.
-TEST(HostNode, SignsOnlyASingleChallengeAnsweringItsOwnRequest) {
-  SimClock clock;
-  SimCanBus bus(clock);
-  SimCanEndpoint& host_link = bus.attach("host");
-  SimCanEndpoint& unit = bus.attach("unit");
-  SimCanEndpoint& forger = bus.attach("forger");
-  HostNode host(host_link, 3);
-  const auto challenge_frame = [](std::uint8_t tag, std::uint8_t fill) {
-    protocol::AuthChallengeFrame c;
-    c.tag = tag;
-    for (std::uint8_t& b : c.challenge) b = fill;
-    return to_hal(protocol::encode(c, 3));
-  };
-  forger.send(challenge_frame(1, 0xEE));  // unrequested: tag 1 is not yet sent
-  host.tick();
-  const std::uint8_t tag = host.send(protocol::Opcode::kAuthChallenge, {5, 0, 0, 0, 0, 0});
-  ASSERT_EQ(tag, 1);
-  EXPECT_FALSE(host.challenge(tag)) << "a challenge from before the request is not signed";
-  unit.send(challenge_frame(tag, 0x11));
-  host.tick();
-  ASSERT_TRUE(host.challenge(tag));
-  EXPECT_EQ(host.challenge(tag)->challenge[0], 0x11);
-  forger.send(challenge_frame(tag, 0xEE));
-  host.tick();
-  EXPECT_FALSE(host.challenge(tag)) << "two challenges for one request: sign neither";
-  const std::uint8_t other = host.send(protocol::Opcode::kStatusRequest);
-  unit.send(challenge_frame(other, 0x22));
-  host.tick();
-  EXPECT_FALSE(host.challenge(other)) << "no auth_challenge was sent with that tag";
 }
 
 TEST(Candump, FormatsAndParsesBackTheLogFormat) {

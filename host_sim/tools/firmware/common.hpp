@@ -8,12 +8,12 @@
 #include "psocal/gauge.hpp"
 #include "psocal/hal/doubles/entropy_stub.hpp"
 #include "psocal/hal/mbedtls/hmac_authenticator.hpp"
+#include "psocal/host/host_client.hpp"
 #include "psocal/protocol/any_frame.hpp"
 #include "psocal/protocol/hal_frames.hpp"
 #include "psocal/schedule.hpp"
 #include "psocal/sim/backends/candump.hpp"
 #include "psocal/sim/backends/front_end.hpp"
-#include "psocal/sim/backends/host_node.hpp"
 #include "psocal/sim/backends/pose_fixture.hpp"
 #include "psocal/sim/backends/sim_can_bus.hpp"
 #include "psocal/sim/backends/sim_clock.hpp"
@@ -35,6 +35,8 @@
 namespace psocal::sim::tool::firmware_run {
 
 
+using host::HostClient;
+using host::ResultSet;
 using protocol::AckCode;
 using protocol::Opcode;
 using protocol::UnitState;

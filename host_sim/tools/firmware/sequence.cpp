@@ -5,7 +5,7 @@
 namespace psocal::sim::tool::firmware_run {
 
 void run_sequence(World& world, TrafficMonitor& monitor, RunReport& report) {
-  HostNode& host = world.host();
+  HostClient& host = world.host();
   const auto heartbeat_says = [&](std::uint16_t record) {
     const auto& h = host.heartbeat();
     return h && h->state == UnitState::kIdle && (h->flags & protocol::kFlagCalibrationValid) &&

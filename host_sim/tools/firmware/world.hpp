@@ -53,7 +53,8 @@ struct Calibration {
   std::uint16_t record_counter = 0;
 };
 
-class World {
+// The world is also how the host waits for an answer: by stepping it.
+class World final : public host::AnswerWait {
  public:
   World(const FirmwareOptions& options, TrafficMonitor& monitor)
       : options_(options),
@@ -79,7 +80,7 @@ class World {
   }
 
   std::uint64_t now_us() const { return clock_.now_us(); }
-  HostNode& host() { return host_; }
+  HostClient& host() { return host_; }
   SimFrontEnd& front_end() { return front_end_; }
   const SimStorage& storage() const { return storage_; }
   const SimDigitalIo& io() const { return io_; }
@@ -141,11 +142,15 @@ class World {
     }
   }
 
+  /// One answer awaited by the host: a second of simulated time, else run_until() throws.
+  bool until(const std::function<bool()>& done, const char* what) override {
+    run_until(done, 1.0, what);
+    return true;
+  }
+
   /// Sends a command and waits for its ack; throws unless the ack is ok.
   protocol::AckFrame command(Opcode opcode, const std::array<std::uint8_t, 6>& args = {}) {
-    const std::uint8_t tag = host_.send(opcode, args);
-    run_until([&] { return host_.ack(tag).has_value(); }, 1.0, "an ack");
-    const protocol::AckFrame ack = *host_.ack(tag);
+    const protocol::AckFrame ack = *host_.command(*this, opcode, args);
     if (ack.code != AckCode::kOk) {
       throw std::runtime_error("command refused: " + describe_ack(ack));
     }
@@ -156,31 +161,28 @@ class World {
   /// runs that command; throws unless it is acknowledged ok. A commit is bound to the result
   /// frames the host received last (read_parameters 1 first).
   protocol::AckFrame authorised(Opcode opcode, std::uint8_t arg0 = 0) {
-    protocol::AuthRequest request;
-    request.opcode = opcode;
-    request.args[0] = arg0;
-    if (opcode == Opcode::kCommit && !host_.results().subject(request.subject)) {
-      throw std::runtime_error("no complete result to bind the commit to");
-    }
-    const std::uint8_t tag = host_.send(Opcode::kAuthChallenge,
-                                        {static_cast<std::uint8_t>(opcode), arg0, 0, 0, 0, 0});
-    run_until([&] { return host_.ack(tag).has_value(); }, 1.0, "the challenge's ack");
-    const protocol::AckFrame ack = *host_.ack(tag);
-    if (ack.code != AckCode::kOk) throw std::runtime_error("challenge refused: " + describe_ack(ack));
-    const auto challenge = host_.challenge(tag);
-    if (!challenge) throw std::runtime_error("no single challenge answered the request");
-    request.node_id = config_.node_id;
-    request.unit_id = config_.unit_id;
-    request.record_counter = ack.detail;
-    std::copy(challenge->challenge, challenge->challenge + protocol::kChallengeBytes,
-              request.challenge);
     hal::HmacAuthenticator service_key(key_bytes(), sizeof kDemoDeviceKey - 1);
-    const auto response_tag = host_.respond(request, service_key);
-    if (!response_tag) throw std::runtime_error("the service key cannot compute a response");
-    run_until([&] { return host_.ack(*response_tag).has_value(); }, 1.0, "the response's ack");
-    const protocol::AckFrame done = *host_.ack(*response_tag);
-    if (done.code != AckCode::kOk) throw std::runtime_error("refused: " + describe_ack(done));
-    return done;
+    const host::AuthOutcome outcome =
+        host_.authorise(*this, opcode, arg0, config_.unit_id, service_key);
+    switch (outcome.step) {
+      case host::AuthStep::kRan: break;
+      case host::AuthStep::kNoResultToBind:
+        throw std::runtime_error("no complete result to bind the commit to");
+      case host::AuthStep::kChallengeRefused:
+        throw std::runtime_error("challenge refused: " + describe_ack(outcome.ack));
+      case host::AuthStep::kNoChallenge:
+      case host::AuthStep::kManyChallenges:
+        throw std::runtime_error("no single challenge answered the request");
+      case host::AuthStep::kKeyCannotSign:
+        throw std::runtime_error("the service key cannot compute a response");
+      case host::AuthStep::kChallengeUnanswered:
+      case host::AuthStep::kResponseUnanswered:  // until() throws first
+        throw std::runtime_error("no answer to the authorisation");
+    }
+    if (outcome.ack.code != AckCode::kOk) {
+      throw std::runtime_error("refused: " + describe_ack(outcome.ack));
+    }
+    return outcome.ack;
   }
 
   double seconds() const { return static_cast<double>(clock_.now_us() - epoch_us()) * 1e-6; }
@@ -232,7 +234,7 @@ class World {
   hal::EntropyStub entropy_;  // seeded from --seed: a run is reproducible, never a product source
   SimFrontEnd front_end_;
   PoseFixture fixture_;
-  HostNode host_;
+  HostClient host_;
   firmware::AppConfig<double> config_{};
   std::unique_ptr<firmware::Application<double>> app_;
   PollTimes times_;
