@@ -21,7 +21,12 @@ target_link_libraries(psocald PRIVATE
   psocal::firmware psocal::hal_linux psocal::hal_socketcan psocal::hal_gpiod psocal::hal_mbedtls
   psocal_linux_common CLI11::CLI11 nlohmann_json::nlohmann_json psocal_warnings)
 
-add_executable(psocalctl psocalctl/main.cpp psocalctl/fleet.cpp)
+# psocalctl: the command line (main.cpp), the session with one unit, one file per subcommand
+# group, and the fleet. The protocol's host side is psocal::host_client, the simulator's too.
+add_executable(psocalctl
+  psocalctl/main.cpp psocalctl/session.cpp psocalctl/output.cpp
+  psocalctl/query.cpp psocalctl/authorise.cpp psocalctl/calibrate.cpp psocalctl/monitor.cpp
+  psocalctl/fleet.cpp)
 target_link_libraries(psocalctl PRIVATE
-  psocal::core psocal::hal_socketcan psocal::hal_mbedtls psocal_linux_common
+  psocal::core psocal::host_client psocal::hal_socketcan psocal::hal_mbedtls psocal_linux_common
   CLI11::CLI11 nlohmann_json::nlohmann_json psocal_warnings)
