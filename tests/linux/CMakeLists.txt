@@ -10,7 +10,8 @@ add_executable(psocal-linux-tests file_storage_test.cpp daemon_config_test.cpp
 target_compile_definitions(psocal-linux-tests PRIVATE
   PSOCAL_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/firmware/linux/dist/psocald.json")
 target_link_libraries(psocal-linux-tests PRIVATE
-  psocal::hal_linux psocal_psocald_config psocal_linux_common nlohmann_json::nlohmann_json
+  psocal::hal_linux psocal::hal_doubles psocal_psocald_config psocal_linux_common
+  nlohmann_json::nlohmann_json
   GTest::gtest_main psocal_warnings)
 gtest_discover_tests(psocal-linux-tests TEST_PREFIX "linux." PROPERTIES LABELS "unit")
 

@@ -2,6 +2,7 @@
 // the sd_notify datagrams and watchdog interval, and the poll loop's timeouts.
 #include "daemon_config.hpp"
 #include "loop_policy.hpp"
+#include "psocal/hal/doubles/can_link_spy.hpp"
 #include "psocal/linux/key_file.hpp"
 #include "service_notify.hpp"
 #include "temporary_directory.hpp"
@@ -101,6 +102,28 @@ TEST(LoopPolicy, StalledSendsBackOffInsteadOfSpinning) {
   EXPECT_EQ(poll_timeout_ms(1000, false, true, 0), kSendRetryMs);
   EXPECT_EQ(poll_timeout_ms(1, false, true, 0), 1);
   EXPECT_EQ(poll_timeout_ms(1000, true, false, 0), 0);
+}
+
+// A poll that read frames without finding the link empty may have left more; one that found
+// it empty, or read nothing (a unit in fault reads no frames), has not.
+TEST(LoopPolicy, TheDrainWatchTellsWhetherAPollLeftFramesWaiting) {
+  hal::CanLinkSpy spy;
+  DrainWatch link(spy);
+  hal::CanFrame frame;
+  spy.inbox.resize(3);
+  link.start_poll();
+  EXPECT_FALSE(link.more_waiting()) << "nothing read yet";
+  EXPECT_TRUE(link.receive(frame));
+  EXPECT_TRUE(link.receive(frame));
+  EXPECT_TRUE(link.more_waiting()) << "a budget of two frames filled, one still waiting";
+  link.start_poll();
+  EXPECT_TRUE(link.receive(frame));
+  EXPECT_FALSE(link.receive(frame));
+  EXPECT_FALSE(link.more_waiting()) << "the link came up empty";
+  link.start_poll();
+  EXPECT_FALSE(link.more_waiting());
+  EXPECT_EQ(link.send(frame), hal::CanSend::kSent);
+  EXPECT_EQ(spy.sent.size(), 1u) << "sends go straight through";
 }
 
 TEST(LoopPolicy, TimeoutsNeverExceedIntNorHalfTheWatchdog) {

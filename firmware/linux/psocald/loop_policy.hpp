@@ -1,7 +1,9 @@
-// How long psocald's poll(2) may sleep and what it waits for: small pure functions, so the
-// loop's edge cases (a send queue the kernel will not take, timeouts beyond int, the watchdog)
-// are tested without a bus.
+// How long psocald's poll(2) may sleep, what it waits for, and whether to poll the application
+// again before sleeping: small pieces, so the loop's edge cases (a send queue the kernel will
+// not take, timeouts beyond int, the watchdog, a burst of frames) are tested without a bus.
 #pragma once
+
+#include "psocal/hal/can_link.hpp"
 
 #include <climits>
 #include <cstddef>
@@ -33,5 +35,41 @@ inline int poll_timeout_ms(std::uint32_t configured_ms, bool solving, bool send_
   if (ms > static_cast<std::uint64_t>(INT_MAX)) ms = static_cast<std::uint64_t>(INT_MAX);
   return static_cast<int>(ms);
 }
+
+/// The CAN link as psocald hands it to the application, so that the loop knows whether a
+/// poll() left frames waiting: the application reads a bounded number of frames a poll, and
+/// one that read frames without finding the link empty may have left more. Everything else
+/// goes straight through.
+class DrainWatch final : public hal::CanLink {
+ public:
+  explicit DrainWatch(hal::CanLink& link) : link_(link) {}
+
+  hal::CanSend send(const hal::CanFrame& frame) override { return link_.send(frame); }
+  bool receive(hal::CanFrame& out) override {
+    const bool got = link_.receive(out);
+    if (got) {
+      ++received_;
+    } else {
+      came_up_empty_ = true;
+    }
+    return got;
+  }
+  void flush() override { link_.flush(); }
+  hal::BusState state() const override { return link_.state(); }
+  const hal::CanErrors& errors() const override { return link_.errors(); }
+
+  /// Starts watching one poll().
+  void start_poll() {
+    received_ = 0;
+    came_up_empty_ = false;
+  }
+  /// Whether frames may still be waiting: the poll read some and never found the link empty.
+  bool more_waiting() const { return received_ > 0 && !came_up_empty_; }
+
+ private:
+  hal::CanLink& link_;
+  std::uint32_t received_ = 0;
+  bool came_up_empty_ = false;
+};
 
 }  // namespace psocal::linux_board

@@ -88,101 +88,130 @@ void log_counters(const firmware::AppCounters& c, const hal::SocketCanLink& can)
       can.counters().link_down, can.counters().lost_in_kernel);
 }
 
-int run(const DaemonConfig& config) {
+// The backends psocald composes from its configuration; the optional ones stay null.
+struct Backends {
+  std::unique_ptr<hal::SocketCanLink> can;
+  std::unique_ptr<hal::GpiodIo> gpio_io;
+  std::unique_ptr<hal::GpiodPulseSource> gpio_pulses;
+  std::unique_ptr<hal::HmacAuthenticator> mac;
+  std::unique_ptr<hal::SysfsTemperature> temperature;
+};
+
+bool open_can(const DaemonConfig& config, Backends& b) {
   std::string error;
   hal::SocketCanConfig can_config;
   can_config.interface = config.can_interface;
   can_config.fd_frames = config.can_fd;
   can_config.filters = unit_filters(config.app.node_id);
   can_config.receive_buffer_bytes = 4 << 20;  // seconds of frames while the CPU is busy
-  auto can = hal::SocketCanLink::open(can_config, error);
-  if (!can) {
-    log(kError, "CAN: %s", error.c_str());
-    return 2;
-  }
+  b.can = hal::SocketCanLink::open(can_config, error);
+  if (!b.can) log(kError, "CAN: %s", error.c_str());
+  return b.can != nullptr;
+}
 
-  NoDigitalIo no_io;
-  std::unique_ptr<hal::GpiodIo> gpio_io;
-  if (config.use_gpio_io) {
-    gpio_io = hal::GpiodIo::open(config.gpio_io, error);
-    if (!gpio_io) {
-      log(kError, "GPIO: %s", error.c_str());
-      return 2;
-    }
+bool open_gpio(const DaemonConfig& config, Backends& b) {
+  std::string error;
+  if (config.use_gpio_io && !(b.gpio_io = hal::GpiodIo::open(config.gpio_io, error))) {
+    log(kError, "GPIO: %s", error.c_str());
+    return false;
   }
-  std::unique_ptr<hal::GpiodPulseSource> gpio_pulses;
-  if (config.use_gpio_pulses) {
-    gpio_pulses = hal::GpiodPulseSource::open(config.gpio_pulses, error);
-    if (!gpio_pulses) {
-      log(kError, "GPIO pulses: %s", error.c_str());
-      return 2;
-    }
+  if (config.use_gpio_pulses &&
+      !(b.gpio_pulses = hal::GpiodPulseSource::open(config.gpio_pulses, error))) {
+    log(kError, "GPIO pulses: %s", error.c_str());
+    return false;
   }
-  std::unique_ptr<hal::HmacAuthenticator> mac;
-  if (!config.device_key_file.empty()) {
-    std::vector<std::uint8_t> key;
-    std::string key_path;
-    if (!linux_board::key_file_path(config.device_key_file, std::getenv("CREDENTIALS_DIRECTORY"),
-                                    key_path, error) ||
-        !linux_board::read_key_file(key_path, key, error)) {
-      log(kError, "%s", error.c_str());
-      return 2;
-    }
-    mac = std::make_unique<hal::HmacAuthenticator>(key.data(), key.size());
-    linux_board::wipe_key(key);  // the authenticator holds the only copy, wiped when it goes
-  }
-  hal::GetrandomEntropy entropy;
+  return true;
+}
 
-  hal::MonotonicClock clock;
-  hal::FileStorage storage(config.storage_dir);
-  // The thermal model's two slots beside the records' (thermal0.bin, thermal1.bin).
-  hal::FileStorage thermal_storage(config.storage_dir, hal::FileStorage::kThermalSlotSize, "thermal");
-  hal::DigitalIo& io = gpio_io ? static_cast<hal::DigitalIo&>(*gpio_io) : no_io;
-  std::unique_ptr<hal::SysfsTemperature> temperature;
+bool load_device_key(const DaemonConfig& config, Backends& b) {
+  if (config.device_key_file.empty()) return true;
+  std::string error;
+  std::vector<std::uint8_t> key;
+  std::string key_path;
+  if (!linux_board::key_file_path(config.device_key_file, std::getenv("CREDENTIALS_DIRECTORY"),
+                                  key_path, error) ||
+      !linux_board::read_key_file(key_path, key, error)) {
+    log(kError, "%s", error.c_str());
+    return false;
+  }
+  b.mac = std::make_unique<hal::HmacAuthenticator>(key.data(), key.size());
+  linux_board::wipe_key(key);  // the authenticator holds the only copy, wiped when it goes
+  return true;
+}
+
+bool open_backends(const DaemonConfig& config, Backends& b) {
+  if (!open_can(config, b) || !open_gpio(config, b) || !load_device_key(config, b)) return false;
   if (!config.temperature.path.empty()) {
-    temperature = std::make_unique<hal::SysfsTemperature>(config.temperature);
+    b.temperature = std::make_unique<hal::SysfsTemperature>(config.temperature);
   }
-  firmware::Application<double> app(firmware::Platform{clock, *can, io, storage,
-                                                       gpio_pulses.get(), mac.get(), &entropy,
-                                                       temperature.get(), &thermal_storage});
+  return true;
+}
 
-  const int signal_fd = blocked_signal_fd();
-  if (signal_fd < 0) {
-    log(kError, "signalfd: %s", std::strerror(errno));
-    return 2;
+// What the loop last logged of the unit and the bus, so that it logs changes only.
+struct Logged {
+  protocol::UnitState state;
+  Status error;
+  hal::BusState bus;
+  std::uint32_t gaps = 0;
+};
+
+void log_changes(firmware::Application<double>& app, const hal::SocketCanLink& can, Logged& last) {
+  if (app.state() != last.state) {
+    last.state = app.state();
+    log(kInfo, "state %s (flags %s)", protocol::to_string(last.state),
+        linux_board::flags_text(app.flags()).c_str());
   }
-
-  const Status started = app.start(config.app);
-  if (started != Status::kOk) {
-    log(kError, "configuration refused by the firmware: %s", to_string(started));
-    return 2;
+  if (app.last_error() != last.error) {
+    last.error = app.last_error();
+    if (last.error != Status::kOk) log(kWarning, "failure: %s", to_string(last.error));
   }
-  log(kNotice, "started: node %u on %s%s, pulses from %s, storage %s, %s", config.app.node_id,
-      config.can_interface.c_str(), can->fd_enabled() ? " (CAN FD frames accepted)" : "",
-      config.use_gpio_pulses ? "GPIO" : "CAN",
-      config.storage_dir.c_str(), mac ? "challenge-response key loaded" : "no device key");
+  if (can.state() != last.bus) {
+    last.bus = can.state();
+    log(kWarning, "CAN controller %s", hal::to_string(last.bus));
+  }
+  if (app.counters().pulse_gaps != last.gaps) {
+    if (last.gaps == 0) log(kWarning, "lost or out-of-order pulse frames");
+    last.gaps = app.counters().pulse_gaps;
+  }
+}
 
+// True when a signal asked psocald to stop.
+bool signalled(int signal_fd) {
+  signalfd_siginfo info{};
+  if (::read(signal_fd, &info, sizeof info) != static_cast<ssize_t>(sizeof info)) return false;
+  log(kNotice, "signal %u: shutting down", info.ssi_signo);
+  return true;
+}
+
+// Each poll() reads a bounded number of frames; keep polling while the link still had frames
+// after one, so a burst is drained, but bounded so the signal and the solver get their turn.
+void poll_until_drained(firmware::Application<double>& app, linux_board::DrainWatch& link) {
+  for (int slice = 0; slice < 64; ++slice) {
+    link.start_poll();
+    app.poll();
+    if (!link.more_waiting()) break;
+  }
+}
+
+// The loop of a started unit: sleeps in poll(2) on the signal, the CAN socket and the GPIO
+// lines, polls the application, flushes and pings the watchdog, logs what changed. The exit
+// status: 0 on a signal, 1 when poll(2) itself failed.
+int serve(const DaemonConfig& config, firmware::Application<double>& app, Backends& b,
+          linux_board::DrainWatch& link, const hal::Clock& clock, int signal_fd) {
   linux_board::ServiceNotifier notifier;
   const std::uint64_t watchdog_us = notifier.watchdog_us();
   if (!notifier.send("READY=1")) log(kWarning, "sd_notify: %s", std::strerror(errno));
   std::uint64_t next_ping_us = clock.now_us();
-
-  std::vector<pollfd> fds;
-  fds.push_back({signal_fd, POLLIN, 0});
-  fds.push_back({can->fd(), POLLIN, 0});
-  if (gpio_pulses) {
-    for (int fd : gpio_pulses->fds()) fds.push_back({fd, POLLIN, 0});
+  std::vector<pollfd> fds{{signal_fd, POLLIN, 0}, {b.can->fd(), POLLIN, 0}};
+  if (b.gpio_pulses) {
+    for (int fd : b.gpio_pulses->fds()) fds.push_back({fd, POLLIN, 0});
   }
-
-  protocol::UnitState last_state = app.state();
-  Status last_error = app.last_error();
-  hal::BusState last_bus = can->state();
-  std::uint32_t last_gaps = 0;
-  log(kInfo, "state %s", protocol::to_string(last_state));
-  int exit_status = 0;
+  Logged logged{app.state(), app.last_error(), b.can->state()};
+  log(kInfo, "state %s", protocol::to_string(logged.state));
   bool send_stalled = false;
+  int exit_status = 0;
   for (;;) {
-    fds[1].events = linux_board::can_events(can->queued(), send_stalled);
+    fds[1].events = linux_board::can_events(b.can->queued(), send_stalled);
     const bool busy = app.state() == protocol::UnitState::kSolving;
     const int ready = ::poll(fds.data(), fds.size(),
                              linux_board::poll_timeout_ms(config.poll_timeout_ms, busy,
@@ -192,49 +221,54 @@ int run(const DaemonConfig& config) {
       exit_status = 1;  // a failure, so that systemd's Restart=on-failure restarts it
       break;
     }
-    if (fds[0].revents & POLLIN) {
-      signalfd_siginfo info{};
-      if (::read(signal_fd, &info, sizeof info) == static_cast<ssize_t>(sizeof info)) {
-        log(kNotice, "signal %u: shutting down", info.ssi_signo);
-        break;
-      }
-    }
-    // Each poll() handles a bounded number of frames; keep slicing while frames arrive so a
-    // burst is drained, but bounded so the signal and the solver still get their turn.
-    for (int slice = 0; slice < 64; ++slice) {
-      const std::uint32_t before = app.counters().frames_received;
-      app.poll();
-      if (slice >= 1 && app.counters().frames_received == before) break;
-    }
-    const std::size_t queued = can->queued();
-    can->flush();
-    send_stalled = queued > 0 && can->queued() >= queued;
+    if ((fds[0].revents & POLLIN) && signalled(signal_fd)) break;
+    poll_until_drained(app, link);
+    const std::size_t queued = b.can->queued();
+    b.can->flush();
+    send_stalled = queued > 0 && b.can->queued() >= queued;
     if (watchdog_us > 0 && clock.now_us() >= next_ping_us) {
       notifier.send("WATCHDOG=1");  // only a loop that runs pings
       next_ping_us = clock.now_us() + watchdog_us / 2u;
     }
-
-    if (app.state() != last_state) {
-      last_state = app.state();
-      log(kInfo, "state %s (flags %s)", protocol::to_string(last_state),
-          linux_board::flags_text(app.flags()).c_str());
-    }
-    if (app.last_error() != last_error) {
-      last_error = app.last_error();
-      if (last_error != Status::kOk) log(kWarning, "failure: %s", to_string(last_error));
-    }
-    if (can->state() != last_bus) {
-      last_bus = can->state();
-      log(kWarning, "CAN controller %s", hal::to_string(last_bus));
-    }
-    if (app.counters().pulse_gaps != last_gaps) {
-      if (last_gaps == 0) log(kWarning, "lost or out-of-order pulse frames");
-      last_gaps = app.counters().pulse_gaps;
-    }
+    log_changes(app, *b.can, logged);
   }
-  can->flush();
-  log_counters(app.counters(), *can);
+  b.can->flush();
+  log_counters(app.counters(), *b.can);
   notifier.send("STOPPING=1");
+  return exit_status;
+}
+
+int run(const DaemonConfig& config) {
+  Backends b;
+  if (!open_backends(config, b)) return 2;
+  NoDigitalIo no_io;
+  hal::DigitalIo& io = b.gpio_io ? static_cast<hal::DigitalIo&>(*b.gpio_io) : no_io;
+  hal::GetrandomEntropy entropy;
+  hal::MonotonicClock clock;
+  hal::FileStorage storage(config.storage_dir);
+  // The thermal model's two slots beside the records' (thermal0.bin, thermal1.bin).
+  hal::FileStorage thermal_storage(config.storage_dir, hal::FileStorage::kThermalSlotSize, "thermal");
+  linux_board::DrainWatch link(*b.can);
+  firmware::Application<double> app(firmware::Platform{clock, link, io, storage,
+                                                       b.gpio_pulses.get(), b.mac.get(), &entropy,
+                                                       b.temperature.get(), &thermal_storage});
+
+  const int signal_fd = blocked_signal_fd();
+  if (signal_fd < 0) {
+    log(kError, "signalfd: %s", std::strerror(errno));
+    return 2;
+  }
+  const Status started = app.start(config.app);
+  if (started != Status::kOk) {
+    log(kError, "configuration refused by the firmware: %s", to_string(started));
+    return 2;
+  }
+  log(kNotice, "started: node %u on %s%s, pulses from %s, storage %s, %s", config.app.node_id,
+      config.can_interface.c_str(), b.can->fd_enabled() ? " (CAN FD frames accepted)" : "",
+      config.use_gpio_pulses ? "GPIO" : "CAN",
+      config.storage_dir.c_str(), b.mac ? "challenge-response key loaded" : "no device key");
+
+  const int exit_status = serve(config, app, b, link, clock, signal_fd);
   log(kNotice, "stopped in state %s", protocol::to_string(app.state()));
   ::close(signal_fd);
   return exit_status;
