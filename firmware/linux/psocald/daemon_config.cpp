@@ -99,6 +99,148 @@ hal::GpioLineConfig line_of(const Section& parent, const char* key) {
   return line;
 }
 
+void read_can(const Section& can, DaemonConfig& out) {
+  take(can, "interface", out.can_interface);
+  take(can, "fd", out.can_fd);
+  take(can, "node_id", out.app.node_id);  // an integer of 0..255, checked by take()
+  if (out.app.node_id > protocol::kMaxNodeId) throw std::runtime_error("can.node_id: 0..15");
+}
+
+void read_gpio(const Section& gpio, DaemonConfig& out) {
+  out.use_gpio_io = true;
+  take(gpio, "chip", out.gpio_io.chip);
+  if (gpio.contains("status_led")) out.gpio_io.status_led = line_of(gpio, "status_led");
+  if (gpio.contains("calibrate_strap")) {
+    out.gpio_io.calibrate_strap = line_of(gpio, "calibrate_strap");
+  }
+  if (gpio.contains("service_interlock")) {
+    out.gpio_io.service_interlock = line_of(gpio, "service_interlock");
+  }
+}
+
+// Pulses counted on GPIO lines: one up line per axis, a down line where the sensor has one.
+void read_gpio_pulses(const Section& pulses, DaemonConfig& out) {
+  out.use_gpio_pulses = true;
+  out.app.pulse_input = firmware::PulseInput::kPulseSource;
+  auto& g = out.gpio_pulses;
+  g.chip = out.gpio_io.chip;
+  take(pulses, "chip", g.chip);
+  g.gate_us = out.app.can_gate_us;
+  take(pulses, "grace_us", g.grace_us);
+  static const char* const kUp[] = {"x+", "y+", "z+"};
+  static const char* const kDown[] = {"x-", "y-", "z-"};
+  const Section lines = object_in(pulses, "lines");
+  for (std::size_t a = 0; a < 3; ++a) {
+    g.up[a] = line_of(lines, kUp[a]);
+    if (lines.contains(kDown[a])) g.down[a] = line_of(lines, kDown[a]);
+  }
+}
+
+void read_pulses(const Section& pulses, DaemonConfig& out) {
+  std::string source = "can";
+  take(pulses, "source", source);
+  take(pulses, "gate_us", out.app.can_gate_us);
+  if (source == "gpio") {
+    read_gpio_pulses(pulses, out);
+  } else if (source == "can") {
+    std::string kind = "accumulated";
+    take(pulses, "kind", kind);
+    if (kind == "accumulated") out.app.can_pulse_kind = hal::PulseKind::kAccumulated;
+    else if (kind == "level") out.app.can_pulse_kind = hal::PulseKind::kLevel;
+    else throw std::runtime_error("pulses.kind: accumulated or level");
+  } else {
+    throw std::runtime_error("pulses.source: can or gpio");
+  }
+}
+
+void read_temperature(const Section& t, DaemonConfig& out) {
+  take(t, "path", out.temperature.path);
+  if (out.temperature.path.empty()) throw std::runtime_error("temperature.path: empty");
+  take(t, "scale", out.temperature.scale);
+  take(t, "offset", out.temperature.offset);
+  if (!(out.temperature.scale > 0)) throw std::runtime_error("temperature.scale: need > 0");
+}
+
+void read_sensor(const Section& sensor, DaemonConfig& out) {
+  auto& nominal = out.app.nominal;
+  take_vec3(sensor, "scale", nominal.scale);
+  take_vec3(sensor, "zero_g", nominal.zero_g);
+  take(sensor, "scale_tolerance", nominal.scale_tolerance);
+  take(sensor, "cross_axis_bound", nominal.cross_axis_bound);
+  take(sensor, "bias_bound", nominal.bias_bound);
+  take(sensor, "gravity", nominal.gravity);
+}
+
+void read_thresholds(const Section& t, DaemonConfig& out) {
+  auto& app = out.app;
+  take(t, "max_residual_rms_ug", app.quality.max_residual_rms_ug);
+  take(t, "max_condition", app.quality.max_condition);
+  take(t, "min_poses", app.quality.min_poses);
+  take(t, "self_check_ug", app.self_check_threshold_ug);
+  take(t, "static_enter_ug", app.detector.enter_ug);
+  take(t, "static_exit_ug", app.detector.exit_ug);
+  take(t, "min_dwell_s", app.detector.min_dwell_s);
+  take(t, "max_dwell_s", app.detector.max_dwell_s);
+}
+
+void read_calibration(const Section& c, DaemonConfig& out) {
+  auto& app = out.app;
+  take(c, "auto_commit", app.auto_commit);
+  take(c, "auto_commit_self_calibration", app.auto_commit_self_calibration);
+  take(c, "pose_timeout_ms", app.pose_timeout_ms);
+  take(c, "calibration_timeout_ms", app.calibration_timeout_ms);
+  take(c, "force_decimation", app.force_decimation);
+  take(c, "in_use", app.in_use);
+  take(c, "seed", app.seed);
+}
+
+void read_auth(const Section& a, DaemonConfig& out) {
+  auto& app = out.app;
+  if (a.contains("modes")) {
+    std::uint8_t modes = 0;
+    for (const auto& m : a.at("modes")) {
+      const std::string mode = m.is_string() ? m.get<std::string>() : std::string();
+      if (mode == "interlock") modes |= firmware::kAuthInterlock;
+      else if (mode == "challenge") modes |= firmware::kAuthChallenge;
+      else throw std::runtime_error("auth.modes: interlock, challenge");
+    }
+    app.auth.modes = modes;
+  }
+  take(a, "unit_id", app.unit_id);
+  take(a, "challenge_ms", app.auth.challenge_ms);
+  take(a, "backoff_ms", app.auth.backoff_ms);
+  take(a, "max_backoff_ms", app.auth.max_backoff_ms);
+}
+
+// The sections of the file, read in this order: pulses take the GPIO chip from gpio.
+using SectionReader = void (*)(const Section&, DaemonConfig&);
+struct SectionEntry {
+  const char* key;
+  SectionReader read;
+};
+constexpr SectionEntry kSections[] = {
+    {"gpio", read_gpio},
+    {"pulses", read_pulses},
+    {"temperature", read_temperature},
+    {"sensor", read_sensor},
+    {"thresholds", read_thresholds},
+    {"calibration", read_calibration},
+    {"auth", read_auth},
+};
+
+void read_document(const json& root, DaemonConfig& out) {
+  // Any other document would read as all defaults.
+  if (!root.is_object()) throw std::runtime_error("the configuration must be a JSON object");
+  const Section top{root, ""};
+  if (root.contains("can")) read_can(object_in(top, "can"), out);
+  take(top, "storage_dir", out.storage_dir);
+  take(top, "device_key_file", out.device_key_file);
+  take(top, "poll_timeout_ms", out.poll_timeout_ms);
+  for (const SectionEntry& section : kSections) {
+    if (root.contains(section.key)) section.read(object_in(top, section.key), out);
+  }
+}
+
 }  // namespace
 
 bool load_daemon_config(const std::string& path, DaemonConfig& out, std::string& error) {
@@ -108,125 +250,7 @@ bool load_daemon_config(const std::string& path, DaemonConfig& out, std::string&
     return false;
   }
   try {
-    const json root = json::parse(in, nullptr, true, /*ignore_comments=*/true);
-    // Any other document would read as all defaults.
-    if (!root.is_object()) throw std::runtime_error("the configuration must be a JSON object");
-    const Section top{root, ""};
-    auto& app = out.app;
-    if (root.contains("can")) {
-      const Section can = object_in(top, "can");
-      take(can, "interface", out.can_interface);
-      take(can, "fd", out.can_fd);
-      take(can, "node_id", app.node_id);  // an integer of 0..255, checked by take()
-      if (app.node_id > protocol::kMaxNodeId) throw std::runtime_error("can.node_id: 0..15");
-    }
-    take(top, "storage_dir", out.storage_dir);
-    take(top, "device_key_file", out.device_key_file);
-    take(top, "poll_timeout_ms", out.poll_timeout_ms);
-
-    if (root.contains("gpio")) {
-      const Section gpio = object_in(top, "gpio");
-      out.use_gpio_io = true;
-      take(gpio, "chip", out.gpio_io.chip);
-      if (gpio.contains("status_led")) out.gpio_io.status_led = line_of(gpio, "status_led");
-      if (gpio.contains("calibrate_strap")) {
-        out.gpio_io.calibrate_strap = line_of(gpio, "calibrate_strap");
-      }
-      if (gpio.contains("service_interlock")) {
-        out.gpio_io.service_interlock = line_of(gpio, "service_interlock");
-      }
-    }
-
-    if (root.contains("pulses")) {
-      const Section pulses = object_in(top, "pulses");
-      std::string source = "can";
-      take(pulses, "source", source);
-      take(pulses, "gate_us", app.can_gate_us);
-      if (source == "gpio") {
-        out.use_gpio_pulses = true;
-        app.pulse_input = firmware::PulseInput::kPulseSource;
-        auto& g = out.gpio_pulses;
-        g.chip = out.gpio_io.chip;
-        take(pulses, "chip", g.chip);
-        g.gate_us = app.can_gate_us;
-        take(pulses, "grace_us", g.grace_us);
-        static const char* const kUp[] = {"x+", "y+", "z+"};
-        static const char* const kDown[] = {"x-", "y-", "z-"};
-        const Section lines = object_in(pulses, "lines");
-        for (std::size_t a = 0; a < 3; ++a) {
-          g.up[a] = line_of(lines, kUp[a]);
-          if (lines.contains(kDown[a])) g.down[a] = line_of(lines, kDown[a]);
-        }
-      } else if (source == "can") {
-        std::string kind = "accumulated";
-        take(pulses, "kind", kind);
-        if (kind == "accumulated") app.can_pulse_kind = hal::PulseKind::kAccumulated;
-        else if (kind == "level") app.can_pulse_kind = hal::PulseKind::kLevel;
-        else throw std::runtime_error("pulses.kind: accumulated or level");
-      } else {
-        throw std::runtime_error("pulses.source: can or gpio");
-      }
-    }
-
-    if (root.contains("temperature")) {
-      const Section t = object_in(top, "temperature");
-      take(t, "path", out.temperature.path);
-      if (out.temperature.path.empty()) throw std::runtime_error("temperature.path: empty");
-      take(t, "scale", out.temperature.scale);
-      take(t, "offset", out.temperature.offset);
-      if (!(out.temperature.scale > 0)) throw std::runtime_error("temperature.scale: need > 0");
-    }
-
-    if (root.contains("sensor")) {
-      const Section sensor = object_in(top, "sensor");
-      take_vec3(sensor, "scale", app.nominal.scale);
-      take_vec3(sensor, "zero_g", app.nominal.zero_g);
-      take(sensor, "scale_tolerance", app.nominal.scale_tolerance);
-      take(sensor, "cross_axis_bound", app.nominal.cross_axis_bound);
-      take(sensor, "bias_bound", app.nominal.bias_bound);
-      take(sensor, "gravity", app.nominal.gravity);
-    }
-
-    if (root.contains("thresholds")) {
-      const Section t = object_in(top, "thresholds");
-      take(t, "max_residual_rms_ug", app.quality.max_residual_rms_ug);
-      take(t, "max_condition", app.quality.max_condition);
-      take(t, "min_poses", app.quality.min_poses);
-      take(t, "self_check_ug", app.self_check_threshold_ug);
-      take(t, "static_enter_ug", app.detector.enter_ug);
-      take(t, "static_exit_ug", app.detector.exit_ug);
-      take(t, "min_dwell_s", app.detector.min_dwell_s);
-      take(t, "max_dwell_s", app.detector.max_dwell_s);
-    }
-
-    if (root.contains("calibration")) {
-      const Section c = object_in(top, "calibration");
-      take(c, "auto_commit", app.auto_commit);
-      take(c, "auto_commit_self_calibration", app.auto_commit_self_calibration);
-      take(c, "pose_timeout_ms", app.pose_timeout_ms);
-      take(c, "calibration_timeout_ms", app.calibration_timeout_ms);
-      take(c, "force_decimation", app.force_decimation);
-      take(c, "in_use", app.in_use);
-      take(c, "seed", app.seed);
-    }
-
-    if (root.contains("auth")) {
-      const Section a = object_in(top, "auth");
-      if (a.contains("modes")) {
-        std::uint8_t modes = 0;
-        for (const auto& m : a.at("modes")) {
-          const std::string mode = m.is_string() ? m.get<std::string>() : std::string();
-          if (mode == "interlock") modes |= firmware::kAuthInterlock;
-          else if (mode == "challenge") modes |= firmware::kAuthChallenge;
-          else throw std::runtime_error("auth.modes: interlock, challenge");
-        }
-        app.auth.modes = modes;
-      }
-      take(a, "unit_id", app.unit_id);
-      take(a, "challenge_ms", app.auth.challenge_ms);
-      take(a, "backoff_ms", app.auth.backoff_ms);
-      take(a, "max_backoff_ms", app.auth.max_backoff_ms);
-    }
+    read_document(json::parse(in, nullptr, true, /*ignore_comments=*/true), out);
   } catch (const std::exception& e) {
     error = path + ": " + e.what();
     return false;
