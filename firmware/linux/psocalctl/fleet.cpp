@@ -1,6 +1,7 @@
 #include "fleet.hpp"
 
 #include "psocal/hal/socketcan/socketcan_link.hpp"
+#include "psocal/host/host_client.hpp"
 #include "psocal/linux/protocol_text.hpp"
 
 #include <nlohmann/json.hpp>
@@ -29,44 +30,53 @@ double now_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
+// One unit of the fleet: its client (fed the frames of its node from the shared link) and
+// how far it got.
 struct UnitProgress {
+  UnitProgress(hal::CanLink& link, std::uint8_t unit_node, std::uint8_t first_tag)
+      : client(link, unit_node, first_tag), node(unit_node) {}
+
+  host::HostClient client;
   std::uint8_t node = 0;
   std::uint8_t tag = 0;
   std::optional<protocol::AckFrame> ack;
   std::optional<protocol::StatusFrame> status;
-  std::array<std::optional<protocol::ResultFrame>, protocol::kResultItems> results{};
   std::uint32_t frames = 0;
   double started_s = 0, progress_s = 0, done_s = 0;
   std::uint8_t last_progress = 0;
   bool stalled = false;
 
-  bool results_complete() const {
-    return std::all_of(results.begin(), results.end(), [](const auto& r) { return r.has_value(); });
+  /// The result frames since the start's ack (none count before it).
+  const std::array<std::optional<protocol::ResultFrame>, protocol::kResultItems>& results() const {
+    return client.results().items;
   }
+  bool results_complete() const { return ack && client.results().complete(); }
   bool finished() const {
     return stalled || (ack && ack->code != AckCode::kOk) || done_s > 0;
   }
   bool passed() const {
-    const auto& q = results[static_cast<std::size_t>(protocol::ResultItem::kQuality)];
+    const auto& q = results()[static_cast<std::size_t>(protocol::ResultItem::kQuality)];
     return results_complete() && q && q->verdict == 0;
   }
 };
 
-void take(UnitProgress& u, const protocol::Frame& f, double now) {
+void take(UnitProgress& u, const hal::CanFrame& frame, double now) {
   ++u.frames;
-  protocol::AckFrame ack;
-  protocol::StatusFrame status;
-  protocol::ResultFrame result;
-  if (protocol::decode(f, ack) == protocol::DecodeError::kOk) {
-    if (ack.tag == u.tag && ack.opcode == Opcode::kStartCalibration) u.ack = ack;
-  } else if (protocol::decode(f, status) == protocol::DecodeError::kOk) {
+  const auto any = u.client.take(frame);
+  if (!any) return;
+  if (any->function == protocol::Function::kAck) {
+    if (any->ack.tag == u.tag && any->ack.opcode == Opcode::kStartCalibration) {
+      if (!u.ack) u.client.clear_results();  // results from before the start are not this run's
+      u.ack = any->ack;
+    }
+  } else if (any->function == protocol::Function::kStatus) {
+    const protocol::StatusFrame& status = any->status;
     if (!u.status || status.progress != u.last_progress || status.state != u.status->state) {
       u.progress_s = now;
       u.last_progress = status.progress;
     }
     u.status = status;
-  } else if (protocol::decode(f, result) == protocol::DecodeError::kOk && u.ack) {
-    u.results[static_cast<std::size_t>(result.item)] = result;
+  } else if (any->function == protocol::Function::kResult && u.ack) {
     u.progress_s = now;
   }
   if (u.done_s == 0 && u.results_complete()) u.done_s = now;
@@ -81,7 +91,7 @@ json unit_json(const UnitProgress& u) {
   if (u.done_s > 0) j["seconds"] = u.done_s - u.started_s;
   json params = json::object();
   for (std::uint8_t i = 0; i < protocol::kResultItems; ++i) {
-    const auto& r = u.results[i];
+    const auto& r = u.results()[i];
     if (!r) continue;
     json p{{"value", r->value}};
     if (r->item == protocol::ResultItem::kQuality) {
@@ -140,17 +150,11 @@ int run_fleet(const FleetOptions& o) {
   std::array<std::optional<UnitProgress>, 16> units;
   const double t0 = now_s();
   std::uint8_t tag = 0x80;
+  const auto flags = static_cast<std::uint8_t>(o.auto_commit ? protocol::kStartAutoCommit : 0);
   for (std::uint8_t node : o.nodes) {
-    UnitProgress u;
-    u.node = node;
-    u.tag = ++tag;
+    UnitProgress& u = units[node].emplace(*link, node, ++tag);
     u.started_s = u.progress_s = t0;
-    protocol::CommandFrame c;
-    c.opcode = Opcode::kStartCalibration;
-    c.tag = u.tag;
-    c.arg[0] = o.auto_commit ? protocol::kStartAutoCommit : 0;
-    link->send(to_link(protocol::encode(c, node)));
-    units[node] = u;
+    u.tag = u.client.send(Opcode::kStartCalibration, {flags, 0, 0, 0, 0, 0});
   }
   link->flush();
   for (;;) {
@@ -158,7 +162,7 @@ int run_fleet(const FleetOptions& o) {
     const double now = now_s();
     while (link->receive(frame)) {
       auto& u = units[protocol::node_of(frame.id)];
-      if (u) take(*u, to_protocol(frame), now);
+      if (u) take(*u, frame, now);
     }
     bool all = true;
     for (auto& u : units) {
@@ -197,8 +201,8 @@ int run_fleet(const FleetOptions& o) {
                   j["state"].get<std::string>().c_str());
       if (u->results_complete()) {
         std::printf("  Ka11 %.2f  Ka22 %.2f  Ka33 %.2f  residual %.1f ug  in %.1f s",
-                    u->results[0]->value, u->results[3]->value, u->results[5]->value,
-                    u->results[9]->value, u->done_s - u->started_s);
+                    u->results()[0]->value, u->results()[3]->value, u->results()[5]->value,
+                    u->results()[9]->value, u->done_s - u->started_s);
       } else if (u->stalled) {
         std::printf("  no progress for %.0f s", o.stall_s);
       }
