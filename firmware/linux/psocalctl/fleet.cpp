@@ -1,4 +1,5 @@
 #include "fleet.hpp"
+#include "session.hpp"
 
 #include "psocal/hal/socketcan/socketcan_link.hpp"
 #include "psocal/host/host_client.hpp"
@@ -11,6 +12,7 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <memory>
 #include <optional>
 
 #include <poll.h>
@@ -23,8 +25,6 @@ using protocol::AckCode;
 using protocol::Opcode;
 using protocol::UnitState;
 
-constexpr int kExitOk = 0, kExitInterface = 2, kExitTimeout = 3, kExitRefused = 4,
-              kExitFailed = 5;
 
 double now_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
@@ -132,7 +132,11 @@ bool parse_node_list(const std::string& spec, std::vector<std::uint8_t>& out) {
   return !out.empty();
 }
 
-int run_fleet(const FleetOptions& o) {
+namespace {
+
+using Units = std::array<std::optional<UnitProgress>, 16>;
+
+std::unique_ptr<hal::SocketCanLink> open_fleet_link(const FleetOptions& o) {
   hal::SocketCanConfig config;
   config.interface = o.interface;
   config.queue_capacity = 64;
@@ -143,24 +147,17 @@ int run_fleet(const FleetOptions& o) {
   config.receive_buffer_bytes = 1 << 20;
   std::string error;
   auto link = hal::SocketCanLink::open(config, error);
-  if (!link) {
-    std::cerr << "psocalctl: CAN: " << error << "\n";
-    return kExitInterface;
-  }
-  std::array<std::optional<UnitProgress>, 16> units;
-  const double t0 = now_s();
-  std::uint8_t tag = 0x80;
-  const auto flags = static_cast<std::uint8_t>(o.auto_commit ? protocol::kStartAutoCommit : 0);
-  for (std::uint8_t node : o.nodes) {
-    UnitProgress& u = units[node].emplace(*link, node, ++tag);
-    u.started_s = u.progress_s = t0;
-    u.tag = u.client.send(Opcode::kStartCalibration, {flags, 0, 0, 0, 0, 0});
-  }
-  link->flush();
+  if (!link) std::cerr << "psocalctl: CAN: " << error << "\n";
+  return link;
+}
+
+// Follows every unit until each has finished or stalled; the frames of one link go to the
+// unit of their node.
+void follow_units(hal::SocketCanLink& link, Units& units, const FleetOptions& o) {
   for (;;) {
     hal::CanFrame frame;
     const double now = now_s();
-    while (link->receive(frame)) {
+    while (link.receive(frame)) {
       auto& u = units[protocol::node_of(frame.id)];
       if (u) take(*u, frame, now);
     }
@@ -173,42 +170,63 @@ int run_fleet(const FleetOptions& o) {
       }
       all = false;
     }
-    if (all) break;
-    link->flush();
-    pollfd p{link->fd(), POLLIN, 0};
+    if (all) return;
+    link.flush();
+    pollfd p{link.fd(), POLLIN, 0};
     ::poll(&p, 1, 50);
   }
+}
+
+// The exit code a unit's outcome earns: 3 stalled, 4 refused, 5 failed.
+int exit_code(const UnitProgress& u) {
+  if (u.passed()) return kExitOk;
+  if (u.stalled) return kExitTimeout;
+  if (u.ack && u.ack->code != AckCode::kOk) return kExitRefused;
+  return kExitCalibrationFailed;
+}
+
+void print_unit(const UnitProgress& u, const FleetOptions& o) {
+  const json j = unit_json(u);
+  if (o.json_output) {
+    std::cout << j.dump() << "\n";
+    return;
+  }
+  std::printf("node %2u: %-8s %s", u.node, u.passed() ? "pass" : "FAIL",
+              j["state"].get<std::string>().c_str());
+  if (u.results_complete()) {
+    std::printf("  Ka11 %.2f  Ka22 %.2f  Ka33 %.2f  residual %.1f ug  in %.1f s",
+                u.results()[0]->value, u.results()[3]->value, u.results()[5]->value,
+                u.results()[9]->value, u.done_s - u.started_s);
+  } else if (u.stalled) {
+    std::printf("  no progress for %.0f s", o.stall_s);
+  }
+  std::printf("\n");
+}
+
+}  // namespace
+
+int run_fleet(const FleetOptions& o) {
+  auto link = open_fleet_link(o);
+  if (!link) return kExitInterface;
+  Units units;
+  const double t0 = now_s();
+  std::uint8_t tag = 0x80;
+  const auto flags = static_cast<std::uint8_t>(o.auto_commit ? protocol::kStartAutoCommit : 0);
+  for (std::uint8_t node : o.nodes) {
+    UnitProgress& u = units[node].emplace(*link, node, ++tag);
+    u.started_s = u.progress_s = t0;
+    u.tag = u.client.send(Opcode::kStartCalibration, {flags, 0, 0, 0, 0, 0});
+  }
+  link->flush();
+  follow_units(*link, units, o);
 
   int rc = kExitOk;
   std::size_t passed = 0;
-  json summary = json::array();
   for (const auto& u : units) {
     if (!u) continue;
-    if (u->passed()) {
-      ++passed;
-    } else if (u->stalled) {
-      rc = std::max(rc, kExitTimeout);
-    } else if (u->ack && u->ack->code != AckCode::kOk) {
-      rc = std::max(rc, kExitRefused);
-    } else {
-      rc = std::max(rc, kExitFailed);
-    }
-    const json j = unit_json(*u);
-    if (o.json_output) {
-      std::cout << j.dump() << "\n";
-    } else {
-      std::printf("node %2u: %-8s %s", u->node, u->passed() ? "pass" : "FAIL",
-                  j["state"].get<std::string>().c_str());
-      if (u->results_complete()) {
-        std::printf("  Ka11 %.2f  Ka22 %.2f  Ka33 %.2f  residual %.1f ug  in %.1f s",
-                    u->results()[0]->value, u->results()[3]->value, u->results()[5]->value,
-                    u->results()[9]->value, u->done_s - u->started_s);
-      } else if (u->stalled) {
-        std::printf("  no progress for %.0f s", o.stall_s);
-      }
-      std::printf("\n");
-    }
-    summary.push_back(u->node);
+    if (u->passed()) ++passed;
+    rc = std::max(rc, exit_code(*u));
+    print_unit(*u, o);
   }
   const hal::CanErrors& e = link->errors();
   const json total{{"units", o.nodes.size()},           {"passed", passed},
