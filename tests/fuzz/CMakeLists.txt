@@ -43,7 +43,7 @@ endfunction()
 psocal_fuzz_target(codec psocal::protocol)
 psocal_fuzz_target(storage psocal::firmware psocal::hal_doubles)
 psocal_fuzz_target(app psocal::firmware psocal::hal_doubles psocal::hal_mbedtls
-  psocal::sim_backends psocal::host_sim)
+  psocal::sim_backends psocal::host_sim psocal_test_support)
 psocal_fuzz_target(candump psocal::sim_backends psocal::host_sim)
 psocal_fuzz_target(recording psocal::host_sim)
 psocal_fuzz_target(daemon_config psocal_psocald_config psocal::hal_doubles)

@@ -5,6 +5,7 @@
 #pragma once
 
 #include "fuzz_support.hpp"
+#include "pulse_accumulator.hpp"
 
 #include "psocal/firmware/application.hpp"
 #include "psocal/hal/doubles/can_link_spy.hpp"
@@ -240,12 +241,7 @@ class Harness {
   void gate(std::size_t pose) {
     const Vec3<double> rate = predict(truth_, schedule_[pose]);
     protocol::PulseFrame p;
-    for (int a = 0; a < 3; ++a) {
-      const double pulses = rate(a) * 1e-6 * kGateUs + carry_[a];
-      const double whole = std::floor(pulses);
-      carry_[a] = pulses - whole;
-      p.counts[a] = static_cast<std::int32_t>(whole);
-    }
+    pulses_.gate_us(rate, kGateUs, p.counts);
     p.sequence = static_cast<std::uint16_t>(sequence_++ & 0x3FFu);
     deliver(protocol::encode(p, kNode));
     poll(kGateUs / 1000u);
@@ -438,7 +434,7 @@ class Harness {
   std::size_t queued_commands_ = 0;
   bool self_run_ = false;
   std::uint32_t solving_polls_ = 0;
-  double carry_[3] = {0, 0, 0};
+  psocal::testing::PulseAccumulator pulses_;  // fractions carried between gates
   std::uint16_t sequence_ = 0;
   std::uint8_t tag_ = 0;
   std::optional<AckCode> last_ack_;

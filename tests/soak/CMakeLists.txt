@@ -5,7 +5,7 @@
 add_executable(psocal-soak soak.cpp)
 target_include_directories(psocal-soak PRIVATE ${PROJECT_SOURCE_DIR}/tests/fuzz)
 target_link_libraries(psocal-soak PRIVATE psocal::firmware psocal::hal_doubles psocal::hal_mbedtls
-  psocal::sim_backends psocal::host_sim psocal_warnings)
+  psocal::sim_backends psocal::host_sim psocal_test_support psocal_warnings)
 # About 0.3 s in a release build; the sanitizer build is some fifty times slower, so fewer.
 if(PSOCAL_SANITIZE)
   set(soak_cycles 200)
