@@ -678,7 +678,7 @@ TEST(Codec, ThermalModelFrameRoundTripsAndRefusesAnUndefinedChange) {
   EXPECT_EQ(f.data[5], 0x81);
   EXPECT_EQ(f.data[7] & 0xF8, 0);
   Frame bad = f;
-  bad.data[4] = static_cast<std::uint8_t>((bad.data[4] & 0x0F) | 0x30);  // change 3
+  bad.data[4] = static_cast<std::uint8_t>((bad.data[4] & 0x0F) | 0x50);  // change 5
   ThermalModelFrame untouched;
   untouched.points = 9;
   EXPECT_EQ(decode(bad, untouched), DecodeError::kOutOfRange);
@@ -687,6 +687,13 @@ TEST(Codec, ThermalModelFrameRoundTripsAndRefusesAnUndefinedChange) {
   bad.length = 7;
   EXPECT_EQ(decode(bad, untouched), DecodeError::kBadLength);
   EXPECT_STREQ(to_string(ModelChange::kErased), "erased");
+  EXPECT_STREQ(to_string(ModelChange::kCreated), "created");
+  EXPECT_STREQ(to_string(ModelChange::kReverted), "reverted");
+  // The last defined change, 4 (reverted), decodes; byte 4's high nibble carries it.
+  Frame reverted = f;
+  reverted.data[4] = static_cast<std::uint8_t>((reverted.data[4] & 0x0F) | 0x40);
+  ASSERT_EQ(decode(reverted, back), DecodeError::kOk);
+  EXPECT_EQ(back.change, ModelChange::kReverted);
   EXPECT_STREQ(to_string(Function::kThermalModel), "thermal_model");
 }
 

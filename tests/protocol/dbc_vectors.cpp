@@ -407,6 +407,10 @@ std::vector<Vector> all_vectors() {
                             false, -20.0));
   v.push_back(thermal_model(0.0, 0.0, 0, ModelChange::kErased, {0, 0, 0, 0, 0, 0, 0, 0, 0}, false,
                             0.0));
+  v.push_back(thermal_model(24.5, 24.5, 1, ModelChange::kCreated, {0, 0, 0, 0, 0, 0, 0, 0, 0},
+                            false, 24.5));
+  v.push_back(thermal_model(-5.25, 25.0, 2, ModelChange::kReverted, {1, 0, 0, 1, 0, 1, 1, 0, 0},
+                            false, -5.25));
   v.push_back(thermal_model(-400.0, 327.67, 15, ModelChange::kRefitted,
                             {3, 3, 3, 3, 3, 3, 3, 3, 3}, false, -327.68));
   return v;

@@ -454,7 +454,7 @@ DecodeError decode(const Frame& f, ThermalModelFrame& out) {
   const DecodeError error = check_frame(f, Function::kThermalModel);
   if (error != DecodeError::kOk) return error;
   const std::uint64_t word = load_word(f.data);
-  if (get_field(word, 36, 4) > static_cast<std::uint8_t>(ModelChange::kErased)) {
+  if (get_field(word, 36, 4) > static_cast<std::uint8_t>(ModelChange::kReverted)) {
     return DecodeError::kOutOfRange;
   }
   ThermalModelFrame m;

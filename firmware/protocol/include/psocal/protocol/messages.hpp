@@ -320,15 +320,23 @@ struct TemperatureFrame {
 enum class ModelChange : std::uint8_t {
   kRefitted = 0,  ///< A calibration inside its range replaced or joined a point; refitted.
   kExtended = 1,  ///< A calibration beyond its range joined it: the range grew.
-  kErased = 2,    ///< Erased (a factory reset): no model; range, points and orders are 0.
+  kErased = 2,    ///< Erased (a factory reset, or a revert taking out its only point): no
+                  ///< model; range, points and orders are 0.
+  kCreated = 3,   ///< Written first: a commit with no model stored made one of the
+                  ///< calibration it stored (and of the record it replaced).
+  kReverted = 4,  ///< A revert took the reverted calibration out of it (and put the record
+                  ///< made active again in); refitted.
 };
 
-/// "refitted", "extended", "erased" (the DBC's value labels); "unknown" else.
+/// "refitted", "extended", "erased", "created", "reverted" (the DBC's value labels);
+/// "unknown" else.
 constexpr const char* to_string(ModelChange c) {
   switch (c) {
     case ModelChange::kRefitted: return "refitted";
     case ModelChange::kExtended: return "extended";
     case ModelChange::kErased: return "erased";
+    case ModelChange::kCreated: return "created";
+    case ModelChange::kReverted: return "reverted";
   }
   return "unknown";
 }
