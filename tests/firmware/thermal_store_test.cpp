@@ -92,6 +92,95 @@ TEST(ThermalRecord, RoundTripsEveryFieldAndTheFitChoseOrdersByTheData) {
   EXPECT_EQ(static_cast<std::size_t>(bytes[6] | (bytes[7] << 8)), kThermalRecordSize);
 }
 
+/// A calibration at `t_c` of the sensor fitted() describes, without its small wiggle.
+ThermalRecordPoint point_at(float t_c, double scale = 5.6e5) {
+  const double dt = static_cast<double>(t_c) - 25.0;
+  const double base[kThermalParameters] = {scale, 12.5, -3.75, scale * 1.001, 7.1, scale * 0.999,
+                                           1500.0, -2200.0, 300.0};
+  ThermalRecordPoint p;
+  p.temperature_c = t_c;
+  for (int q = 0; q < kThermalParameters; ++q) {
+    const bool diagonal = q == 0 || q == 3 || q == 5;
+    p.value[q] = base[q] + (diagonal ? 30e-6 * scale * dt : q >= 6 ? 50e-6 * scale * dt : 0.0);
+    p.sigma[q] = 0.5f;
+  }
+  return p;
+}
+
+// The unit's first model: one calibration is order 0 everywhere (its own values); a second
+// at another temperature gives each parameter the slope its two values show beyond their
+// sigmas (420 counts of scale and 700 of bias over 25 K, against 0.5), where held-out PRESS
+// with two points cannot see one; a calibration within 1 K replaces the point.
+TEST(ThermalRecord, OnePointIsOrderZeroAndASecondGivesTheSlopesItShows) {
+  const ThermalRecordPoint at_25 = point_at(25.0f);
+  const ThermalRecordPoint at_0 = point_at(0.0f);
+  ThermalRecord r;
+  ASSERT_EQ(single_point_model(at_25, 25.0, r), Status::kOk);
+  EXPECT_EQ(check(r), ThermalFault::kNone);
+  EXPECT_EQ(r.count, 1);
+  EXPECT_EQ(r.model.min_c, 25.0);
+  EXPECT_EQ(r.model.max_c, 25.0);
+  EXPECT_EQ(r.model.reference_c, 25.0);
+  for (int q = 0; q < kThermalParameters; ++q) {
+    EXPECT_EQ(r.model.order[q], 0) << q;
+    EXPECT_NEAR(r.model.coefficient[q][0], at_25.value[q], 1e-9 * std::abs(at_25.value[q])) << q;
+  }
+
+  ThermalRecord two = r;
+  ASSERT_EQ(extend(two, at_0), Status::kOk);
+  EXPECT_EQ(two.count, 2);
+  EXPECT_EQ(two.model.min_c, 0.0);
+  EXPECT_EQ(two.model.max_c, 25.0);
+  const int expected_order[kThermalParameters] = {1, 0, 0, 1, 0, 1, 1, 1, 1};
+  for (int q = 0; q < kThermalParameters; ++q) {
+    EXPECT_EQ(two.model.order[q], expected_order[q]) << q;
+    EXPECT_NEAR(evaluate(two.model, 0.0).value[q], at_0.value[q], 1e-6) << q;
+    EXPECT_NEAR(evaluate(two.model, 25.0).value[q], at_25.value[q], 1e-6) << q;
+  }
+  ThermalRecord held_out = two;
+  ASSERT_EQ(refit(held_out, 25.0, OrderCriterion::kHeldOut), Status::kOk);
+  EXPECT_EQ(held_out.model.order[0], 0) << "leaving one of two out judges no slope";
+
+  ThermalRecordPoint near_25 = point_at(25.5f);
+  near_25.value[0] += 3.0;
+  ThermalRecord replaced = two;
+  ASSERT_EQ(extend(replaced, near_25), Status::kOk);
+  EXPECT_EQ(replaced.count, 2);
+  EXPECT_TRUE(holds(replaced, near_25));
+  EXPECT_FALSE(holds(replaced, at_25));
+  EXPECT_TRUE(holds(replaced, at_0));
+}
+
+// without() takes out the point equal to the one given in every field, refits on the rest,
+// and refuses (changing nothing) a point one ulp away or the model's only point.
+TEST(ThermalRecord, WithoutTakesOutExactlyThePointGivenAndRefits) {
+  const ThermalRecord r = fitted(4, 0.0f, 60.0f);
+  ThermalRecordPoint nudged = r.points[3];
+  nudged.value[4] = std::nextafter(nudged.value[4], 1e9);
+  EXPECT_TRUE(holds(r, r.points[3]));
+  EXPECT_FALSE(holds(r, nudged));
+  ThermalRecord copy = r;
+  EXPECT_EQ(without(copy, nudged), Status::kBadState);
+  EXPECT_TRUE(same(copy, r));
+
+  ASSERT_EQ(without(copy, r.points[3]), Status::kOk);
+  EXPECT_EQ(check(copy), ThermalFault::kNone);
+  EXPECT_EQ(copy.count, 3);
+  EXPECT_EQ(copy.model.points, 3);
+  EXPECT_EQ(copy.model.min_c, 0.0);
+  EXPECT_EQ(copy.model.max_c, 40.0) << "60 C left";
+  for (std::size_t i = 0; i < 3; ++i) EXPECT_TRUE(holds(copy, r.points[i])) << i;
+  for (double v : copy.points[3].value) EXPECT_EQ(v, 0.0) << "the slot left is cleared";
+  EXPECT_FALSE(holds(copy, r.points[3]));
+  EXPECT_EQ(copy.model.reference_c, r.model.reference_c);
+
+  ThermalRecord one;
+  ASSERT_EQ(single_point_model(r.points[0], 25.0, one), Status::kOk);
+  const ThermalRecord before = one;
+  EXPECT_EQ(without(one, r.points[0]), Status::kTooFewPoses);
+  EXPECT_TRUE(same(one, before));
+}
+
 TEST(ThermalRecord, EverySingleBitFlipIsRefusedByName) {
   const ThermalRecord r = fitted(4, 0.0f, 40.0f);
   std::uint8_t bytes[kThermalRecordSize];

@@ -169,6 +169,38 @@ Status refit(ThermalRecord& record, double reference_c, OrderCriterion criterion
   return fit_thermal_model(points, record.count, config, record.model);
 }
 
+namespace {
+
+// The refit of a stored model: held-out PRESS, except below three points, where leaving one
+// out leaves nothing that can judge a slope (order 0 always wins, the two calibrations'
+// mean); two points are ordered by BIC, a line when they differ by more than their sigmas.
+Status refit_stored(ThermalRecord& record, double reference_c) {
+  const OrderCriterion criterion = record.count < 3 ? OrderCriterion::kBic : OrderCriterion::kHeldOut;
+  const Status fitted = refit(record, reference_c, criterion);
+  if (fitted != Status::kOk) return fitted;
+  return check(record) == ThermalFault::kNone ? Status::kOk : Status::kInvalidThermalModel;
+}
+
+bool same_point(const ThermalRecordPoint& a, const ThermalRecordPoint& b) {
+  bool same = a.temperature_c == b.temperature_c;
+  for (int p = 0; p < kThermalParameters; ++p) {
+    same = same && a.value[p] == b.value[p] && a.sigma[p] == b.sigma[p];
+  }
+  return same;
+}
+
+}  // namespace
+
+Status single_point_model(const ThermalRecordPoint& point, double reference_c, ThermalRecord& out) {
+  ThermalRecord next;
+  next.points[0] = point;
+  next.count = 1;
+  const Status fitted = refit_stored(next, reference_c);
+  if (fitted != Status::kOk) return fitted;
+  out = next;
+  return Status::kOk;
+}
+
 Status extend(ThermalRecord& record, const ThermalRecordPoint& point) {
   if (record.count == 0 || record.count > kThermalRecordPoints) return Status::kInvalidThermalModel;
   ThermalRecord next = record;
@@ -185,9 +217,32 @@ Status extend(ThermalRecord& record, const ThermalRecordPoint& point) {
   const std::size_t at = replace ? nearest : next.count;
   next.points[at] = point;
   if (!replace) ++next.count;
-  const Status fitted = refit(next, record.model.reference_c, OrderCriterion::kHeldOut);
+  const Status fitted = refit_stored(next, record.model.reference_c);
   if (fitted != Status::kOk) return fitted;
-  if (check(next) != ThermalFault::kNone) return Status::kInvalidThermalModel;
+  record = next;
+  return Status::kOk;
+}
+
+bool holds(const ThermalRecord& record, const ThermalRecordPoint& point) {
+  for (std::size_t i = 0; i < record.count && i < kThermalRecordPoints; ++i) {
+    if (same_point(record.points[i], point)) return true;
+  }
+  return false;
+}
+
+Status without(ThermalRecord& record, const ThermalRecordPoint& point) {
+  if (record.count == 0 || record.count > kThermalRecordPoints) return Status::kInvalidThermalModel;
+  ThermalRecord next = record;
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < next.count; ++i) {
+    if (!same_point(next.points[i], point)) next.points[kept++] = next.points[i];
+  }
+  if (kept == next.count) return Status::kBadState;
+  if (kept == 0) return Status::kTooFewPoses;
+  for (std::size_t i = kept; i < kThermalRecordPoints; ++i) next.points[i] = {};
+  next.count = static_cast<std::uint8_t>(kept);
+  const Status fitted = refit_stored(next, record.model.reference_c);
+  if (fitted != Status::kOk) return fitted;
   record = next;
   return Status::kOk;
 }

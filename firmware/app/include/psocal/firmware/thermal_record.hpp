@@ -73,10 +73,25 @@ Status refit(ThermalRecord& record, double reference_c, OrderCriterion criterion
 /// the point it is this close to rather than adding one.
 constexpr float kThermalSameTemperatureC = 1.0f;
 
-/// Adds `point` to `record` and refits (Tref and held-out order choice kept): it replaces the
-/// point within kThermalSameTemperatureC of it, or is appended, or, with every slot used,
-/// replaces the point nearest in temperature. The refit's status; `record` untouched on
-/// error, and kInvalidThermalModel when the result would fail check().
+/// A model of one calibration: order 0 (its values at every temperature), Tref
+/// `reference_c`, [Tmin, Tmax] its one temperature; extend() adds others. The fit's status
+/// (kInvalidThermalModel when the result would fail check()); `out` untouched on error.
+Status single_point_model(const ThermalRecordPoint& point, double reference_c, ThermalRecord& out);
+
+/// Adds `point` to `record` and refits (Tref kept): it replaces the point within
+/// kThermalSameTemperatureC of it, or is appended, or, with every slot used, replaces the
+/// point nearest in temperature. The orders: held-out PRESS from three points up; with two,
+/// where leaving one out cannot judge a slope, BIC. The refit's status; `record` untouched
+/// on error, and kInvalidThermalModel when the result would fail check().
 Status extend(ThermalRecord& record, const ThermalRecordPoint& point);
+
+/// True when `record` holds a point equal to `point` in every field (bit for bit as stored:
+/// the point a calibration record gives is found again after a reboot).
+bool holds(const ThermalRecord& record, const ThermalRecordPoint& point);
+
+/// Takes the point equal to `point` out of `record` and refits as extend() does. kBadState
+/// when `record` does not hold it; kTooFewPoses when it is the only point (no model is left:
+/// the caller erases); the refit's status otherwise. `record` untouched on error.
+Status without(ThermalRecord& record, const ThermalRecordPoint& point);
 
 }  // namespace psocal::firmware
