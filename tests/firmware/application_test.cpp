@@ -720,6 +720,410 @@ TEST(Application, AnInUseCandidateAtANewTemperatureFillsTheModelWhenCommitted) {
   EXPECT_LT(worst_norm_error_ug(*rig.app, rig.sensor), 200.0);
 }
 
+/// The thermal model frames (0x61) the unit sent from `mark` on, oldest first.
+std::vector<protocol::ThermalModelFrame> model_frames(const hal::CanLinkSpy& can,
+                                                      std::size_t mark = 0) {
+  std::vector<protocol::ThermalModelFrame> out;
+  for (std::size_t i = mark; i < can.sent.size(); ++i) {
+    protocol::ThermalModelFrame m;
+    if (protocol::decode(protocol::to_protocol(can.sent[i]), m) == protocol::DecodeError::kOk) {
+      out.push_back(m);
+    }
+  }
+  return out;
+}
+
+/// True when neither slot of the model area was ever written (every byte erased).
+bool model_area_blank(const hal::SizedStorageFake<2048>& area) {
+  for (const auto& slot : area.slots) {
+    for (std::uint8_t b : slot) {
+      if (b != 0xFF) return false;
+    }
+  }
+  return true;
+}
+
+/// Polls until a running write has ended.
+void until_stored(FirmwareRig& rig) {
+  for (int k = 0; k < 20 && rig.app->state() == UnitState::kStoring; ++k) rig.idle_ms(1);
+}
+
+/// A unit self-calibrated at 25 C (sensor fitted, no model area then: every unit in the
+/// field), now booted with a model area at `t_c` with its sensor drifted `ppm_per_k` there.
+void field_unit_at(FirmwareRig& rig, double ppm_per_k, double t_c) {
+  rig.temperature_fitted = &rig.temperature;
+  rig.temperature.millicelsius = 25000;
+  rig.boot_self_calibrated();
+  rig.thermal_fitted = &rig.thermal_storage;
+  rig.sensor = sensor_at(rig.sensor, ppm_per_k, t_c);
+  rig.temperature.millicelsius = static_cast<std::int32_t>(t_c * 1000.0);
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  ASSERT_FALSE(rig.app->thermal_store().has_active());
+}
+
+// Power-up on blank storage, with a sensor and a model area: the self-calibration's
+// auto-commit writes the unit's first model, of that one calibration (order 0, its
+// temperature as Tref and range), and says so; the model applied is the record.
+TEST(Application, APowerUpSelfCalibrationWritesTheUnitsFirstModel) {
+  FirmwareRig rig;
+  rig.temperature_fitted = &rig.temperature;
+  rig.temperature.millicelsius = 25000;
+  rig.thermal_fitted = &rig.thermal_storage;
+  rig.boot_self_calibrated();
+  until_stored(rig);
+  ASSERT_EQ(rig.app->state(), UnitState::kIdle) << to_string(rig.app->last_error());
+  const CalibrationRecord record = rig.app->store().active();
+  ASSERT_TRUE(has_temperature(record));
+  ASSERT_TRUE(rig.app->thermal_store().has_active());
+  const ThermalRecord model = rig.app->thermal_store().active();
+  EXPECT_EQ(model.write_counter, 1u);
+  EXPECT_EQ(model.count, 1);
+  EXPECT_NEAR(model.model.min_c, 25.0, 1e-4);
+  EXPECT_EQ(model.model.max_c, model.model.min_c);
+  EXPECT_EQ(model.model.reference_c, model.model.min_c);
+  for (int p = 0; p < 9; ++p) EXPECT_EQ(model.model.order[p], 0) << p;
+  for (int k = 0; k < 6; ++k) {
+    EXPECT_EQ(model.points[0].value[k], record.Ka[k]) << k;
+    EXPECT_NEAR(model.model.coefficient[k][0], record.Ka[k], 1e-9 * std::abs(record.Ka[k]) + 1e-9);
+  }
+  for (int a = 0; a < 3; ++a) EXPECT_EQ(model.points[0].value[6 + a], record.Da[a]) << a;
+  const auto said = model_frames(rig.can);
+  ASSERT_EQ(said.size(), 1u);
+  EXPECT_EQ(said[0].change, protocol::ModelChange::kCreated);
+  EXPECT_EQ(said[0].points, 1);
+  EXPECT_FALSE(said[0].record_kept);
+  EXPECT_NEAR(said[0].min_c, 25.0, 0.006);
+  EXPECT_NEAR(said[0].max_c, 25.0, 0.006);
+  rig.idle_ms(1100);
+  EXPECT_TRUE(rig.app->model_applied());
+  EXPECT_LT(worst_norm_error_ug(*rig.app, rig.sensor), 100.0);
+  // It survives a power cycle.
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  EXPECT_EQ(rig.app->thermal_store().active().write_counter, 1u);
+}
+
+// A unit in the field (a 25 C record, no model) recalibrated over CAN at 0 C: refused, an
+// auto-commit start and a commit write nothing; authorised, the commit writes a first model
+// of both records (0 and 25 C, a slope in each scale), so the output is right at 0 C and
+// still at 25 C, where the new record alone is 2.5 % off.
+TEST(Application, AnAuthorisedGuidedCommitWritesAFirstModelOfBothRecords) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  field_unit_at(rig, kDrift, 0.0);
+  const ForwardModel<double> at_0 = rig.sensor;
+  const ForwardModel<double> at_25 = sim::table2_truth();  // the rig's sensor at 25 C
+  EXPECT_EQ(rig.command(Opcode::kStartCalibration, protocol::kStartAutoCommit)->code,
+            AckCode::kNotAuthorised);
+  rig.recalibrate_to_pending();
+  rig.idle_ms(1100);
+  EXPECT_EQ(rig.command(Opcode::kCommit)->code, AckCode::kNotAuthorised);
+  EXPECT_TRUE(model_area_blank(rig.thermal_storage));
+  EXPECT_EQ(rig.app->store().active().write_counter, 1u);
+  rig.idle_ms(1100);
+  const auto ack = rig.authorised(Opcode::kCommit);
+  until_stored(rig);
+  ASSERT_TRUE(ack);
+  ASSERT_EQ(rig.app->state(), UnitState::kIdle) << to_string(rig.app->last_error());
+  EXPECT_EQ(rig.app->store().active().write_counter, 2u);
+  ASSERT_TRUE(rig.app->thermal_store().has_active());
+  const ThermalRecord& model = rig.app->thermal_store().active();
+  EXPECT_EQ(model.write_counter, 1u);
+  EXPECT_EQ(model.count, 2);
+  EXPECT_EQ(model.model.min_c, 0.0);
+  EXPECT_NEAR(model.model.max_c, 25.0, 1e-4);
+  EXPECT_EQ(model.model.reference_c, 0.0) << "Tref: the committed calibration's temperature";
+  for (int k : {0, 3, 5}) EXPECT_EQ(model.model.order[k], 1) << "scale " << k;
+  const auto said = model_frames(rig.can);
+  ASSERT_EQ(said.size(), 1u);
+  EXPECT_EQ(said[0].change, protocol::ModelChange::kCreated);
+  EXPECT_EQ(said[0].points, 2);
+  rig.idle_ms(1100);
+  ASSERT_TRUE(rig.app->model_applied());
+  EXPECT_LT(worst_norm_error_ug(*rig.app, at_0), 200.0);
+  // At 25 C after a power cycle: the previous record's point, not the new record.
+  rig.sensor = at_25;
+  rig.temperature.millicelsius = 25000;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.idle_ms(1100);
+  ASSERT_TRUE(rig.app->model_applied());
+  EXPECT_LT(worst_norm_error_ug(*rig.app, at_25), 200.0);
+  rig.thermal_fitted = nullptr;  // the new record alone
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.idle_ms(1100);
+  EXPECT_GT(worst_norm_error_ug(*rig.app, at_25), 10000.0);
+}
+
+// In use at 0 C on a field unit: the winning candidate's refused commit writes no model; its
+// authorised commit writes the first one, of the candidate and the 25 C record.
+TEST(Application, ACommittedInUseCandidateWritesTheFirstModel) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  field_unit_at(rig, kDrift, 0.0);
+  rig.config.in_use = true;
+  rig.config.in_use_auto_commit = true;  // counts from the bus: it still waits for a commit
+  rig.config.in_use_holdout = 3;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.offer_schedule_until_candidate();
+  rig.offer_held_out_poses();
+  ASSERT_TRUE(rig.app->flags() & protocol::kFlagCandidateReady);
+  EXPECT_TRUE(model_area_blank(rig.thermal_storage)) << "no interlock: no commit by itself";
+  EXPECT_EQ(rig.command(Opcode::kCommit)->code, AckCode::kNotAuthorised);
+  EXPECT_TRUE(model_area_blank(rig.thermal_storage));
+  rig.clock.advance_ms(1100);
+  const auto ack = rig.authorised(Opcode::kCommit);
+  until_stored(rig);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(rig.app->store().active().write_counter, 2u);
+  ASSERT_TRUE(rig.app->thermal_store().has_active());
+  EXPECT_EQ(rig.app->thermal_store().active().count, 2);
+  EXPECT_EQ(rig.app->thermal_store().active().model.min_c, 0.0);
+  EXPECT_NEAR(rig.app->thermal_store().active().model.max_c, 25.0, 1e-4);
+  ASSERT_FALSE(model_frames(rig.can).empty());
+  EXPECT_EQ(model_frames(rig.can).back().change, protocol::ModelChange::kCreated);
+  rig.idle_ms(1100);
+  EXPECT_TRUE(rig.app->model_applied());
+  EXPECT_LT(worst_norm_error_ug(*rig.app, rig.sensor), 200.0);
+}
+
+// A power-up self-calibration at 0 C (the strap) on a field unit: no model to extend, so the
+// record is replaced and the first model holds the 0 C and the 25 C records.
+TEST(Application, AStrapSelfCalibrationOnAFieldUnitWritesAFirstModelOfBothRecords) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  field_unit_at(rig, kDrift, 0.0);
+  rig.io.strap = true;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.io.strap = false;
+  rig.dwell(3.0);
+  rig.follow_guidance();
+  until_stored(rig);
+  ASSERT_EQ(rig.app->state(), UnitState::kIdle) << to_string(rig.app->last_error());
+  EXPECT_EQ(rig.app->store().active().write_counter, 2u);
+  ASSERT_TRUE(rig.app->thermal_store().has_active());
+  EXPECT_EQ(rig.app->thermal_store().active().count, 2);
+  ASSERT_EQ(model_frames(rig.can).size(), 1u);
+  EXPECT_EQ(model_frames(rig.can)[0].change, protocol::ModelChange::kCreated);
+  EXPECT_FALSE(model_frames(rig.can)[0].record_kept);
+}
+
+// A record without a temperature range (no sensor when it was made; a version-1 record
+// loads the same) cannot be a point: the first model holds the new calibration alone. The
+// revert of that commit takes the model's only point out, so the model is erased and the
+// old record applies as it is.
+TEST(Application, ARecordWithoutTemperatureIsNoPointAndItsRevertErasesTheModel) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  rig.boot_self_calibrated();  // no sensor
+  ASSERT_FALSE(has_temperature(rig.app->store().active()));
+  const ForwardModel<double> at_25 = rig.sensor;
+  rig.temperature_fitted = &rig.temperature;
+  rig.thermal_fitted = &rig.thermal_storage;
+  rig.sensor = sensor_at(at_25, kDrift, 0.0);
+  rig.temperature.millicelsius = 0;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.recalibrate_to_pending();
+  rig.io.interlock = true;
+  EXPECT_EQ(rig.command(Opcode::kCommit)->code, AckCode::kOk);
+  until_stored(rig);
+  rig.io.interlock = false;
+  ASSERT_TRUE(rig.app->thermal_store().has_active());
+  EXPECT_EQ(rig.app->thermal_store().active().count, 1);
+  EXPECT_EQ(rig.app->thermal_store().active().model.max_c, 0.0);
+  rig.idle_ms(1100);
+  EXPECT_LT(worst_norm_error_ug(*rig.app, rig.sensor), 200.0);
+
+  const std::size_t mark = rig.can.sent.size();
+  rig.io.interlock = true;
+  rig.command(Opcode::kRevert);
+  until_stored(rig);
+  rig.io.interlock = false;
+  EXPECT_EQ(rig.app->state(), UnitState::kIdle);
+  EXPECT_FALSE(rig.app->thermal_store().has_active());
+  const auto said = model_frames(rig.can, mark);
+  ASSERT_EQ(said.size(), 1u);
+  EXPECT_EQ(said[0].change, protocol::ModelChange::kErased);
+  EXPECT_EQ(rig.app->store().active().write_counter, 3u);
+  EXPECT_FALSE(has_temperature(rig.app->store().active()));
+  rig.idle_ms(1100);
+  EXPECT_FALSE(rig.app->model_applied());
+  EXPECT_LT(worst_norm_error_ug(*rig.app, at_25), 200.0) << "the first record, as it is";
+  ThermalStore after(&rig.thermal_storage);
+  ASSERT_EQ(after.load(), Status::kOk);
+  EXPECT_FALSE(after.has_active());
+}
+
+// Power lost while the first model is written: nothing changed, the result still awaits its
+// commit. Lost after the model, during the record: the new calibration is applied through
+// the model, before and after a power cycle; the commit's retry then stores the record.
+TEST(Application, APowerLossAroundTheFirstModelNeverLosesTheCalibration) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  field_unit_at(rig, kDrift, 0.0);
+  rig.recalibrate_to_pending();
+  rig.io.interlock = true;
+  rig.thermal_storage.tear_at = 300;
+  EXPECT_EQ(rig.command(Opcode::kCommit)->code, AckCode::kStorageError);
+  EXPECT_EQ(rig.app->state(), UnitState::kAwaitingCommit);
+  EXPECT_FALSE(rig.app->thermal_store().has_active());
+  EXPECT_EQ(rig.app->store().active().write_counter, 1u);
+  EXPECT_EQ(rig.storage.writes, 1) << "the record is written after the model only";
+
+  rig.storage.tear_at = 60;
+  EXPECT_EQ(rig.command(Opcode::kCommit)->code, AckCode::kStorageError);
+  EXPECT_EQ(rig.app->state(), UnitState::kAwaitingCommit);
+  EXPECT_EQ(rig.app->store().active().write_counter, 1u);
+  ASSERT_TRUE(rig.app->thermal_store().has_active());
+  EXPECT_EQ(rig.app->thermal_store().active().count, 2);
+  rig.idle_ms(1100);
+  EXPECT_TRUE(rig.app->model_applied());
+  EXPECT_LT(worst_norm_error_ug(*rig.app, rig.sensor), 200.0);
+  const std::uint32_t model_counter = rig.app->thermal_store().active().write_counter;
+  rig.io.interlock = false;
+
+  ASSERT_EQ(rig.boot(), Status::kOk);  // power cycle: the result is gone, the model stays
+  rig.idle_ms(1100);
+  EXPECT_EQ(rig.app->store().active().write_counter, 1u);
+  EXPECT_TRUE(rig.app->model_applied());
+  EXPECT_LT(worst_norm_error_ug(*rig.app, rig.sensor), 200.0);
+  EXPECT_EQ(rig.app->thermal_store().active().write_counter, model_counter);
+}
+
+/// field_unit_at, then an authorised guided commit at `t_c`: the record at `t_c` active, the
+/// 25 C one previous, the first model of both.
+void field_unit_committed_at(FirmwareRig& rig, double ppm_per_k, double t_c) {
+  field_unit_at(rig, ppm_per_k, t_c);
+  rig.recalibrate_to_pending();
+  rig.io.interlock = true;
+  ASSERT_EQ(rig.command(Opcode::kCommit)->code, AckCode::kOk);
+  until_stored(rig);
+  rig.io.interlock = false;
+  ASSERT_EQ(rig.app->store().active().write_counter, 2u);
+  ASSERT_EQ(rig.app->thermal_store().active().count, 2);
+  rig.idle_ms(1100);
+}
+
+// A revert with a model applied changes the output: the reverted 0 C calibration leaves the
+// model, so at 0 C the unit applies the 25 C record again (its only point). Refused, it
+// writes nothing.
+TEST(Application, ARevertTakesTheRevertedCalibrationOutOfTheModelOnlyWhenAuthorised) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  field_unit_committed_at(rig, kDrift, 0.0);
+  const ForwardModel<double> at_0 = rig.sensor;
+  const CalibrationRecord first = rig.app->store().previous();
+  ASSERT_LT(worst_norm_error_ug(*rig.app, at_0), 200.0);
+
+  EXPECT_EQ(rig.command(Opcode::kRevert)->code, AckCode::kNotAuthorised);
+  EXPECT_EQ(rig.app->thermal_store().active().write_counter, 1u);
+  EXPECT_EQ(rig.app->store().active().write_counter, 2u);
+  rig.idle_ms(1100);
+  const std::size_t mark = rig.can.sent.size();
+  const auto ack = rig.authorised(Opcode::kRevert);
+  until_stored(rig);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(rig.app->state(), UnitState::kIdle);
+  EXPECT_EQ(rig.app->store().active().write_counter, 3u);
+  EXPECT_EQ(rig.app->store().active().Ka[0], first.Ka[0]);
+  const ThermalRecord& model = rig.app->thermal_store().active();
+  EXPECT_EQ(model.write_counter, 2u) << "written anew, not rolled back";
+  EXPECT_EQ(model.count, 1);
+  EXPECT_NEAR(model.model.min_c, 25.0, 1e-4);
+  EXPECT_EQ(model.model.max_c, model.model.min_c);
+  EXPECT_EQ(model.points[0].value[0], first.Ka[0]);
+  const auto said = model_frames(rig.can, mark);
+  ASSERT_EQ(said.size(), 1u);
+  EXPECT_EQ(said[0].change, protocol::ModelChange::kReverted);
+  EXPECT_EQ(said[0].points, 1);
+  rig.idle_ms(1100);
+  EXPECT_TRUE(rig.app->model_applied());
+  EXPECT_GT(worst_norm_error_ug(*rig.app, at_0), 10000.0) << "the 25 C record at 0 C";
+  EXPECT_LT(worst_norm_error_ug(*rig.app, sim::table2_truth()), 200.0);
+}
+
+// A revert cannot roll back past something else: after a commit at 0 C, a power-up
+// self-calibration at 50 C extended the model only (record kept); reverting the 0 C commit
+// takes its point out and puts the factory record's back, and the 50 C point stays.
+TEST(Application, ARevertKeepsTheModelsLaterExtension) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  factory_unit_with_model(rig, kDrift, {10, 25, 40});
+  const ForwardModel<double> at_25 = rig.sensor;
+  const CalibrationRecord factory = rig.app->store().active();
+  rig.sensor = sensor_at(at_25, kDrift, 0.0);
+  rig.temperature.millicelsius = 0;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.recalibrate_to_pending();
+  rig.io.interlock = true;
+  ASSERT_EQ(rig.command(Opcode::kCommit)->code, AckCode::kOk);
+  until_stored(rig);
+  rig.io.interlock = false;
+  ASSERT_EQ(rig.app->thermal_store().active().count, 4);
+
+  rig.sensor = sensor_at(at_25, kDrift, 50.0);
+  rig.temperature.millicelsius = 50000;
+  rig.io.strap = true;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.io.strap = false;
+  rig.dwell(3.0);
+  rig.follow_guidance();
+  until_stored(rig);
+  ASSERT_NEAR(rig.app->thermal_store().active().model.max_c, 50.0, 1e-4);
+  ASSERT_EQ(rig.app->thermal_store().active().write_counter, 3u);
+  ASSERT_EQ(rig.app->store().active().write_counter, 2u) << "the extension kept the record";
+
+  rig.io.interlock = true;
+  rig.command(Opcode::kRevert);
+  until_stored(rig);
+  rig.io.interlock = false;
+  EXPECT_EQ(rig.app->store().active().Ka[0], factory.Ka[0]);
+  const ThermalRecord& model = rig.app->thermal_store().active();
+  EXPECT_EQ(model.write_counter, 4u);
+  EXPECT_EQ(model.count, 4);
+  EXPECT_EQ(model.model.min_c, 10.0) << "the 0 C calibration left";
+  EXPECT_NEAR(model.model.max_c, 50.0, 1e-4) << "the 50 C extension stays";
+  bool factory_point = false;
+  for (std::size_t i = 0; i < model.count; ++i) {
+    factory_point = factory_point || (std::abs(model.points[i].temperature_c - 25.0f) < 1e-4f &&
+                                      model.points[i].value[0] == factory.Ka[0]);
+  }
+  EXPECT_TRUE(factory_point) << "the factory record replaced the 25 C point";
+  rig.idle_ms(1100);
+  EXPECT_LT(worst_norm_error_ug(*rig.app, rig.sensor), 200.0) << "still right at 50 C";
+}
+
+// Power lost during a revert's model write: model and records as they were. Lost after it,
+// during the record's revert: the record reverted to is the one left active (the torn slot
+// was the reverted one), consistent with the model written, before and after a power cycle.
+TEST(Application, APowerLossDuringARevertLeavesModelAndRecordConsistent) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  field_unit_committed_at(rig, kDrift, 0.0);
+  const CalibrationRecord first = rig.app->store().previous();
+  rig.io.interlock = true;
+  rig.thermal_storage.tear_at = 300;
+  EXPECT_EQ(rig.command(Opcode::kRevert)->code, AckCode::kStorageError);
+  EXPECT_EQ(rig.app->thermal_store().active().write_counter, 1u);
+  EXPECT_EQ(rig.app->thermal_store().active().count, 2);
+  EXPECT_EQ(rig.app->store().active().write_counter, 2u);
+  rig.idle_ms(1100);
+  EXPECT_LT(worst_norm_error_ug(*rig.app, rig.sensor), 200.0) << "the 0 C calibration";
+
+  rig.storage.tear_at = 60;
+  EXPECT_EQ(rig.command(Opcode::kRevert)->code, AckCode::kStorageError);
+  rig.io.interlock = false;
+  EXPECT_EQ(rig.app->thermal_store().active().count, 1);
+  ASSERT_TRUE(rig.app->store().has_active());
+  EXPECT_EQ(rig.app->store().active().Ka[0], first.Ka[0]);
+  rig.idle_ms(1100);
+  EXPECT_TRUE(rig.app->model_applied());
+  EXPECT_GT(worst_norm_error_ug(*rig.app, rig.sensor), 10000.0) << "the 25 C record at 0 C";
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.idle_ms(1100);
+  EXPECT_EQ(rig.app->store().active().Ka[0], first.Ka[0]);
+  EXPECT_EQ(rig.app->thermal_store().active().count, 1);
+  EXPECT_EQ(rig.app->thermal_store().active().points[0].value[0], first.Ka[0]);
+}
+
 TEST(Application, CanTriggeredRecalibrationCommitsAndSurvivesAPowerCycle) {
   FirmwareRig rig;
   ASSERT_EQ(rig.boot(), Status::kOk);

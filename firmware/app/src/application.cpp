@@ -374,7 +374,7 @@ AckCode Application<Scalar>::execute(const protocol::CommandFrame& c, bool autho
       if (state_ != UnitState::kIdle) return AckCode::kBusy;
       if (c.opcode == Opcode::kRevert && !store_.has_previous()) return AckCode::kNoCalibration;
       if (!authorised) return AckCode::kNotAuthorised;
-      if (c.opcode == Opcode::kRevert) return begin_storing(StoreJob::kRevert, store_.begin_revert());
+      if (c.opcode == Opcode::kRevert) return revert();
       return begin_storing(StoreJob::kFactoryReset, store_.begin_erase());
     }
     case Opcode::kAuthChallenge: {
@@ -668,29 +668,107 @@ bool Application<Scalar>::point_of(const CalibrationRecord& record, ThermalRecor
 }
 
 template <typename Scalar>
+bool Application<Scalar>::model_readable() {
+  if (!thermal_.present()) return false;
+  if (thermal_.known() || thermal_.load() == Status::kOk) return true;
+  last_error_ = Status::kStorageFailed;
+  return false;
+}
+
+template <typename Scalar>
+Status Application<Scalar>::first_model(const ThermalRecordPoint& point, ThermalRecord& out) const {
+  // Tref is the committed calibration's temperature; the record it replaces is a second
+  // point when it carries its temperature range (a version-1 record does not), and is
+  // replaced by the new one when within kThermalSameTemperatureC of it.
+  const double reference_c = static_cast<double>(point.temperature_c);
+  ThermalRecordPoint before;
+  ThermalRecord both;
+  if (store_.has_active() && point_of(store_.active(), before) &&
+      single_point_model(before, reference_c, both) == Status::kOk &&
+      extend(both, point) == Status::kOk) {
+    out = both;
+    return Status::kOk;
+  }
+  return single_point_model(point, reference_c, out);
+}
+
+template <typename Scalar>
 AckCode Application<Scalar>::commit(const CalibrationRecord& record) {
   if (!within_nominal(record, config_.nominal)) return AckCode::kBadArgument;
-  // With a stored model, the calibration becomes one of its points (what the commit changes
-  // in the model), written before the record so that a write torn between the two leaves the
-  // new calibration applied through the model. A power-up self-calibration beyond the model's
-  // range extends the model only: the factory record stays.
+  // A calibration carrying its temperature becomes a point of the model (what the commit
+  // changes in it), the first model when none is stored, written before the record so that
+  // a write torn between the two leaves the new calibration applied through the model. A
+  // power-up self-calibration beyond a stored model's range extends the model only: the
+  // factory record stays.
   ThermalRecordPoint point;
-  if (thermal_.has_active() && point_of(record, point)) {
-    ThermalRecord extended = thermal_.active();
-    const double t_c = static_cast<double>(point.temperature_c);
-    const bool beyond = t_c < extended.model.min_c || t_c > extended.model.max_c;
-    const Status fitted = extend(extended, point);
-    if (fitted == Status::kOk) {
+  if (point_of(record, point) && model_readable()) {
+    ThermalRecord next;
+    Status fitted = Status::kOk;
+    bool beyond = false;
+    if (thermal_.has_active()) {
+      next = thermal_.active();
+      const double t_c = static_cast<double>(point.temperature_c);
+      beyond = t_c < next.model.min_c || t_c > next.model.max_c;
+      fitted = extend(next, point);
       model_change_ = beyond ? protocol::ModelChange::kExtended : protocol::ModelChange::kRefitted;
+    } else {
+      fitted = first_model(point, next);
+      model_change_ = protocol::ModelChange::kCreated;
+    }
+    if (fitted == Status::kOk) {
       if (beyond && self_calibration_ && has_pending_ && store_.has_active()) {
-        return begin_storing(StoreJob::kExtendModel, thermal_.begin_store(extended));
+        return begin_storing(StoreJob::kExtendModel, thermal_.begin_store(next));
       }
       chained_ = record;
-      return begin_storing(StoreJob::kModelThenRecord, thermal_.begin_store(extended));
+      return begin_storing(StoreJob::kModelThenRecord, thermal_.begin_store(next));
     }
     last_error_ = fitted;  // the model cannot take it: the record is stored as it would be
   }
   return begin_storing(StoreJob::kCommit, store_.begin_store(record));
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::revert() {
+  // What is stored must be known before the model follows the records.
+  if (!store_.known() && store_.load() != Status::kOk) {
+    return end_storing(StoreJob::kRevert, Status::kStorageFailed);
+  }
+  if (!store_.has_previous()) return AckCode::kNoCalibration;
+  // No model (or a model area still unreadable, said in last_error): the records alone.
+  if (!model_readable() || !thermal_.has_active()) {
+    return begin_storing(StoreJob::kRevert, store_.begin_revert());
+  }
+  // The model follows the records, written first as a commit's: the calibration reverted
+  // leaves it, the record made active again joins it as a commit of it would (replacing a
+  // point within kThermalSameTemperatureC). A model left without points is erased. Nothing
+  // is rolled back: the model is written anew with a higher counter.
+  ThermalRecord next = thermal_.active();
+  ThermalRecordPoint leaving;
+  ThermalRecordPoint returning;
+  bool changed = false;
+  bool empty = false;
+  Status fitted = Status::kOk;
+  if (point_of(store_.active(), leaving) && holds(next, leaving)) {
+    fitted = without(next, leaving);
+    empty = fitted == Status::kTooFewPoses;
+    if (empty) fitted = Status::kOk;
+    changed = true;
+  }
+  if (fitted == Status::kOk && point_of(store_.previous(), returning) &&
+      (empty || !holds(next, returning))) {
+    fitted = empty ? single_point_model(returning, next.model.reference_c, next)
+                   : extend(next, returning);
+    empty = false;
+    changed = true;
+  }
+  if (fitted != Status::kOk) {  // the model cannot follow: nothing is written
+    last_error_ = fitted;
+    return AckCode::kBadState;
+  }
+  if (!changed) return begin_storing(StoreJob::kRevert, store_.begin_revert());
+  model_change_ = empty ? protocol::ModelChange::kErased : protocol::ModelChange::kReverted;
+  return begin_storing(StoreJob::kModelThenRevert,
+                       empty ? thermal_.begin_erase() : thermal_.begin_store(next));
 }
 
 template <typename Scalar>
@@ -704,7 +782,8 @@ AckCode Application<Scalar>::begin_storing(StoreJob job, Status begun) {
 template <typename Scalar>
 AckCode Application<Scalar>::step_storing() {
   const bool model = store_job_ == StoreJob::kEraseModel || store_job_ == StoreJob::kExtendModel ||
-                     store_job_ == StoreJob::kModelThenRecord;
+                     store_job_ == StoreJob::kModelThenRecord ||
+                     store_job_ == StoreJob::kModelThenRevert;
   const Status status = model ? thermal_.step() : store_.step();
   if (status == Status::kBusy) {
     defer_ack_ = true;
@@ -722,9 +801,12 @@ AckCode Application<Scalar>::end_storing(StoreJob job, Status status) {
     const bool committing = job == StoreJob::kCommit || job == StoreJob::kExtendModel ||
                             job == StoreJob::kModelThenRecord;
     state_ = committing && has_pending_ ? UnitState::kAwaitingCommit : UnitState::kIdle;
-    // The model may hold the new calibration already (written first): apply it.
-    if (job == StoreJob::kCommit && thermal_.has_active() && store_.has_active()) {
-      activate(store_.active());
+    // The model may hold the new calibration already (written first): apply it. A torn
+    // revert leaves the record it reverts to active (CalibrationStore), a failed model write
+    // re-read what the model area holds: apply what is stored.
+    if ((job == StoreJob::kCommit && thermal_.has_active()) || job == StoreJob::kRevert ||
+        job == StoreJob::kModelThenRevert) {
+      if (store_.has_active()) activate(store_.active());
     }
     if (job == StoreJob::kEraseModel) {  // the records are erased already
       has_active_ = false;
@@ -732,11 +814,16 @@ AckCode Application<Scalar>::end_storing(StoreJob job, Status status) {
     }
     return AckCode::kStorageError;
   }
-  if (job == StoreJob::kExtendModel || job == StoreJob::kModelThenRecord) {
+  if (job == StoreJob::kExtendModel || job == StoreJob::kModelThenRecord ||
+      job == StoreJob::kModelThenRevert) {
     send_model_change(job == StoreJob::kExtendModel);
   }
   if (job == StoreJob::kModelThenRecord) {
     return begin_storing(StoreJob::kCommit, store_.begin_store(chained_));
+  }
+  if (job == StoreJob::kModelThenRevert) {
+    if (!thermal_.has_active()) model_applied_ = false;  // erased: the record applies as it is
+    return begin_storing(StoreJob::kRevert, store_.begin_revert());
   }
   state_ = UnitState::kIdle;
   has_candidate_ = false;

@@ -187,12 +187,21 @@ class Application {
   void finish_solving(Status status);
   void fail(Status status);
   protocol::AckCode commit(const CalibrationRecord& record);
+  /// An authorised revert: the model follows the records (the reverted calibration's point
+  /// out, the restored record's in), written before the record's revert.
+  protocol::AckCode revert();
+  /// The unit's first model, of the calibration `point` is of and the record it replaces.
+  Status first_model(const ThermalRecordPoint& point, ThermalRecord& out) const;
+  /// True when a model area is present and what it holds is known (a failed load retried);
+  /// present but unreadable sets last_error_ to kStorageFailed.
+  bool model_readable();
   /// What a running store write is for.
   enum class StoreJob : std::uint8_t {
     kCommit, kRevert, kFactoryReset,
     kEraseModel,        ///< The model's erase after a factory reset's.
     kExtendModel,       ///< A self-calibration beyond the model's range: the model only.
     kModelThenRecord,   ///< The model with the committed calibration in it, then the record.
+    kModelThenRevert,   ///< The model following a revert (written or erased), then the revert.
   };
   /// Enters kStoring for the write `begun` (the store's begin_* outcome) and steps it once;
   /// a write that ends at once is answered at once, otherwise its ack waits (defer_ack_).
