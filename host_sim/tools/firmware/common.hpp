@@ -19,6 +19,8 @@
 #include "psocal/sim/backends/sim_clock.hpp"
 #include "psocal/sim/backends/sim_digital_io.hpp"
 #include "psocal/sim/backends/sim_storage.hpp"
+#include "psocal/sim/backends/sim_temperature.hpp"
+#include "psocal/sim/thermal.hpp"
 #include "psocal/sim/table2.hpp"
 
 #include <algorithm>
@@ -29,6 +31,7 @@
 #include <fstream>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 

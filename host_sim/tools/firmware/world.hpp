@@ -47,6 +47,13 @@ struct PollTimes {
 // ---------------------------------------------------------------------------------------
 // The simulated world: every node on one bus, one clock.
 
+/// What a chamber gives the world: the sensor's temperature and how the true sensor drifts
+/// with it. No profile: no temperature sensor and no drift.
+struct WorldTemperature {
+  const TemperatureProfile* profile = nullptr;  ///< Held, not copied: it outlives the world.
+  ThermalSensitivity thermal{};
+};
+
 struct Calibration {
   ResultSet results;
   ForwardModel<double> truth;
@@ -55,7 +62,7 @@ struct Calibration {
 
 class World {
  public:
-  World(const FirmwareOptions& options, TrafficMonitor& monitor)
+  World(const FirmwareOptions& options, TrafficMonitor& monitor, WorldTemperature temperature = {})
       : options_(options),
         monitor_(monitor),
         bus_(clock_),
@@ -66,12 +73,20 @@ class World {
         io_(clock_),
         device_key_(key_bytes(), sizeof kDemoDeviceKey - 1),
         entropy_(options.seed ^ 0x5EC5EC5EC5EC5EC5ull),
-        front_end_(front_link_, clock_, front_end_config(options)),
+        front_end_(front_link_, clock_, front_end_config(options, temperature)),
         fixture_(fixture_link_, clock_, front_end_, fixture_config(options)),
         host_(host_link_, static_cast<std::uint8_t>(options.node)) {
     bus_.observe([this](const hal::CanFrame& frame, const SimCanEndpoint&) {
       monitor_.on_frame(frame);
+      protocol::ThermalModelFrame model;
+      if (protocol::decode(protocol::to_protocol(frame), model) == protocol::DecodeError::kOk) {
+        last_model_frame_ = model;
+      }
     });
+    if (temperature.profile != nullptr) {
+      temperature_sensor_ =
+          std::make_unique<SimTemperatureSensor>(clock_, *temperature.profile, epoch_us());
+    }
     config_.node_id = static_cast<std::uint8_t>(options.node);
     config_.nominal = table2_nominal();
     config_.detector.max_dwell_s = 2.5;  // a pose held still is reported without a move
@@ -82,6 +97,12 @@ class World {
   HostNode& host() { return host_; }
   SimFrontEnd& front_end() { return front_end_; }
   const SimStorage& storage() const { return storage_; }
+  /// The unit's thermal model area (a 2048-byte slot each, as the records' discipline).
+  const SimStorage& thermal_storage() const { return thermal_storage_; }
+  /// The last thermal model frame (0x61) on the bus, if any.
+  const std::optional<protocol::ThermalModelFrame>& last_model_frame() const {
+    return last_model_frame_;
+  }
   const SimDigitalIo& io() const { return io_; }
   const PollTimes& poll_times() const { return times_; }
   firmware::Application<double>& app() { return *app_; }
@@ -93,7 +114,8 @@ class World {
     app_.reset();
     unit_link_.reset();
     app_ = std::make_unique<firmware::Application<double>>(
-        firmware::Platform{clock_, unit_link_, io_, storage_, nullptr, &device_key_, &entropy_});
+        firmware::Platform{clock_, unit_link_, io_, storage_, nullptr, &device_key_, &entropy_,
+                           temperature_sensor_.get(), &thermal_storage_});
     const Status started = app_->start(config_);
     if (started != Status::kOk) {
       throw std::runtime_error(std::string("the unit refused to start: ") + to_string(started));
@@ -199,8 +221,12 @@ class World {
   static const std::uint8_t* key_bytes() {
     return reinterpret_cast<const std::uint8_t*>(kDemoDeviceKey);
   }
-  static FrontEndConfig front_end_config(const FirmwareOptions& options) {
+  static FrontEndConfig front_end_config(const FirmwareOptions& options,
+                                         const WorldTemperature& temperature) {
     FrontEndConfig c;
+    c.temperature = temperature.profile;
+    c.thermal = temperature.thermal;
+    c.power_on_us = epoch_us();
     c.node_id = static_cast<std::uint8_t>(options.node);
     c.gate_us = 10000;
     c.sensor.truth = table2_truth();
@@ -228,8 +254,11 @@ class World {
   SimCanEndpoint& host_link_;
   SimDigitalIo io_;
   SimStorage storage_;
+  SimStorage thermal_storage_{2048};
   hal::HmacAuthenticator device_key_;
   hal::EntropyStub entropy_;  // seeded from --seed: a run is reproducible, never a product source
+  std::unique_ptr<SimTemperatureSensor> temperature_sensor_;  // with a chamber's profile only
+  std::optional<protocol::ThermalModelFrame> last_model_frame_;
   SimFrontEnd front_end_;
   PoseFixture fixture_;
   HostNode host_;
