@@ -130,4 +130,33 @@ TEST(PsocalSimChamber, TheModelHoldsTheNoiseLimitAcrossTheRangeAndASelfCalDoesNo
   }
 }
 
+// The firmware unit with no model stored, calibrated at 25, 0, 50, -20 and 60 C in turn:
+// the first commit writes its first model (one point, every order 0: the 25 C record applied
+// everywhere, off by the drift's 50 ug/K times 45 K at -20 C), each later commit extends it,
+// and with all five points the calibration it applies is right across -20..60 C.
+TEST(PsocalSimChamber, AUnitWithNoModelBuildsItsOwnFromItsCalibrations) {
+  const Json report = run("chamber --unit --json");
+  const Json& stages = report.at("stages");
+  ASSERT_EQ(stages.size(), 5u);
+  const Json& evaluation = report.at("settings").at("evaluation_c");
+  for (std::size_t k = 0; k < stages.size(); ++k) {
+    const Json& stage = stages[k];
+    EXPECT_EQ(stage.at("record").get<int>(), static_cast<int>(k + 1));
+    EXPECT_EQ(stage.at("points").get<int>(), static_cast<int>(k + 1));
+    EXPECT_EQ(stage.at("change").get<std::string>(), k == 0 ? "created" : "extended") << k;
+    // At its own calibration temperature the unit is right after each commit.
+    for (std::size_t i = 0; i < evaluation.size(); ++i) {
+      if (evaluation[i].get<double>() == stage.at("t_c").get<double>()) {
+        EXPECT_LT(stage.at("error_ug")[i].get<double>(), 20.0) << k;
+      }
+    }
+  }
+  for (const Json& order : stages[0].at("orders")) EXPECT_EQ(order.get<int>(), 0);
+  EXPECT_GT(stages[0].at("error_ug")[0].get<double>(), 0.9 * 50.0 * 45.0) << "-20 C, 25 C record";
+  const Json& last = stages.back();
+  EXPECT_NEAR(last.at("range_c")[0].get<double>(), -20.0, 0.1);
+  EXPECT_NEAR(last.at("range_c")[1].get<double>(), 60.0, 0.1);
+  EXPECT_LT(last.at("worst_ug").get<double>(), 50.0);
+}
+
 }  // namespace

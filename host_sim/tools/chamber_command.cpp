@@ -3,6 +3,7 @@
 #include "commands.hpp"
 #include "json_models.hpp"
 
+#include "firmware/chamber_unit.hpp"
 #include "psocal/sim/chamber.hpp"
 #include "psocal/sim/metrics.hpp"
 #include "psocal/sim/plot.hpp"
@@ -123,9 +124,75 @@ std::string plot(const std::string& directory, const ChamberReport& r) {
   return render(directory, figure);
 }
 
+// The unit's run: what its model holds after each calibration and the norm error of what it
+// applies at each evaluation temperature.
+int print_unit(const ChamberOptions& options, std::ostream& out) {
+  using firmware_run::UnitChamberReport;
+  using firmware_run::UnitChamberStage;
+  firmware_run::UnitChamberSettings settings;
+  settings.calibrations_c = options.unit_at;
+  settings.bias_ug_per_k = options.bias_ug_per_k;
+  settings.scale_ppm_per_k = options.scale_ppm_per_k;
+  FirmwareOptions firmware;
+  firmware.seed = options.seed;
+  const UnitChamberReport r = firmware_run::run_unit_chamber(firmware, settings);
+  if (options.json) {
+    Json j = Json::object();
+    j["settings"] = {{"bias_ug_per_k", settings.bias_ug_per_k},
+                     {"scale_ppm_per_k", settings.scale_ppm_per_k},
+                     {"noise_ug_per_gate", firmware.noise_ug},
+                     {"calibrations_c", settings.calibrations_c},
+                     {"evaluation_c", settings.evaluation_c},
+                     {"seed", options.seed}};
+    Json stages = Json::array();
+    for (const UnitChamberStage& s : r.stages) {
+      stages.push_back({{"t_c", s.temperature_c},
+                        {"record", s.record_counter},
+                        {"change", protocol::to_string(s.said.change)},
+                        {"points", s.said.points},
+                        {"range_c", {s.said.min_c, s.said.max_c}},
+                        {"orders", std::vector<int>(std::begin(s.said.order), std::end(s.said.order))},
+                        {"error_ug", s.error_ug},
+                        {"worst_ug", number(s.worst_ug)}});
+    }
+    j["stages"] = stages;
+    out << j.dump(2) << '\n';
+    return 0;
+  }
+  char line[512];
+  out << "Unit in a chamber: Table 2 sensor drifting " << settings.bias_ug_per_k
+      << " ug/K in bias and " << settings.scale_ppm_per_k << " ppm/K in scale (Tref "
+      << settings.reference_c << " C), noise " << firmware.noise_ug
+      << " ug per 10 ms gate; no thermal model stored at first\n\n";
+  out << "After each calibration: the 0x61 frame the commit sent, and the norm error (RMS over 26 "
+         "directions, micro-g) of what the unit applies at each temperature\n";
+  out << "  cal at  rec  change    pts  range (C)       orders      ";
+  for (double t : settings.evaluation_c) {
+    std::snprintf(line, sizeof line, "%7.0f", t);
+    out << line;
+  }
+  out << "    worst\n";
+  for (const UnitChamberStage& s : r.stages) {
+    std::string orders;
+    for (std::uint8_t o : s.said.order) orders += std::to_string(o);
+    std::snprintf(line, sizeof line, "  %6.1f  %3u  %-8s  %3u  %6.2f..%6.2f  %s  ", s.temperature_c,
+                  static_cast<unsigned>(s.record_counter), protocol::to_string(s.said.change),
+                  static_cast<unsigned>(s.said.points), s.said.min_c, s.said.max_c, orders.c_str());
+    out << line;
+    for (double e : s.error_ug) {
+      std::snprintf(line, sizeof line, "%7.1f", e);
+      out << line;
+    }
+    std::snprintf(line, sizeof line, "  %7.1f\n", s.worst_ug);
+    out << line;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int run_chamber(const ChamberOptions& options, std::ostream& out) {
+  if (options.unit) return print_unit(options, out);
   ChamberSettings settings;
   settings.bias_ug_per_k = options.bias_ug_per_k;
   settings.scale_ppm_per_k = options.scale_ppm_per_k;

@@ -66,6 +66,10 @@ struct ChamberOptions {
   bool bic = false;               ///< Orders by BIC instead of held-out calibrations.
   bool json = false;
   std::string plot_dir;           ///< Non-empty: render the error against temperature here.
+  /// The firmware unit instead: no model stored at first, calibrated at `unit_at` in turn,
+  /// building its own model (chamber_unit.hpp).
+  bool unit = false;
+  std::vector<double> unit_at = {25, 0, 50, -20, 60};
 };
 
 int run_table2(const Table2Options& options, std::ostream& out);

@@ -150,6 +150,12 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   chamber_cmd->add_option("--seed", chamber.seed, "Seed of the whole run")->capture_default_str();
   chamber_cmd->add_flag("--bic", chamber.bic, "Choose the orders by BIC (default: held-out)");
+  chamber_cmd->add_flag("--unit", chamber.unit,
+                        "The firmware unit instead, with no model stored at first: calibrated "
+                        "at each --unit-at temperature in turn (power-up self-calibration, then "
+                        "authorised CAN calibrations), it builds its own model");
+  chamber_cmd->add_option("--unit-at", chamber.unit_at, "Calibration temperatures of --unit, C")
+      ->capture_default_str();
   chamber_cmd->add_flag("--json", chamber.json, "Print one JSON object instead of the text");
   chamber_cmd->add_option("--plot", chamber.plot_dir,
                           "Render the norm error against temperature into this directory");
