@@ -60,8 +60,9 @@ TemperatureProfile::TemperatureProfile(double start_c, std::vector<ProfileSegmen
     require(std::isfinite(s.duration_s) && s.duration_s >= 0 && std::isfinite(s.end_c),
             "profile: segment durations must be >= 0 and temperatures finite");
   }
-  require(std::isfinite(warm_up.rise_c) && warm_up.time_constant_s > 0,
-          "profile: warm-up rise must be finite and its time constant > 0");
+  require(std::isfinite(warm_up.rise_c) && warm_up.time_constant_s > 0 &&
+              std::isfinite(warm_up.power_on_s),
+          "profile: warm-up rise and power-on must be finite and its time constant > 0");
 }
 
 double TemperatureProfile::ambient_c(double t_s) const {
@@ -78,8 +79,9 @@ double TemperatureProfile::ambient_c(double t_s) const {
 }
 
 double TemperatureProfile::sensor_c(double t_s) const {
+  const double on_s = t_s - warm_up_.power_on_s;
   const double heating =
-      t_s <= 0 ? 0.0 : warm_up_.rise_c * (1.0 - std::exp(-t_s / warm_up_.time_constant_s));
+      on_s <= 0 ? 0.0 : warm_up_.rise_c * (1.0 - std::exp(-on_s / warm_up_.time_constant_s));
   return ambient_c(t_s) + heating;
 }
 

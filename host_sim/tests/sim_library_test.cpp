@@ -227,6 +227,16 @@ TEST(Thermal, TheSensorWarmsUpAboveAmbientAfterPowerOn) {
   EXPECT_THROW(TemperatureProfile(std::nan(""), {}), std::invalid_argument);
 }
 
+TEST(Thermal, AWarmUpFollowsItsPowerOnNotTheProfileStart) {
+  // Powered on an hour into the profile: nothing before, the same curve shifted after.
+  const TemperatureProfile p(-10.0, {}, WarmUp{6.0, 900.0, 3600.0});
+  EXPECT_DOUBLE_EQ(p.sensor_c(0), -10.0);
+  EXPECT_DOUBLE_EQ(p.sensor_c(3600), -10.0);
+  EXPECT_NEAR(p.sensor_c(3600 + 900), -10.0 + 6.0 * (1 - std::exp(-1.0)), 1e-12);
+  EXPECT_THROW(TemperatureProfile(20.0, {}, WarmUp{8.0, 300.0, std::nan("")}),
+               std::invalid_argument);
+}
+
 TEST(Chamber, NormErrorIsZeroForTheTruthAndABiasOverRootThreeOnAverage) {
   const ForwardModel<double> truth = table2_truth();
   InverseModel<double> exact;

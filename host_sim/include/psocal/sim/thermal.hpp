@@ -43,11 +43,12 @@ struct ProfileSegment {
   double end_c = 25.0;
 };
 
-/// The sensor's self-heating after power-on: rise_c * (1 - exp(-t / time_constant_s)) above
-/// ambient.
+/// The sensor's self-heating after power-on: rise_c * (1 - exp(-(t - power_on_s) /
+/// time_constant_s)) above ambient from power_on_s on, none before.
 struct WarmUp {
   double rise_c = 0;
   double time_constant_s = 600;
+  double power_on_s = 0;  ///< When the heating starts, seconds on the profile's clock.
 };
 
 /// Temperature against time since power-on: a piecewise-linear ambient plus the warm-up.
