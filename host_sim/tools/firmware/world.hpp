@@ -5,6 +5,8 @@
 #include "common.hpp"
 #include "psocal/sim/backends/traffic_monitor.hpp"
 
+#include <deque>
+
 namespace psocal::sim::tool::firmware_run {
 
 // ---------------------------------------------------------------------------------------
@@ -54,6 +56,37 @@ struct WorldTemperature {
   ThermalSensitivity thermal{};
 };
 
+/// The unit's own counter (hal::PulseSource, PulseInput::kPulseSource): the front-end's gate
+/// readings reach the unit through it rather than through its CAN link, as on a unit that
+/// counts its sensor's pulses itself. A gate the front-end dropped is a gap in the sequence.
+class LocalCounter final : public hal::PulseSource {
+ public:
+  void push(const protocol::PulseFrame& frame) {
+    hal::PulseSample sample;
+    for (int a = 0; a < 3; ++a) sample.counts[a] = frame.counts[a];
+    sample.interval_us = 10000;
+    // Widened from the frame's 10 bits: any step other than +1 stays a gap.
+    sequence_ += started_ ? ((frame.sequence - last_) & 0x3FFu) : 0u;
+    started_ = true;
+    last_ = frame.sequence;
+    sample.sequence = sequence_;
+    queue_.push_back(sample);
+  }
+  hal::PulseRead poll(hal::PulseSample& out) override {
+    if (queue_.empty()) return hal::PulseRead::kNone;
+    out = queue_.front();
+    queue_.pop_front();
+    return hal::PulseRead::kSample;
+  }
+  hal::PulseKind kind() const override { return hal::PulseKind::kAccumulated; }
+
+ private:
+  std::deque<hal::PulseSample> queue_;
+  std::uint32_t sequence_ = 0;
+  std::uint16_t last_ = 0;
+  bool started_ = false;
+};
+
 struct Calibration {
   ResultSet results;
   ForwardModel<double> truth;
@@ -81,6 +114,13 @@ class World {
       protocol::ThermalModelFrame model;
       if (protocol::decode(protocol::to_protocol(frame), model) == protocol::DecodeError::kOk) {
         last_model_frame_ = model;
+        ++model_frames_;
+      }
+      protocol::PulseFrame pulse;
+      if (config_.pulse_input == firmware::PulseInput::kPulseSource &&
+          protocol::decode(protocol::to_protocol(frame), pulse) == protocol::DecodeError::kOk &&
+          protocol::node_of(frame.id) == config_.node_id) {
+        counter_.push(pulse);
       }
     });
     if (temperature.profile != nullptr) {
@@ -103,6 +143,11 @@ class World {
   const std::optional<protocol::ThermalModelFrame>& last_model_frame() const {
     return last_model_frame_;
   }
+  /// Thermal model frames (0x61) seen on the bus; only grows.
+  std::uint32_t model_frames() const { return model_frames_; }
+  /// The unit's configuration, taken at the next power_up(). With PulseInput::kPulseSource
+  /// the unit counts through its LocalCounter.
+  firmware::AppConfig<double>& config() { return config_; }
   const SimDigitalIo& io() const { return io_; }
   const PollTimes& poll_times() const { return times_; }
   firmware::Application<double>& app() { return *app_; }
@@ -114,7 +159,10 @@ class World {
     app_.reset();
     unit_link_.reset();
     app_ = std::make_unique<firmware::Application<double>>(
-        firmware::Platform{clock_, unit_link_, io_, storage_, nullptr, &device_key_, &entropy_,
+        firmware::Platform{clock_, unit_link_, io_, storage_,
+                           config_.pulse_input == firmware::PulseInput::kPulseSource ? &counter_
+                                                                                     : nullptr,
+                           &device_key_, &entropy_,
                            temperature_sensor_.get(), &thermal_storage_});
     const Status started = app_->start(config_);
     if (started != Status::kOk) {
@@ -259,6 +307,8 @@ class World {
   hal::EntropyStub entropy_;  // seeded from --seed: a run is reproducible, never a product source
   std::unique_ptr<SimTemperatureSensor> temperature_sensor_;  // with a chamber's profile only
   std::optional<protocol::ThermalModelFrame> last_model_frame_;
+  std::uint32_t model_frames_ = 0;
+  LocalCounter counter_;
   SimFrontEnd front_end_;
   PoseFixture fixture_;
   HostNode host_;
