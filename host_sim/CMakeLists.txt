@@ -41,7 +41,7 @@ add_executable(psocal-sim
   tools/outlier_montecarlo.cpp
   # psocal-sim firmware and bus: the firmware on the simulated backends.
   tools/firmware_command.cpp tools/firmware/report.cpp tools/firmware/sequence.cpp
-  tools/firmware/chamber_unit.cpp
+  tools/firmware/chamber_unit.cpp tools/firmware/in_use_unit.cpp
   tools/bus_command.cpp
   tools/chamber_command.cpp
   tools/recording_analysis_command.cpp tools/recording_analysis_plot.cpp

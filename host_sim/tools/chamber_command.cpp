@@ -4,10 +4,12 @@
 #include "json_models.hpp"
 
 #include "firmware/chamber_unit.hpp"
+#include "firmware/in_use_unit.hpp"
 #include "psocal/sim/chamber.hpp"
 #include "psocal/sim/metrics.hpp"
 #include "psocal/sim/plot.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <sstream>
 #include <string>
@@ -189,10 +191,217 @@ int print_unit(const ChamberOptions& options, std::ostream& out) {
   return 0;
 }
 
+// The unit in service: what it learnt from chance poses while warming up, and the error of
+// what it applied against the factory record alone.
+std::string orders_of(const firmware::ThermalRecord& r) {
+  std::string out;
+  for (std::uint8_t o : r.model.order) out += std::to_string(o);
+  return out;
+}
+
+// RMS over the samples whose time lies in [from_s, to_s).
+double rms_between(const std::vector<firmware_run::InUseSample>& samples, double from_s,
+                   double to_s, bool applied) {
+  double sum = 0;
+  int n = 0;
+  for (const firmware_run::InUseSample& s : samples) {
+    if (s.t_s < from_s || s.t_s >= to_s) continue;
+    const double e = applied ? s.applied_ug : s.factory_ug;
+    sum += e * e;
+    ++n;
+  }
+  return n > 0 ? std::sqrt(sum / n) : NAN;
+}
+
+std::string plot_in_use(const std::string& directory, const firmware_run::InUseReport& r) {
+  std::ostringstream data;
+  for (const firmware_run::InUseCurvePoint& p : r.curve) {
+    data << p.temperature_c << ' ' << p.factory_ug << ' ' << p.end_ug << '\n';
+  }
+  data << "\n\n";
+  for (const firmware_run::InUseSample& s : r.samples) {
+    data << s.sensor_c << ' ' << s.applied_ug << ' ' << s.t_s / 60.0 << '\n';
+  }
+  std::ostringstream script;
+  script << "set grid\nset logscale y\nset xlabel 'sensor temperature (C)'\n"
+            "set ylabel 'norm error, RMS over 26 directions (micro-g)'\n"
+            "set title 'A unit warming up in service from "
+         << r.settings.cold_c << " C ambient, learning from chance poses ("
+         << r.committed << " candidates committed)'\n"
+            "set key top center font ',9'\n"
+            "plot 'in_use_error.dat' index 0 u 1:2 w lp pt 7 ps 0.6 lw 2 lc rgb '#d62728' "
+            "t 'before: the factory record at " << r.settings.factory_c << " C alone', "
+            "'' index 0 u 1:3 w lp pt 5 ps 0.6 lw 2 lc rgb '#1f77b4' "
+            "t 'after: the model at the end of service', "
+            "'' index 1 u 1:2 w p pt 1 ps 0.5 lc rgb 'gray40' "
+            "t 'applied during service, every " << r.settings.sample_period_s << " s'\n";
+  Figure figure;
+  figure.name = "in_use_error";
+  figure.data = data.str();
+  figure.script = script.str();
+  return render(directory, figure);
+}
+
+Json to_json(const firmware_run::InUseReport& r, const FirmwareOptions& firmware) {
+  const firmware_run::InUseSettings& s = r.settings;
+  Json j = Json::object();
+  j["settings"] = {{"bias_ug_per_k", s.bias_ug_per_k},
+                   {"scale_ppm_per_k", s.scale_ppm_per_k},
+                   {"noise_ug_per_gate", firmware.noise_ug},
+                   {"factory_c", s.factory_c},
+                   {"cold_c", s.cold_c},
+                   {"warm_c", s.warm_c},
+                   {"cold_hold_s", s.cold_hold_s},
+                   {"ramp_s", s.ramp_s},
+                   {"warm_hold_s", s.warm_hold_s},
+                   {"self_heating_c", s.self_heating_c},
+                   {"dwell_s", {s.dwell_min_s, s.dwell_max_s}},
+                   {"holdout", s.holdout},
+                   {"seed", firmware.seed}};
+  j["service_s"] = r.service_s;
+  j["sensor_c"] = {number(r.min_c), number(r.max_c)};
+  j["poses"] = r.poses;
+  j["solves"] = r.solves;
+  j["passed"] = r.candidates.size();
+  j["committed"] = r.committed;
+  j["lost"] = r.lost;
+  Json candidates = Json::array();
+  for (const firmware_run::InUseCandidate& c : r.candidates) {
+    Json one = {{"solved_s", c.solved_s},
+                {"judged_s", c.judged_s},
+                {"t_c", number(c.sensor_c)},
+                {"committed", c.committed}};
+    if (c.committed) {
+      one["change"] = protocol::to_string(c.said.change);
+      one["points"] = c.said.points;
+      one["range_c"] = {c.said.min_c, c.said.max_c};
+    }
+    candidates.push_back(one);
+  }
+  j["candidates"] = candidates;
+  const auto model = [](const firmware::ThermalRecord& m) {
+    return Json{{"points", m.count},
+                {"range_c", {m.model.min_c, m.model.max_c}},
+                {"reference_c", m.model.reference_c},
+                {"orders", std::vector<int>(std::begin(m.model.order), std::end(m.model.order))}};
+  };
+  j["model_start"] = model(r.model_start);
+  j["model_end"] = model(r.model_end);
+  Json curve = Json::array();
+  for (const firmware_run::InUseCurvePoint& p : r.curve) {
+    curve.push_back({{"t_c", p.temperature_c},
+                     {"factory_ug", number(p.factory_ug)},
+                     {"start_ug", number(p.start_ug)},
+                     {"end_ug", number(p.end_ug)}});
+  }
+  j["curve"] = curve;
+  Json samples = Json::array();
+  for (const firmware_run::InUseSample& p : r.samples) {
+    samples.push_back({{"t_s", p.t_s},
+                       {"t_c", number(p.sensor_c)},
+                       {"applied_ug", number(p.applied_ug)},
+                       {"factory_ug", number(p.factory_ug)}});
+  }
+  j["samples"] = samples;
+  return j;
+}
+
+int print_in_use(const ChamberOptions& options, std::ostream& out) {
+  firmware_run::InUseSettings settings;
+  settings.bias_ug_per_k = options.bias_ug_per_k;
+  settings.scale_ppm_per_k = options.scale_ppm_per_k;
+  settings.cold_c = options.cold_c;
+  settings.warm_c = options.warm_c;
+  settings.cold_hold_s = options.cold_hold_min * 60.0;
+  settings.ramp_s = options.ramp_min * 60.0;
+  settings.warm_hold_s = options.warm_hold_min * 60.0;
+  FirmwareOptions firmware;
+  firmware.seed = options.seed;
+  const firmware_run::InUseReport r = firmware_run::run_in_use(firmware, settings);
+  std::string png;
+  if (!options.plot_dir.empty()) png = plot_in_use(options.plot_dir, r);
+  if (options.json) {
+    out << to_json(r, firmware).dump(2) << '\n';
+    return 0;
+  }
+  const firmware_run::InUseSettings& s = r.settings;
+  char line[1024];
+  std::snprintf(line, sizeof line,
+                "Unit in service: Table 2 sensor drifting %g ug/K in bias and %g ppm/K in scale "
+                "(Tref %g C), noise %g ug per 10 ms gate; factory record at %g C (its first "
+                "model: %u point)\n"
+                "Powered on at %g C ambient, held %g min, ramped to %g C over %g min, held %g "
+                "min; self-heating %g C (tau %g min); sensor %.1f..%.1f C\n"
+                "Chance poses: dwell %g..%g s, turns %g..%g deg/s, handling before %g %% of "
+                "moves; in-use mode, holdout %u poses, auto-commit on local counts\n\n",
+                s.bias_ug_per_k, s.scale_ppm_per_k, s.factory_c, firmware.noise_ug, s.factory_c,
+                static_cast<unsigned>(r.model_start.count), s.cold_c, s.cold_hold_s / 60.0,
+                s.warm_c, s.ramp_s / 60.0, s.warm_hold_s / 60.0, s.self_heating_c,
+                s.self_heating_tau_s / 60.0, r.min_c, r.max_c, s.dwell_min_s, s.dwell_max_s,
+                s.turn_min_deg_s, s.turn_max_deg_s, 100.0 * s.handling_chance,
+                static_cast<unsigned>(s.holdout));
+  out << line;
+  std::snprintf(line, sizeof line,
+                "Service %.0f min: %u poses found, %u candidates solved, %zu passed, %u won and "
+                "committed, %u lost on held-out poses\n\n",
+                r.service_s / 60.0, static_cast<unsigned>(r.poses),
+                static_cast<unsigned>(r.solves), r.candidates.size(),
+                static_cast<unsigned>(r.committed), static_cast<unsigned>(r.lost));
+  out << line;
+  out << "Candidates (ready at, sensor temperature, fate; a commit's 0x61 frame)\n";
+  for (const firmware_run::InUseCandidate& c : r.candidates) {
+    if (c.committed) {
+      std::snprintf(line, sizeof line,
+                    "  %6.1f min %6.1f C  committed at %6.1f min: %-8s %u points, %6.2f..%6.2f C\n",
+                    c.solved_s / 60.0, c.sensor_c, c.judged_s / 60.0,
+                    protocol::to_string(c.said.change), static_cast<unsigned>(c.said.points),
+                    c.said.min_c, c.said.max_c);
+    } else if (c.judged_s > 0) {
+      std::snprintf(line, sizeof line, "  %6.1f min %6.1f C  lost at %6.1f min\n",
+                    c.solved_s / 60.0, c.sensor_c, c.judged_s / 60.0);
+    } else {
+      std::snprintf(line, sizeof line, "  %6.1f min %6.1f C  still judged at the end\n",
+                    c.solved_s / 60.0, c.sensor_c);
+    }
+    out << line;
+  }
+  std::snprintf(line, sizeof line,
+                "\nModel at power-on: %u point(s), %.2f..%.2f C, orders %s\n"
+                "Model at the end:  %u point(s), %.2f..%.2f C, orders %s\n\n",
+                static_cast<unsigned>(r.model_start.count), r.model_start.model.min_c,
+                r.model_start.model.max_c, orders_of(r.model_start).c_str(),
+                static_cast<unsigned>(r.model_end.count), r.model_end.model.min_c,
+                r.model_end.model.max_c, orders_of(r.model_end).c_str());
+  out << line;
+  const double ten_min = 600.0;
+  std::snprintf(line, sizeof line,
+                "Applied calibration's norm error (RMS over 26 directions and the samples every "
+                "%g s), micro-g\n"
+                "  first 10 min of service: applied %8.1f, factory record alone %8.1f\n"
+                "  last 10 min of service:  applied %8.1f, factory record alone %8.1f\n\n",
+                s.sample_period_s, rms_between(r.samples, 0, ten_min, true),
+                rms_between(r.samples, 0, ten_min, false),
+                rms_between(r.samples, r.service_s - ten_min, r.service_s + 1, true),
+                rms_between(r.samples, r.service_s - ten_min, r.service_s + 1, false));
+  out << line;
+  out << "Norm error against temperature (RMS over 26 directions), micro-g\n";
+  std::snprintf(line, sizeof line, "%8s %16s %16s %16s\n", "T (C)", "factory record",
+                "model at start", "model at end");
+  out << line;
+  for (const firmware_run::InUseCurvePoint& p : r.curve) {
+    std::snprintf(line, sizeof line, "%8.1f %16.1f %16.1f %16.1f\n", p.temperature_c,
+                  p.factory_ug, p.start_ug, p.end_ug);
+    out << line;
+  }
+  if (!png.empty()) out << "figure: " << png << '\n';
+  return 0;
+}
+
 }  // namespace
 
 int run_chamber(const ChamberOptions& options, std::ostream& out) {
   if (options.unit) return print_unit(options, out);
+  if (options.in_use) return print_in_use(options, out);
   ChamberSettings settings;
   settings.bias_ug_per_k = options.bias_ug_per_k;
   settings.scale_ppm_per_k = options.scale_ppm_per_k;

@@ -70,6 +70,14 @@ struct ChamberOptions {
   /// building its own model (chamber_unit.hpp).
   bool unit = false;
   std::vector<double> unit_at = {25, 0, 50, -20, 60};
+  /// The firmware unit in service instead: a factory record at 25 C, then powered on in the
+  /// cold and warming up while moved through chance poses, learning in use (in_use_unit.hpp).
+  bool in_use = false;
+  double cold_c = -10.0;         ///< Ambient at the service power-on,
+  double cold_hold_min = 10.0;   ///< held this long,
+  double warm_c = 50.0;          ///< ramped to this
+  double ramp_min = 90.0;        ///< over this long,
+  double warm_hold_min = 20.0;   ///< and held.
 };
 
 int run_table2(const Table2Options& options, std::ostream& out);

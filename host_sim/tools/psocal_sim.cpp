@@ -156,6 +156,25 @@ int main(int argc, char** argv) {
                         "authorised CAN calibrations), it builds its own model");
   chamber_cmd->add_option("--unit-at", chamber.unit_at, "Calibration temperatures of --unit, C")
       ->capture_default_str();
+  chamber_cmd->add_flag("--in-use", chamber.in_use,
+                        "The firmware unit in service instead: a factory record at 25 C, then "
+                        "powered on in the cold, warming up while moved by chance through static "
+                        "poses, with in-use learning and auto-commit on local counts");
+  chamber_cmd->add_option("--cold", chamber.cold_c, "--in-use: ambient at power-on, C")
+      ->capture_default_str();
+  chamber_cmd->add_option("--cold-hold-min", chamber.cold_hold_min,
+                          "--in-use: minutes the cold ambient is held")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  chamber_cmd->add_option("--warm", chamber.warm_c, "--in-use: ambient at the end of the ramp, C")
+      ->capture_default_str();
+  chamber_cmd->add_option("--ramp-min", chamber.ramp_min, "--in-use: minutes of the ramp")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  chamber_cmd->add_option("--warm-hold-min", chamber.warm_hold_min,
+                          "--in-use: minutes the warm ambient is held")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   chamber_cmd->add_flag("--json", chamber.json, "Print one JSON object instead of the text");
   chamber_cmd->add_option("--plot", chamber.plot_dir,
                           "Render the norm error against temperature into this directory");
