@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -157,6 +158,45 @@ TEST(PsocalSimChamber, AUnitWithNoModelBuildsItsOwnFromItsCalibrations) {
   EXPECT_NEAR(last.at("range_c")[0].get<double>(), -20.0, 0.1);
   EXPECT_NEAR(last.at("range_c")[1].get<double>(), 60.0, 0.1);
   EXPECT_LT(last.at("worst_ug").get<double>(), 50.0);
+}
+
+// A unit in service, short: its factory record at 25 C (a first model of one point), powered
+// on at 15 C ambient warming to 45 C at 1 K/min, moved by chance through static poses with
+// in-use learning and auto-commit on local counts. The candidates that win join the model,
+// and at 45 C the model it ends with is far better than the factory record alone there.
+TEST(PsocalSimChamber, AUnitInServiceFillsItsModelFromChancePosesWhileWarmingUp) {
+  const Json r = run("chamber --in-use --json --cold 15 --warm 45 --cold-hold-min 2 "
+                     "--ramp-min 30 --warm-hold-min 15");
+  // Every candidate that passed was judged once (committed or lost), but the last may still
+  // be judged when the run ends; none passes without a solve.
+  const int passed = r.at("passed").get<int>();
+  const int committed = r.at("committed").get<int>();
+  const int lost = r.at("lost").get<int>();
+  EXPECT_LE(passed, r.at("solves").get<int>());
+  EXPECT_GE(committed + lost, passed - 1);
+  EXPECT_LE(committed + lost, passed);
+  ASSERT_GE(committed, 1);
+  // The model grew from the factory's one point and reaches the warm end.
+  EXPECT_EQ(r.at("model_start").at("points").get<int>(), 1);
+  EXPECT_GT(r.at("model_end").at("points").get<int>(), 1);
+  EXPECT_GT(r.at("model_end").at("range_c")[1].get<double>(), 40.0);
+  // The noise limit of one calibration: the factory record's error at its own temperature,
+  // pose means of >= 5 s of 100 ug gates (4.5 ug per axis) fitted over 12 or more poses.
+  // At 45 C the factory record is off by the drift (50 ug/K and 30 ppm/K over 20 K: about
+  // 1000 ug); the learnt model must be within 20 times the noise limit and a fifth of that.
+  double noise_limit = NAN, factory_45 = NAN, learnt_45 = NAN;
+  for (const Json& p : r.at("curve")) {
+    if (p.at("t_c").get<double>() == 25.0) noise_limit = p.at("factory_ug").get<double>();
+    if (p.at("t_c").get<double>() == 45.0) {
+      factory_45 = p.at("factory_ug").get<double>();
+      learnt_45 = p.at("end_ug").get<double>();
+    }
+  }
+  ASSERT_FALSE(std::isnan(noise_limit) || std::isnan(factory_45) || std::isnan(learnt_45));
+  EXPECT_LT(noise_limit, 20.0);
+  EXPECT_GT(factory_45, 0.9 * 50.0 * 20.0) << "the drift over 20 K";
+  EXPECT_LT(learnt_45, 20.0 * noise_limit);
+  EXPECT_LT(learnt_45, factory_45 / 5.0);
 }
 
 }  // namespace
