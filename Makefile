@@ -107,12 +107,14 @@ figures: build
 	./build/host/bin/psocal-sim table2 --noise 10 --quantise --repeat 1 --plot build/figures/table2 > /dev/null
 	./build/host/bin/psocal-sim montecarlo --trials 2000 --plot build/figures/montecarlo > /dev/null
 	./build/host/bin/psocal-sim chamber --plot build/figures/chamber > /dev/null
+	./build/host/bin/psocal-sim chamber --in-use --plot build/figures/in_use > /dev/null
 	./build/host/bin/psocal-sim calibrate ../shared/data/xsens_acc.mat --kind adc --scale 4000 --zero-g 32768 --analyse --plot build/figures/xsens_analyse > /dev/null
 	cp build/figures/xsens/acquisition.png docs/figures/acquisition_xsens.png
 	cp build/figures/sim/acquisition.png docs/figures/acquisition_simulated.png
 	cp build/figures/table2/table2_cost.png docs/figures/table2_cost.png
 	cp build/figures/montecarlo/montecarlo_errors.png docs/figures/montecarlo_errors.png
 	cp build/figures/chamber/chamber_error.png docs/figures/chamber_error.png
+	cp build/figures/in_use/in_use_error.png docs/figures/in_use_error.png
 	cp build/figures/xsens_analyse/recording_residuals.png docs/figures/recording_residuals_xsens.png
 
 # Long fuzz runs (docs/reliability.md): every target for FUZZ_SECONDS at nice 19.

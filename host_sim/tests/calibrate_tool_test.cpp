@@ -250,6 +250,21 @@ TEST(Plot, ChamberRendersTheErrorAgainstTemperature) {
   EXPECT_EQ(std::count(data.begin(), data.end(), '\n'), 33);
 }
 
+TEST(Plot, InUseRendersTheErrorAgainstTemperature) {
+  if (!have_gnuplot()) GTEST_SKIP() << "gnuplot is not installed";
+  const fs::path dir = scratch("plot_in_use");
+  const Outcome r = run("chamber --in-use --cold 15 --warm 30 --cold-hold-min 1 --ramp-min 10 "
+                        "--warm-hold-min 1 --plot " + quoted(dir),
+                        dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  expect_png(dir / "in_use_error.png");
+  // Two blocks: the curve every 5 C over the sensor's temperatures rounded out to 5 C (15 C
+  // ambient to 30 C plus 5 C of self-heating at a 15 min time constant, 2.75 C after 12 min:
+  // 15..35 C, five lines), then a sample every 30 s of the 12 minutes, both ends (25 lines).
+  const std::string data = slurp(dir / "in_use_error.dat");
+  EXPECT_EQ(std::count(data.begin(), data.end(), '\n'), 5 + 2 + 25);
+}
+
 TEST(Plot, AnalyseRendersTheResidualsPerInterval) {
   if (!have_gnuplot()) GTEST_SKIP() << "gnuplot is not installed";
   const fs::path dir = scratch("plot_analyse");
