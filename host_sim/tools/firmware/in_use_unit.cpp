@@ -67,8 +67,6 @@ class ChanceMover {
     }
   }
 
-  std::uint32_t poses() const { return poses_; }
-
  private:
   enum class Phase { kDwell, kHandling, kTurn };
   static constexpr double kPi = 3.14159265358979323846;
@@ -84,7 +82,6 @@ class ChanceMover {
   void dwell(double now_s) {
     phase_ = Phase::kDwell;
     until_s_ = now_s + uniform(s_.dwell_min_s, s_.dwell_max_s);
-    ++poses_;
   }
   void turn(double now_s) {
     from_ = sensor_.up();
@@ -103,7 +100,6 @@ class ChanceMover {
   double until_s_ = 0, next_jolt_s_ = 0, start_s_ = 0, duration_s_ = 1;
   Vec3<double> base_ = Vec3<double>(0, 0, 1), from_ = Vec3<double>(0, 0, 1);
   Eigen::Quaterniond rotation_ = Eigen::Quaterniond::Identity();
-  std::uint32_t poses_ = 0;
 };
 
 }  // namespace

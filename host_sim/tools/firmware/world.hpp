@@ -56,6 +56,8 @@ struct WorldTemperature {
   ThermalSensitivity thermal{};
 };
 
+constexpr std::uint32_t kGateUs = 10000;  // the front-end's gate: 100 pulse frames a second
+
 /// The unit's own counter (hal::PulseSource, PulseInput::kPulseSource): the front-end's gate
 /// readings reach the unit through it rather than through its CAN link, as on a unit that
 /// counts its sensor's pulses itself. A gate the front-end dropped is a gap in the sequence.
@@ -64,7 +66,7 @@ class LocalCounter final : public hal::PulseSource {
   void push(const protocol::PulseFrame& frame) {
     hal::PulseSample sample;
     for (int a = 0; a < 3; ++a) sample.counts[a] = frame.counts[a];
-    sample.interval_us = 10000;
+    sample.interval_us = kGateUs;
     // Widened from the frame's 10 bits: any step other than +1 stays a gap.
     sequence_ += started_ ? ((frame.sequence - last_) & 0x3FFu) : 0u;
     started_ = true;
@@ -276,7 +278,7 @@ class World {
     c.thermal = temperature.thermal;
     c.power_on_us = epoch_us();
     c.node_id = static_cast<std::uint8_t>(options.node);
-    c.gate_us = 10000;
+    c.gate_us = kGateUs;
     c.sensor.truth = table2_truth();
     // Noise given in micro-g per gate reading, the model wants counts per second.
     c.sensor.noise = options.noise_ug * 1e-6 * table2_nominal().scale(0);
