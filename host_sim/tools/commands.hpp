@@ -66,6 +66,18 @@ struct ChamberOptions {
   bool bic = false;               ///< Orders by BIC instead of held-out calibrations.
   bool json = false;
   std::string plot_dir;           ///< Non-empty: render the error against temperature here.
+  /// The firmware unit instead: no model stored at first, calibrated at `unit_at` in turn,
+  /// building its own model (chamber_unit.hpp).
+  bool unit = false;
+  std::vector<double> unit_at = {25, 0, 50, -20, 60};
+  /// The firmware unit in service instead: a factory record at 25 C, then powered on in the
+  /// cold and warming up while moved through chance poses, learning in use (in_use_unit.hpp).
+  bool in_use = false;
+  double cold_c = -10.0;         ///< Ambient at the service power-on,
+  double cold_hold_min = 10.0;   ///< held this long,
+  double warm_c = 50.0;          ///< ramped to this
+  double ramp_min = 90.0;        ///< over this long,
+  double warm_hold_min = 20.0;   ///< and held.
 };
 
 int run_table2(const Table2Options& options, std::ostream& out);

@@ -5,6 +5,8 @@
 #include "common.hpp"
 #include "psocal/sim/backends/traffic_monitor.hpp"
 
+#include <deque>
+
 namespace psocal::sim::tool::firmware_run {
 
 // ---------------------------------------------------------------------------------------
@@ -47,6 +49,46 @@ struct PollTimes {
 // ---------------------------------------------------------------------------------------
 // The simulated world: every node on one bus, one clock.
 
+/// What a chamber gives the world: the sensor's temperature and how the true sensor drifts
+/// with it. No profile: no temperature sensor and no drift.
+struct WorldTemperature {
+  const TemperatureProfile* profile = nullptr;  ///< Held, not copied: it outlives the world.
+  ThermalSensitivity thermal{};
+};
+
+constexpr std::uint32_t kGateUs = 10000;  // the front-end's gate: 100 pulse frames a second
+
+/// The unit's own counter (hal::PulseSource, PulseInput::kPulseSource): the front-end's gate
+/// readings reach the unit through it rather than through its CAN link, as on a unit that
+/// counts its sensor's pulses itself. A gate the front-end dropped is a gap in the sequence.
+class LocalCounter final : public hal::PulseSource {
+ public:
+  void push(const protocol::PulseFrame& frame) {
+    hal::PulseSample sample;
+    for (int a = 0; a < 3; ++a) sample.counts[a] = frame.counts[a];
+    sample.interval_us = kGateUs;
+    // Widened from the frame's 10 bits: any step other than +1 stays a gap.
+    sequence_ += started_ ? ((frame.sequence - last_) & 0x3FFu) : 0u;
+    started_ = true;
+    last_ = frame.sequence;
+    sample.sequence = sequence_;
+    queue_.push_back(sample);
+  }
+  hal::PulseRead poll(hal::PulseSample& out) override {
+    if (queue_.empty()) return hal::PulseRead::kNone;
+    out = queue_.front();
+    queue_.pop_front();
+    return hal::PulseRead::kSample;
+  }
+  hal::PulseKind kind() const override { return hal::PulseKind::kAccumulated; }
+
+ private:
+  std::deque<hal::PulseSample> queue_;
+  std::uint32_t sequence_ = 0;
+  std::uint16_t last_ = 0;
+  bool started_ = false;
+};
+
 struct Calibration {
   ResultSet results;
   ForwardModel<double> truth;
@@ -56,7 +98,7 @@ struct Calibration {
 // The world is also how the host waits for an answer: by stepping it.
 class World final : public host::AnswerWait {
  public:
-  World(const FirmwareOptions& options, TrafficMonitor& monitor)
+  World(const FirmwareOptions& options, TrafficMonitor& monitor, WorldTemperature temperature = {})
       : options_(options),
         monitor_(monitor),
         bus_(clock_),
@@ -67,12 +109,27 @@ class World final : public host::AnswerWait {
         io_(clock_),
         device_key_(key_bytes(), sizeof kDemoDeviceKey - 1),
         entropy_(options.seed ^ 0x5EC5EC5EC5EC5EC5ull),
-        front_end_(front_link_, clock_, front_end_config(options)),
+        front_end_(front_link_, clock_, front_end_config(options, temperature)),
         fixture_(fixture_link_, clock_, front_end_, fixture_config(options)),
         host_(host_link_, static_cast<std::uint8_t>(options.node)) {
     bus_.observe([this](const hal::CanFrame& frame, const SimCanEndpoint&) {
       monitor_.on_frame(frame);
+      protocol::ThermalModelFrame model;
+      if (protocol::decode(protocol::to_protocol(frame), model) == protocol::DecodeError::kOk) {
+        last_model_frame_ = model;
+        ++model_frames_;
+      }
+      protocol::PulseFrame pulse;
+      if (config_.pulse_input == firmware::PulseInput::kPulseSource &&
+          protocol::decode(protocol::to_protocol(frame), pulse) == protocol::DecodeError::kOk &&
+          protocol::node_of(frame.id) == config_.node_id) {
+        counter_.push(pulse);
+      }
     });
+    if (temperature.profile != nullptr) {
+      temperature_sensor_ =
+          std::make_unique<SimTemperatureSensor>(clock_, *temperature.profile, epoch_us());
+    }
     config_.node_id = static_cast<std::uint8_t>(options.node);
     config_.nominal = table2_nominal();
     config_.detector.max_dwell_s = 2.5;  // a pose held still is reported without a move
@@ -83,6 +140,17 @@ class World final : public host::AnswerWait {
   HostClient& host() { return host_; }
   SimFrontEnd& front_end() { return front_end_; }
   const SimStorage& storage() const { return storage_; }
+  /// The unit's thermal model area (a 2048-byte slot each, as the records' discipline).
+  const SimStorage& thermal_storage() const { return thermal_storage_; }
+  /// The last thermal model frame (0x61) on the bus, if any.
+  const std::optional<protocol::ThermalModelFrame>& last_model_frame() const {
+    return last_model_frame_;
+  }
+  /// Thermal model frames (0x61) seen on the bus; only grows.
+  std::uint32_t model_frames() const { return model_frames_; }
+  /// The unit's configuration, taken at the next power_up(). With PulseInput::kPulseSource
+  /// the unit counts through its LocalCounter.
+  firmware::AppConfig<double>& config() { return config_; }
   const SimDigitalIo& io() const { return io_; }
   const PollTimes& poll_times() const { return times_; }
   firmware::Application<double>& app() { return *app_; }
@@ -94,7 +162,11 @@ class World final : public host::AnswerWait {
     app_.reset();
     unit_link_.reset();
     app_ = std::make_unique<firmware::Application<double>>(
-        firmware::Platform{clock_, unit_link_, io_, storage_, nullptr, &device_key_, &entropy_});
+        firmware::Platform{clock_, unit_link_, io_, storage_,
+                           config_.pulse_input == firmware::PulseInput::kPulseSource ? &counter_
+                                                                                     : nullptr,
+                           &device_key_, &entropy_,
+                           temperature_sensor_.get(), &thermal_storage_});
     const Status started = app_->start(config_);
     if (started != Status::kOk) {
       throw std::runtime_error(std::string("the unit refused to start: ") + to_string(started));
@@ -201,10 +273,14 @@ class World final : public host::AnswerWait {
   static const std::uint8_t* key_bytes() {
     return reinterpret_cast<const std::uint8_t*>(kDemoDeviceKey);
   }
-  static FrontEndConfig front_end_config(const FirmwareOptions& options) {
+  static FrontEndConfig front_end_config(const FirmwareOptions& options,
+                                         const WorldTemperature& temperature) {
     FrontEndConfig c;
+    c.temperature = temperature.profile;
+    c.thermal = temperature.thermal;
+    c.power_on_us = epoch_us();
     c.node_id = static_cast<std::uint8_t>(options.node);
-    c.gate_us = 10000;
+    c.gate_us = kGateUs;
     c.sensor.truth = table2_truth();
     // Noise given in micro-g per gate reading, the model wants counts per second.
     c.sensor.noise = options.noise_ug * 1e-6 * table2_nominal().scale(0);
@@ -230,8 +306,13 @@ class World final : public host::AnswerWait {
   SimCanEndpoint& host_link_;
   SimDigitalIo io_;
   SimStorage storage_;
+  SimStorage thermal_storage_{2048};
   hal::HmacAuthenticator device_key_;
   hal::EntropyStub entropy_;  // seeded from --seed: a run is reproducible, never a product source
+  std::unique_ptr<SimTemperatureSensor> temperature_sensor_;  // with a chamber's profile only
+  std::optional<protocol::ThermalModelFrame> last_model_frame_;
+  std::uint32_t model_frames_ = 0;
+  LocalCounter counter_;
   SimFrontEnd front_end_;
   PoseFixture fixture_;
   HostClient host_;
