@@ -20,7 +20,7 @@ UnitChamberReport run_unit_chamber(const FirmwareOptions& options,
                                            settings.reference_c);
   TrafficMonitor monitor(nullptr, nullptr, false, true, World::epoch_us());
   World world(options, monitor, temperature);
-  HostNode& host = world.host();
+  HostClient& host = world.host();
   const auto idle_with = [&](std::uint16_t record) {
     const auto& h = host.heartbeat();
     return h && h->state == UnitState::kIdle && (h->flags & protocol::kFlagCalibrationValid) &&

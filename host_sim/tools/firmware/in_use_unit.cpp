@@ -121,7 +121,7 @@ InUseReport run_in_use(const FirmwareOptions& options, const InUseSettings& sett
       linear_sensitivity(settings.bias_ug_per_k, settings.scale_ppm_per_k, settings.factory_c);
   TrafficMonitor monitor(nullptr, nullptr, false, true, World::epoch_us());
   World world(options, monitor, temperature);
-  HostNode& host = world.host();
+  HostClient& host = world.host();
   world.power_up();
   world.run_until(
       [&] {
