@@ -3,6 +3,7 @@
 #include "psocal/gauge.hpp"
 
 #include <cmath>
+#include <new>
 
 namespace psocal {
 namespace {
@@ -108,6 +109,22 @@ void Calibrator<Scalar>::fold_poses() {
 }
 
 template <typename Scalar>
+SwarmOptimizer<Scalar, kMaxDimension, kSwarmSize>& Calibrator<Scalar>::swarm_work() {
+  if (outliers_live_) {
+    new (&search_.swarm) SwarmOptimizer<Scalar, kMaxDimension, kSwarmSize>();
+    outliers_live_ = false;
+  }
+  return search_.swarm;
+}
+
+template <typename Scalar>
+OutlierSearch<Scalar>& Calibrator<Scalar>::new_outlier_search() {
+  new (&search_.outliers) OutlierSearch<Scalar>();
+  outliers_live_ = true;
+  return search_.outliers;
+}
+
+template <typename Scalar>
 void Calibrator<Scalar>::start_swarm(const NormalisedModel<Scalar>* seed_model) {
   result_.used_swarm = true;
   Scalar lower[kMaxDimension];
@@ -115,7 +132,7 @@ void Calibrator<Scalar>::start_swarm(const NormalisedModel<Scalar>* seed_model) 
   Scalar initial[kMaxDimension];
   problem_->search_box(config_.space, lower, upper);
   if (seed_model != nullptr) pack(config_.space, *seed_model, initial);
-  const Status status = swarm_.start(cost_, lower, upper, config_.swarm, seed_,
+  const Status status = swarm_work().start(cost_, lower, upper, config_.swarm, seed_,
                                      seed_model != nullptr ? initial : nullptr);
   if (status != Status::kOk) return fail(status);
   phase_ = CalibrationPhase::kSwarm;
@@ -149,17 +166,18 @@ void Calibrator<Scalar>::finish(const NormalisedModel<Scalar>& model) {
   result_.cost = active_->cost(canonical);
   // Poses of enormous counts can overflow the cost: never ok without a finite one.
   if (!std::isfinite(result_.cost)) return fail(Status::kDiverged);
-  result_.evaluations = (result_.used_swarm ? swarm_.evaluations() : 0u) + polish_evaluations_;
+  result_.evaluations =
+      (result_.used_swarm ? search_.swarm.evaluations() : 0u) + polish_evaluations_;
   result_.status = Status::kOk;
   phase_ = CalibrationPhase::kCertify;
 }
 
 template <typename Scalar>
 void Calibrator<Scalar>::finish_swarm() {
-  result_.swarm_stop = swarm_.stop_reason();
-  result_.swarm_iterations += swarm_.iterations();
+  result_.swarm_stop = search_.swarm.stop_reason();
+  result_.swarm_iterations += search_.swarm.iterations();
   if (stage_ == Stage::kRobustSearch) return finish_robust_search();
-  const NormalisedModel<Scalar> best = unpack(config_.space, swarm_.best_position());
+  const NormalisedModel<Scalar> best = unpack(config_.space, search_.swarm.best_position());
   if (!config_.polish) return finish(best);
   start_polish(best);
 }
@@ -211,7 +229,7 @@ void Calibrator<Scalar>::judge_certificate() {
     const Scalar g = active_->gravity();
     const Scalar d = g * g - result_.normalised.f0.squaredNorm();
     const Scalar c = Scalar(2) * g * config_.robust_scale / d;
-    if (outlier_search_.start(active_->normalised_poses(), fit_, algebraic_, c * c) !=
+    if (new_outlier_search().start(active_->normalised_poses(), fit_, algebraic_, c * c) !=
         Status::kOk) {
       return start_robust_search();
     }
@@ -230,12 +248,12 @@ void Calibrator<Scalar>::judge_certificate() {
 template <typename Scalar>
 void Calibrator<Scalar>::robust_seed_step() {
   if (keep_pending_) return refit_kept();
-  if (outlier_search_.step()) return;
-  result_.exact_rejected_poses = outlier_search_.rejected();
-  result_.ambiguous_poses = outlier_search_.ambiguous();
+  if (search_.outliers.step()) return;
+  result_.exact_rejected_poses = search_.outliers.rejected();
+  result_.ambiguous_poses = search_.outliers.ambiguous();
   NormalisedModel<Scalar> model;
-  if (outlier_search_.rejected() != 0 &&
-      calibration_from_algebraic(outlier_search_.solution(), problem_->gravity(), model) ==
+  if (search_.outliers.rejected() != 0 &&
+      calibration_from_algebraic(search_.outliers.solution(), problem_->gravity(), model) ==
           Status::kOk) {
     seed_model_ = model;
   }
@@ -252,7 +270,7 @@ void Calibrator<Scalar>::start_robust_search() {
   problem_->search_box(config_.space, lower, upper);
   pack(config_.space, seed_model_, initial);
   const Status status =
-      swarm_.start(robust_cost_, lower, upper, config_.swarm, seed_, initial);
+      swarm_work().start(robust_cost_, lower, upper, config_.swarm, seed_, initial);
   if (status != Status::kOk) return fail(status);
   phase_ = CalibrationPhase::kSwarm;
 }
@@ -263,7 +281,7 @@ void Calibrator<Scalar>::finish_robust_search() {
   // (closed form, polish, certificate) is the result.
   result_.robust = true;
   refits_ = 0;
-  reject_and_refit(unpack(config_.space, swarm_.best_position()));
+  reject_and_refit(unpack(config_.space, search_.swarm.best_position()));
 }
 
 template <typename Scalar>
@@ -317,7 +335,7 @@ template <typename Scalar>
 void Calibrator<Scalar>::swarm_step() {
   const std::size_t poses = problem_->pose_count();  // both costs run over every pose
   const std::size_t particles = poses > 0 ? kSwarmPoseTermsPerStep / poses : 1;
-  if (swarm_.advance(static_cast<int>(particles)) != SwarmStop::kRunning) finish_swarm();
+  if (search_.swarm.advance(static_cast<int>(particles)) != SwarmStop::kRunning) finish_swarm();
 }
 
 template <typename Scalar>
@@ -376,7 +394,8 @@ std::uint8_t Calibrator<Scalar>::phase_progress() const {
     case CalibrationPhase::kClosedForm: return 1;
     case CalibrationPhase::kSwarm: {
       const std::uint32_t budget = config_.swarm.max_iterations;
-      return static_cast<std::uint8_t>(5u + 85u * swarm_.iterations() / (budget ? budget : 1u));
+      return static_cast<std::uint8_t>(5u + 85u * search_.swarm.iterations() /
+                                       (budget ? budget : 1u));
     }
     case CalibrationPhase::kPolish: {
       const std::uint32_t budget = config_.polish_config.max_iterations;

@@ -117,8 +117,10 @@ class Calibrator {
   std::uint8_t progress_percent() const;
   /// The outcome once phase() is kDone or kFailed.
   const CalibrationResult<Scalar>& result() const { return result_; }
-  /// The swarm's state (for progress and cost traces).
-  const SwarmOptimizerBase<Scalar>& swarm() const { return swarm_; }
+  /// The swarm's state (for progress and cost traces): the last swarm run's, except while the
+  /// robust fit's exact outlier search runs (phase kRobustSeed before its swarm), which
+  /// shares the swarm's storage.
+  const SwarmOptimizerBase<Scalar>& swarm() const { return search_.swarm; }
   /// The poses the result was fitted to: the problem given to start(), or after the robust
   /// fit the poses it kept (judge the result's quality on these).
   const CalibrationProblem<Scalar>& fitted_problem() const { return *active_; }
@@ -157,6 +159,10 @@ class Calibrator {
   void swarm_step();
   // After a failure of the closed-form path: the swarm if it has not run, else `status`.
   void fall_back(Status status);
+  // The shared storage as the swarm (made so when the outlier search held it) or as a new
+  // outlier search.
+  SwarmOptimizer<Scalar, kMaxDimension, kSwarmSize>& swarm_work();
+  OutlierSearch<Scalar>& new_outlier_search();
   void fail(Status status);
   std::uint8_t phase_progress() const;
 
@@ -168,7 +174,6 @@ class Calibrator {
   const CalibrationProblem<Scalar>* active_ = nullptr;  // the poses being fitted
   CalibrationProblem<Scalar> kept_{};                  // the robust fit's kept poses
   Stage stage_ = Stage::kLeastSquares;
-  OutlierSearch<Scalar> outlier_search_{};
   std::uint32_t refits_ = 0;
   CertificateWork<Scalar> certificate_work_{};
   bool certifying_ = false;      // certificate_work_ started for the current result
@@ -178,7 +183,16 @@ class Calibrator {
   std::size_t kept_count_ = 0;
   std::uint32_t kept_rejected_ = 0;
   NormalisedModel<Scalar> seed_model_{};
-  SwarmOptimizer<Scalar, kMaxDimension, kSwarmSize> swarm_{};
+  // The exact outlier search and the swarm are never live at once: the search runs only in
+  // the least-squares stage, before the robust swarm it seeds, and nothing reads it once
+  // that swarm starts. They share one storage (the search's z_ table is most of its size).
+  union SearchWork {
+    SearchWork() : swarm() {}
+    SwarmOptimizer<Scalar, kMaxDimension, kSwarmSize> swarm;
+    OutlierSearch<Scalar> outliers;
+  };
+  SearchWork search_{};
+  bool outliers_live_ = false;  // search_ holds the outlier search, not the swarm
   LevenbergMarquardt<Scalar> polish_{};
   AlgebraicFit<Scalar> fit_{};
   AlgebraicVector<Scalar> algebraic_ = AlgebraicVector<Scalar>::Zero();
