@@ -604,7 +604,7 @@ TEST(Application, ASelfCalibrationBeyondTheModelsRangeExtendsItAndKeepsTheFactor
   // The factory record stands; the model holds the new point and reaches 0 C now.
   EXPECT_EQ(rig.app->store().active().write_counter, factory.write_counter);
   EXPECT_EQ(rig.app->store().active().Ka[0], factory.Ka[0]);
-  const ThermalRecord& model = rig.app->thermal_store().active();
+  const ThermalActive& model = rig.app->thermal_store().active();
   EXPECT_EQ(model.write_counter, 2u);
   EXPECT_EQ(model.count, 4);
   EXPECT_EQ(model.model.min_c, 0.0);

@@ -42,6 +42,13 @@ bool same(const ThermalRecord& a, const ThermalRecord& b) {
   return equal;
 }
 
+/// The store's whole active record (points included), decoded from what it keeps.
+ThermalRecord active_record(const ThermalStore& store) {
+  ThermalRecord record;
+  EXPECT_EQ(store.active_record(record), Status::kOk);
+  return record;
+}
+
 /// Calibrations of a 5.6e5 counts/g sensor drifting 30 ppm/K in scale and 50 ug/K in bias,
 /// at `n` temperatures from `low` to `high`, fitted.
 ThermalRecord fitted(std::size_t n, float low, float high, double scale = 5.6e5) {
@@ -176,7 +183,7 @@ TEST(ThermalStore, HostileContentsAreRefusedByNameAtStoreAndAtLoad) {
     EXPECT_EQ(reloaded.corrupt_slots(), 1u) << c.name;
     EXPECT_EQ(reloaded.last_fault(), c.fault) << c.name;
     ASSERT_TRUE(reloaded.has_active()) << c.name;
-    EXPECT_TRUE(same(reloaded.active(), store.active())) << c.name;
+    EXPECT_TRUE(same(active_record(reloaded), active_record(store))) << c.name;
   }
   EXPECT_STREQ(to_string(Status::kInvalidThermalModel), "invalid_thermal_model");
   EXPECT_STREQ(to_string(ThermalFault::kAboveOrder), "above_order");
@@ -211,7 +218,7 @@ TEST(ThermalStore, WhatStoreAcceptsLoadReturnsExactlyAndARefusalChangesNothing) 
         default: r.count = static_cast<std::uint8_t>(rng() % 12); break;
       }
     }
-    const ThermalRecord before = store.active();
+    const ThermalRecord before = store.has_active() ? active_record(store) : ThermalRecord{};
     const bool had = store.has_active();
     const Status status = store.store(r);
     ThermalStore rebooted(&storage);
@@ -221,14 +228,14 @@ TEST(ThermalStore, WhatStoreAcceptsLoadReturnsExactlyAndARefusalChangesNothing) 
       ++accepted;
       ThermalRecord expected = r;
       expected.write_counter = had ? before.write_counter + 1u : 1u;
-      ASSERT_TRUE(same(rebooted.active(), expected)) << "trial " << trial;
-      ASSERT_TRUE(same(store.active(), expected)) << "trial " << trial;
+      ASSERT_TRUE(same(active_record(rebooted), expected)) << "trial " << trial;
+      ASSERT_TRUE(same(active_record(store), expected)) << "trial " << trial;
     } else {
       ASSERT_EQ(status, Status::kInvalidThermalModel) << "trial " << trial;
       ++refused;
       ASSERT_EQ(rebooted.has_active(), had);
       if (had) {
-        ASSERT_TRUE(same(rebooted.active(), before)) << "trial " << trial;
+        ASSERT_TRUE(same(active_record(rebooted), before)) << "trial " << trial;
       }
     }
   }

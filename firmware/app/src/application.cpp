@@ -676,10 +676,12 @@ AckCode Application<Scalar>::commit(const CalibrationRecord& record) {
   // range extends the model only: the factory record stays.
   ThermalRecordPoint point;
   if (thermal_.has_active() && point_of(record, point)) {
-    ThermalRecord extended = thermal_.active();
+    const ThermalModel<double>& model = thermal_.active().model;
     const double t_c = static_cast<double>(point.temperature_c);
-    const bool beyond = t_c < extended.model.min_c || t_c > extended.model.max_c;
-    const Status fitted = extend(extended, point);
+    const bool beyond = t_c < model.min_c || t_c > model.max_c;
+    ThermalRecord extended;
+    Status fitted = thermal_.active_record(extended);
+    if (fitted == Status::kOk) fitted = extend(extended, point);
     if (fitted == Status::kOk) {
       model_change_ = beyond ? protocol::ModelChange::kExtended : protocol::ModelChange::kRefitted;
       if (beyond && self_calibration_ && has_pending_ && store_.has_active()) {

@@ -40,12 +40,31 @@ Status ThermalStore::load() {
       known_ = false;
       return Status::kStorageFailed;
     }
-    active_ = decoded;
+    keep(decoded);  // bytes_ holds its slot's bytes: its points are read from there
   }
   active_slot_ = winner;
   corrupt_slots_ = corrupt;
   last_fault_ = fault;
   known_ = true;
+  return Status::kOk;
+}
+
+void ThermalStore::keep(const ThermalRecord& record) {
+  active_.write_counter = record.write_counter;
+  active_.model = record.model;
+  active_.count = record.count;
+}
+
+Status ThermalStore::active_record(ThermalRecord& out) const {
+  if (busy()) return Status::kBusy;
+  if (!has_active()) return Status::kBadState;
+  if (!known_) return Status::kStorageFailed;  // a failed load may have left another slot here
+  ThermalRecord decoded;
+  if (deserialise(bytes_, decoded) != Status::kOk ||
+      decoded.write_counter != active_.write_counter) {
+    return Status::kStorageFailed;
+  }
+  out = decoded;
   return Status::kOk;
 }
 
@@ -60,7 +79,14 @@ Status ThermalStore::begin_slot(int slot) {
       storage_->begin_write(static_cast<std::size_t>(slot), bytes_, kThermalRecordSize);
   if (result == hal::Result::kOk) return Status::kOk;
   operation_ = Operation::kNone;
-  if (result == hal::Result::kBusy) return Status::kBusy;
+  if (result == hal::Result::kBusy) {
+    // Nothing started; bytes_ holds the refused write's bytes: the active slot's go back.
+    if (has_active() && storage_->read(static_cast<std::size_t>(active_slot_), bytes_,
+                                       kThermalRecordSize) != hal::Result::kOk) {
+      known_ = false;
+    }
+    return Status::kBusy;
+  }
   recover();  // the medium may have started on the slot before refusing
   return Status::kStorageFailed;
 }
@@ -72,6 +98,8 @@ Status ThermalStore::begin_store(const ThermalRecord& record) {
   ThermalRecord writing = record;
   for (std::size_t i = writing.count; i < kThermalRecordPoints; ++i) writing.points[i] = {};
   writing.write_counter = has_active() ? active_.write_counter + 1u : 1u;
+  // From here bytes_ holds the write's bytes, not the active record's: a write that fails
+  // re-reads the medium (recover()), which puts them back.
   serialise(writing, bytes_);
   expected_crc_ = layout::get_u32(bytes_ + kThermalRecordSize - 4);
   operation_ = Operation::kStore;
@@ -89,14 +117,19 @@ Status ThermalStore::begin_erase() {
 
 bool ThermalStore::reads_back(int slot) {
   // Read back into the write's own buffer (no second 1.2 KiB copy): an erase must read
-  // erased, a store must read a record that passes every check with the CRC written; it is
-  // decoded straight into active_ (deserialise() leaves it untouched when it fails).
+  // erased, a store must read a record that passes every check with the CRC written; its
+  // model becomes active_, and bytes_ then holds the active slot's bytes again.
   if (storage_->read(static_cast<std::size_t>(slot), bytes_, kThermalRecordSize) != hal::Result::kOk) {
     return false;
   }
   if (operation_ == Operation::kErase) return layout::erased(bytes_, kThermalRecordSize);
-  return layout::get_u32(bytes_ + kThermalRecordSize - 4) == expected_crc_ &&
-         deserialise(bytes_, active_) == Status::kOk;
+  ThermalRecord decoded;
+  if (layout::get_u32(bytes_ + kThermalRecordSize - 4) != expected_crc_ ||
+      deserialise(bytes_, decoded) != Status::kOk) {
+    return false;
+  }
+  keep(decoded);
+  return true;
 }
 
 Status ThermalStore::step() {

@@ -5,13 +5,22 @@
 // above it; the newest valid model is active. The store writes only while it knows what both
 // slots hold (after a load() that read them both); a failed load keeps what it knew and
 // refuses writes (kStorageFailed) until a load succeeds. Writes are stepped as the
-// calibration store's are. It keeps only the active model decoded (RAM), not the other slot's.
+// calibration store's are. It keeps the active model decoded (what the unit applies) and its
+// points serialised, in the one buffer a write or a read also uses (RAM); the other slot's
+// model is not kept.
 #pragma once
 
 #include "psocal/firmware/thermal_record.hpp"
 #include "psocal/hal/storage.hpp"
 
 namespace psocal::firmware {
+
+/// The active model as the store keeps it decoded: a ThermalRecord without its points.
+struct ThermalActive {
+  std::uint32_t write_counter = 0;  ///< The record's write counter.
+  ThermalModel<double> model{};     ///< What the unit applies.
+  std::uint8_t count = 0;           ///< Points the record holds.
+};
 
 class ThermalStore {
  public:
@@ -29,7 +38,12 @@ class ThermalStore {
   bool known() const { return known_; }
   bool has_active() const { return active_slot_ >= 0; }
   /// The active model (valid when has_active()).
-  const ThermalRecord& active() const { return active_; }
+  const ThermalActive& active() const { return active_; }
+  /// The whole active record, points included, decoded from the store's copy of its bytes
+  /// into `out` (a new calibration extends it). kBadState without an active model, kBusy
+  /// while a write runs (the buffer holds the write's bytes), kStorageFailed when the slots
+  /// are not known (a load failed part-way); `out` is untouched on error.
+  Status active_record(ThermalRecord& out) const;
   /// Slots found corrupt (not erased, failing their checks) by the last load(), and the named
   /// fault of the last slot whose contents failed check() (kNone when none did).
   std::uint32_t corrupt_slots() const { return corrupt_slots_; }
@@ -60,10 +74,12 @@ class ThermalStore {
   Status finish(Status begun);
   /// True when slot `slot` reads back as written (a store's record decoded into active_).
   bool reads_back(int slot);
+  /// Keeps `record`'s model, counter and count as the active model's.
+  void keep(const ThermalRecord& record);
   void recover();
 
   hal::Storage* storage_;
-  ThermalRecord active_{};
+  ThermalActive active_{};
   int active_slot_ = -1;
   std::uint32_t corrupt_slots_ = 0;
   ThermalFault last_fault_ = ThermalFault::kNone;
@@ -72,7 +88,9 @@ class ThermalStore {
   int target_ = -1;
   int erase_next_ = -1;
   std::uint32_t expected_crc_ = 0;
-  std::uint8_t bytes_[kThermalRecordSize]{};  ///< The write's bytes, or a slot being read.
+  /// While no write runs and the slots are known: the active slot's bytes (its points are
+  /// read from here). Otherwise the write's bytes, or a slot being read.
+  std::uint8_t bytes_[kThermalRecordSize]{};
 };
 
 }  // namespace psocal::firmware
