@@ -51,6 +51,7 @@ Status LevenbergMarquardt<Scalar>::start(const CalibrationProblem<Scalar>& probl
   for (int k = 0; k < dimension(p); ++k) theta_(k) = theta[k];
   iterations_ = 0;
   evaluations_ = 0;
+  relinearise_ = false;
   lambda_ = config.initial_damping;
   if (!all_finite(theta_)) return status_ = Status::kNonFiniteInput;
   cost_ = linearise();
@@ -63,6 +64,16 @@ Status LevenbergMarquardt<Scalar>::start(const CalibrationProblem<Scalar>& probl
 template <typename Scalar>
 bool LevenbergMarquardt<Scalar>::step() {
   if (!running_) return false;
+  if (relinearise_) {  // the second half of an accepted iteration
+    relinearise_ = false;
+    cost_ = linearise();
+    lambda_ = lambda_ / Scalar(3) > Scalar(1e-12) ? lambda_ / Scalar(3) : Scalar(1e-12);
+    if (tiny_) {
+      running_ = false;
+      status_ = Status::kOk;
+    }
+    return end_iteration();
+  }
   const int dim = dimension(p_);
   if (cost_ == Scalar(0)) {  // an exact fit: nothing left to improve
     running_ = false;
@@ -91,12 +102,9 @@ bool LevenbergMarquardt<Scalar>::step() {
   const bool tiny = delta.cwiseAbs().maxCoeff() <= config_.step_tolerance * scale;
   if (candidate_cost <= cost_) {
     theta_ = candidate;
-    cost_ = linearise();
-    lambda_ = lambda_ / Scalar(3) > Scalar(1e-12) ? lambda_ / Scalar(3) : Scalar(1e-12);
-    if (tiny) {
-      running_ = false;
-      status_ = Status::kOk;
-    }
+    tiny_ = tiny;
+    relinearise_ = true;  // the next step linearises at the new point
+    return true;
   } else {
     // No descent even from a step the size of rounding: theta is the minimum to precision.
     if (tiny) {
@@ -109,6 +117,11 @@ bool LevenbergMarquardt<Scalar>::step() {
       status_ = Status::kDiverged;
     }
   }
+  return end_iteration();
+}
+
+template <typename Scalar>
+bool LevenbergMarquardt<Scalar>::end_iteration() {
   if (running_ && iterations_ >= config_.max_iterations) {
     running_ = false;
     status_ = Status::kNotConverged;

@@ -1,5 +1,6 @@
 // Levenberg-Marquardt polish of a calibration: from the swarm's best point to the exact
-// minimum of the chosen residuals, one bounded iteration per step().
+// minimum of the chosen residuals, one bounded iteration per step() (an accepted iteration in
+// two: the damped solve and the candidate's cost, then the linearisation at the new point).
 #pragma once
 
 #include "psocal/calibration_problem.hpp"
@@ -22,7 +23,10 @@ class LevenbergMarquardt {
   /// budget or an empty problem; kNonFiniteInput when theta or its cost is not finite.
   Status start(const CalibrationProblem<Scalar>& problem, Parameterization p, const Scalar* theta,
                const PolishConfig<Scalar>& config);
-  /// One damped Gauss-Newton iteration. Returns false once finished (see status()).
+  /// One damped Gauss-Newton iteration, or half of an accepted one: the step that accepts a
+  /// candidate leaves its linearisation to the next (the same work in the same order as one
+  /// call, so run() and any stepping give the same result). Returns false once finished
+  /// (see status()).
   bool step();
   /// Steps until finished; returns status().
   Status run();
@@ -45,6 +49,7 @@ class LevenbergMarquardt {
   using Matrix = Mat<Scalar, kMaxDimension, kMaxDimension>;
   Scalar linearise();  // fills normal_ and gradient_ at theta_, returns the cost
   Scalar cost_at(const Vector& theta) const;
+  bool end_iteration();  // the budget's check that ends every iteration; running_
 
   const CalibrationProblem<Scalar>* problem_ = nullptr;
   Parameterization p_ = Parameterization::kGaugeFixed9;
@@ -57,6 +62,8 @@ class LevenbergMarquardt {
   std::uint32_t iterations_ = 0;
   std::uint32_t evaluations_ = 0;
   bool running_ = false;
+  bool relinearise_ = false;  // an accepted candidate waits for its linearisation
+  bool tiny_ = false;         // that candidate's step was below the tolerance
   Status status_ = Status::kNotConverged;
 };
 
