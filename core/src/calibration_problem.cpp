@@ -1,5 +1,7 @@
 #include "psocal/calibration_problem.hpp"
 
+#include <algorithm>
+
 namespace psocal {
 namespace {
 
@@ -55,9 +57,10 @@ Status CalibrationProblem<Scalar>::begin_set(Span<Vec3<Scalar>> poses,
   }
   if (!nominal_in_range(nominal)) return Status::kInvalidArgument;
   // Observability is judged at the nominal sensor: a pose set that is degenerate there (all
-  // alike, coplanar) is degenerate for every sensor within the tolerances.
-  observability_.start(information_matrix(Span<Vec3<Scalar>>{poses_.data(), poses.size},
-                                          NormalisedModel<Scalar>{}, nominal.gravity));
+  // alike, coplanar) is degenerate for every sensor within the tolerances. Its information
+  // is summed a few poses a step (step_set()).
+  observability_.matrix().setZero();
+  summed_ = 0;
   setting_nominal_ = nominal;
   setting_count_ = poses.size;
   setting_ = true;
@@ -67,6 +70,14 @@ Status CalibrationProblem<Scalar>::begin_set(Span<Vec3<Scalar>> poses,
 template <typename Scalar>
 Status CalibrationProblem<Scalar>::step_set() {
   if (!setting_) return Status::kBadState;
+  if (summed_ < setting_count_) {
+    const std::size_t n = std::min(kInformationPosesPerStep, setting_count_ - summed_);
+    add_information(observability_.matrix(), Span<Vec3<Scalar>>{poses_.data() + summed_, n},
+                    NormalisedModel<Scalar>{}, setting_nominal_.gravity);
+    summed_ += n;
+    if (summed_ == setting_count_) observability_.start();
+    return Status::kBusy;
+  }
   if (observability_.step()) return Status::kBusy;
   setting_ = false;
   FisherReport<Scalar> fisher;

@@ -21,14 +21,20 @@ void summarise(FisherReport<Scalar>& report, const Vec<Scalar, 9>& lambda) {
 }
 
 template <typename Scalar>
-Information<Scalar> information_matrix(Span<Vec3<Scalar>> poses, const NormalisedModel<Scalar>& m,
-                                       Scalar gravity) {
-  Information<Scalar> information = Information<Scalar>::Zero();
+void add_information(Information<Scalar>& information, Span<Vec3<Scalar>> poses,
+                     const NormalisedModel<Scalar>& m, Scalar gravity) {
   Vec<Scalar, 9> row;
   for (const Vec3<Scalar>& n : poses) {
     residual_row(ResidualKind::kNorm, Parameterization::kGaugeFixed9, m, n, gravity, row.data());
     information.noalias() += row * row.transpose();
   }
+}
+
+template <typename Scalar>
+Information<Scalar> information_matrix(Span<Vec3<Scalar>> poses, const NormalisedModel<Scalar>& m,
+                                       Scalar gravity) {
+  Information<Scalar> information = Information<Scalar>::Zero();
+  add_information(information, poses, m, gravity);
   return information;
 }
 
@@ -42,8 +48,8 @@ FisherReport<Scalar> fisher_information(Span<Vec3<Scalar>> poses,
 }
 
 template <typename Scalar>
-Information<Scalar> schedule_information(Span<Vec3<Scalar>> up, Scalar gravity) {
-  Information<Scalar> information = Information<Scalar>::Zero();
+void add_schedule_information(Information<Scalar>& information, Span<Vec3<Scalar>> up,
+                              Scalar gravity) {
   const NormalisedModel<Scalar> nominal;
   Vec<Scalar, 9> row;
   for (const Vec3<Scalar>& u : up) {
@@ -52,6 +58,12 @@ Information<Scalar> schedule_information(Span<Vec3<Scalar>> up, Scalar gravity) 
                  row.data());
     information.noalias() += row * row.transpose();
   }
+}
+
+template <typename Scalar>
+Information<Scalar> schedule_information(Span<Vec3<Scalar>> up, Scalar gravity) {
+  Information<Scalar> information = Information<Scalar>::Zero();
+  add_schedule_information(information, up, gravity);
   return information;
 }
 
@@ -67,6 +79,12 @@ template void summarise(FisherReport<float>&);
 template void summarise(FisherReport<double>&);
 template void summarise(FisherReport<float>&, const Vec<float, 9>&);
 template void summarise(FisherReport<double>&, const Vec<double, 9>&);
+template void add_schedule_information(Information<float>&, Span<Vec3<float>>, float);
+template void add_schedule_information(Information<double>&, Span<Vec3<double>>, double);
+template void add_information(Information<float>&, Span<Vec3<float>>,
+                              const NormalisedModel<float>&, float);
+template void add_information(Information<double>&, Span<Vec3<double>>,
+                              const NormalisedModel<double>&, double);
 template Information<float> schedule_information(Span<Vec3<float>>, float);
 template Information<double> schedule_information(Span<Vec3<double>>, double);
 template Information<float> information_matrix(Span<Vec3<float>>, const NormalisedModel<float>&,

@@ -4,6 +4,7 @@
 
 #include "psocal/small_linalg.hpp"
 
+#include <algorithm>
 #include <limits>
 
 namespace psocal {
@@ -39,7 +40,7 @@ void PoseSet<Scalar>::clear() {
   count_ = 0;
   coverage_ = 0;
   next_valid_ = false;
-  search_k_ = 0;
+  search_begun_ = false;
 }
 
 template <typename Scalar>
@@ -98,7 +99,7 @@ Status PoseSet<Scalar>::add(const PoseObservation<Scalar>& pose, PoseAdded* what
 template <typename Scalar>
 void PoseSet<Scalar>::update_coverage() {
   next_valid_ = false;  // every change of the set passes through here
-  search_k_ = 0;
+  search_begun_ = false;
   const auto schedule = twelve_position_schedule<Scalar>();
   const Scalar within = cos_deg(config_.coverage_deg);
   coverage_ = 0;
@@ -121,41 +122,47 @@ std::uint32_t PoseSet<Scalar>::covered_count() const {
 
 template <typename Scalar>
 std::size_t PoseSet<Scalar>::next_pose() const {
-  search_next(kSchedulePoses);
+  search_next(std::numeric_limits<std::size_t>::max());
   return next_;
 }
 
 template <typename Scalar>
-bool PoseSet<Scalar>::advance_next_pose(std::size_t candidates) {
-  return search_next(candidates);
+bool PoseSet<Scalar>::advance_next_pose(std::size_t units) {
+  return search_next(units);
 }
 
 template <typename Scalar>
-bool PoseSet<Scalar>::search_next(std::size_t candidates) const {
+bool PoseSet<Scalar>::search_next(std::size_t units) const {
   if (next_valid_) return true;
-  if (search_k_ == 0) {
+  if (!search_begun_) {
+    search_begun_ = true;
+    search_k_ = 0;
+    search_summed_ = 0;
     search_best_ = 0;
     search_best_log_det_ = -std::numeric_limits<Scalar>::infinity();
+    // A small ridge keeps the determinant informative while the set is still rank-deficient
+    // (regularised D-optimal design).
+    search_ridge_ = Scalar(1e-3) * Information<Scalar>::Identity();
   }
-  const auto schedule = twelve_position_schedule<Scalar>();
   const NormalisedModel<Scalar> nominal;
   Vec<Scalar, 9> row;
-  // A small ridge keeps the determinant informative while the set is still rank-deficient
-  // (regularised D-optimal design). Built again each call: the same sums, no state to keep.
-  Information<Scalar> ridge = Scalar(1e-3) * Information<Scalar>::Identity();
-  for (std::size_t i = 0; i < count_; ++i) {
+  std::size_t n = 0;  // units of work done: held poses summed, schedule poses scored
+  for (; search_summed_ < count_ && n < units; ++search_summed_, ++n) {
     residual_row(ResidualKind::kNorm, Parameterization::kGaugeFixed9, nominal,
-                 Vec3<Scalar>(config_.gravity * directions_[i]), config_.gravity, row.data());
-    ridge.noalias() += row * row.transpose();
+                 Vec3<Scalar>(config_.gravity * directions_[search_summed_]), config_.gravity,
+                 row.data());
+    search_ridge_.noalias() += row * row.transpose();
   }
+  if (search_summed_ < count_) return false;
+  const auto schedule = twelve_position_schedule<Scalar>();
   const bool all_covered = covered_count() == kSchedulePoses;
-  for (std::size_t n = 0; search_k_ < kSchedulePoses && n < candidates; ++search_k_) {
+  for (; search_k_ < kSchedulePoses && n < units; ++search_k_) {
     const std::size_t k = search_k_;
     if (!all_covered && ((coverage_ >> k) & 1u)) continue;
     ++n;
     residual_row(ResidualKind::kNorm, Parameterization::kGaugeFixed9, nominal,
                  Vec3<Scalar>(config_.gravity * schedule[k]), config_.gravity, row.data());
-    Information<Scalar> factor = ridge + row * row.transpose();
+    Information<Scalar> factor = search_ridge_ + row * row.transpose();
     if (!cholesky<Scalar, 9>(factor)) continue;  // cannot happen: the ridge keeps it definite
     const Scalar log_det = cholesky_log_det<Scalar, 9>(factor);
     if (log_det > search_best_log_det_) {
@@ -166,7 +173,7 @@ bool PoseSet<Scalar>::search_next(std::size_t candidates) const {
   if (search_k_ < kSchedulePoses) return false;
   next_ = search_best_;
   next_valid_ = true;
-  search_k_ = 0;
+  search_begun_ = false;
   return true;
 }
 
@@ -185,13 +192,24 @@ void SufficiencyCheck<Scalar>::start(const PoseSet<Scalar>& set) {
   running_ = set.count_ >= set.config_.min_poses;
   if (!running_) return;
   max_condition_ = set.config_.max_condition;
-  jacobi_.start(schedule_information(Span<Vec3<Scalar>>{set.directions_.data(), set.count_},
-                                     set.config_.gravity));
+  // schedule_information() of the set, summed a few poses a step into the Jacobi's matrix.
+  directions_ = Span<Vec3<Scalar>>{set.directions_.data(), set.count_};
+  gravity_ = set.config_.gravity;
+  summed_ = 0;
+  jacobi_.matrix().setZero();
 }
 
 template <typename Scalar>
 bool SufficiencyCheck<Scalar>::step() {
   if (!running_) return false;
+  if (summed_ < directions_.size) {
+    const std::size_t n = std::min(kInformationPosesPerStep, directions_.size - summed_);
+    add_schedule_information(jacobi_.matrix(), Span<Vec3<Scalar>>{directions_.data + summed_, n},
+                             gravity_);
+    summed_ += n;
+    if (summed_ == directions_.size) jacobi_.start();
+    return true;
+  }
   if (jacobi_.step()) return true;
   running_ = false;
   FisherReport<Scalar> report;

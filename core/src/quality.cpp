@@ -2,6 +2,7 @@
 
 #include "psocal/small_linalg.hpp"
 
+#include <algorithm>
 #include <limits>
 
 namespace psocal {
@@ -99,10 +100,9 @@ Status QualityWork<Scalar>::start(const CalibrationProblem<Scalar>& problem,
   }
   report_.residual_rms_ug = std::sqrt(sum_squares_ / static_cast<Scalar>(poses)) * Scalar(1e6);
 
-  fisher_ = FisherReport<Scalar>{};
-  fisher_.information = information_matrix(problem.normalised_poses(), m, problem.gravity());
-  jacobi_.start(fisher_.information);
-  part_ = Part::kEigenvalues;
+  fisher_ = FisherReport<Scalar>{};  // its information summed a few poses a step
+  summed_ = 0;
+  part_ = Part::kInformation;
   return Status::kBusy;
 }
 
@@ -110,6 +110,18 @@ template <typename Scalar>
 Status QualityWork<Scalar>::step() {
   switch (part_) {
     case Part::kIdle: return Status::kBadState;
+    case Part::kInformation: {
+      const Span<Vec3<Scalar>> poses = problem_->normalised_poses();
+      const std::size_t n = std::min(kInformationPosesPerStep, poses.size - summed_);
+      add_information(fisher_.information, Span<Vec3<Scalar>>{poses.data + summed_, n}, model_,
+                      problem_->gravity());
+      summed_ += n;
+      if (summed_ == poses.size) {
+        jacobi_.start(fisher_.information);
+        part_ = Part::kEigenvalues;
+      }
+      return Status::kBusy;
+    }
     case Part::kEigenvalues:
       if (jacobi_.step()) return Status::kBusy;
       summarise(fisher_, jacobi_.eigenvalues());

@@ -770,7 +770,9 @@ TEST(Application, GuidedCalibrationAsksAgainForAPoseTheRobustFitRejects) {
     rig.turn_to(schedule[status->next_pose]);
     if (i == 4) bumped = status->next_pose;
     rig.norm = i == 4 ? 1.02 : 1.0;
-    rig.dwell(3.0);
+    // The pose is reported 2.5 s in; the dwell's rest leaves the sufficiency check of it
+    // (about 50 steps at a poll a gate here) time to end before the operator moves on.
+    rig.dwell(3.5);
     rig.norm = 1.0;
   }
   rig.turn_to(Eigen::Vector3d(0.3, 0.2, 1.0));
@@ -806,7 +808,7 @@ TEST(Application, GuidedCalibrationAsksAgainForBothPosesOfAnAmbiguousPair) {
     ASSERT_LT(status->next_pose, kSchedulePoses);
     rig.turn_to(schedule[status->next_pose]);
     rig.norm = status->next_pose == 7 ? 1.02 : 1.0;
-    rig.dwell(3.0);
+    rig.dwell(3.5);  // the sufficiency check ends before the operator moves on (above)
     rig.norm = 1.0;
     collected = rig.app->poses().size();
   }

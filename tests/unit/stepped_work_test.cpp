@@ -122,14 +122,14 @@ TEST(SteppedWork, TheSufficiencyCheckAndTheNextPoseSearchInStepsMatchTheirOneCal
   const auto schedule = twelve_position_schedule<double>();
   bool became_sufficient = false;
   for (int round = 0; round < 12; ++round) {
-    // The search a few candidates a call: known within ceil(12 / 4) calls, the same answer
-    // as a fresh set's one-call search.
+    // The search four units a call (a held pose summed or a schedule pose weighed): known
+    // within ceil((poses + 12) / 4) calls, the same answer as a fresh set's one-call search.
     PoseSet<double> fresh = set;
     const std::size_t expected = fresh.next_pose();
     EXPECT_FALSE(set.next_pose_known());
     int calls = 1;
     while (!set.advance_next_pose(4)) ++calls;
-    EXPECT_LE(calls, 3);
+    EXPECT_LE(calls, static_cast<int>((set.size() + 12 + 3) / 4));
     EXPECT_TRUE(set.next_pose_known());
     EXPECT_EQ(set.next_pose(), expected);
 

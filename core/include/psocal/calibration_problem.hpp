@@ -41,14 +41,17 @@ class CalibrationProblem {
   /// observe all nine parameters). On error the problem is left empty.
   Status set(Span<Vec3<Scalar>> poses, const NominalSensor<Scalar>& nominal);
   /// set() in bounded steps, for a poll loop: begin_set() makes every check but the last
-  /// (returning its error, or kBusy), then each step_set() runs one JacobiEigenvalues step
-  /// (nine rotations) of the observability check's eigenvalues (at most kSetSteps calls),
-  /// returning kBusy until it ends with what set() returns. The problem stays empty until
-  /// then; begin_set() or set() again restarts.
+  /// (returning its error, or kBusy), then each step_set() adds kInformationPosesPerStep
+  /// poses to the observability check's information, then runs one JacobiEigenvalues step
+  /// (nine rotations) of its eigenvalues (at most kSetSteps calls), returning kBusy until it
+  /// ends with what set() returns. The problem stays empty until then; begin_set() or set()
+  /// again restarts.
   Status begin_set(Span<Vec3<Scalar>> poses, const NominalSensor<Scalar>& nominal);
   Status step_set();
   /// Most step_set() calls a begin_set() needs.
-  static constexpr int kSetSteps = JacobiEigenvalues<Scalar, 9>::kMaxSteps;
+  static constexpr int kSetSteps =
+      static_cast<int>((kMaxPoses + kInformationPosesPerStep - 1) / kInformationPosesPerStep) +
+      JacobiEigenvalues<Scalar, 9>::kMaxSteps;
 
   /// Number of poses held; 0 before a successful set().
   std::size_t pose_count() const { return count_; }
@@ -85,6 +88,7 @@ class CalibrationProblem {
   // A begin_set() under way: its poses are in poses_, its checks but the last made.
   bool setting_ = false;
   std::size_t setting_count_ = 0;
+  std::size_t summed_ = 0;  // poses in observability_'s matrix, the information being summed
   NominalSensor<Scalar> setting_nominal_{};
   JacobiEigenvalues<Scalar, 9> observability_{};
 };

@@ -24,6 +24,16 @@ struct FisherReport {
 template <typename Scalar>
 Information<Scalar> information_matrix(Span<Vec3<Scalar>> normalised_poses,
                                        const NormalisedModel<Scalar>& m, Scalar gravity);
+/// information_matrix() in parts: adds the terms of `normalised_poses` to `information`, in
+/// their order (the same sums as one call over every pose, made a part a step).
+template <typename Scalar>
+void add_information(Information<Scalar>& information, Span<Vec3<Scalar>> normalised_poses,
+                     const NormalisedModel<Scalar>& m, Scalar gravity);
+
+/// Poses a stepped information sum (add_information(), add_schedule_information()) takes a
+/// step: about 1,700 instructions a pose on the Cortex-M4F, so a step stays well inside a
+/// poll's budget.
+constexpr std::size_t kInformationPosesPerStep = 4;
 
 /// Information of poses n_j (normalised counts) under the model m.
 template <typename Scalar>
@@ -38,6 +48,10 @@ FisherReport<Scalar> score_schedule(Span<Vec3<Scalar>> up, Scalar gravity);
 /// The information matrix score_schedule() summarises (no eigen-summary).
 template <typename Scalar>
 Information<Scalar> schedule_information(Span<Vec3<Scalar>> up, Scalar gravity);
+/// schedule_information() in parts, as add_information() is information_matrix()'s.
+template <typename Scalar>
+void add_schedule_information(Information<Scalar>& information, Span<Vec3<Scalar>> up,
+                              Scalar gravity);
 
 /// Eigen-decomposition summary of a symmetric information matrix: determinant and condition.
 template <typename Scalar>

@@ -59,9 +59,10 @@ class PoseSet {
   /// determinant of the Fisher information; uncovered poses first. Computed once per change
   /// of the set, so asking often (every status frame) costs nothing.
   std::size_t next_pose() const;
-  /// Advances next_pose()'s search by up to `candidates` schedule poses, so a poll loop can
-  /// spread it; true once next_pose() is known (and then costs nothing).
-  bool advance_next_pose(std::size_t candidates);
+  /// Advances next_pose()'s search by up to `units` of work, so a poll loop can spread it: a
+  /// held pose added to the search's information (its first units), or a schedule pose
+  /// scored. True once next_pose() is known (and then costs nothing).
+  bool advance_next_pose(std::size_t units);
   /// True when next_pose() is known (costs nothing).
   bool next_pose_known() const { return next_valid_; }
   /// Enough poses, and well enough conditioned, to calibrate.
@@ -71,8 +72,8 @@ class PoseSet {
   friend class SufficiencyCheck<Scalar>;
   Vec3<Scalar> direction(const Vec3<Scalar>& mean) const;
   void update_coverage();
-  // next_pose()'s search over at most `candidates` more schedule poses; true when it ended.
-  bool search_next(std::size_t candidates) const;
+  // next_pose()'s search, at most `units` more of its work; true when it ended.
+  bool search_next(std::size_t units) const;
 
   PoseSetConfig<Scalar> config_{};
   std::array<PoseObservation<Scalar>, kMaxPoses> poses_{};
@@ -83,20 +84,27 @@ class PoseSet {
   // Cache of next_pose(): a pure function of the held poses.
   mutable bool next_valid_ = false;
   mutable std::size_t next_ = 0;
-  // The search under way: the schedule pose it looks at next and the best so far.
+  // The search under way: the held poses in its information so far (with the ridge), the
+  // schedule pose it looks at next and the best so far.
+  mutable bool search_begun_ = false;
+  mutable std::size_t search_summed_ = 0;
+  mutable Information<Scalar> search_ridge_ = Information<Scalar>::Zero();
   mutable std::size_t search_k_ = 0;
   mutable std::size_t search_best_ = 0;
   mutable Scalar search_best_log_det_ = Scalar(0);
 };
 
 /// PoseSet::sufficient() in bounded steps, for a poll loop: start() judges the set as it is
-/// then (it reads nothing of it afterwards), each step() runs one JacobiEigenvalues step
-/// (nine rotations) of the schedule information's eigenvalues (at most kSteps calls), and
-/// sufficient() is the verdict once step() returns false.
+/// then, each step() adds kInformationPosesPerStep of its poses to the schedule information
+/// and then runs one JacobiEigenvalues step (nine rotations) of its eigenvalues (at most
+/// kSteps calls), and sufficient() is the verdict once step() returns false. The steps read
+/// the set's poses: a change of the set needs start() again.
 template <typename Scalar>
 class SufficiencyCheck {
  public:
-  static constexpr int kSteps = JacobiEigenvalues<Scalar, 9>::kMaxSteps;
+  static constexpr int kSteps =
+      static_cast<int>((kMaxPoses + kInformationPosesPerStep - 1) / kInformationPosesPerStep) +
+      JacobiEigenvalues<Scalar, 9>::kMaxSteps;
   void start(const PoseSet<Scalar>& set);
   /// True while work remains.
   bool step();
@@ -104,7 +112,10 @@ class SufficiencyCheck {
   bool sufficient() const { return sufficient_; }
 
  private:
-  JacobiEigenvalues<Scalar, 9> jacobi_{};
+  JacobiEigenvalues<Scalar, 9> jacobi_{};  // its matrix() is the information being summed
+  Span<Vec3<Scalar>> directions_{};         // the set's, while the information is summed
+  std::size_t summed_ = 0;                  // poses of directions_ in the information
+  Scalar gravity_ = Scalar(1);
   Scalar max_condition_ = Scalar(0);
   bool running_ = false;
   bool sufficient_ = false;

@@ -59,27 +59,30 @@ Status assess(const CalibrationProblem<Scalar>& problem, const CalibrationResult
               const QualityConfig<Scalar>& config, QualityReport<Scalar>& report);
 
 /// assess() in bounded steps, for a poll loop: start() makes the checks of the arguments (its
-/// error, or kBusy) and the residuals, then each step() runs one JacobiEigenvalues step (nine
-/// rotations) of the information's eigenvalues, then the covariance, then its propagation and
-/// the verdict (at most kSteps calls), returning kBusy until it ends with kOk; report() then
-/// holds what assess() writes.
+/// error, or kBusy) and the residuals, then each step() adds kInformationPosesPerStep poses
+/// to the information, then runs one JacobiEigenvalues step (nine rotations) of its
+/// eigenvalues, then the covariance, then its propagation and the verdict (at most kSteps
+/// calls), returning kBusy until it ends with kOk; report() then holds what assess() writes.
 /// `problem` must outlive the run.
 template <typename Scalar>
 class QualityWork {
  public:
-  static constexpr int kSteps = JacobiEigenvalues<Scalar, 9>::kMaxSteps + 2;
+  static constexpr int kSteps =
+      static_cast<int>((kMaxPoses + kInformationPosesPerStep - 1) / kInformationPosesPerStep) +
+      JacobiEigenvalues<Scalar, 9>::kMaxSteps + 2;
   Status start(const CalibrationProblem<Scalar>& problem, const CalibrationResult<Scalar>& result,
                const QualityConfig<Scalar>& config);
   Status step();
   const QualityReport<Scalar>& report() const { return report_; }
 
  private:
-  enum class Part : std::uint8_t { kIdle, kEigenvalues, kCovariance, kVerdict };
+  enum class Part : std::uint8_t { kIdle, kInformation, kEigenvalues, kCovariance, kVerdict };
   const CalibrationProblem<Scalar>* problem_ = nullptr;
   NormalisedModel<Scalar> model_{};
   QualityConfig<Scalar> config_{};
   Scalar sum_squares_ = Scalar(0);
   FisherReport<Scalar> fisher_{};
+  std::size_t summed_ = 0;  // poses in fisher_.information so far
   JacobiEigenvalues<Scalar, 9> jacobi_{};
   QualityReport<Scalar> report_{};
   bool has_covariance_ = false;  // the information was definite: sigmas to propagate

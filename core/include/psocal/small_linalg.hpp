@@ -83,6 +83,13 @@ class JacobiEigenvalues {
   /// Starts on the symmetric matrix `a` (copied).
   void start(const Mat<Scalar, N, N>& a) {
     a_ = a;
+    start();
+  }
+  /// The matrix the next start() runs on, for a caller that builds it in place (in steps);
+  /// rotated towards its eigenvalues once started.
+  Mat<Scalar, N, N>& matrix() { return a_; }
+  /// Starts on the symmetric matrix already in matrix().
+  void start() {
     sweeps_ = 0;
     p_ = 0;
     q_ = 1;

@@ -18,11 +18,13 @@ using protocol::to_protocol;
 namespace {
 
 // Bounds of one poll(): enough to keep up with a 1 kHz front-end at a 1 kHz poll rate while
-// a slow loop still returns in bounded time.
-constexpr int kFramesPerPoll = 16;
-constexpr int kSamplesPerPoll = 8;
-// Schedule poses the "next pose" search of the guidance weighs per poll (pose_set.hpp).
-constexpr std::size_t kNextPoseCandidatesPerPoll = 4;
+// a slow loop still returns in bounded time (a pulse sample costs the static detector about
+// 5,800 instructions on the Cortex-M4F, docs/footprint.md).
+constexpr int kFramesPerPoll = 4;
+constexpr int kSamplesPerPoll = 4;
+// Units of the "next pose" search of the guidance per poll (pose_set.hpp): held poses summed
+// (about 1,700 instructions each on the Cortex-M4F) or schedule poses weighed (about 5,200).
+constexpr std::size_t kNextPoseCandidatesPerPoll = 2;
 
 std::uint64_t ms(std::uint32_t milliseconds) { return std::uint64_t{milliseconds} * 1000u; }
 
@@ -524,8 +526,7 @@ void Application<Scalar>::begin_check(bool full, bool candidate) {
   work_candidate_ = candidate;
   work_seed_ = config_.seed + counters_.poses;
   sufficiency_.start(pose_set_);
-  work_ = SolverWork::kCheckingPoses;
-  step_work();  // too few poses ends it at once; otherwise its first rotations
+  work_ = SolverWork::kCheckingPoses;  // its first step is this poll's (poll() steps work_)
 }
 
 template <typename Scalar>
