@@ -30,9 +30,9 @@ using protocol::UnitState;
 
 constexpr std::uint8_t kNode = 3;
 constexpr std::uint32_t kGateUs = 10000;
-// Work bounds of one poll (application.cpp reads at most 16 frames per poll; each command
+// Work bounds of one poll (application.cpp reads at most 4 frames per poll; each command
 // may answer with an ack and up to ten result frames; a finished solve sends ten results).
-constexpr std::size_t kMaxFramesRead = 16;
+constexpr std::size_t kMaxFramesRead = 4;
 constexpr std::size_t kMaxFramesSent = kMaxFramesRead * (1 + protocol::kResultItems) +
                                        protocol::kResultItems + 2;
 
@@ -63,12 +63,13 @@ AppConfig<double> fuzz_config() {
   c.auth.max_backoff_ms = 1600;
   return c;
 }
-// Swarm (an iteration takes up to one poll per particle) + the polish, closed form and
-// certificate of the first fit and of up to three robust refits + the outlier search + the
-// observability check of the poses and of each refit's kept poses (nine rotations a poll) + the
-// result's assessment (nine rotations a poll, then its covariance and verdict).
+// Swarm (an iteration takes up to one poll per particle) + the polish (an accepted iteration
+// in two polls), closed form and certificate of the first fit and of up to three robust
+// refits + the outlier search + the observability check of the poses and of each refit's kept
+// poses (four poses' information, then nine rotations a poll) + the result's assessment (the
+// same, then its covariance and verdict) + the poll that finishes.
 constexpr std::uint32_t kMaxSolvingPolls =
-    (25 + 1) * static_cast<std::uint32_t>(kSwarmSize) + 4 * (40 + 8 + 3) +
+    (25 + 1) * static_cast<std::uint32_t>(kSwarmSize) + 4 * (2 * 40 + 8 + 3) + 1 +
     2 * static_cast<std::uint32_t>(kMaxPoses) + 16 +
     4 * static_cast<std::uint32_t>(CalibrationProblem<double>::kSetSteps) +
     static_cast<std::uint32_t>(QualityWork<double>::kSteps);

@@ -551,9 +551,13 @@ void Application<Scalar>::step_work() {
     case SolverWork::kAssessing: {
       const Status status = quality_.step();
       if (status == Status::kBusy) return;
-      work_ = SolverWork::kNone;
-      return finish_solving(status);
+      finishing_status_ = status;
+      work_ = SolverWork::kFinishing;  // the verdict's frames and commit: the next poll's
+      return;
     }
+    case SolverWork::kFinishing:
+      work_ = SolverWork::kNone;
+      return finish_solving(finishing_status_);
   }
 }
 

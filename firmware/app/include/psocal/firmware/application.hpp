@@ -231,11 +231,13 @@ class Application {
     kCheckingPoses,   ///< sufficiency_: does the pose set suffice?
     kSettingProblem,  ///< problem_.step_set(): the poses' observability check.
     kAssessing,       ///< quality_: the result's quality.
+    kFinishing,       ///< finish_solving(finishing_status_): the verdict, frames, commit.
   };
   SolverWork work_ = SolverWork::kNone;
   bool work_full_ = false;       // the check began on a full set: insufficient fails the run
   bool work_candidate_ = false;  // the work is for an in-use candidate
   std::uint32_t work_seed_ = 0;  // the seed the calibrator starts with
+  Status finishing_status_ = Status::kOk;  // the assessment's outcome, for kFinishing
   SufficiencyCheck<Scalar> sufficiency_{};
   QualityWork<Scalar> quality_{};
   protocol::UnitState state_ = protocol::UnitState::kBoot;
