@@ -198,6 +198,8 @@ def main():
     for a in ("size", "objdump", "qemu", "image", "baseline", "core-library", "build-dir",
               "compiler", "flags", "build-type", "output"):
         p.add_argument("--" + a, required=True)
+    p.add_argument("--thermal", default="",
+                   help="psocal-mcu-thermal: the thermal model's refit of a commit, timed alone")
     p.add_argument("--reference", default="",
                    help="the host's double reference (psocal-mcu-reference), for the error table")
     args = p.parse_args()
@@ -217,6 +219,12 @@ def main():
     if base_status != 0:
         print(base_output)
         sys.exit("footprint: the baseline image failed")
+    thermal = None
+    if args.thermal:
+        t_status, t_output, thermal = mcu_image.run_image(args.qemu, args.thermal)
+        if t_status != 0:
+            print(t_output)
+            sys.exit("footprint: the thermal refit image failed (exit status %d)" % t_status)
     insns = {k: mcu_image.instructions(run_values, run_values["ticks_" + k])
              for k in ("setup", "swarm", "polish")}
     per_tick = 2 * run_values["spin_iterations"] / run_values["ticks_spin"]
@@ -375,6 +383,29 @@ def main():
       % (total_insns * 1.5 / CLOCK_HZ * 1e3))
     w("phase, the SysTick wrap interrupt included (it fires once per %d ticks)." % (1 << 24))
     w("")
+    if thermal is not None:
+        refit = mcu_image.instructions(thermal, thermal["ticks_extend"])
+        t_per_tick = 2 * thermal["spin_iterations"] / thermal["ticks_spin"]
+        w("## The thermal model's refit")
+        w("")
+        w("`psocal-mcu-thermal` (the same `main.cpp` with `PSOCAL_MCU_THERMAL_REFIT`) times the")
+        w("refit a commit makes when a thermal model is stored: `firmware::extend` adds a")
+        w("calibration to a stored model of seven and fits the model again to the %d, with the"
+          % thermal["points"])
+        w("held-out choice of each parameter's order (the scale's order chosen: %d), in double on"
+          % thermal["order_ka11"])
+        w("the single-precision FPU (libgcc's soft double). Measured as above (%.3f instructions"
+          % t_per_tick)
+        w("a tick):")
+        w("")
+        w("| work | instructions | at 168 MHz, 1 cycle/instruction | polls of the 50000 bound |")
+        w("|---|---:|---:|---:|")
+        w("| `extend()`: %d points, orders 0..3 by leave-one-out | %.0f | %.2f ms | %.0f |"
+          % (thermal["points"], refit, refit / CLOCK_HZ * 1e3, refit / 50000.0))
+        w("")
+        w("It runs inside one poll today (the poll of the commit); stack measured %d B."
+          % thermal["stack_used"])
+        w("")
     w("## Result of the run")
     w("")
     w("Canonical parameters printed by the image (float, exact bits decoded):")

@@ -29,7 +29,7 @@ foreach(_symbol IN LISTS _mcu_heap_entry_points)
 endforeach()
 
 set(_mcu_linker_script ${CMAKE_CURRENT_SOURCE_DIR}/mps2_an386.ld)
-foreach(_image IN ITEMS psocal-mcu-table2 psocal-mcu-baseline)
+foreach(_image IN ITEMS psocal-mcu-table2 psocal-mcu-baseline psocal-mcu-thermal)
   add_executable(${_image} EXCLUDE_FROM_ALL
     ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp ${CMAKE_CURRENT_SOURCE_DIR}/startup.c)
   target_link_libraries(${_image} PRIVATE psocal::core psocal_warnings psocal_embedded_rules)
@@ -47,6 +47,9 @@ foreach(_image IN ITEMS psocal-mcu-table2 psocal-mcu-baseline)
     VERBATIM)
 endforeach()
 target_compile_definitions(psocal-mcu-baseline PRIVATE PSOCAL_MCU_BASELINE)
+# The thermal model's refit of a commit, timed alone (footprint.py's "refit" section).
+target_compile_definitions(psocal-mcu-thermal PRIVATE PSOCAL_MCU_THERMAL_REFIT)
+target_link_libraries(psocal-mcu-thermal PRIVATE psocal::firmware)
 
 # The unit image's section of the footprint (app_footprint.py) needs the host's simulated
 # front-end (psocal-frontend-log, `make footprint` builds it) to drive the image.
@@ -77,6 +80,7 @@ if(Python3_FOUND)
             --qemu "${PSOCAL_QEMU_SYSTEM_ARM}"
             --image $<TARGET_FILE:psocal-mcu-table2>
             --baseline $<TARGET_FILE:psocal-mcu-baseline>
+            --thermal $<TARGET_FILE:psocal-mcu-thermal>
             --core-library $<TARGET_FILE:psocal_core>
             --build-dir ${CMAKE_BINARY_DIR}
             --compiler "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
@@ -85,7 +89,8 @@ if(Python3_FOUND)
             --reference "${PSOCAL_MCU_REFERENCE}"
             --output ${PROJECT_SOURCE_DIR}/docs/footprint.md
     COMMAND ${_mcu_app_footprint}
-    DEPENDS psocal-mcu-table2 psocal-mcu-baseline psocal_core ${_mcu_app_footprint_depends}
+    DEPENDS psocal-mcu-table2 psocal-mcu-baseline psocal-mcu-thermal psocal_core
+            ${_mcu_app_footprint_depends}
     VERBATIM
     USES_TERMINAL)
 else()

@@ -29,6 +29,9 @@
 
 #ifndef PSOCAL_MCU_BASELINE
 #include "psocal/calibrator.hpp"
+#ifdef PSOCAL_MCU_THERMAL_REFIT
+#include "psocal/firmware/thermal_record.hpp"
+#endif
 #endif
 
 #include <array>
@@ -114,7 +117,50 @@ void print_real(const char* key, float value) {
   line.text(key).text(" ").real(value).emit();
 }
 
-#ifdef PSOCAL_MCU_BASELINE
+#if defined(PSOCAL_MCU_THERMAL_REFIT)
+// The thermal model's refit of a commit (firmware::extend: a calibration added to a stored
+// model of seven, the model fitted again to the eight, in double), timed on its own.
+psocal::firmware::ThermalRecord g_record;
+
+psocal::firmware::ThermalRecordPoint point_at(float t_c) {
+  // A unit whose scales drift by -120 ppm/K and 0.05 ppm/K^2, biases by 2 counts/K.
+  psocal::firmware::ThermalRecordPoint p;
+  const double dt = static_cast<double>(t_c) - 25.0;
+  const double scale = 5.6e5 * (1.0 - 1.2e-4 * dt + 5e-8 * dt * dt);
+  const double v[psocal::kThermalParameters] = {scale, -500.0, -270.0, scale * 1.001, -700.0,
+                                                scale * 1.002, -3000.0 + 2.0 * dt,
+                                                11700.0 - 1.5 * dt, 6000.0 + 0.5 * dt};
+  p.temperature_c = t_c;
+  for (int k = 0; k < psocal::kThermalParameters; ++k) {
+    p.value[k] = v[k];
+    p.sigma[k] = k < 6 ? 5.0f : 2.0f;
+  }
+  return p;
+}
+
+int calibrate() {
+  board_write("psocal mcu: thermal model refit (firmware::extend), double on FPv4-SP\n");
+  board_timer_start();
+  const std::uint64_t ticks_spin = board_ticks_of_spin(kSpinIterations);
+  constexpr float kStored[] = {-20.0f, -5.0f, 10.0f, 25.0f, 40.0f, 55.0f, 70.0f};
+  constexpr std::size_t kCount = sizeof kStored / sizeof kStored[0];
+  for (std::size_t i = 0; i < kCount; ++i) g_record.points[i] = point_at(kStored[i]);
+  g_record.count = static_cast<std::uint8_t>(kCount);
+  psocal::Status status = psocal::firmware::refit(g_record, 25.0, psocal::OrderCriterion::kHeldOut);
+  const std::uint64_t t0 = board_ticks();
+  if (status == psocal::Status::kOk) status = psocal::firmware::extend(g_record, point_at(85.0f));
+  const std::uint64_t t1 = board_ticks();
+  print_count("status_code", static_cast<std::uint64_t>(status));
+  print_count("points", g_record.count);
+  print_count("order_ka11", g_record.model.order[0]);
+  print_real("ka11_slope", static_cast<float>(g_record.model.coefficient[0][1]));
+  print_count("spin_iterations", kSpinIterations);
+  print_count("ticks_spin", ticks_spin);
+  print_count("ticks_extend", t1 - t0);
+  print_count("stack_used", board_stack_used());
+  return status == psocal::Status::kOk ? 0 : 1;
+}
+#elif defined(PSOCAL_MCU_BASELINE)
 // The same program without the calibration (its footprint baseline): startup, semihosting
 // output, the time base, the pose table and the stack measurement.
 volatile float g_sink[3];
