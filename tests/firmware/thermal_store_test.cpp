@@ -338,6 +338,39 @@ TEST(ThermalStore, ASteppedStoreChangesTheActiveModelOnlyWhenItEndsAndPowerLossK
   }
 }
 
+TEST(ThermalStore, TheActiveRecordIsDecodedWholeAndRefusedWithoutAModelOrWhileAWriteRuns) {
+  const ThermalRecord old_model = fitted(3, 10.0f, 30.0f);
+  const ThermalRecord new_model = fitted(6, -20.0f, 60.0f);
+  ModelStorage storage;
+  storage.bytes_per_step = 64;
+  ThermalStore store(&storage);
+  ASSERT_EQ(store.load(), Status::kOk);
+  ThermalRecord out = new_model;
+  EXPECT_EQ(store.active_record(out), Status::kBadState);
+  EXPECT_TRUE(same(out, new_model)) << "untouched on error";
+  ASSERT_EQ(store.store(old_model), Status::kOk);
+  ThermalRecord expected = old_model;
+  expected.write_counter = 1;
+  ASSERT_EQ(store.active_record(out), Status::kOk);
+  EXPECT_TRUE(same(out, expected));
+  // While the next write runs its bytes are in the buffer: refused, the model still applied.
+  ASSERT_EQ(store.begin_store(new_model), Status::kOk);
+  EXPECT_EQ(store.active_record(out), Status::kBusy);
+  EXPECT_EQ(store.active().model.max_c, 30.0);
+  Status status = Status::kBusy;
+  while (status == Status::kBusy) status = store.step();
+  ASSERT_EQ(status, Status::kOk);
+  expected = new_model;
+  expected.write_counter = 2;
+  ASSERT_EQ(store.active_record(out), Status::kOk);
+  EXPECT_TRUE(same(out, expected));
+  // A write that fails re-reads the medium: the buffer holds the active record again.
+  storage.fail_writes = true;
+  EXPECT_EQ(store.store(old_model), Status::kStorageFailed);
+  ASSERT_EQ(store.active_record(out), Status::kOk);
+  EXPECT_TRUE(same(out, expected));
+}
+
 TEST(ThermalStore, AFailedLoadBlocksWritesAndAFailedWriteKeepsTheModel) {
   ModelStorage storage;
   ThermalStore store(&storage);
