@@ -12,6 +12,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -104,6 +105,36 @@ TEST(SteppedWork, TheProblemsSetInStepsGivesWhatSetGives) {
   std::vector<Vec3<double>> nan = good;
   nan[3](1) = std::nan("");
   expect_stepped_set_matches(nan, Status::kNonFiniteInput);
+}
+
+TEST(SteppedWork, TheInformationSummedInPartsIsTheOneCallSumBitForBit) {
+  TestRandom random(11);
+  std::vector<Vec3<double>> poses;
+  for (int j = 0; j < 23; ++j) {
+    poses.push_back(Vec3<double>(random.uniform(-1.0, 1.0), random.uniform(-1.0, 1.0),
+                                 random.uniform(-1.0, 1.0)));
+  }
+  NormalisedModel<double> m;
+  m.K(0, 1) = 0.01;
+  m.f0 = Vec3<double>(0.002, -0.001, 0.003);
+  // The one loop over every pose, as the sum is defined.
+  Information<double> reference = Information<double>::Zero();
+  Vec<double, 9> row;
+  for (const Vec3<double>& n : poses) {
+    residual_row(ResidualKind::kNorm, Parameterization::kGaugeFixed9, m, n, 1.0, row.data());
+    reference.noalias() += row * row.transpose();
+  }
+  const Span<Vec3<double>> all{poses.data(), poses.size()};
+  EXPECT_TRUE(same_bits(information_matrix(all, m, 1.0), reference));
+  Information<double> parts = Information<double>::Zero();
+  Information<double> schedule_parts = Information<double>::Zero();
+  for (std::size_t done = 0; done < poses.size(); done += kInformationPosesPerStep) {
+    const std::size_t n = std::min(kInformationPosesPerStep, poses.size() - done);
+    add_information(parts, Span<Vec3<double>>{poses.data() + done, n}, m, 1.0);
+    add_schedule_information(schedule_parts, Span<Vec3<double>>{poses.data() + done, n}, 1.0);
+  }
+  EXPECT_TRUE(same_bits(parts, reference));
+  EXPECT_TRUE(same_bits(schedule_parts, schedule_information(all, 1.0)));
 }
 
 PoseObservation<double> ideal(const Vec3<double>& up) {
