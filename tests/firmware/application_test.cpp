@@ -604,7 +604,7 @@ TEST(Application, ASelfCalibrationBeyondTheModelsRangeExtendsItAndKeepsTheFactor
   // The factory record stands; the model holds the new point and reaches 0 C now.
   EXPECT_EQ(rig.app->store().active().write_counter, factory.write_counter);
   EXPECT_EQ(rig.app->store().active().Ka[0], factory.Ka[0]);
-  const ThermalRecord& model = rig.app->thermal_store().active();
+  const ThermalActive& model = rig.app->thermal_store().active();
   EXPECT_EQ(model.write_counter, 2u);
   EXPECT_EQ(model.count, 4);
   EXPECT_EQ(model.model.min_c, 0.0);
@@ -775,7 +775,8 @@ TEST(Application, APowerUpSelfCalibrationWritesTheUnitsFirstModel) {
   const CalibrationRecord record = rig.app->store().active();
   ASSERT_TRUE(has_temperature(record));
   ASSERT_TRUE(rig.app->thermal_store().has_active());
-  const ThermalRecord model = rig.app->thermal_store().active();
+  ThermalRecord model;
+  ASSERT_EQ(rig.app->thermal_store().active_record(model), Status::kOk);
   EXPECT_EQ(model.write_counter, 1u);
   EXPECT_EQ(model.count, 1);
   EXPECT_NEAR(model.model.min_c, 25.0, 1e-4);
@@ -826,7 +827,8 @@ TEST(Application, AnAuthorisedGuidedCommitWritesAFirstModelOfBothRecords) {
   ASSERT_EQ(rig.app->state(), UnitState::kIdle) << to_string(rig.app->last_error());
   EXPECT_EQ(rig.app->store().active().write_counter, 2u);
   ASSERT_TRUE(rig.app->thermal_store().has_active());
-  const ThermalRecord& model = rig.app->thermal_store().active();
+  ThermalRecord model;
+  ASSERT_EQ(rig.app->thermal_store().active_record(model), Status::kOk);
   EXPECT_EQ(model.write_counter, 1u);
   EXPECT_EQ(model.count, 2);
   EXPECT_EQ(model.model.min_c, 0.0);
@@ -1024,7 +1026,8 @@ TEST(Application, ARevertTakesTheRevertedCalibrationOutOfTheModelOnlyWhenAuthori
   EXPECT_EQ(rig.app->state(), UnitState::kIdle);
   EXPECT_EQ(rig.app->store().active().write_counter, 3u);
   EXPECT_EQ(rig.app->store().active().Ka[0], first.Ka[0]);
-  const ThermalRecord& model = rig.app->thermal_store().active();
+  ThermalRecord model;
+  ASSERT_EQ(rig.app->thermal_store().active_record(model), Status::kOk);
   EXPECT_EQ(model.write_counter, 2u) << "written anew, not rolled back";
   EXPECT_EQ(model.count, 1);
   EXPECT_NEAR(model.model.min_c, 25.0, 1e-4);
@@ -1076,7 +1079,8 @@ TEST(Application, ARevertKeepsTheModelsLaterExtension) {
   until_stored(rig);
   rig.io.interlock = false;
   EXPECT_EQ(rig.app->store().active().Ka[0], factory.Ka[0]);
-  const ThermalRecord& model = rig.app->thermal_store().active();
+  ThermalRecord model;
+  ASSERT_EQ(rig.app->thermal_store().active_record(model), Status::kOk);
   EXPECT_EQ(model.write_counter, 4u);
   EXPECT_EQ(model.count, 4);
   EXPECT_EQ(model.model.min_c, 10.0) << "the 0 C calibration left";
@@ -1121,7 +1125,9 @@ TEST(Application, APowerLossDuringARevertLeavesModelAndRecordConsistent) {
   rig.idle_ms(1100);
   EXPECT_EQ(rig.app->store().active().Ka[0], first.Ka[0]);
   EXPECT_EQ(rig.app->thermal_store().active().count, 1);
-  EXPECT_EQ(rig.app->thermal_store().active().points[0].value[0], first.Ka[0]);
+  ThermalRecord model;
+  ASSERT_EQ(rig.app->thermal_store().active_record(model), Status::kOk);
+  EXPECT_EQ(model.points[0].value[0], first.Ka[0]);
 }
 
 TEST(Application, CanTriggeredRecalibrationCommitsAndSurvivesAPowerCycle) {
@@ -1174,7 +1180,9 @@ TEST(Application, GuidedCalibrationAsksAgainForAPoseTheRobustFitRejects) {
     rig.turn_to(schedule[status->next_pose]);
     if (i == 4) bumped = status->next_pose;
     rig.norm = i == 4 ? 1.02 : 1.0;
-    rig.dwell(3.0);
+    // The pose is reported 2.5 s in; the dwell's rest leaves the sufficiency check of it
+    // (about 50 steps at a poll a gate here) time to end before the operator moves on.
+    rig.dwell(3.5);
     rig.norm = 1.0;
   }
   rig.turn_to(Eigen::Vector3d(0.3, 0.2, 1.0));
@@ -1210,7 +1218,7 @@ TEST(Application, GuidedCalibrationAsksAgainForBothPosesOfAnAmbiguousPair) {
     ASSERT_LT(status->next_pose, kSchedulePoses);
     rig.turn_to(schedule[status->next_pose]);
     rig.norm = status->next_pose == 7 ? 1.02 : 1.0;
-    rig.dwell(3.0);
+    rig.dwell(3.5);  // the sufficiency check ends before the operator moves on (above)
     rig.norm = 1.0;
     collected = rig.app->poses().size();
   }

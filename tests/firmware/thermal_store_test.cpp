@@ -42,6 +42,13 @@ bool same(const ThermalRecord& a, const ThermalRecord& b) {
   return equal;
 }
 
+/// The store's whole active record (points included), decoded from what it keeps.
+ThermalRecord active_record(const ThermalStore& store) {
+  ThermalRecord record;
+  EXPECT_EQ(store.active_record(record), Status::kOk);
+  return record;
+}
+
 /// Calibrations of a 5.6e5 counts/g sensor drifting 30 ppm/K in scale and 50 ug/K in bias,
 /// at `n` temperatures from `low` to `high`, fitted.
 ThermalRecord fitted(std::size_t n, float low, float high, double scale = 5.6e5) {
@@ -265,7 +272,7 @@ TEST(ThermalStore, HostileContentsAreRefusedByNameAtStoreAndAtLoad) {
     EXPECT_EQ(reloaded.corrupt_slots(), 1u) << c.name;
     EXPECT_EQ(reloaded.last_fault(), c.fault) << c.name;
     ASSERT_TRUE(reloaded.has_active()) << c.name;
-    EXPECT_TRUE(same(reloaded.active(), store.active())) << c.name;
+    EXPECT_TRUE(same(active_record(reloaded), active_record(store))) << c.name;
   }
   EXPECT_STREQ(to_string(Status::kInvalidThermalModel), "invalid_thermal_model");
   EXPECT_STREQ(to_string(ThermalFault::kAboveOrder), "above_order");
@@ -300,7 +307,7 @@ TEST(ThermalStore, WhatStoreAcceptsLoadReturnsExactlyAndARefusalChangesNothing) 
         default: r.count = static_cast<std::uint8_t>(rng() % 12); break;
       }
     }
-    const ThermalRecord before = store.active();
+    const ThermalRecord before = store.has_active() ? active_record(store) : ThermalRecord{};
     const bool had = store.has_active();
     const Status status = store.store(r);
     ThermalStore rebooted(&storage);
@@ -310,14 +317,14 @@ TEST(ThermalStore, WhatStoreAcceptsLoadReturnsExactlyAndARefusalChangesNothing) 
       ++accepted;
       ThermalRecord expected = r;
       expected.write_counter = had ? before.write_counter + 1u : 1u;
-      ASSERT_TRUE(same(rebooted.active(), expected)) << "trial " << trial;
-      ASSERT_TRUE(same(store.active(), expected)) << "trial " << trial;
+      ASSERT_TRUE(same(active_record(rebooted), expected)) << "trial " << trial;
+      ASSERT_TRUE(same(active_record(store), expected)) << "trial " << trial;
     } else {
       ASSERT_EQ(status, Status::kInvalidThermalModel) << "trial " << trial;
       ++refused;
       ASSERT_EQ(rebooted.has_active(), had);
       if (had) {
-        ASSERT_TRUE(same(rebooted.active(), before)) << "trial " << trial;
+        ASSERT_TRUE(same(active_record(rebooted), before)) << "trial " << trial;
       }
     }
   }
@@ -418,6 +425,39 @@ TEST(ThermalStore, ASteppedStoreChangesTheActiveModelOnlyWhenItEndsAndPowerLossK
     const double max_c = rebooted.active().model.max_c;
     EXPECT_TRUE(max_c == 30.0 || (max_c == 60.0 && status == Status::kOk)) << "cut " << cut;
   }
+}
+
+TEST(ThermalStore, TheActiveRecordIsDecodedWholeAndRefusedWithoutAModelOrWhileAWriteRuns) {
+  const ThermalRecord old_model = fitted(3, 10.0f, 30.0f);
+  const ThermalRecord new_model = fitted(6, -20.0f, 60.0f);
+  ModelStorage storage;
+  storage.bytes_per_step = 64;
+  ThermalStore store(&storage);
+  ASSERT_EQ(store.load(), Status::kOk);
+  ThermalRecord out = new_model;
+  EXPECT_EQ(store.active_record(out), Status::kBadState);
+  EXPECT_TRUE(same(out, new_model)) << "untouched on error";
+  ASSERT_EQ(store.store(old_model), Status::kOk);
+  ThermalRecord expected = old_model;
+  expected.write_counter = 1;
+  ASSERT_EQ(store.active_record(out), Status::kOk);
+  EXPECT_TRUE(same(out, expected));
+  // While the next write runs its bytes are in the buffer: refused, the model still applied.
+  ASSERT_EQ(store.begin_store(new_model), Status::kOk);
+  EXPECT_EQ(store.active_record(out), Status::kBusy);
+  EXPECT_EQ(store.active().model.max_c, 30.0);
+  Status status = Status::kBusy;
+  while (status == Status::kBusy) status = store.step();
+  ASSERT_EQ(status, Status::kOk);
+  expected = new_model;
+  expected.write_counter = 2;
+  ASSERT_EQ(store.active_record(out), Status::kOk);
+  EXPECT_TRUE(same(out, expected));
+  // A write that fails re-reads the medium: the buffer holds the active record again.
+  storage.fail_writes = true;
+  EXPECT_EQ(store.store(old_model), Status::kStorageFailed);
+  ASSERT_EQ(store.active_record(out), Status::kOk);
+  EXPECT_TRUE(same(out, expected));
 }
 
 TEST(ThermalStore, AFailedLoadBlocksWritesAndAFailedWriteKeepsTheModel) {

@@ -12,6 +12,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -106,6 +107,36 @@ TEST(SteppedWork, TheProblemsSetInStepsGivesWhatSetGives) {
   expect_stepped_set_matches(nan, Status::kNonFiniteInput);
 }
 
+TEST(SteppedWork, TheInformationSummedInPartsIsTheOneCallSumBitForBit) {
+  TestRandom random(11);
+  std::vector<Vec3<double>> poses;
+  for (int j = 0; j < 23; ++j) {
+    poses.push_back(Vec3<double>(random.uniform(-1.0, 1.0), random.uniform(-1.0, 1.0),
+                                 random.uniform(-1.0, 1.0)));
+  }
+  NormalisedModel<double> m;
+  m.K(0, 1) = 0.01;
+  m.f0 = Vec3<double>(0.002, -0.001, 0.003);
+  // The one loop over every pose, as the sum is defined.
+  Information<double> reference = Information<double>::Zero();
+  Vec<double, 9> row;
+  for (const Vec3<double>& n : poses) {
+    residual_row(ResidualKind::kNorm, Parameterization::kGaugeFixed9, m, n, 1.0, row.data());
+    reference.noalias() += row * row.transpose();
+  }
+  const Span<Vec3<double>> all{poses.data(), poses.size()};
+  EXPECT_TRUE(same_bits(information_matrix(all, m, 1.0), reference));
+  Information<double> parts = Information<double>::Zero();
+  Information<double> schedule_parts = Information<double>::Zero();
+  for (std::size_t done = 0; done < poses.size(); done += kInformationPosesPerStep) {
+    const std::size_t n = std::min(kInformationPosesPerStep, poses.size() - done);
+    add_information(parts, Span<Vec3<double>>{poses.data() + done, n}, m, 1.0);
+    add_schedule_information(schedule_parts, Span<Vec3<double>>{poses.data() + done, n}, 1.0);
+  }
+  EXPECT_TRUE(same_bits(parts, reference));
+  EXPECT_TRUE(same_bits(schedule_parts, schedule_information(all, 1.0)));
+}
+
 PoseObservation<double> ideal(const Vec3<double>& up) {
   PoseObservation<double> p;
   p.mean = up.normalized();
@@ -122,14 +153,14 @@ TEST(SteppedWork, TheSufficiencyCheckAndTheNextPoseSearchInStepsMatchTheirOneCal
   const auto schedule = twelve_position_schedule<double>();
   bool became_sufficient = false;
   for (int round = 0; round < 12; ++round) {
-    // The search a few candidates a call: known within ceil(12 / 4) calls, the same answer
-    // as a fresh set's one-call search.
+    // The search four units a call (a held pose summed or a schedule pose weighed): known
+    // within ceil((poses + 12) / 4) calls, the same answer as a fresh set's one-call search.
     PoseSet<double> fresh = set;
     const std::size_t expected = fresh.next_pose();
     EXPECT_FALSE(set.next_pose_known());
     int calls = 1;
     while (!set.advance_next_pose(4)) ++calls;
-    EXPECT_LE(calls, 3);
+    EXPECT_LE(calls, static_cast<int>((set.size() + 12 + 3) / 4));
     EXPECT_TRUE(set.next_pose_known());
     EXPECT_EQ(set.next_pose(), expected);
 

@@ -18,11 +18,13 @@ using protocol::to_protocol;
 namespace {
 
 // Bounds of one poll(): enough to keep up with a 1 kHz front-end at a 1 kHz poll rate while
-// a slow loop still returns in bounded time.
-constexpr int kFramesPerPoll = 16;
-constexpr int kSamplesPerPoll = 8;
-// Schedule poses the "next pose" search of the guidance weighs per poll (pose_set.hpp).
-constexpr std::size_t kNextPoseCandidatesPerPoll = 4;
+// a slow loop still returns in bounded time (a pulse sample costs the static detector about
+// 5,800 instructions on the Cortex-M4F, docs/footprint.md).
+constexpr int kFramesPerPoll = 4;
+constexpr int kSamplesPerPoll = 4;
+// Units of the "next pose" search of the guidance per poll (pose_set.hpp): held poses summed
+// (about 1,700 instructions each on the Cortex-M4F) or schedule poses weighed (about 5,200).
+constexpr std::size_t kNextPoseCandidatesPerPoll = 2;
 
 std::uint64_t ms(std::uint32_t milliseconds) { return std::uint64_t{milliseconds} * 1000u; }
 
@@ -524,8 +526,7 @@ void Application<Scalar>::begin_check(bool full, bool candidate) {
   work_candidate_ = candidate;
   work_seed_ = config_.seed + counters_.poses;
   sufficiency_.start(pose_set_);
-  work_ = SolverWork::kCheckingPoses;
-  step_work();  // too few poses ends it at once; otherwise its first rotations
+  work_ = SolverWork::kCheckingPoses;  // its first step is this poll's (poll() steps work_)
 }
 
 template <typename Scalar>
@@ -550,9 +551,13 @@ void Application<Scalar>::step_work() {
     case SolverWork::kAssessing: {
       const Status status = quality_.step();
       if (status == Status::kBusy) return;
-      work_ = SolverWork::kNone;
-      return finish_solving(status);
+      finishing_status_ = status;
+      work_ = SolverWork::kFinishing;  // the verdict's frames and commit: the next poll's
+      return;
     }
+    case SolverWork::kFinishing:
+      work_ = SolverWork::kNone;
+      return finish_solving(finishing_status_);
   }
 }
 
@@ -706,10 +711,11 @@ AckCode Application<Scalar>::commit(const CalibrationRecord& record) {
     Status fitted = Status::kOk;
     bool beyond = false;
     if (thermal_.has_active()) {
-      next = thermal_.active();
+      const ThermalModel<double>& model = thermal_.active().model;
       const double t_c = static_cast<double>(point.temperature_c);
-      beyond = t_c < next.model.min_c || t_c > next.model.max_c;
-      fitted = extend(next, point);
+      beyond = t_c < model.min_c || t_c > model.max_c;
+      fitted = thermal_.active_record(next);
+      if (fitted == Status::kOk) fitted = extend(next, point);
       model_change_ = beyond ? protocol::ModelChange::kExtended : protocol::ModelChange::kRefitted;
     } else {
       fitted = first_model(point, next);
@@ -742,13 +748,13 @@ AckCode Application<Scalar>::revert() {
   // leaves it, the record made active again joins it as a commit of it would (replacing a
   // point within kThermalSameTemperatureC). A model left without points is erased. Nothing
   // is rolled back: the model is written anew with a higher counter.
-  ThermalRecord next = thermal_.active();
+  ThermalRecord next;
   ThermalRecordPoint leaving;
   ThermalRecordPoint returning;
   bool changed = false;
   bool empty = false;
-  Status fitted = Status::kOk;
-  if (point_of(store_.active(), leaving) && holds(next, leaving)) {
+  Status fitted = thermal_.active_record(next);
+  if (fitted == Status::kOk && point_of(store_.active(), leaving) && holds(next, leaving)) {
     fitted = without(next, leaving);
     empty = fitted == Status::kTooFewPoses;
     if (empty) fitted = Status::kOk;

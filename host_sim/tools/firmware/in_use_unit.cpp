@@ -154,7 +154,9 @@ InUseReport run_in_use(const FirmwareOptions& options, const InUseSettings& sett
   config.pulse_input = firmware::PulseInput::kPulseSource;
   config.detector.max_dwell_s = 0;  // a chance pose ends when the unit moves again
   world.power_up();
-  report.model_start = world.app().thermal_store().active();
+  if (world.app().thermal_store().active_record(report.model_start) != Status::kOk) {
+    throw std::runtime_error("the unit's thermal model cannot be read");
+  }
   const std::uint32_t poses_before = world.app().counters().poses;
 
   ChanceMover mover(world.front_end(), settings, options.seed ^ 0xC4A7CEull);
@@ -209,7 +211,9 @@ InUseReport run_in_use(const FirmwareOptions& options, const InUseSettings& sett
     ready = now_ready;
   }
   report.poses = world.app().counters().poses - poses_before;
-  report.model_end = world.app().thermal_store().active();
+  if (world.app().thermal_store().active_record(report.model_end) != Status::kOk) {
+    throw std::runtime_error("the unit's thermal model cannot be read");
+  }
 
   const double lo = std::floor(report.min_c / settings.curve_step_c) * settings.curve_step_c;
   const double hi = std::ceil(report.max_c / settings.curve_step_c) * settings.curve_step_c;
