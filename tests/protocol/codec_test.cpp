@@ -551,7 +551,8 @@ TEST(ProtocolTemperature, RoundTripsRoundsAndClamps) {
   EXPECT_DOUBLE_EQ(back.range_min_c, -327.68);
   EXPECT_DOUBLE_EQ(back.range_max_c, 0.0);
   EXPECT_EQ(back.state, TemperatureState::kOutOfRange);
-  EXPECT_EQ(back.flags, kTemperatureRangeKnown | kTemperatureOutsideRange);
+  EXPECT_EQ(back.flags, kTemperatureRangeKnown | kTemperatureOutsideRange |
+                            kTemperatureModelApplied | kTemperatureModelAside);
 }
 
 TEST(ProtocolTemperature, HandComputedBytes) {
@@ -564,11 +565,15 @@ TEST(ProtocolTemperature, HandComputedBytes) {
   const Frame f = encode(m, 5);
   EXPECT_EQ(f.id, 0x605u);
   EXPECT_EQ(bytes_of(f), (Bytes{0xC4, 0x09, 0xFF, 0xFF, 0xFF, 0x7F, 0x02, 0x03}));
+  m.flags = kTemperatureModelAside;  // bit 59: byte 7, bit 3
+  EXPECT_EQ(bytes_of(encode(m, 5)), (Bytes{0xC4, 0x09, 0xFF, 0xFF, 0xFF, 0x7F, 0x02, 0x08}));
+  m.flags = kTemperatureRangeKnown | kTemperatureModelApplied;  // bits 56 and 58
+  EXPECT_EQ(bytes_of(encode(m, 5)), (Bytes{0xC4, 0x09, 0xFF, 0xFF, 0xFF, 0x7F, 0x02, 0x05}));
 }
 
 TEST(ProtocolTemperature, UnknownStateIsOutOfRangeAndReservedFlagsIgnored) {
   Frame f = encode(TemperatureFrame{}, 0);
-  f.data[7] = 0xFC;
+  f.data[7] = 0xF0;
   TemperatureFrame back;
   back.flags = 0x55;
   ASSERT_EQ(decode(f, back), DecodeError::kOk);

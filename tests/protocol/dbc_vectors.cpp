@@ -257,7 +257,9 @@ Vector temperature(double t, double range_min, double range_max, TemperatureStat
               {"range_max", range_max},
               {"state", raw_state},
               {"range_known", flags & kTemperatureRangeKnown ? 1 : 0},
-              {"outside_range", flags & kTemperatureOutsideRange ? 1 : 0}};
+              {"outside_range", flags & kTemperatureOutsideRange ? 1 : 0},
+              {"model_applied", flags & kTemperatureModelApplied ? 1 : 0},
+              {"model_aside", flags & kTemperatureModelAside ? 1 : 0}};
   v.labels = {{"state", to_string(state)}};
   return v;
 }
@@ -396,6 +398,14 @@ std::vector<Vector> all_vectors() {
   v.push_back(temperature(25.0, -20.0, 60.0, TemperatureState::kOk, kTemperatureRangeKnown));
   v.push_back(temperature(-30.5, -20.0, 60.0, TemperatureState::kOk,
                           kTemperatureRangeKnown | kTemperatureOutsideRange));
+  v.push_back(temperature(12.5, -20.0, 60.0, TemperatureState::kOk,
+                          kTemperatureRangeKnown | kTemperatureModelApplied));
+  v.push_back(temperature(-25.0, -20.0, 60.0, TemperatureState::kOk,
+                          kTemperatureRangeKnown | kTemperatureOutsideRange |
+                              kTemperatureModelApplied));
+  v.push_back(temperature(0.0, 20.0, 20.5, TemperatureState::kOk,
+                          kTemperatureRangeKnown | kTemperatureOutsideRange |
+                              kTemperatureModelAside));
   v.push_back(temperature(0.0, 0.0, 0.0, TemperatureState::kUnavailable, 0));
   v.push_back(temperature(0.01, -0.01, 12.34, TemperatureState::kIoError, 0));
   v.push_back(temperature(327.67, -327.68, 0.0, TemperatureState::kOutOfRange, 0));

@@ -49,7 +49,8 @@ constexpr std::uint8_t kStateLast = static_cast<std::uint8_t>(UnitState::kFault)
 constexpr std::uint8_t kTemperatureStateLast =
     static_cast<std::uint8_t>(TemperatureState::kOutOfRange);
 constexpr std::uint8_t kTemperatureFlagsDefined =
-    kTemperatureRangeKnown | kTemperatureOutsideRange;
+    kTemperatureRangeKnown | kTemperatureOutsideRange | kTemperatureModelApplied |
+    kTemperatureModelAside;
 constexpr std::uint8_t kResultFunctionFirst = static_cast<std::uint8_t>(Function::kResult);
 constexpr std::uint8_t kResultFunctionLast =
     static_cast<std::uint8_t>(kResultFunctionFirst + kResultItems - 1);

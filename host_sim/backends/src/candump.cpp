@@ -179,6 +179,8 @@ std::string describe(const protocol::TemperatureFrame& temperature) {
   if (temperature.flags & protocol::kTemperatureRangeKnown) {
     s += format(", calibration %.2f .. %.2f C", temperature.range_min_c, temperature.range_max_c);
     if (temperature.flags & protocol::kTemperatureOutsideRange) s += ", OUTSIDE";
+    if (temperature.flags & protocol::kTemperatureModelApplied) s += ", model applied";
+    if (temperature.flags & protocol::kTemperatureModelAside) s += ", model set aside";
   } else {
     s += ", calibration range unknown";
   }

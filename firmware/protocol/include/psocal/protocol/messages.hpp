@@ -306,6 +306,10 @@ enum TemperatureFlags : std::uint8_t {
   kTemperatureRangeKnown = 1u << 0,  ///< range_min_c / range_max_c hold the active
                                      ///< calibration's temperature range.
   kTemperatureOutsideRange = 1u << 1,  ///< The reading lies outside that range.
+  kTemperatureModelApplied = 1u << 2,  ///< The thermal model is applied (the range is its
+                                       ///< Tmin/Tmax).
+  kTemperatureModelAside = 1u << 3,    ///< A thermal model is stored but set aside: the active
+                                       ///< record is none of its points and applies as it is.
 };
 
 struct TemperatureFrame {
@@ -313,7 +317,7 @@ struct TemperatureFrame {
   double range_min_c = 0;    ///< Lowest temperature of the active calibration; as above.
   double range_max_c = 0;    ///< Highest temperature of the active calibration; as above.
   TemperatureState state = TemperatureState::kOk;
-  std::uint8_t flags = 0;    ///< TemperatureFlags; bits 2-7 reserved.
+  std::uint8_t flags = 0;    ///< TemperatureFlags; bits 4-7 reserved.
 };
 
 /// What a write did to the stored thermal model.
