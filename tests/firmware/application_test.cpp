@@ -408,6 +408,28 @@ ThermalRecord thermal_model_of(const ForwardModel<double>& sensor, double ppm_pe
   return r;
 }
 
+/// The model a factory writes beside `factory` (its record): thermal_model_of at `temps`, the
+/// point nearest the record's temperature being the record itself (a model applies only
+/// while the active record is one of its points).
+ThermalRecord factory_model_of(const CalibrationRecord& factory, const ForwardModel<double>& sensor,
+                               double ppm_per_k, std::initializer_list<float> temps) {
+  ThermalRecord r = thermal_model_of(sensor, ppm_per_k, temps);
+  ThermalRecordPoint own;
+  EXPECT_TRUE(point_of(factory, own));
+  std::size_t nearest = 0;
+  for (std::size_t i = 1; i < r.count; ++i) {
+    if (std::abs(r.points[i].temperature_c - own.temperature_c) <
+        std::abs(r.points[nearest].temperature_c - own.temperature_c)) {
+      nearest = i;
+    }
+  }
+  EXPECT_LT(std::abs(r.points[nearest].temperature_c - own.temperature_c), 1.0f);
+  r.points[nearest] = own;
+  EXPECT_EQ(refit(r, 25.0, OrderCriterion::kHeldOut), Status::kOk);
+  EXPECT_TRUE(holds(r, factory));
+  return r;
+}
+
 /// The sensor as the model says it is at `t_c`.
 ForwardModel<double> sensor_at(const ForwardModel<double>& sensor, double ppm_per_k, double t_c) {
   double v[9];
@@ -439,7 +461,9 @@ TEST(Application, TheUnitAppliesTheModelAtTheTemperatureReadAndClipsOutsideItsRa
   {
     ThermalStore factory(&rig.thermal_storage);
     ASSERT_EQ(factory.load(), Status::kOk);
-    ASSERT_EQ(factory.store(thermal_model_of(rig.sensor, kDrift, {-10, 5, 25, 40, 60})), Status::kOk);
+    ASSERT_EQ(factory.store(factory_model_of(rig.app->store().active(), rig.sensor, kDrift,
+                                             {-10, 5, 25, 40, 60})),
+              Status::kOk);
   }
   rig.thermal_fitted = &rig.thermal_storage;
   const ForwardModel<double> at_25 = rig.sensor;
@@ -455,7 +479,7 @@ TEST(Application, TheUnitAppliesTheModelAtTheTemperatureReadAndClipsOutsideItsRa
     // the record alone is 2.5 % off in scale.
     EXPECT_LT(worst_norm_error_ug(*rig.app, sensor), 100.0) << t_c;
     const protocol::TemperatureFrame frame = temperature_frames(rig.can).back();
-    EXPECT_EQ(frame.flags, protocol::kTemperatureRangeKnown);
+    EXPECT_EQ(frame.flags, protocol::kTemperatureRangeKnown | protocol::kTemperatureModelApplied);
     EXPECT_NEAR(frame.range_min_c, -10.0, 0.006);
     EXPECT_NEAR(frame.range_max_c, 60.0, 0.006);
   }
@@ -466,7 +490,8 @@ TEST(Application, TheUnitAppliesTheModelAtTheTemperatureReadAndClipsOutsideItsRa
   EXPECT_TRUE(rig.app->model_outside());
   EXPECT_LT(worst_norm_error_ug(*rig.app, sensor_at(at_25, kDrift, 60.0)), 100.0);
   EXPECT_EQ(temperature_frames(rig.can).back().flags,
-            protocol::kTemperatureRangeKnown | protocol::kTemperatureOutsideRange);
+            protocol::kTemperatureRangeKnown | protocol::kTemperatureOutsideRange |
+                protocol::kTemperatureModelApplied);
 
   // Without a model area, the same unit applies its record as it is.
   rig.thermal_fitted = nullptr;
@@ -496,7 +521,8 @@ TEST(Application, TheSelfCheckComparesWithTheModelAtTheTemperatureRead) {
   {
     ThermalStore factory(&rig.thermal_storage);
     ASSERT_EQ(factory.load(), Status::kOk);
-    ASSERT_EQ(factory.store(thermal_model_of(at_25, kDrift, {0, 25, 60})), Status::kOk);
+    ASSERT_EQ(factory.store(factory_model_of(rig.app->store().active(), at_25, kDrift, {0, 25, 60})),
+              Status::kOk);
   }
   rig.thermal_fitted = &rig.thermal_storage;
   ASSERT_EQ(rig.boot(), Status::kOk);
@@ -541,7 +567,9 @@ TEST(Application, AFactoryResetErasesTheModelTooAndOnlyWhenAuthorised) {
   {
     ThermalStore factory(&rig.thermal_storage);
     ASSERT_EQ(factory.load(), Status::kOk);
-    ASSERT_EQ(factory.store(thermal_model_of(rig.sensor, 1000.0, {0, 25, 60})), Status::kOk);
+    ASSERT_EQ(factory.store(factory_model_of(rig.app->store().active(), rig.sensor, 1000.0,
+                                             {0, 25, 60})),
+              Status::kOk);
   }
   rig.thermal_fitted = &rig.thermal_storage;
   ASSERT_EQ(rig.boot(), Status::kOk);
@@ -579,7 +607,8 @@ void factory_unit_with_model(FirmwareRig& rig, double ppm_per_k, std::initialize
   rig.boot_self_calibrated();
   ThermalStore factory(&rig.thermal_storage);
   ASSERT_EQ(factory.load(), Status::kOk);
-  ASSERT_EQ(factory.store(thermal_model_of(rig.sensor, ppm_per_k, temps)), Status::kOk);
+  ASSERT_EQ(factory.store(factory_model_of(rig.app->store().active(), rig.sensor, ppm_per_k, temps)),
+            Status::kOk);
   rig.thermal_fitted = &rig.thermal_storage;
 }
 
@@ -1122,6 +1151,206 @@ TEST(Application, APowerLossDuringARevertLeavesModelAndRecordConsistent) {
   EXPECT_EQ(rig.app->store().active().Ka[0], first.Ka[0]);
   EXPECT_EQ(rig.app->thermal_store().active().count, 1);
   EXPECT_EQ(rig.app->thermal_store().active().points[0].value[0], first.Ka[0]);
+}
+
+/// A recalibration (guided, at the rig's temperature) whose sensor fails while it runs, so
+/// that its record carries no temperature range, left awaiting its commit; the sensor reads
+/// again after.
+void recalibrate_without_temperature(FirmwareRig& rig) {
+  rig.temperature.status = hal::TemperatureStatus::kIoError;
+  rig.idle_ms(1100);
+  rig.recalibrate_to_pending();
+  rig.temperature.status = hal::TemperatureStatus::kOk;
+  rig.idle_ms(1100);
+}
+
+/// Commits what awaits a commit under the interlock; the ack's code.
+AckCode commit_under_interlock(FirmwareRig& rig) {
+  rig.io.interlock = true;
+  const auto ack = rig.command(Opcode::kCommit);
+  until_stored(rig);
+  rig.io.interlock = false;
+  return ack ? ack->code : AckCode::kUnknownCommand;
+}
+
+// Over a stored model (10, 25, 40 C, the factory record its 25 C point), a calibration of an
+// aged sensor committed without a temperature range is no point of the model: the model is
+// set aside (not written, not applied over the new record) and the temperature frame says
+// so, before and after a power cycle. Refused, the commit changes nothing. The revert makes
+// the factory record, a point, active again: the model applies again, still not written.
+TEST(Application, ACommitWithoutTemperatureSetsTheModelAsideAndTheNewRecordApplies) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  factory_unit_with_model(rig, kDrift, {10, 25, 40});
+  const ForwardModel<double> factory_sensor = rig.sensor;
+  const CalibrationRecord factory = rig.app->store().active();
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.idle_ms(1100);
+  ASSERT_TRUE(rig.app->model_applied());
+  ASSERT_FALSE(rig.app->model_aside());
+  const auto model_bytes = rig.thermal_storage.slots;
+  rig.sensor.Ka(0, 0) *= 1.01;  // aged: 1 % in x scale, which no model point knows
+  const ForwardModel<double> aged = rig.sensor;
+  recalibrate_without_temperature(rig);
+
+  rig.idle_ms(1100);
+  EXPECT_EQ(rig.command(Opcode::kCommit)->code, AckCode::kNotAuthorised);
+  EXPECT_EQ(rig.app->store().active().write_counter, 1u);
+  EXPECT_EQ(rig.thermal_storage.slots, model_bytes);
+  rig.idle_ms(1100);
+  EXPECT_TRUE(rig.app->model_applied());
+  EXPECT_GT(worst_norm_error_ug(*rig.app, aged), 5000.0) << "the model's 25 C point, still";
+
+  const std::size_t mark = rig.can.sent.size();
+  ASSERT_EQ(commit_under_interlock(rig), AckCode::kOk);
+  ASSERT_EQ(rig.app->state(), UnitState::kIdle);
+  EXPECT_EQ(rig.app->store().active().write_counter, 2u);
+  EXPECT_FALSE(has_temperature(rig.app->store().active()));
+  EXPECT_EQ(rig.thermal_storage.slots, model_bytes) << "the model is not written";
+  EXPECT_TRUE(model_frames(rig.can, mark).empty());
+  rig.idle_ms(1100);
+  EXPECT_FALSE(rig.app->model_applied());
+  EXPECT_TRUE(rig.app->model_aside());
+  EXPECT_LT(worst_norm_error_ug(*rig.app, aged), 100.0) << "the commit took effect";
+  EXPECT_EQ(temperature_frames(rig.can).back().flags, protocol::kTemperatureModelAside);
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.idle_ms(1100);
+  EXPECT_FALSE(rig.app->model_applied());
+  EXPECT_TRUE(rig.app->model_aside());
+  EXPECT_LT(worst_norm_error_ug(*rig.app, aged), 100.0);
+
+  rig.io.interlock = true;
+  EXPECT_EQ(rig.command(Opcode::kRevert)->code, AckCode::kOk);
+  until_stored(rig);
+  rig.io.interlock = false;
+  EXPECT_EQ(rig.app->store().active().write_counter, 3u);
+  EXPECT_EQ(rig.app->store().active().Ka[0], factory.Ka[0]);
+  EXPECT_EQ(rig.thermal_storage.slots, model_bytes) << "the model still holds the factory record";
+  rig.idle_ms(1100);
+  EXPECT_TRUE(rig.app->model_applied());
+  EXPECT_FALSE(rig.app->model_aside());
+  EXPECT_LT(worst_norm_error_ug(*rig.app, factory_sensor), 100.0);
+  EXPECT_EQ(temperature_frames(rig.can).back().flags,
+            protocol::kTemperatureRangeKnown | protocol::kTemperatureModelApplied);
+}
+
+// A power-up self-calibration beyond the range of a model set aside (the active record, made
+// without a temperature range, is none of its points) cannot keep that record and extend the
+// model only, which would then still not apply: it extends the model and replaces the record.
+TEST(Application, ASelfCalibrationBeyondTheRangeOfAModelSetAsideReplacesTheRecord) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  factory_unit_with_model(rig, kDrift, {10, 25, 40});
+  const ForwardModel<double> at_25 = rig.sensor;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  recalibrate_without_temperature(rig);
+  ASSERT_EQ(commit_under_interlock(rig), AckCode::kOk);
+  ASSERT_EQ(rig.app->store().active().write_counter, 2u);
+  rig.idle_ms(1100);
+  ASSERT_TRUE(rig.app->model_aside());
+
+  rig.sensor = sensor_at(at_25, kDrift, 0.0);
+  rig.temperature.millicelsius = 0;
+  rig.io.strap = true;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.io.strap = false;
+  const std::size_t mark = rig.can.sent.size();
+  rig.dwell(3.0);
+  rig.follow_guidance();
+  until_stored(rig);
+  ASSERT_EQ(rig.app->state(), UnitState::kIdle) << to_string(rig.app->last_error());
+  EXPECT_EQ(rig.app->store().active().write_counter, 3u) << "the record is replaced";
+  const ThermalRecord& model = rig.app->thermal_store().active();
+  EXPECT_EQ(model.write_counter, 2u);
+  EXPECT_EQ(model.count, 4);
+  EXPECT_EQ(model.model.min_c, 0.0);
+  EXPECT_TRUE(holds(model, rig.app->store().active()));
+  const auto said = model_frames(rig.can, mark);
+  ASSERT_EQ(said.size(), 1u);
+  EXPECT_EQ(said[0].change, protocol::ModelChange::kExtended);
+  EXPECT_FALSE(said[0].record_kept);
+  rig.idle_ms(1100);
+  EXPECT_TRUE(rig.app->model_applied());
+  EXPECT_FALSE(rig.app->model_aside());
+  EXPECT_LT(worst_norm_error_ug(*rig.app, rig.sensor), 100.0);
+}
+
+// A commit at 25 C whose point replaces the factory record's in the model, its record write
+// torn after the model's: the factory record stays active and is no point of the model
+// written, so the model is set aside and the factory record applies as it is (the commit did
+// not take effect), before and after a power cycle; a later commit that ends applies the
+// model again.
+TEST(Application, ARecordWriteTornAfterTheModelsAppliesTheRecordThatStayed) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  factory_unit_with_model(rig, kDrift, {10, 25, 40});
+  const ForwardModel<double> factory_sensor = rig.sensor;
+  const CalibrationRecord factory = rig.app->store().active();
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.sensor.Ka(0, 0) *= 1.01;
+  const ForwardModel<double> aged = rig.sensor;
+  rig.recalibrate_to_pending();
+  rig.storage.tear_at = 60;
+  EXPECT_EQ(commit_under_interlock(rig), AckCode::kStorageError);
+  EXPECT_EQ(rig.app->state(), UnitState::kAwaitingCommit);
+  EXPECT_EQ(rig.app->store().active().write_counter, 1u);
+  ASSERT_EQ(rig.app->thermal_store().active().write_counter, 2u);
+  EXPECT_EQ(rig.app->thermal_store().active().count, 3) << "the 25 C point replaced";
+  EXPECT_FALSE(holds(rig.app->thermal_store().active(), factory));
+  rig.idle_ms(1100);
+  EXPECT_FALSE(rig.app->model_applied());
+  EXPECT_TRUE(rig.app->model_aside());
+  EXPECT_LT(worst_norm_error_ug(*rig.app, factory_sensor), 100.0) << "the factory record";
+  EXPECT_GT(worst_norm_error_ug(*rig.app, aged), 5000.0);
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.idle_ms(1100);
+  EXPECT_FALSE(rig.app->model_applied());
+  EXPECT_TRUE(rig.app->model_aside());
+  EXPECT_LT(worst_norm_error_ug(*rig.app, factory_sensor), 100.0);
+
+  rig.recalibrate_to_pending();
+  EXPECT_EQ(commit_under_interlock(rig), AckCode::kOk);
+  EXPECT_EQ(rig.app->store().active().write_counter, 2u);
+  EXPECT_EQ(rig.app->thermal_store().active().write_counter, 3u);
+  rig.idle_ms(1100);
+  EXPECT_TRUE(rig.app->model_applied());
+  EXPECT_FALSE(rig.app->model_aside());
+  EXPECT_LT(worst_norm_error_ug(*rig.app, aged), 100.0);
+}
+
+// A factory reset whose model erase fails after the records' erase leaves a model without
+// records: it applies to nothing, and the next power-up self-calibration writes a first model
+// of its own calibration in its place (with a higher counter) rather than extending it.
+TEST(Application, AModelLeftByATornFactoryResetIsReplacedByTheNextFirstModel) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  factory_unit_with_model(rig, kDrift, {10, 25, 40});
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.io.interlock = true;
+  rig.thermal_storage.fail_writes = true;
+  rig.command(Opcode::kFactoryReset);
+  rig.idle_ms(5);
+  rig.thermal_storage.fail_writes = false;
+  rig.io.interlock = false;
+  EXPECT_FALSE(rig.app->store().has_active());
+  ASSERT_TRUE(rig.app->thermal_store().has_active());
+  EXPECT_EQ(rig.app->thermal_store().active().count, 3);
+  EXPECT_FALSE(rig.app->model_applied());
+
+  const std::size_t mark = rig.can.sent.size();
+  rig.boot_self_calibrated();
+  until_stored(rig);
+  ASSERT_EQ(rig.app->state(), UnitState::kIdle) << to_string(rig.app->last_error());
+  const ThermalRecord& model = rig.app->thermal_store().active();
+  EXPECT_EQ(model.write_counter, 2u);
+  EXPECT_EQ(model.count, 1);
+  EXPECT_TRUE(holds(model, rig.app->store().active()));
+  const auto said = model_frames(rig.can, mark);
+  ASSERT_EQ(said.size(), 1u);
+  EXPECT_EQ(said[0].change, protocol::ModelChange::kCreated);
+  rig.idle_ms(1100);
+  EXPECT_TRUE(rig.app->model_applied());
+  EXPECT_LT(worst_norm_error_ug(*rig.app, rig.sensor), 100.0);
 }
 
 TEST(Application, CanTriggeredRecalibrationCommitsAndSurvivesAPowerCycle) {

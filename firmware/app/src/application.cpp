@@ -187,7 +187,10 @@ void Application<Scalar>::poll() {
     } else if (has_active_) {
       range = active_temperatures_;
     }
-    send(protocol::encode(temperature_.frame(range), config_.node_id));
+    protocol::TemperatureFrame reading = temperature_.frame(range);
+    if (model_applied_) reading.flags |= protocol::kTemperatureModelApplied;
+    if (model_aside()) reading.flags |= protocol::kTemperatureModelAside;
+    send(protocol::encode(reading, config_.node_id));
   }
   drive_led();
   platform_.can.flush();
@@ -651,20 +654,13 @@ void Application<Scalar>::fail(Status status) {
 }
 
 template <typename Scalar>
-bool Application<Scalar>::point_of(const CalibrationRecord& record, ThermalRecordPoint& out) {
-  if (!has_temperature(record)) return false;
-  out.temperature_c = 0.5f * (record.temperature_min_c + record.temperature_max_c);
-  // A noise-free fit can report sigma 0; the model's weights need sigma > 0.
-  constexpr float kSigmaFloor = 1e-3f;
-  for (int k = 0; k < 6; ++k) {
-    out.value[k] = record.Ka[k];
-    out.sigma[k] = std::max(record.sigma_Ka[k], kSigmaFloor);
-  }
-  for (int a = 0; a < 3; ++a) {
-    out.value[6 + a] = record.Da[a];
-    out.sigma[6 + a] = std::max(record.sigma_Da[a], kSigmaFloor);
-  }
-  return true;
+bool Application<Scalar>::model_agrees() const {
+  return thermal_.has_active() && store_.has_active() && holds(thermal_.active(), store_.active());
+}
+
+template <typename Scalar>
+bool Application<Scalar>::model_aside() const {
+  return thermal_.has_active() && store_.has_active() && !model_agrees();
 }
 
 template <typename Scalar>
@@ -696,16 +692,22 @@ template <typename Scalar>
 AckCode Application<Scalar>::commit(const CalibrationRecord& record) {
   if (!within_nominal(record, config_.nominal)) return AckCode::kBadArgument;
   // A calibration carrying its temperature becomes a point of the model (what the commit
-  // changes in it), the first model when none is stored, written before the record so that
-  // a write torn between the two leaves the new calibration applied through the model. A
-  // power-up self-calibration beyond a stored model's range extends the model only: the
-  // factory record stays.
+  // changes in it), the first model when none is stored, written before the record (the
+  // model applies only while the active record is one of its points, so a write torn
+  // between the two applies what the records and the model then agree on). A power-up
+  // self-calibration beyond the range of a model that applies extends the model only: the
+  // factory record stays, a point of it. A calibration without a temperature range leaves
+  // the model as it is, set aside while that record is active.
   ThermalRecordPoint point;
   if (point_of(record, point) && model_readable()) {
     ThermalRecord next;
     Status fitted = Status::kOk;
     bool beyond = false;
-    if (thermal_.has_active()) {
+    // A model whose records are gone (a factory reset torn between the records' erase and
+    // the model's) is no history of this unit's records: the first model replaces it.
+    const bool orphan = thermal_.has_active() && store_.known() && !store_.has_active() &&
+                        !store_.has_previous();
+    if (thermal_.has_active() && !orphan) {
       next = thermal_.active();
       const double t_c = static_cast<double>(point.temperature_c);
       beyond = t_c < next.model.min_c || t_c > next.model.max_c;
@@ -716,7 +718,7 @@ AckCode Application<Scalar>::commit(const CalibrationRecord& record) {
       model_change_ = protocol::ModelChange::kCreated;
     }
     if (fitted == Status::kOk) {
-      if (beyond && self_calibration_ && has_pending_ && store_.has_active()) {
+      if (beyond && self_calibration_ && has_pending_ && model_agrees()) {
         return begin_storing(StoreJob::kExtendModel, thermal_.begin_store(next));
       }
       chained_ = record;
@@ -801,12 +803,12 @@ AckCode Application<Scalar>::end_storing(StoreJob job, Status status) {
     const bool committing = job == StoreJob::kCommit || job == StoreJob::kExtendModel ||
                             job == StoreJob::kModelThenRecord;
     state_ = committing && has_pending_ ? UnitState::kAwaitingCommit : UnitState::kIdle;
-    // The model may hold the new calibration already (written first): apply it. A torn
-    // revert leaves the record it reverts to active (CalibrationStore), a failed model write
-    // re-read what the model area holds: apply what is stored.
-    if ((job == StoreJob::kCommit && thermal_.has_active()) || job == StoreJob::kRevert ||
-        job == StoreJob::kModelThenRevert) {
-      if (store_.has_active()) activate(store_.active());
+    // The model may hold the new calibration already (written first), a torn revert leaves
+    // the record it reverts to active (CalibrationStore), a failed model write re-read what
+    // the model area holds: apply what is stored, the model when the active record is one
+    // of its points.
+    if (job != StoreJob::kFactoryReset && job != StoreJob::kEraseModel && store_.has_active()) {
+      activate(store_.active());
     }
     if (job == StoreJob::kEraseModel) {  // the records are erased already
       has_active_ = false;
@@ -822,7 +824,6 @@ AckCode Application<Scalar>::end_storing(StoreJob job, Status status) {
     return begin_storing(StoreJob::kCommit, store_.begin_store(chained_));
   }
   if (job == StoreJob::kModelThenRevert) {
-    if (!thermal_.has_active()) model_applied_ = false;  // erased: the record applies as it is
     return begin_storing(StoreJob::kRevert, store_.begin_revert());
   }
   state_ = UnitState::kIdle;
@@ -866,6 +867,7 @@ template <typename Scalar>
 void Application<Scalar>::activate(const CalibrationRecord& record) {
   InverseModel<Scalar> inverse;
   model_applied_ = false;
+  model_outside_ = false;
   if (!inverse_of(record, inverse)) {
     has_active_ = false;
     last_error_ = Status::kCorruptRecord;
@@ -881,11 +883,15 @@ void Application<Scalar>::activate(const CalibrationRecord& record) {
 
 template <typename Scalar>
 void Application<Scalar>::apply_temperature() {
-  // The model refines a stored calibration; with no record (never calibrated, or reset) it
-  // is not applied, and without a reading what is applied stays as it is.
-  if (!thermal_.has_active() || !store_.has_active() || !has_active_ || !temperature_.valid()) {
+  // The model refines a stored calibration it holds; with no record (never calibrated, or
+  // reset), or an active record that is none of its points, it is not applied (the record
+  // as it is), and without a reading what is applied stays as it is.
+  if (!store_.has_active() || !has_active_) return;
+  if (!model_agrees()) {
+    if (model_applied_) activate(store_.active());
     return;
   }
+  if (!temperature_.valid()) return;
   const ThermalEvaluation<double> at =
       evaluate(thermal_.active().model, static_cast<double>(temperature_.celsius()));
   CalibrationRecord record = store_.active();

@@ -4,6 +4,7 @@
 
 #include "byte_layout.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -228,6 +229,28 @@ bool holds(const ThermalRecord& record, const ThermalRecordPoint& point) {
     if (same_point(record.points[i], point)) return true;
   }
   return false;
+}
+
+bool point_of(const CalibrationRecord& record, ThermalRecordPoint& out) {
+  if (!has_temperature(record)) return false;
+  ThermalRecordPoint p;
+  p.temperature_c = 0.5f * (record.temperature_min_c + record.temperature_max_c);
+  constexpr float kSigmaFloor = 1e-3f;
+  for (int k = 0; k < 6; ++k) {
+    p.value[k] = record.Ka[k];
+    p.sigma[k] = std::max(record.sigma_Ka[k], kSigmaFloor);
+  }
+  for (int a = 0; a < 3; ++a) {
+    p.value[6 + a] = record.Da[a];
+    p.sigma[6 + a] = std::max(record.sigma_Da[a], kSigmaFloor);
+  }
+  out = p;
+  return true;
+}
+
+bool holds(const ThermalRecord& model, const CalibrationRecord& record) {
+  ThermalRecordPoint p;
+  return point_of(record, p) && holds(model, p);
 }
 
 Status without(ThermalRecord& record, const ThermalRecordPoint& point) {

@@ -137,6 +137,10 @@ class Application {
   /// as stored), and whether that temperature lay outside the model's range (clipped there).
   bool model_applied() const { return model_applied_; }
   bool model_outside() const { return model_outside_; }
+  /// True when a thermal model is stored but set aside: the active record is none of its
+  /// points (a calibration without a temperature range, or one the model could not take,
+  /// was committed over it), so the record is applied as it is.
+  bool model_aside() const;
 
  private:
   void handle_frame(const hal::CanFrame& frame);
@@ -157,9 +161,6 @@ class Application {
   /// What a challenge is bound to: the next record counter plus the model's write counter,
   /// so that any write (record or model) between challenge and response makes it stale.
   std::uint32_t binding_counter() const;
-  /// `record` as a point of the thermal model (its mid temperature, its parameters, its
-  /// sigmas floored above 0). False when it carries no temperature.
-  static bool point_of(const CalibrationRecord& record, ThermalRecordPoint& out);
   protocol::Frame result_frame(const CalibrationRecord& record, std::uint8_t item,
                                bool latest_result = false) const;
   void handle_sample(const hal::PulseSample& sample);
@@ -192,6 +193,9 @@ class Application {
   protocol::AckCode revert();
   /// The unit's first model, of the calibration `point` is of and the record it replaces.
   Status first_model(const ThermalRecordPoint& point, ThermalRecord& out) const;
+  /// True when a model is stored and the active record is one of its points: the model is
+  /// applied in place of the record (at a temperature read).
+  bool model_agrees() const;
   /// True when a model area is present and what it holds is known (a failed load retried);
   /// present but unreadable sets last_error_ to kStorageFailed.
   bool model_readable();
@@ -212,8 +216,9 @@ class Application {
   void activate(const CalibrationRecord& record);
   /// The inverse model of `record`, when it describes the configured sensor.
   bool inverse_of(const CalibrationRecord& record, InverseModel<Scalar>& out) const;
-  /// With a stored model, a stored record applied and a temperature read: applies the model
-  /// at that temperature (clipped to its range) in place of the record.
+  /// With a stored model the active record is a point of (model_agrees()) and a temperature
+  /// read: applies the model at that temperature (clipped to its range) in place of the
+  /// record. A model that does not agree is not applied: the record applies as it is.
   void apply_temperature();
   CalibrationRecord record_of(const CalibrationResult<Scalar>& result,
                               const QualityReport<Scalar>& quality) const;

@@ -11,6 +11,8 @@
 
 namespace psocal::firmware {
 
+struct CalibrationRecord;
+
 constexpr std::uint32_t kThermalMagic = 0x4D545350u;  // "PSTM" in memory order
 constexpr std::uint16_t kThermalVersion = 1;
 /// Calibrations a stored model keeps (the fit takes up to kMaxThermalPoints; a unit keeps
@@ -88,6 +90,14 @@ Status extend(ThermalRecord& record, const ThermalRecordPoint& point);
 /// True when `record` holds a point equal to `point` in every field (bit for bit as stored:
 /// the point a calibration record gives is found again after a reboot).
 bool holds(const ThermalRecord& record, const ThermalRecordPoint& point);
+
+/// `record` as a point of a thermal model: the middle of its temperature range, its
+/// parameters, its sigmas floored at 1e-3 (a noise-free fit can report 0; the weights need
+/// them > 0). False, `out` untouched, when it carries no temperature range.
+bool point_of(const CalibrationRecord& record, ThermalRecordPoint& out);
+
+/// True when `record` is one of the model's points: point_of() gives a point it holds.
+bool holds(const ThermalRecord& model, const CalibrationRecord& record);
 
 /// Takes the point equal to `point` out of `record` and refits as extend() does. kBadState
 /// when `record` does not hold it; kTooFewPoses when it is the only point (no model is left:
