@@ -1353,6 +1353,62 @@ TEST(Application, AModelLeftByATornFactoryResetIsReplacedByTheNextFirstModel) {
   EXPECT_LT(worst_norm_error_ug(*rig.app, rig.sensor), 100.0);
 }
 
+// A revert whose refit fails: with the reverted 0 C calibration taken out, the two points
+// left (30 and 35 C, the x scale rising 20 % per kelvin between them) extrapolate to a
+// negative x scale at Tref 0 C, which no model may hold. The revert is refused with
+// bad_state, the fit's status in last_error, and nothing is written; refused for want of
+// authorisation, it writes nothing either.
+TEST(Application, ARevertWhoseRefitFailsIsRefusedAndWritesNothing) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  field_unit_committed_at(rig, kDrift, 0.0);
+  const CalibrationRecord active = rig.app->store().active();
+  ThermalRecord crafted;
+  ASSERT_TRUE(point_of(active, crafted.points[0]));
+  for (int i = 1; i < 3; ++i) crafted.points[i] = crafted.points[0];
+  crafted.points[1].temperature_c = 30.0f;
+  crafted.points[2].temperature_c = 35.0f;
+  crafted.points[2].value[0] *= 2.0;
+  crafted.count = 3;
+  ASSERT_EQ(refit(crafted, 0.0, OrderCriterion::kHeldOut), Status::kOk);
+  ASSERT_EQ(check(crafted), ThermalFault::kNone);
+  ThermalRecord left = crafted;
+  ASSERT_EQ(without(left, crafted.points[0]), Status::kInvalidThermalModel);
+  {
+    ThermalStore writer(&rig.thermal_storage);
+    ASSERT_EQ(writer.load(), Status::kOk);
+    ASSERT_EQ(writer.store(crafted), Status::kOk);
+  }
+  rig.temperature.status = hal::TemperatureStatus::kIoError;  // the model is not evaluated
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  ASSERT_EQ(rig.app->last_error(), Status::kOk);
+  ASSERT_EQ(rig.app->thermal_store().active().count, 3);
+  ASSERT_TRUE(rig.app->store().has_previous());
+  const auto records = rig.storage.slots;
+  const auto models = rig.thermal_storage.slots;
+  const int record_writes = rig.storage.writes;
+  const int model_writes = rig.thermal_storage.writes;
+
+  rig.idle_ms(1100);
+  EXPECT_EQ(rig.command(Opcode::kRevert)->code, AckCode::kNotAuthorised);
+  EXPECT_EQ(rig.app->last_error(), Status::kOk);
+  rig.idle_ms(1100);
+  rig.io.interlock = true;
+  const auto ack = rig.command(Opcode::kRevert);
+  rig.io.interlock = false;
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->code, AckCode::kBadState);
+  EXPECT_EQ(rig.app->last_error(), Status::kInvalidThermalModel);
+  EXPECT_EQ(rig.app->state(), UnitState::kIdle);
+  EXPECT_EQ(rig.storage.writes, record_writes);
+  EXPECT_EQ(rig.thermal_storage.writes, model_writes);
+  EXPECT_EQ(rig.storage.slots, records);
+  EXPECT_EQ(rig.thermal_storage.slots, models);
+  EXPECT_EQ(rig.app->store().active().write_counter, active.write_counter);
+  EXPECT_EQ(rig.app->thermal_store().active().count, 3);
+  EXPECT_TRUE(holds(rig.app->thermal_store().active(), rig.app->store().active()));
+}
+
 TEST(Application, CanTriggeredRecalibrationCommitsAndSurvivesAPowerCycle) {
   FirmwareRig rig;
   ASSERT_EQ(rig.boot(), Status::kOk);
