@@ -104,7 +104,8 @@ Status fit_thermal_model(const ThermalPoint<Scalar>* points, std::size_t count,
     }
     if (!seen) ++distinct;
   }
-  const int held_out_margin = config.criterion == OrderCriterion::kHeldOut ? 2 : 1;
+  // Held-out: the small-sample penalty below needs n > order + 2 points.
+  const int held_out_margin = config.criterion == OrderCriterion::kHeldOut ? 3 : 1;
   int top = config.max_order;
   while (top > 0 && static_cast<int>(distinct) < top + held_out_margin) --top;
 
@@ -115,20 +116,37 @@ Status fit_thermal_model(const ThermalPoint<Scalar>* points, std::size_t count,
   Scalar x[kMaxThermalPoints], y[kMaxThermalPoints], w[kMaxThermalPoints];
   for (std::size_t i = 0; i < count; ++i) x[i] = (points[i].temperature_c - config.reference_c) / half_width;
   for (int q = 0; q < kThermalParameters; ++q) {
+    Scalar mean_variance = 0;
+    for (std::size_t i = 0; i < count; ++i) {
+      mean_variance += points[i].sigma[q] * points[i].sigma[q] / static_cast<Scalar>(count);
+    }
     for (std::size_t i = 0; i < count; ++i) {
       y[i] = points[i].value[q];
-      w[i] = Scalar(1) / (points[i].sigma[q] * points[i].sigma[q]);
+      w[i] = Scalar(1) / (config.weighting == ThermalWeighting::kPooled
+                              ? mean_variance
+                              : points[i].sigma[q] * points[i].sigma[q]);
     }
     OrderFit<Scalar> best;
     int best_order = 0;
     // Leave-one-out alone picks too high an order about a time in four (it is not
-    // consistent); each extra term must earn 2 of weighted PRESS, as in AIC. BIC carries its
-    // own penalty.
-    const Scalar margin = config.criterion == OrderCriterion::kHeldOut ? Scalar(2) : Scalar(0);
+    // consistent), and far more often with few points, where one residual pattern decides:
+    // each order pays, on top of its weighted PRESS, 2 per term beyond the first (as in AIC)
+    // and AICc's small-sample term 2p(p+1)/(n-p-1) for its p terms, which grows without
+    // bound as n comes down to p + 1. BIC carries its own penalty.
+    const Scalar n = static_cast<Scalar>(count);
+    const auto penalty = [&](int order) {
+      if (config.criterion != OrderCriterion::kHeldOut) return Scalar(0);
+      const Scalar p = static_cast<Scalar>(order + 1);
+      if (!(n - p - Scalar(1) > Scalar(0))) return std::numeric_limits<Scalar>::infinity();
+      return Scalar(2) * (p - Scalar(1)) + Scalar(2) * p * (p + Scalar(1)) / (n - p - Scalar(1));
+    };
+    Scalar best_penalised = std::numeric_limits<Scalar>::infinity();
     for (int order = 0; order <= top; ++order) {
       const OrderFit<Scalar> fit = fit_order(x, y, w, count, order, config.criterion);
-      // A higher order must do better by more than the margin; ties keep the simpler model.
-      if (fit.ok && (!best.ok || fit.score < best.score - margin)) {
+      const Scalar penalised = fit.score + penalty(order);
+      // A higher order must do better, penalty included; ties keep the simpler model.
+      if (fit.ok && (!best.ok || penalised < best_penalised)) {
+        best_penalised = penalised;
         best = fit;
         best_order = order;
       }

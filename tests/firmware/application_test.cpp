@@ -404,7 +404,7 @@ ThermalRecord thermal_model_of(const ForwardModel<double>& sensor, double ppm_pe
     drifted(sensor, ppm_per_k, static_cast<double>(t), p.value);
     for (float& sigma : p.sigma) sigma = 1.0f;
   }
-  EXPECT_EQ(refit(r, 25.0, OrderCriterion::kHeldOut), Status::kOk);
+  EXPECT_EQ(refit_stored(r, 25.0), Status::kOk);
   return r;
 }
 
@@ -425,7 +425,7 @@ ThermalRecord factory_model_of(const CalibrationRecord& factory, const ForwardMo
   }
   EXPECT_LT(std::abs(r.points[nearest].temperature_c - own.temperature_c), 1.0f);
   r.points[nearest] = own;
-  EXPECT_EQ(refit(r, 25.0, OrderCriterion::kHeldOut), Status::kOk);
+  EXPECT_EQ(refit_stored(r, 25.0), Status::kOk);
   EXPECT_TRUE(holds(r, factory));
   return r;
 }
@@ -1278,17 +1278,17 @@ TEST(Application, ASelfCalibrationBeyondTheRangeOfAModelSetAsideReplacesTheRecor
 // A commit at 25 C whose point replaces the factory record's in the model, its record write
 // torn after the model's: the factory record stays active and is no point of the model
 // written, so the model is set aside and the factory record applies as it is (the commit did
-// not take effect), before and after a power cycle; a later commit that ends applies the
-// model again.
+// not take effect): at 40 C it no longer follows the drift, before and after a power cycle.
+// A later commit that ends applies the model again.
 TEST(Application, ARecordWriteTornAfterTheModelsAppliesTheRecordThatStayed) {
   constexpr double kDrift = 1000.0;
   FirmwareRig rig;
   factory_unit_with_model(rig, kDrift, {10, 25, 40});
-  const ForwardModel<double> factory_sensor = rig.sensor;
+  const ForwardModel<double> at_25 = rig.sensor;
   const CalibrationRecord factory = rig.app->store().active();
   ASSERT_EQ(rig.boot(), Status::kOk);
-  rig.sensor.Ka(0, 0) *= 1.01;
-  const ForwardModel<double> aged = rig.sensor;
+  rig.idle_ms(1100);
+  ASSERT_TRUE(rig.app->model_applied());
   rig.recalibrate_to_pending();
   rig.storage.tear_at = 60;
   EXPECT_EQ(commit_under_interlock(rig), AckCode::kStorageError);
@@ -1297,25 +1297,26 @@ TEST(Application, ARecordWriteTornAfterTheModelsAppliesTheRecordThatStayed) {
   ASSERT_EQ(rig.app->thermal_store().active().write_counter, 2u);
   EXPECT_EQ(rig.app->thermal_store().active().count, 3) << "the 25 C point replaced";
   EXPECT_FALSE(holds(rig.app->thermal_store().active(), factory));
+  rig.sensor = sensor_at(at_25, kDrift, 40.0);
+  rig.temperature.millicelsius = 40000;
   rig.idle_ms(1100);
   EXPECT_FALSE(rig.app->model_applied());
   EXPECT_TRUE(rig.app->model_aside());
-  EXPECT_LT(worst_norm_error_ug(*rig.app, factory_sensor), 100.0) << "the factory record";
-  EXPECT_GT(worst_norm_error_ug(*rig.app, aged), 5000.0);
+  EXPECT_GT(worst_norm_error_ug(*rig.app, rig.sensor), 10000.0) << "the factory record at 40 C";
   ASSERT_EQ(rig.boot(), Status::kOk);
   rig.idle_ms(1100);
   EXPECT_FALSE(rig.app->model_applied());
   EXPECT_TRUE(rig.app->model_aside());
-  EXPECT_LT(worst_norm_error_ug(*rig.app, factory_sensor), 100.0);
+  EXPECT_GT(worst_norm_error_ug(*rig.app, rig.sensor), 10000.0);
 
-  rig.recalibrate_to_pending();
+  rig.recalibrate_to_pending();  // at 40 C: replaces the model's 40 C point
   EXPECT_EQ(commit_under_interlock(rig), AckCode::kOk);
   EXPECT_EQ(rig.app->store().active().write_counter, 2u);
   EXPECT_EQ(rig.app->thermal_store().active().write_counter, 3u);
   rig.idle_ms(1100);
   EXPECT_TRUE(rig.app->model_applied());
   EXPECT_FALSE(rig.app->model_aside());
-  EXPECT_LT(worst_norm_error_ug(*rig.app, aged), 100.0);
+  EXPECT_LT(worst_norm_error_ug(*rig.app, rig.sensor), 100.0);
 }
 
 // A factory reset whose model erase fails after the records' erase leaves a model without

@@ -88,8 +88,8 @@ TEST(ThermalModel, EachCriterionChoosesTheOrdersTheDriftHasAndRecoversIt) {
         }
       }
     }
-    // The truth's orders are what the data say most of the time (not always: noise). Both
-    // criteria agree on 153 of the 180 here.
+    // The truth's orders are what the data say most of the time (not always: noise): held-out
+    // on 168 of the 180 here, BIC on 153.
     EXPECT_GE(agreed, runs * 8 / 10) << "criterion " << int(criterion);
   }
 }

@@ -21,15 +21,28 @@ template <typename Scalar>
 struct ThermalPoint {
   Scalar temperature_c = 0;                  ///< Mid-point of the record's range.
   Scalar value[kThermalParameters] = {};     ///< The canonical parameters.
-  Scalar sigma[kThermalParameters] = {};     ///< Their 1-sigma, > 0 (weights 1/sigma^2).
+  Scalar sigma[kThermalParameters] = {};     ///< Their 1-sigma, > 0 (the weights: see
+                                             ///< ThermalWeighting).
 };
 
 /// How each parameter's order is chosen.
 enum class OrderCriterion : std::uint8_t {
   kHeldOut = 0,  ///< Leave-one-out: the order whose fits predict each left-out calibration best
-                 ///< (weighted PRESS, each extra term to gain more than 2); needs order + 2
-                 ///< calibrations at distinct temperatures.
+                 ///< (weighted PRESS plus 2 per term beyond the first and AICc's small-sample
+                 ///< term 2p(p+1)/(n-p-1) for p terms); needs order + 3 calibrations at
+                 ///< distinct temperatures.
   kBic = 1,      ///< Bayesian information criterion: chi^2 + (order + 1) ln n.
+};
+
+/// How the points' sigmas weigh them.
+enum class ThermalWeighting : std::uint8_t {
+  /// Each parameter's points weighed alike, by the mean of their variances: a calibration's
+  /// sigmas scale with its own residual, estimated from few degrees of freedom (12 poses, 9
+  /// parameters: 3), so one calibration's sigma may be several times too small or too large.
+  /// Their mean over the points estimates the scatter between calibrations far better than
+  /// any one, and no calibration outweighs the others by the luck of its residual.
+  kPooled = 0,
+  kPerPoint = 1,  ///< Each point by its own 1/sigma^2 (sigmas known, not estimated).
 };
 
 template <typename Scalar>
@@ -37,6 +50,7 @@ struct ThermalFitConfig {
   Scalar reference_c = Scalar(25);  ///< Tref of the polynomials.
   int max_order = kMaxThermalOrder;  ///< 0..3.
   OrderCriterion criterion = OrderCriterion::kHeldOut;
+  ThermalWeighting weighting = ThermalWeighting::kPooled;
 };
 
 template <typename Scalar>

@@ -153,7 +153,8 @@ Status deserialise(const std::uint8_t (&in)[kThermalRecordSize], ThermalRecord& 
   return Status::kOk;
 }
 
-Status refit(ThermalRecord& record, double reference_c, OrderCriterion criterion) {
+Status refit(ThermalRecord& record, double reference_c, OrderCriterion criterion,
+             int max_order) {
   if (record.count == 0) return Status::kTooFewPoses;
   if (record.count > kThermalRecordPoints) return Status::kCapacityExceeded;
   ThermalPoint<double> points[kThermalRecordPoints];
@@ -167,20 +168,25 @@ Status refit(ThermalRecord& record, double reference_c, OrderCriterion criterion
   ThermalFitConfig<double> config;
   config.reference_c = reference_c;
   config.criterion = criterion;
+  config.max_order = max_order;
   return fit_thermal_model(points, record.count, config, record.model);
 }
 
-namespace {
-
-// The refit of a stored model: held-out PRESS, except below three points, where leaving one
-// out leaves nothing that can judge a slope (order 0 always wins, the two calibrations'
-// mean); two points are ordered by BIC, a line when they differ by more than their sigmas.
+// Below four points held-out allows order 0 only (its small-sample penalty needs order + 3
+// points), so two and three points are ordered by BIC, a line when they differ by more than
+// their sigmas, never a curve through three points (no degree of freedom left to judge it).
 Status refit_stored(ThermalRecord& record, double reference_c) {
-  const OrderCriterion criterion = record.count < 3 ? OrderCriterion::kBic : OrderCriterion::kHeldOut;
-  const Status fitted = refit(record, reference_c, criterion);
+  const bool few = record.count < 4;
+  ThermalRecord next = record;
+  const Status fitted = refit(next, reference_c, few ? OrderCriterion::kBic : OrderCriterion::kHeldOut,
+                              few ? 1 : kMaxThermalOrder);
   if (fitted != Status::kOk) return fitted;
-  return check(record) == ThermalFault::kNone ? Status::kOk : Status::kInvalidThermalModel;
+  if (check(next) != ThermalFault::kNone) return Status::kInvalidThermalModel;
+  record = next;
+  return Status::kOk;
 }
+
+namespace {
 
 bool same_point(const ThermalRecordPoint& a, const ThermalRecordPoint& b) {
   bool same = a.temperature_c == b.temperature_c;

@@ -66,10 +66,17 @@ void serialise(const ThermalRecord& record, std::uint8_t (&out)[kThermalRecordSi
 Status deserialise(const std::uint8_t (&in)[kThermalRecordSize], ThermalRecord& out,
                    ThermalFault* fault = nullptr);
 
-/// The model fitted to `record`'s points (Tref as `reference_c`), with `record.model` set to
-/// it on success; the fit's status (kOk, or fit_thermal_model's errors), `record` untouched on
-/// error.
-Status refit(ThermalRecord& record, double reference_c, OrderCriterion criterion);
+/// The model fitted to `record`'s points (Tref as `reference_c`, orders up to `max_order`),
+/// with `record.model` set to it on success; the fit's status (kOk, or fit_thermal_model's
+/// errors), `record` untouched on error.
+Status refit(ThermalRecord& record, double reference_c, OrderCriterion criterion,
+             int max_order = kMaxThermalOrder);
+
+/// The refit every stored model gets (single_point_model, extend, without): held-out PRESS
+/// from four points up; two and three points by BIC with orders up to 1 (held-out's
+/// small-sample penalty needs order + 3 points). kInvalidThermalModel when the result would
+/// fail check(); `record` untouched on error.
+Status refit_stored(ThermalRecord& record, double reference_c);
 
 /// Temperatures closer than this are one calibration temperature: a new calibration replaces
 /// the point it is this close to rather than adding one.
@@ -82,7 +89,7 @@ Status single_point_model(const ThermalRecordPoint& point, double reference_c, T
 
 /// Adds `point` to `record` and refits (Tref kept): it replaces the point within
 /// kThermalSameTemperatureC of it, or is appended, or, with every slot used, replaces the
-/// point nearest in temperature. The orders: held-out PRESS from three points up; with two,
+/// point nearest in temperature. The orders: held-out PRESS from four points up; with two,
 /// where leaving one out cannot judge a slope, BIC. The refit's status; `record` untouched
 /// on error, and kInvalidThermalModel when the result would fail check().
 Status extend(ThermalRecord& record, const ThermalRecordPoint& point);
