@@ -94,6 +94,48 @@ TEST(ThermalModel, EachCriterionChoosesTheOrdersTheDriftHasAndRecoversIt) {
   }
 }
 
+// Five calibrations (-20, 0, 25, 50, 60 C) of a linear drift, each reporting sigmas estimated
+// from its own residual with 3 degrees of freedom (sigma * sqrt(chi^2_3 / 3): several times too
+// small now and then). Weighed by those sigmas, held-out reads their luck as structure;
+// pooled, it finds the line far more often, and never a cubic through five points.
+TEST(ThermalModel, FivePointsWithEstimatedSigmasGiveTheTrueOrder) {
+  const std::vector<double> temps = {-20, 0, 25, 50, 60};
+  const double sigma = 2.0, slope = 16.8;
+  int true_order[2] = {0, 0}, cubic[2] = {0, 0};
+  const int draws = 200;
+  for (int weighting = 0; weighting < 2; ++weighting) {
+    std::mt19937_64 rng(7);
+    std::normal_distribution<double> unit(0.0, 1.0);
+    std::chi_squared_distribution<double> chi2(3.0);
+    for (int d = 0; d < draws; ++d) {
+      std::vector<ThermalPoint<double>> points;
+      for (double t : temps) {
+        ThermalPoint<double> p;
+        p.temperature_c = t;
+        const double reported = sigma * std::sqrt(chi2(rng) / 3.0);
+        for (int q = 0; q < kThermalParameters; ++q) {
+          p.value[q] = 5.6e5 + slope * (t - 25.0) + sigma * unit(rng);
+          p.sigma[q] = reported;
+        }
+        points.push_back(p);
+      }
+      ThermalFitConfig<double> config;
+      config.weighting = weighting == 0 ? ThermalWeighting::kPooled : ThermalWeighting::kPerPoint;
+      ThermalModel<double> model;
+      ASSERT_EQ(fit_thermal_model(points.data(), points.size(), config, model), Status::kOk);
+      for (int q = 0; q < kThermalParameters; ++q) {
+        if (model.order[q] == 1) ++true_order[weighting];
+        if (model.order[q] == 3) ++cubic[weighting];
+      }
+    }
+  }
+  const int fits = draws * kThermalParameters;
+  EXPECT_EQ(cubic[0], 0) << "held-out needs order + 3 points";
+  EXPECT_EQ(cubic[1], 0);
+  EXPECT_GE(true_order[0], fits * 9 / 10) << true_order[0] << " of " << fits;
+  EXPECT_GT(true_order[0], true_order[1]) << true_order[1] << " of " << fits << " per point";
+}
+
 TEST(ThermalModel, OutsideTheRangeItClipsAndSaysSo) {
   const Truth truth = drifting_sensor();
   const std::vector<ThermalPoint<double>> points = observe(truth, {0, 10, 20, 30, 40}, 3);
