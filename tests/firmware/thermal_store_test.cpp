@@ -497,5 +497,49 @@ TEST(ThermalStore, EraseLeavesNoModel) {
   EXPECT_EQ(rebooted.corrupt_slots(), 0u);
 }
 
+TEST(ThermalStore, TellsWhetherACalibrationIsOneOfItsPointsAfterAReboot) {
+  // A calibration at 20-21 C taken in as the model's second point, the others fitted.
+  CalibrationRecord calibration;
+  const double ka[6] = {5.6e5, 12.5, -3.75, 5.6e5 * 1.001, 7.1, 5.6e5 * 0.999};
+  for (int k = 0; k < 6; ++k) {
+    calibration.Ka[k] = ka[k];
+    calibration.sigma_Ka[k] = 0.5f;
+  }
+  const double da[3] = {1500.0, -2200.0, 300.0};
+  for (int a = 0; a < 3; ++a) {
+    calibration.Da[a] = da[a];
+    calibration.sigma_Da[a] = 0.5f;
+  }
+  calibration.temperature_min_c = 20.0f;
+  calibration.temperature_max_c = 21.0f;
+  ThermalRecord model = fitted(4, -20.0f, 60.0f);
+  ASSERT_TRUE(point_of(calibration, model.points[1]));
+  ASSERT_EQ(refit(model, 25.0, OrderCriterion::kHeldOut), Status::kOk);
+
+  ModelStorage storage;
+  {
+    ThermalStore store(&storage);
+    ASSERT_EQ(store.load(), Status::kOk);
+    ASSERT_EQ(store.store(model), Status::kOk);
+  }
+  ThermalStore rebooted(&storage);
+  ASSERT_EQ(rebooted.load(), Status::kOk);
+  EXPECT_TRUE(holds(rebooted.active(), calibration));
+
+  CalibrationRecord other = calibration;  // one sigma one bit away
+  other.sigma_Ka[4] = std::nextafter(other.sigma_Ka[4], 1.0f);
+  EXPECT_FALSE(holds(rebooted.active(), other));
+  other = calibration;  // the same values a kelvin warmer
+  other.temperature_min_c = 21.0f;
+  other.temperature_max_c = 22.0f;
+  EXPECT_FALSE(holds(rebooted.active(), other));
+  other = calibration;  // no temperature: never a point
+  other.temperature_min_c = other.temperature_max_c = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_FALSE(holds(rebooted.active(), other));
+  ThermalRecord decoded;
+  ASSERT_EQ(rebooted.active_record(decoded), Status::kOk);
+  EXPECT_TRUE(holds(decoded, calibration)) << "the digest agrees with the points themselves";
+}
+
 }  // namespace
 }  // namespace psocal::firmware

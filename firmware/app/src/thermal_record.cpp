@@ -4,6 +4,7 @@
 
 #include "byte_layout.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -89,6 +90,19 @@ ThermalFault check(const ThermalRecord& r) {
   return ThermalFault::kNone;
 }
 
+namespace {
+
+// A point as stored: its temperature, then its parameters (double), then their sigmas.
+void put_point(std::uint8_t* q, const ThermalRecordPoint& point) {
+  put_f32(q, point.temperature_c);
+  for (int p = 0; p < kThermalParameters; ++p) {
+    put_f64(q + 4 + 8 * static_cast<std::size_t>(p), point.value[p]);
+    put_f32(q + 4 + 8 * kThermalParameters + 4 * static_cast<std::size_t>(p), point.sigma[p]);
+  }
+}
+
+}  // namespace
+
 void serialise(const ThermalRecord& r, std::uint8_t (&out)[kThermalRecordSize]) {
   std::memset(out, 0, kThermalRecordSize);
   put_header(out, kThermalMagic, kThermalVersion, static_cast<std::uint16_t>(kThermalRecordSize), r.write_counter);
@@ -103,15 +117,14 @@ void serialise(const ThermalRecord& r, std::uint8_t (&out)[kThermalRecordSize]) 
     for (int k = 0; k <= kMaxThermalOrder; ++k, c += 8) put_f64(c, r.model.coefficient[p][k]);
   }
   const std::size_t used = r.count < kThermalRecordPoints ? r.count : kThermalRecordPoints;
-  for (std::size_t i = 0; i < used; ++i) {
-    std::uint8_t* q = out + kPointsAt + i * kPointSize;
-    put_f32(q, r.points[i].temperature_c);
-    for (int p = 0; p < kThermalParameters; ++p) {
-      put_f64(q + 4 + 8 * static_cast<std::size_t>(p), r.points[i].value[p]);
-      put_f32(q + 4 + 8 * kThermalParameters + 4 * static_cast<std::size_t>(p), r.points[i].sigma[p]);
-    }
-  }
+  for (std::size_t i = 0; i < used; ++i) put_point(out + kPointsAt + i * kPointSize, r.points[i]);
   put_u32(out + kCrcAt, crc32(out, kCrcAt));
+}
+
+std::uint32_t point_digest(const ThermalRecordPoint& point) {
+  std::uint8_t bytes[kPointSize] = {};
+  put_point(bytes, point);
+  return crc32(bytes, kPointSize);
 }
 
 Status deserialise(const std::uint8_t (&in)[kThermalRecordSize], ThermalRecord& out,
@@ -152,7 +165,8 @@ Status deserialise(const std::uint8_t (&in)[kThermalRecordSize], ThermalRecord& 
   return Status::kOk;
 }
 
-Status refit(ThermalRecord& record, double reference_c, OrderCriterion criterion) {
+Status refit(ThermalRecord& record, double reference_c, OrderCriterion criterion,
+             int max_order) {
   if (record.count == 0) return Status::kTooFewPoses;
   if (record.count > kThermalRecordPoints) return Status::kCapacityExceeded;
   ThermalPoint<double> points[kThermalRecordPoints];
@@ -166,20 +180,25 @@ Status refit(ThermalRecord& record, double reference_c, OrderCriterion criterion
   ThermalFitConfig<double> config;
   config.reference_c = reference_c;
   config.criterion = criterion;
+  config.max_order = max_order;
   return fit_thermal_model(points, record.count, config, record.model);
 }
 
-namespace {
-
-// The refit of a stored model: held-out PRESS, except below three points, where leaving one
-// out leaves nothing that can judge a slope (order 0 always wins, the two calibrations'
-// mean); two points are ordered by BIC, a line when they differ by more than their sigmas.
+// Below four points held-out allows order 0 only (its small-sample penalty needs order + 3
+// points), so two and three points are ordered by BIC, a line when they differ by more than
+// their sigmas, never a curve through three points (no degree of freedom left to judge it).
 Status refit_stored(ThermalRecord& record, double reference_c) {
-  const OrderCriterion criterion = record.count < 3 ? OrderCriterion::kBic : OrderCriterion::kHeldOut;
-  const Status fitted = refit(record, reference_c, criterion);
+  const bool few = record.count < 4;
+  ThermalRecord next = record;
+  const Status fitted = refit(next, reference_c, few ? OrderCriterion::kBic : OrderCriterion::kHeldOut,
+                              few ? 1 : kMaxThermalOrder);
   if (fitted != Status::kOk) return fitted;
-  return check(record) == ThermalFault::kNone ? Status::kOk : Status::kInvalidThermalModel;
+  if (check(next) != ThermalFault::kNone) return Status::kInvalidThermalModel;
+  record = next;
+  return Status::kOk;
 }
+
+namespace {
 
 bool same_point(const ThermalRecordPoint& a, const ThermalRecordPoint& b) {
   bool same = a.temperature_c == b.temperature_c;
@@ -228,6 +247,28 @@ bool holds(const ThermalRecord& record, const ThermalRecordPoint& point) {
     if (same_point(record.points[i], point)) return true;
   }
   return false;
+}
+
+bool point_of(const CalibrationRecord& record, ThermalRecordPoint& out) {
+  if (!has_temperature(record)) return false;
+  ThermalRecordPoint p;
+  p.temperature_c = 0.5f * (record.temperature_min_c + record.temperature_max_c);
+  constexpr float kSigmaFloor = 1e-3f;
+  for (int k = 0; k < 6; ++k) {
+    p.value[k] = record.Ka[k];
+    p.sigma[k] = std::max(record.sigma_Ka[k], kSigmaFloor);
+  }
+  for (int a = 0; a < 3; ++a) {
+    p.value[6 + a] = record.Da[a];
+    p.sigma[6 + a] = std::max(record.sigma_Da[a], kSigmaFloor);
+  }
+  out = p;
+  return true;
+}
+
+bool holds(const ThermalRecord& model, const CalibrationRecord& record) {
+  ThermalRecordPoint p;
+  return point_of(record, p) && holds(model, p);
 }
 
 Status without(ThermalRecord& record, const ThermalRecordPoint& point) {

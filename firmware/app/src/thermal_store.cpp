@@ -49,10 +49,23 @@ Status ThermalStore::load() {
   return Status::kOk;
 }
 
+bool holds(const ThermalActive& active, const CalibrationRecord& record) {
+  ThermalRecordPoint point;
+  if (!point_of(record, point)) return false;
+  const std::uint32_t digest = point_digest(point);
+  for (std::size_t i = 0; i < active.count && i < kThermalRecordPoints; ++i) {
+    if (active.point_digests[i] == digest) return true;
+  }
+  return false;
+}
+
 void ThermalStore::keep(const ThermalRecord& record) {
   active_.write_counter = record.write_counter;
   active_.model = record.model;
   active_.count = record.count;
+  for (std::size_t i = 0; i < kThermalRecordPoints; ++i) {
+    active_.point_digests[i] = i < record.count ? point_digest(record.points[i]) : 0u;
+  }
 }
 
 Status ThermalStore::active_record(ThermalRecord& out) const {

@@ -11,6 +11,8 @@
 
 namespace psocal::firmware {
 
+struct CalibrationRecord;
+
 constexpr std::uint32_t kThermalMagic = 0x4D545350u;  // "PSTM" in memory order
 constexpr std::uint16_t kThermalVersion = 1;
 /// Calibrations a stored model keeps (the fit takes up to kMaxThermalPoints; a unit keeps
@@ -64,10 +66,17 @@ void serialise(const ThermalRecord& record, std::uint8_t (&out)[kThermalRecordSi
 Status deserialise(const std::uint8_t (&in)[kThermalRecordSize], ThermalRecord& out,
                    ThermalFault* fault = nullptr);
 
-/// The model fitted to `record`'s points (Tref as `reference_c`), with `record.model` set to
-/// it on success; the fit's status (kOk, or fit_thermal_model's errors), `record` untouched on
-/// error.
-Status refit(ThermalRecord& record, double reference_c, OrderCriterion criterion);
+/// The model fitted to `record`'s points (Tref as `reference_c`, orders up to `max_order`),
+/// with `record.model` set to it on success; the fit's status (kOk, or fit_thermal_model's
+/// errors), `record` untouched on error.
+Status refit(ThermalRecord& record, double reference_c, OrderCriterion criterion,
+             int max_order = kMaxThermalOrder);
+
+/// The refit every stored model gets (single_point_model, extend, without): held-out PRESS
+/// from four points up; two and three points by BIC with orders up to 1 (held-out's
+/// small-sample penalty needs order + 3 points). kInvalidThermalModel when the result would
+/// fail check(); `record` untouched on error.
+Status refit_stored(ThermalRecord& record, double reference_c);
 
 /// Temperatures closer than this are one calibration temperature: a new calibration replaces
 /// the point it is this close to rather than adding one.
@@ -80,7 +89,7 @@ Status single_point_model(const ThermalRecordPoint& point, double reference_c, T
 
 /// Adds `point` to `record` and refits (Tref kept): it replaces the point within
 /// kThermalSameTemperatureC of it, or is appended, or, with every slot used, replaces the
-/// point nearest in temperature. The orders: held-out PRESS from three points up; with two,
+/// point nearest in temperature. The orders: held-out PRESS from four points up; with two,
 /// where leaving one out cannot judge a slope, BIC. The refit's status; `record` untouched
 /// on error, and kInvalidThermalModel when the result would fail check().
 Status extend(ThermalRecord& record, const ThermalRecordPoint& point);
@@ -88,6 +97,18 @@ Status extend(ThermalRecord& record, const ThermalRecordPoint& point);
 /// True when `record` holds a point equal to `point` in every field (bit for bit as stored:
 /// the point a calibration record gives is found again after a reboot).
 bool holds(const ThermalRecord& record, const ThermalRecordPoint& point);
+
+/// `record` as a point of a thermal model: the middle of its temperature range, its
+/// parameters, its sigmas floored at 1e-3 (a noise-free fit can report 0; the weights need
+/// them > 0). False, `out` untouched, when it carries no temperature range.
+bool point_of(const CalibrationRecord& record, ThermalRecordPoint& out);
+
+/// A CRC-32 of `point` as stored (bit for bit): equal points have equal digests, so a store
+/// that keeps only digests can tell whether a calibration is one of its points.
+std::uint32_t point_digest(const ThermalRecordPoint& point);
+
+/// True when `record` is one of the model's points: point_of() gives a point it holds.
+bool holds(const ThermalRecord& model, const CalibrationRecord& record);
 
 /// Takes the point equal to `point` out of `record` and refits as extend() does. kBadState
 /// when `record` does not hold it; kTooFewPoses when it is the only point (no model is left:
