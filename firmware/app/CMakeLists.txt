@@ -4,6 +4,8 @@ add_library(psocal_firmware STATIC
   src/authoriser.cpp
   src/calibration_record.cpp
   src/calibration_store.cpp
+  src/in_use_learner.cpp
+  src/record_model.cpp
   src/temperature_monitor.cpp
   src/thermal_record.cpp
   src/thermal_store.cpp

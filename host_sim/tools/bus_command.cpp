@@ -10,6 +10,7 @@
 #include "json_models.hpp"
 
 #include "psocal/firmware/application.hpp"
+#include "psocal/firmware/record_model.hpp"
 #include "psocal/gauge.hpp"
 #include "psocal/protocol/codec.hpp"
 #include "psocal/sim/backends/bus_model.hpp"
@@ -109,12 +110,12 @@ double worst_error(const Unit& u, bool in_sigmas) {
   ForwardModel<double> truth;
   if (canonicalise(u.truth_model, truth) != Status::kOk) throw std::runtime_error("singular truth");
   const firmware::CalibrationRecord& r = u.app->store().active();
-  static constexpr int kRow[6] = {0, 0, 0, 1, 1, 2}, kCol[6] = {0, 1, 2, 1, 2, 2};
   double worst = 0;
-  for (int i = 0; i < 6; ++i) {
-    const double error = std::abs(r.Ka[i] - truth.Ka(kRow[i], kCol[i]));
+  for (int i = 0; i < firmware::kRecordKaEntries; ++i) {
+    const int column = firmware::ka_column(i);
+    const double error = std::abs(r.Ka[i] - truth.Ka(firmware::ka_row(i), column));
     worst = std::max(worst, in_sigmas ? error / std::max(static_cast<double>(r.sigma_Ka[i]), 1e-9)
-                                      : error / u.config.nominal.scale(kCol[i]) * 1e6);
+                                      : error / u.config.nominal.scale(column) * 1e6);
   }
   for (int i = 0; i < 3; ++i) {
     const double error = std::abs(r.Da[i] - truth.Da(i));

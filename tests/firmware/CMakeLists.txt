@@ -4,6 +4,8 @@ add_executable(psocal-firmware-tests
   authoriser_test.cpp
   application_test.cpp
   thermal_store_test.cpp
+  record_model_test.cpp
+  in_use_learner_test.cpp
 )
 # mbedTLS only for the authoriser's tests of the MAC itself; the rest use hal::MacStub.
 target_link_libraries(psocal-firmware-tests PRIVATE

@@ -1,6 +1,7 @@
 // End-to-end tests of the firmware application on the HAL test doubles: a simulated pulse
 // front-end on the CAN bus, a host sending commands, storage that can tear, a clock.
 #include "psocal/firmware/application.hpp"
+#include "psocal/firmware/record_model.hpp"
 #include "pulse_accumulator.hpp"
 #include "psocal/gauge.hpp"
 #include "psocal/hal/doubles/can_link_spy.hpp"
@@ -272,9 +273,10 @@ struct FirmwareRig {
 void expect_calibration_of(const CalibrationRecord& record, const ForwardModel<double>& sensor) {
   ForwardModel<double> canonical;
   ASSERT_EQ(canonicalise(sensor, canonical), Status::kOk);
-  int k = 0;
   for (int i = 0; i < 3; ++i) {
-    for (int j = i; j < 3; ++j, ++k) EXPECT_NEAR(record.Ka[k], canonical.Ka(i, j), 30.0) << i << j;
+    for (int j = i; j < 3; ++j) {
+      EXPECT_NEAR(record.Ka[ka_index(i, j)], canonical.Ka(i, j), 30.0) << i << j;
+    }
     EXPECT_NEAR(record.Da[i], canonical.Da(i), 30.0);
   }
 }
@@ -385,12 +387,12 @@ TEST(Application, ValidStorageSelfChecksAndFlagsADriftedSensor) {
 void drifted(const ForwardModel<double>& sensor, double ppm_per_k, double t_c, double (&value)[9]) {
   ForwardModel<double> canonical;
   ASSERT_EQ(canonicalise(sensor, canonical), Status::kOk);
-  int k = 0;
   for (int i = 0; i < 3; ++i) {
-    for (int j = i; j < 3; ++j, ++k) {
-      value[k] = canonical.Ka(i, j) * (i == j ? 1.0 + ppm_per_k * 1e-6 * (t_c - 25.0) : 1.0);
+    for (int j = i; j < 3; ++j) {
+      value[ka_index(i, j)] =
+          canonical.Ka(i, j) * (i == j ? 1.0 + ppm_per_k * 1e-6 * (t_c - 25.0) : 1.0);
     }
-    value[6 + i] = canonical.Da(i);
+    value[kRecordKaEntries + i] = canonical.Da(i);
   }
 }
 

@@ -8,6 +8,7 @@
 #include "pulse_accumulator.hpp"
 
 #include "psocal/firmware/application.hpp"
+#include "psocal/firmware/record_model.hpp"
 #include "psocal/hal/doubles/can_link_spy.hpp"
 #include "psocal/hal/doubles/clock_stub.hpp"
 #include "psocal/hal/doubles/digital_io_stub.hpp"
@@ -287,8 +288,10 @@ class Harness {
   void check_applied_in_bounds() const {
     const auto& r = app_->store().active();
     const auto& n = config_.nominal;
-    const double diag[3] = {r.Ka[0], r.Ka[3], r.Ka[5]};
-    const double off[3] = {r.Ka[1], r.Ka[2], r.Ka[4]};
+    const double diag[3] = {r.Ka[firmware::ka_index(0, 0)], r.Ka[firmware::ka_index(1, 1)],
+                            r.Ka[firmware::ka_index(2, 2)]};
+    const double off[3] = {r.Ka[firmware::ka_index(0, 1)], r.Ka[firmware::ka_index(0, 2)],
+                           r.Ka[firmware::ka_index(1, 2)]};
     bool ok = true;
     for (int a = 0; a < 3; ++a) {
       const double scale = n.scale(a);

@@ -11,15 +11,22 @@
 
 namespace psocal {
 
+/// The pose set's separation and sufficiency criteria: what a user tunes, apart from what the
+/// sensor and the site fix.
 template <typename Scalar>
-struct PoseSetConfig {
-  Vec3<Scalar> scale = Vec3<Scalar>::Ones();   ///< Nominal counts (per second) per g, > 0.
-  Vec3<Scalar> zero_g = Vec3<Scalar>::Zero();  ///< Nominal counts at zero specific force.
-  Scalar gravity = Scalar(1);                  ///< Local gravity, standard g, > 0.
+struct PoseSetTuning {
   Scalar min_separation_deg = Scalar(8);  ///< Poses closer than this are one pose, in (0, 90).
   Scalar coverage_deg = Scalar(20);       ///< A schedule pose is covered within this, (0, 90).
   std::uint32_t min_poses = 12;           ///< Sufficient needs this many, kMinPoses..kMaxPoses.
   Scalar max_condition = Scalar(200);     ///< Sufficient needs the information this well conditioned.
+};
+
+/// The pose set's whole configuration: the tuning, the sensor's nominal scale and zero, gravity.
+template <typename Scalar>
+struct PoseSetConfig : PoseSetTuning<Scalar> {
+  Vec3<Scalar> scale = Vec3<Scalar>::Ones();   ///< Nominal counts (per second) per g, > 0.
+  Vec3<Scalar> zero_g = Vec3<Scalar>::Zero();  ///< Nominal counts at zero specific force.
+  Scalar gravity = Scalar(1);                  ///< Local gravity, standard g, > 0.
 };
 
 /// What add() did.

@@ -19,10 +19,9 @@ namespace psocal {
 /// Most samples in the dispersion window.
 constexpr std::uint32_t kMaxDetectorWindow = 64;
 
+/// The detector's thresholds: what a user tunes, apart from what the sensor fixes.
 template <typename Scalar>
-struct DetectorConfig {
-  SampleKind kind = SampleKind::kAccumulated;  ///< How to read counts.
-  Vec3<Scalar> scale = Vec3<Scalar>::Ones();   ///< Nominal counts (per second) per g, > 0.
+struct DetectorTuning {
   std::uint32_t window = 25;       ///< Samples in the dispersion window, 2..kMaxDetectorWindow.
   Scalar enter_ug = Scalar(3000);  ///< Dispersion below which the window is static, micro-g.
   Scalar exit_ug = Scalar(6000);   ///< Dispersion above which it is moving again, >= enter_ug.
@@ -30,6 +29,13 @@ struct DetectorConfig {
   /// Report a pose once its interval is this long, without waiting for motion (a new interval
   /// then begins); 0 waits for motion. Lets an operator see a pose taken while still.
   Scalar max_dwell_s = Scalar(0);
+};
+
+/// The detector's whole configuration: the tuning and what the sensor fixes.
+template <typename Scalar>
+struct DetectorConfig : DetectorTuning<Scalar> {
+  SampleKind kind = SampleKind::kAccumulated;  ///< How to read counts.
+  Vec3<Scalar> scale = Vec3<Scalar>::Ones();   ///< Nominal counts (per second) per g, > 0.
 };
 
 /// One static interval, summarised.

@@ -1,6 +1,7 @@
 #include "psocal/firmware/application.hpp"
 
 #include "psocal/firmware/certificate_frame.hpp"
+#include "psocal/firmware/record_model.hpp"
 #include "psocal/protocol/hal_frames.hpp"
 #include "psocal/schedule.hpp"
 
@@ -28,28 +29,6 @@ constexpr std::size_t kNextPoseCandidatesPerPoll = 2;
 
 std::uint64_t ms(std::uint32_t milliseconds) { return std::uint64_t{milliseconds} * 1000u; }
 
-// A record is applied only when it describes the sensor the unit was configured for: every
-// deviation from the data sheet within twice the swarm's search box (calibration_problem.cpp),
-// so a polished result at the box's edge passes, a record for another sensor does not.
-template <typename Scalar>
-bool within_nominal(const CalibrationRecord& r, const NominalSensor<Scalar>& n) {
-  const double tolerance = 2.0 * static_cast<double>(n.scale_tolerance);
-  const double cross = 2.0 * static_cast<double>(n.cross_axis_bound);
-  const double bias = 2.0 * static_cast<double>(n.bias_bound);
-  const int diagonal[3] = {0, 3, 5};
-  const int row_of[6] = {0, 0, 0, 1, 1, 2};
-  bool inside = true;
-  for (int a = 0; a < 3; ++a) {
-    const double scale = static_cast<double>(n.scale(a));
-    inside = inside && std::abs(r.Ka[diagonal[a]] / scale - 1.0) <= tolerance &&
-             std::abs(r.Da[a] - static_cast<double>(n.zero_g(a))) <= bias * scale;
-  }
-  for (int k : {1, 2, 4}) {
-    inside = inside && std::abs(r.Ka[k]) <= cross * static_cast<double>(n.scale(row_of[k]));
-  }
-  return inside;
-}
-
 }  // namespace
 
 template <typename Scalar>
@@ -63,31 +42,8 @@ Application<Scalar>::Application(const Platform& platform)
 template <typename Scalar>
 Status Application<Scalar>::start(const AppConfig<Scalar>& config) {
   state_ = UnitState::kFault;
-  if (config.node_id > protocol::kMaxNodeId || config.can_gate_us == 0 ||
-      config.status_period_ms == 0 || config.heartbeat_period_ms == 0 ||
-      config.in_use_holdout == 0 || !(config.in_use_improvement > Scalar(0)) ||
-      (config.pulse_input == PulseInput::kPulseSource && platform_.pulses == nullptr)) {
-    return last_error_ = Status::kInvalidArgument;
-  }
-  config_ = config;
-  DetectorConfig<Scalar> detector = config.detector;
-  detector.scale = config.nominal.scale;
-  const hal::PulseKind kind = config.pulse_input == PulseInput::kPulseSource
-                                  ? platform_.pulses->kind()
-                                  : config.can_pulse_kind;
-  accumulated_ = kind == hal::PulseKind::kAccumulated;
-  detector.kind = accumulated_ ? SampleKind::kAccumulated : SampleKind::kLevel;
-  Status status = detector_.configure(detector);
+  const Status status = configure(config);
   if (status != Status::kOk) return last_error_ = status;
-  PoseSetConfig<Scalar> poses = config.pose_set;
-  poses.scale = config.nominal.scale;
-  poses.zero_g = config.nominal.zero_g;
-  poses.gravity = config.nominal.gravity;
-  status = pose_set_.configure(poses);
-  if (status != Status::kOk) return last_error_ = status;
-  status = validate(config.calibrator.swarm);
-  if (status != Status::kOk) return last_error_ = status;
-  auth_.configure(config.auth, config.node_id, config.unit_id);
 
   now_us_ = platform_.clock.now_us();
   boot_us_ = now_us_;
@@ -95,17 +51,7 @@ Status Application<Scalar>::start(const AppConfig<Scalar>& config) {
   last_error_ = Status::kOk;
   state_ = UnitState::kBoot;
 
-  const Status loaded = store_.load();
-  if (loaded != Status::kOk) last_error_ = loaded;
-  if (store_.corrupt_slots() > 0) last_error_ = Status::kCorruptRecord;
-  if (thermal_.present()) {
-    const Status model = thermal_.load();
-    if (model != Status::kOk) last_error_ = model;
-    if (thermal_.corrupt_slots() > 0) {
-      last_error_ = thermal_.last_fault() != ThermalFault::kNone ? Status::kInvalidThermalModel
-                                                                 : Status::kCorruptRecord;
-    }
-  }
+  load_stored();
   if (store_.has_active()) activate(store_.active());
   bool strap = false;
   const bool strap_read =
@@ -121,9 +67,64 @@ Status Application<Scalar>::start(const AppConfig<Scalar>& config) {
 }
 
 template <typename Scalar>
-bool Application<Scalar>::calibrating() const {
+Status Application<Scalar>::configure(const AppConfig<Scalar>& config) {
+  if (config.node_id > protocol::kMaxNodeId || config.can_gate_us == 0 ||
+      config.status_period_ms == 0 || config.heartbeat_period_ms == 0 ||
+      config.in_use_holdout == 0 || !(config.in_use_improvement > Scalar(0)) ||
+      (config.pulse_input == PulseInput::kPulseSource && platform_.pulses == nullptr)) {
+    return Status::kInvalidArgument;
+  }
+  config_ = config;
+  // The detector and the pose set read counts as the nominal sensor and the pulse input
+  // give them; the caller tunes only their thresholds.
+  DetectorConfig<Scalar> detector;
+  static_cast<DetectorTuning<Scalar>&>(detector) = config.detector;
+  detector.scale = config.nominal.scale;
+  const hal::PulseKind kind = config.pulse_input == PulseInput::kPulseSource
+                                  ? platform_.pulses->kind()
+                                  : config.can_pulse_kind;
+  accumulated_ = kind == hal::PulseKind::kAccumulated;
+  detector.kind = accumulated_ ? SampleKind::kAccumulated : SampleKind::kLevel;
+  Status status = detector_.configure(detector);
+  if (status != Status::kOk) return status;
+  PoseSetConfig<Scalar> poses;
+  static_cast<PoseSetTuning<Scalar>&>(poses) = config.pose_set;
+  poses.scale = config.nominal.scale;
+  poses.zero_g = config.nominal.zero_g;
+  poses.gravity = config.nominal.gravity;
+  status = pose_set_.configure(poses);
+  if (status != Status::kOk) return status;
+  status = validate(config.calibrator.swarm);
+  if (status != Status::kOk) return status;
+  auth_.configure(config.auth, config.node_id, config.unit_id);
+  return Status::kOk;
+}
+
+template <typename Scalar>
+void Application<Scalar>::load_stored() {
+  const Status loaded = store_.load();
+  if (loaded != Status::kOk) last_error_ = loaded;
+  if (store_.corrupt_slots() > 0) last_error_ = Status::kCorruptRecord;
+  if (thermal_.present()) {
+    const Status model = thermal_.load();
+    if (model != Status::kOk) last_error_ = model;
+    if (thermal_.corrupt_slots() > 0) {
+      last_error_ = thermal_.last_fault() != ThermalFault::kNone ? Status::kInvalidThermalModel
+                                                                 : Status::kCorruptRecord;
+    }
+  }
+}
+
+template <typename Scalar>
+bool Application<Scalar>::calibration_open() const {
   return state_ == UnitState::kCollecting || state_ == UnitState::kSolving ||
          state_ == UnitState::kAwaitingCommit;
+}
+
+template <typename Scalar>
+bool Application<Scalar>::collecting_solving_or_storing() const {
+  return state_ == UnitState::kCollecting || state_ == UnitState::kSolving ||
+         state_ == UnitState::kStoring;
 }
 
 template <typename Scalar>
@@ -132,7 +133,7 @@ std::uint8_t Application<Scalar>::flags() {
   if (has_active_) f |= protocol::kFlagCalibrationValid;
   if (suspect_) f |= protocol::kFlagSuspect;
   if (auth_.interlocked()) f |= protocol::kFlagUnlocked;
-  if (has_candidate_) f |= protocol::kFlagCandidateReady;
+  if (in_use_.has_candidate()) f |= protocol::kFlagCandidateReady;
   if (has_pending_) f |= protocol::kFlagResultPending;
   return f;
 }
@@ -168,7 +169,7 @@ void Application<Scalar>::poll() {
   }
   if (work_ != SolverWork::kNone) {
     step_work();
-  } else if (state_ == UnitState::kSolving || candidate_solving_) {
+  } else if (state_ == UnitState::kSolving || in_use_.solving()) {
     const CalibrationPhase phase = calibrator_.step();
     if (phase == CalibrationPhase::kDone || phase == CalibrationPhase::kFailed) begin_finishing();
   }
@@ -300,7 +301,7 @@ void Application<Scalar>::answer(const protocol::AckFrame& ack) {
 template <typename Scalar>
 const CalibrationRecord* Application<Scalar>::commit_target() const {
   if (state_ == UnitState::kAwaitingCommit && has_pending_) return &pending_;
-  if (state_ == UnitState::kIdle && has_candidate_) return &candidate_;
+  if (state_ == UnitState::kIdle && in_use_.has_candidate()) return &in_use_.candidate();
   return nullptr;
 }
 
@@ -330,82 +331,102 @@ std::uint32_t Application<Scalar>::binding_counter() const {
 template <typename Scalar>
 AckCode Application<Scalar>::execute(const protocol::CommandFrame& c, bool authorised,
                                      std::uint32_t& detail) {
-  const bool busy = state_ == UnitState::kCollecting || state_ == UnitState::kSolving ||
-                    state_ == UnitState::kStoring;
   switch (c.opcode) {
-    case Opcode::kStartCalibration: {
-      if ((c.arg[0] & ~protocol::kStartAutoCommit) != 0) return AckCode::kBadArgument;
-      if (busy) return AckCode::kBusy;
-      const bool auto_requested = (c.arg[0] & protocol::kStartAutoCommit) != 0;
-      // An auto-commit is a commit decided now; a new run discards the result awaiting one.
-      if ((auto_requested || has_pending_) && !authorised) return AckCode::kNotAuthorised;
-      begin_collecting(false, authorised && (config_.auto_commit || auto_requested));
-      return AckCode::kOk;
-    }
-    case Opcode::kAbort: {
-      if (!calibrating()) return AckCode::kBadState;
-      if ((has_pending_ || self_calibration_) && !authorised) return AckCode::kNotAuthorised;
-      calibrator_.abort();
-      work_ = SolverWork::kNone;
-      has_pending_ = false;
-      pose_set_.clear();
-      state_ = UnitState::kIdle;
-      return AckCode::kOk;
-    }
+    case Opcode::kStartCalibration: return start_calibration(c, authorised);
+    case Opcode::kAbort: return abort_calibration(authorised);
     case Opcode::kStatusRequest:
       send_status();
       return AckCode::kOk;
-    case Opcode::kReadParameters: {
-      if (c.arg[0] > 1) return AckCode::kBadArgument;
-      if (c.arg[0] == 1) {  // what a commit would store: the pending result or the candidate
-        const CalibrationRecord* target = commit_target();
-        if (target == nullptr) return AckCode::kNoCalibration;
-        send_results(*target, target == &pending_);  // a candidate has no certificate yet
-        return AckCode::kOk;
-      }
-      if (!store_.has_active()) return AckCode::kNoCalibration;
-      send_results(store_.active());
-      return AckCode::kOk;
-    }
-    case Opcode::kCommit: {
-      const CalibrationRecord* record = commit_target();
-      if (record == nullptr) return busy ? AckCode::kBusy : AckCode::kNoCalibration;
-      if (!authorised) return AckCode::kNotAuthorised;
-      const CalibrationRecord chosen = *record;
-      return commit(chosen);
-    }
+    case Opcode::kReadParameters: return read_parameters(c);
+    case Opcode::kCommit: return commit_command(authorised);
     case Opcode::kRevert:
-    case Opcode::kFactoryReset: {
-      if (state_ != UnitState::kIdle) return AckCode::kBusy;
-      if (c.opcode == Opcode::kRevert && !store_.has_previous()) return AckCode::kNoCalibration;
-      if (!authorised) return AckCode::kNotAuthorised;
-      if (c.opcode == Opcode::kRevert) return revert();
-      return begin_storing(StoreJob::kFactoryReset, store_.begin_erase());
-    }
-    case Opcode::kAuthChallenge: {
-      protocol::AuthRequest request;
-      request.opcode = static_cast<Opcode>(c.arg[0]);
-      switch (request.opcode) {
-        case Opcode::kStartCalibration:
-        case Opcode::kAbort:
-        case Opcode::kCommit:
-        case Opcode::kRevert:
-        case Opcode::kFactoryReset: break;
-        default: return AckCode::kBadArgument;  // nothing else needs (or gets) authorising
-      }
-      for (std::size_t i = 0; i < protocol::kAuthArgBytes; ++i) request.args[i] = c.arg[1 + i];
-      request.record_counter = binding_counter();
-      subject_of(request.opcode, request.subject);
-      protocol::AuthChallengeFrame challenge;
-      challenge.tag = c.tag;
-      const AckCode code = auth_.challenge(now_us_, request, challenge);
-      if (code != AckCode::kOk) return code;
-      send(protocol::encode(challenge, config_.node_id));
-      detail = request.record_counter;
-      return AckCode::kOk;
-    }
+    case Opcode::kFactoryReset: return revert_or_reset(c, authorised);
+    case Opcode::kAuthChallenge: return send_challenge(c, detail);
   }
   return AckCode::kUnknownCommand;
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::start_calibration(const protocol::CommandFrame& c,
+                                               bool authorised) {
+  if ((c.arg[0] & ~protocol::kStartAutoCommit) != 0) return AckCode::kBadArgument;
+  if (collecting_solving_or_storing()) return AckCode::kBusy;
+  const bool auto_requested = (c.arg[0] & protocol::kStartAutoCommit) != 0;
+  // An auto-commit is a commit decided now; a new run discards the result awaiting one.
+  if ((auto_requested || has_pending_) && !authorised) return AckCode::kNotAuthorised;
+  begin_collecting(false, authorised && (config_.auto_commit || auto_requested));
+  return AckCode::kOk;
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::abort_calibration(bool authorised) {
+  if (!calibration_open()) return AckCode::kBadState;
+  if ((has_pending_ || self_calibration_) && !authorised) return AckCode::kNotAuthorised;
+  calibrator_.abort();
+  work_ = SolverWork::kNone;
+  has_pending_ = false;
+  pose_set_.clear();
+  state_ = UnitState::kIdle;
+  return AckCode::kOk;
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::read_parameters(const protocol::CommandFrame& c) {
+  if (c.arg[0] > 1) return AckCode::kBadArgument;
+  if (c.arg[0] == 1) {  // what a commit would store: the pending result or the candidate
+    const CalibrationRecord* target = commit_target();
+    if (target == nullptr) return AckCode::kNoCalibration;
+    send_results(*target, target == &pending_);  // a candidate has no certificate yet
+    return AckCode::kOk;
+  }
+  if (!store_.has_active()) return AckCode::kNoCalibration;
+  send_results(store_.active());
+  return AckCode::kOk;
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::commit_command(bool authorised) {
+  const CalibrationRecord* record = commit_target();
+  if (record == nullptr) {
+    return collecting_solving_or_storing() ? AckCode::kBusy : AckCode::kNoCalibration;
+  }
+  if (!authorised) return AckCode::kNotAuthorised;
+  const CalibrationRecord chosen = *record;
+  return commit(chosen);
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::revert_or_reset(const protocol::CommandFrame& c, bool authorised) {
+  if (state_ != UnitState::kIdle) return AckCode::kBusy;
+  if (c.opcode == Opcode::kRevert && !store_.has_previous()) return AckCode::kNoCalibration;
+  if (!authorised) return AckCode::kNotAuthorised;
+  if (c.opcode == Opcode::kRevert) return revert();
+  return begin_storing(StoreJob::kFactoryReset, store_.begin_erase());
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::send_challenge(const protocol::CommandFrame& c,
+                                            std::uint32_t& detail) {
+  protocol::AuthRequest request;
+  request.opcode = static_cast<Opcode>(c.arg[0]);
+  switch (request.opcode) {
+    case Opcode::kStartCalibration:
+    case Opcode::kAbort:
+    case Opcode::kCommit:
+    case Opcode::kRevert:
+    case Opcode::kFactoryReset: break;
+    default: return AckCode::kBadArgument;  // nothing else needs (or gets) authorising
+  }
+  for (std::size_t i = 0; i < protocol::kAuthArgBytes; ++i) request.args[i] = c.arg[1 + i];
+  request.record_counter = binding_counter();
+  subject_of(request.opcode, request.subject);
+  protocol::AuthChallengeFrame challenge;
+  challenge.tag = c.tag;
+  const AckCode code = auth_.challenge(now_us_, request, challenge);
+  if (code != AckCode::kOk) return code;
+  send(protocol::encode(challenge, config_.node_id));
+  detail = request.record_counter;
+  return AckCode::kOk;
 }
 
 template <typename Scalar>
@@ -434,12 +455,6 @@ void Application<Scalar>::handle_sample(const hal::PulseSample& sample) {
 }
 
 template <typename Scalar>
-Scalar Application<Scalar>::norm_error_g(const InverseModel<Scalar>& m,
-                                         const Vec3<Scalar>& mean) const {
-  return apply(m, mean).norm() - config_.nominal.gravity;
-}
-
-template <typename Scalar>
 void Application<Scalar>::handle_pose(const PoseObservation<Scalar>& pose) {
   ++counters_.poses;
   if (state_ == UnitState::kCollecting) {
@@ -458,7 +473,8 @@ void Application<Scalar>::handle_pose(const PoseObservation<Scalar>& pose) {
     // Checked once, at the first static interval after boot; a drifted sensor is flagged,
     // never silently recalibrated.
     self_check_pending_ = false;
-    const Scalar error_ug = std::abs(norm_error_g(active_, pose.mean)) * Scalar(1e6);
+    const Scalar error_ug =
+        std::abs(gravity_error_g(active_, pose.mean, config_.nominal.gravity)) * Scalar(1e6);
     suspect_ = !(error_ug <= config_.self_check_threshold_ug);
   }
   handle_in_use_pose(pose);
@@ -466,28 +482,25 @@ void Application<Scalar>::handle_pose(const PoseObservation<Scalar>& pose) {
 
 template <typename Scalar>
 void Application<Scalar>::handle_in_use_pose(const PoseObservation<Scalar>& pose) {
-  if (!config_.in_use || !has_active_ || candidate_solving_ ||
+  if (!config_.in_use || !has_active_ || in_use_.solving() ||
       work_ == SolverWork::kSettingProblem) {
     return;
   }
-  if (has_candidate_) {
-    // Judge the candidate on poses it was not fitted to.
-    const Scalar ea = norm_error_g(active_, pose.mean);
-    const Scalar ec = norm_error_g(candidate_model_, pose.mean);
-    holdout_active_sq_ += ea * ea;
-    holdout_candidate_sq_ += ec * ec;
-    if (++holdout_seen_ >= config_.in_use_holdout && config_.in_use_auto_commit) {
-      const Scalar ratio2 = config_.in_use_improvement * config_.in_use_improvement;
-      if (holdout_candidate_sq_ < ratio2 * holdout_active_sq_) {
-        // Counts from the bus may be forged: then only the interlock lets it commit itself,
-        // otherwise the winner waits for an authorised kCommit.
-        if (config_.pulse_input == PulseInput::kPulseSource || auth_.interlocked()) {
-          commit(candidate_);
-        }
-      } else {
-        has_candidate_ = false;  // not better: start over
-        pose_set_.clear();
+  if (in_use_.has_candidate()) {
+    const CandidateVerdict verdict =
+        in_use_.judge(active_, pose.mean, config_.nominal.gravity, config_.in_use_holdout,
+                      config_.in_use_improvement);
+    // Without auto-commit the candidate waits for kCommit however it is judged.
+    if (verdict == CandidateVerdict::kJudging || !config_.in_use_auto_commit) return;
+    if (verdict == CandidateVerdict::kBetter) {
+      // Counts from the bus may be forged: then only the interlock lets it commit itself,
+      // otherwise the winner waits for an authorised kCommit.
+      if (config_.pulse_input == PulseInput::kPulseSource || auth_.interlocked()) {
+        commit(in_use_.candidate());
       }
+    } else {
+      in_use_.discard();  // not better: start over
+      pose_set_.clear();
     }
     return;
   }
@@ -509,8 +522,7 @@ void Application<Scalar>::begin_collecting(bool self_calibration, bool auto_comm
   self_calibration_ = self_calibration;
   reasks_ = 0;
   auto_commit_run_ = auto_commit;
-  candidate_solving_ = false;
-  has_candidate_ = false;
+  in_use_.reset();
   has_pending_ = false;
   calibrator_.abort();
   work_ = SolverWork::kNone;
@@ -588,7 +600,7 @@ void Application<Scalar>::end_problem(Status status) {
     pose_set_.clear();
     return;
   }
-  candidate_solving_ = true;
+  in_use_.begin_solving();
 }
 
 template <typename Scalar>
@@ -609,19 +621,13 @@ void Application<Scalar>::begin_finishing() {
 
 template <typename Scalar>
 void Application<Scalar>::finish_solving(Status status) {
-  const bool candidate = candidate_solving_;
-  candidate_solving_ = false;
+  const bool candidate = in_use_.end_solving();
   const CalibrationResult<Scalar>& result = calibrator_.result();
   const QualityReport<Scalar>& quality = quality_.report();
   if (status == Status::kOk && !quality.pass()) status = Status::kQualityFailed;
   if (candidate) {
     if (status == Status::kOk) {
-      candidate_ = record_of(result, quality);
-      candidate_model_ = result.inverse;
-      has_candidate_ = true;
-      holdout_seen_ = 0;
-      holdout_active_sq_ = Scalar(0);
-      holdout_candidate_sq_ = Scalar(0);
+      in_use_.adopt(record_of(result, quality, pose_temperatures_), result.inverse);
     }
     pose_set_.clear();
     return;
@@ -640,9 +646,11 @@ void Application<Scalar>::finish_solving(Status status) {
     return;
   }
   certificate_ = certificate_frame(result);
-  if (result.status == Status::kOk) send_results(record_of(result, quality), true);
+  if (result.status == Status::kOk) {
+    send_results(record_of(result, quality, pose_temperatures_), true);
+  }
   if (status != Status::kOk) return fail(status);
-  pending_ = record_of(result, quality);
+  pending_ = record_of(result, quality, pose_temperatures_);
   has_pending_ = true;
   state_ = UnitState::kAwaitingCommit;
   if (auto_commit_run_) commit(pending_);
@@ -833,7 +841,7 @@ AckCode Application<Scalar>::end_storing(StoreJob job, Status status) {
     return begin_storing(StoreJob::kRevert, store_.begin_revert());
   }
   state_ = UnitState::kIdle;
-  has_candidate_ = false;
+  in_use_.discard();
   if (job == StoreJob::kFactoryReset || job == StoreJob::kEraseModel) {
     has_active_ = false;
     model_applied_ = false;
@@ -857,16 +865,10 @@ AckCode Application<Scalar>::end_storing(StoreJob job, Status status) {
 }
 
 template <typename Scalar>
-bool Application<Scalar>::inverse_of(const CalibrationRecord& record,
-                                     InverseModel<Scalar>& out) const {
-  if (!within_nominal(record, config_.nominal)) return false;
-  ForwardModel<Scalar> forward;
-  forward.Ka << static_cast<Scalar>(record.Ka[0]), static_cast<Scalar>(record.Ka[1]),
-      static_cast<Scalar>(record.Ka[2]), Scalar(0), static_cast<Scalar>(record.Ka[3]),
-      static_cast<Scalar>(record.Ka[4]), Scalar(0), Scalar(0), static_cast<Scalar>(record.Ka[5]);
-  forward.Da << static_cast<Scalar>(record.Da[0]), static_cast<Scalar>(record.Da[1]),
-      static_cast<Scalar>(record.Da[2]);
-  return to_inverse(forward, out) == Status::kOk;
+bool Application<Scalar>::applicable_inverse(const CalibrationRecord& record,
+                                             InverseModel<Scalar>& out) const {
+  // A record is applied only when it describes the sensor the unit was configured for.
+  return within_nominal(record, config_.nominal) && inverse_of(record, out) == Status::kOk;
 }
 
 template <typename Scalar>
@@ -874,7 +876,7 @@ void Application<Scalar>::activate(const CalibrationRecord& record) {
   InverseModel<Scalar> inverse;
   model_applied_ = false;
   model_outside_ = false;
-  if (!inverse_of(record, inverse)) {
+  if (!applicable_inverse(record, inverse)) {
     has_active_ = false;
     last_error_ = Status::kCorruptRecord;
     return;
@@ -901,10 +903,10 @@ void Application<Scalar>::apply_temperature() {
   const ThermalEvaluation<double> at =
       evaluate(thermal_.active().model, static_cast<double>(temperature_.celsius()));
   CalibrationRecord record = store_.active();
-  for (int k = 0; k < 6; ++k) record.Ka[k] = at.value[k];
-  for (int a = 0; a < 3; ++a) record.Da[a] = at.value[6 + a];
+  for (int k = 0; k < kRecordKaEntries; ++k) record.Ka[k] = at.value[k];
+  for (int a = 0; a < 3; ++a) record.Da[a] = at.value[kRecordKaEntries + a];
   InverseModel<Scalar> inverse;
-  if (!inverse_of(record, inverse)) {
+  if (!applicable_inverse(record, inverse)) {
     // The model says the sensor is not the one configured here: keep what is applied.
     last_error_ = Status::kInvalidThermalModel;
     return;
@@ -912,28 +914,6 @@ void Application<Scalar>::apply_temperature() {
   active_ = inverse;
   model_applied_ = true;
   model_outside_ = at.outside;
-}
-
-template <typename Scalar>
-CalibrationRecord Application<Scalar>::record_of(const CalibrationResult<Scalar>& result,
-                                                 const QualityReport<Scalar>& quality) const {
-  CalibrationRecord r;
-  int k = 0;
-  for (int i = 0; i < 3; ++i) {
-    for (int j = i; j < 3; ++j, ++k) {
-      r.Ka[k] = static_cast<double>(result.forward.Ka(i, j));
-      r.sigma_Ka[k] = static_cast<float>(quality.sigma_forward.Ka(i, j));
-    }
-    r.Da[i] = static_cast<double>(result.forward.Da(i));
-    r.sigma_Da[i] = static_cast<float>(quality.sigma_forward.Da(i));
-  }
-  r.residual_rms_ug = static_cast<float>(quality.residual_rms_ug);
-  r.condition = static_cast<float>(quality.condition);
-  r.verdict = quality.failures;
-  r.poses = static_cast<std::uint8_t>(quality.poses);
-  r.temperature_min_c = pose_temperatures_.min_c;
-  r.temperature_max_c = pose_temperatures_.max_c;
-  return r;
 }
 
 template <typename Scalar>
@@ -1015,9 +995,9 @@ void Application<Scalar>::send_periodic() {
   // A status frame while collecting names the next pose: it waits the poll or two its search
   // takes after the pose set changed.
   if (state_ == UnitState::kCollecting && !pose_set_.next_pose_known()) return;
-  const bool busy = calibrating();
-  next_periodic_us_ = now_us_ + ms(busy ? config_.status_period_ms : config_.heartbeat_period_ms);
-  if (busy) return send_status();
+  const bool open = calibration_open();
+  next_periodic_us_ = now_us_ + ms(open ? config_.status_period_ms : config_.heartbeat_period_ms);
+  if (open) return send_status();
   protocol::HeartbeatFrame h;
   h.state = state_;
   h.flags = flags();

@@ -73,7 +73,7 @@ Status validate(const CalibrationRecord& r) {
     sane = sane && std::isfinite(r.Da[i]) && std::isfinite(r.sigma_Da[i]) && r.sigma_Da[i] >= 0;
   }
   // A record with NaN parameters or a sign-flipped scale was written by a broken writer.
-  sane = sane && r.Ka[0] > 0 && r.Ka[3] > 0 && r.Ka[5] > 0;
+  for (int a = 0; a < 3; ++a) sane = sane && r.Ka[ka_index(a, a)] > 0;
   const bool no_temperature = std::isnan(r.temperature_min_c) && std::isnan(r.temperature_max_c);
   const bool temperature_range = r.temperature_min_c >= kMinRecordTemperatureC &&
                                  r.temperature_min_c <= r.temperature_max_c &&

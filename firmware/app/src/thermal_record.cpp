@@ -24,7 +24,7 @@ static_assert(kOrderAt + kThermalParameters <= kReferenceAt, "orders overlap the
 static_assert(kCrcAt + 4 == kThermalRecordSize, "thermal layout and size disagree");
 // Plausible temperatures, C: the HAL's plausible range, as a calibration record's.
 constexpr double kMinTemperatureC = -80.0, kMaxTemperatureC = 200.0;
-constexpr int kDiagonal[3] = {0, 3, 5};
+constexpr int kDiagonal[3] = {ka_index(0, 0), ka_index(1, 1), ka_index(2, 2)};
 
 bool plausible(double t_c) { return t_c >= kMinTemperatureC && t_c <= kMaxTemperatureC; }
 
@@ -254,13 +254,13 @@ bool point_of(const CalibrationRecord& record, ThermalRecordPoint& out) {
   ThermalRecordPoint p;
   p.temperature_c = 0.5f * (record.temperature_min_c + record.temperature_max_c);
   constexpr float kSigmaFloor = 1e-3f;
-  for (int k = 0; k < 6; ++k) {
+  for (int k = 0; k < kRecordKaEntries; ++k) {
     p.value[k] = record.Ka[k];
     p.sigma[k] = std::max(record.sigma_Ka[k], kSigmaFloor);
   }
   for (int a = 0; a < 3; ++a) {
-    p.value[6 + a] = record.Da[a];
-    p.sigma[6 + a] = std::max(record.sigma_Da[a], kSigmaFloor);
+    p.value[kRecordKaEntries + a] = record.Da[a];
+    p.sigma[kRecordKaEntries + a] = std::max(record.sigma_Da[a], kSigmaFloor);
   }
   out = p;
   return true;

@@ -1,5 +1,6 @@
 #include "in_use_unit.hpp"
 
+#include "psocal/firmware/record_model.hpp"
 #include "psocal/sim/chamber.hpp"
 
 #include <Eigen/Geometry>
@@ -10,11 +11,8 @@ namespace psocal::sim::tool::firmware_run {
 namespace {
 
 InverseModel<double> inverse_of(const firmware::CalibrationRecord& r) {
-  ForwardModel<double> forward;
-  forward.Ka << r.Ka[0], r.Ka[1], r.Ka[2], 0.0, r.Ka[3], r.Ka[4], 0.0, 0.0, r.Ka[5];
-  forward.Da << r.Da[0], r.Da[1], r.Da[2];
   InverseModel<double> inverse;
-  if (to_inverse(forward, inverse) != Status::kOk) throw std::runtime_error("singular record");
+  if (firmware::inverse_of(r, inverse) != Status::kOk) throw std::runtime_error("singular record");
   return inverse;
 }
 

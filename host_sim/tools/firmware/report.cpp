@@ -1,5 +1,7 @@
 #include "report.hpp"
 
+#include "psocal/firmware/record_model.hpp"
+
 namespace psocal::sim::tool::firmware_run {
 
 bool passed(const ResultSet& r) {
@@ -19,8 +21,7 @@ Json to_json(const Calibration& c) {
     const double value = item ? item->value : NAN;
     const double sigma = item ? item->sigma : NAN;
     if (i < 6) {
-      static constexpr int kRow[6] = {0, 0, 0, 1, 1, 2}, kCol[6] = {0, 1, 2, 1, 2, 2};
-      const double t = truth.Ka(kRow[i], kCol[i]);
+      const double t = truth.Ka(firmware::ka_row(i), firmware::ka_column(i));
       ka.push_back(number(value));
       ka_sigma.push_back(number(sigma));
       truth_ka.push_back(t);

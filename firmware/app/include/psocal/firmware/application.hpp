@@ -12,6 +12,7 @@
 #include "psocal/calibrator.hpp"
 #include "psocal/firmware/authoriser.hpp"
 #include "psocal/firmware/calibration_store.hpp"
+#include "psocal/firmware/in_use_learner.hpp"
 #include "psocal/firmware/temperature_monitor.hpp"
 #include "psocal/firmware/thermal_store.hpp"
 #include "psocal/hal/can_link.hpp"
@@ -42,8 +43,10 @@ struct AppConfig {
   hal::PulseKind can_pulse_kind = hal::PulseKind::kAccumulated;  ///< What pulse frames carry.
   std::uint32_t can_gate_us = 10000;         ///< Gate interval of the front-end's frames.
   NominalSensor<Scalar> nominal{};           ///< Data sheet: normalisation and search box.
-  DetectorConfig<Scalar> detector{};         ///< Thresholds; scale and kind are set from above.
-  PoseSetConfig<Scalar> pose_set{};          ///< Separation, coverage; scale set from nominal.
+  /// Thresholds; the detector's scale is the nominal's, its kind the pulse input's.
+  DetectorTuning<Scalar> detector{};
+  /// Separation, coverage; the pose set's scale, zero and gravity are the nominal's.
+  PoseSetTuning<Scalar> pose_set{};
   CalibratorConfig<Scalar> calibrator{};     ///< Swarm and polish.
   QualityConfig<Scalar> quality{};           ///< Verdict thresholds.
   AuthConfig auth{};                         ///< Authorisation modes and rate limit.
@@ -143,6 +146,11 @@ class Application {
   bool model_aside() const;
 
  private:
+  /// Checks `config` and configures the detector, the pose set and the authoriser from it:
+  /// kInvalidArgument, or the first component's own error.
+  Status configure(const AppConfig<Scalar>& config);
+  /// Loads the records and the thermal model; what fails is left in last_error_.
+  void load_stored();
   void handle_frame(const hal::CanFrame& frame);
   void handle_command(const protocol::Frame& frame);
   void handle_response(const protocol::Frame& frame);
@@ -152,6 +160,19 @@ class Application {
   /// interlock is asserted, or a response bound to it was just verified).
   protocol::AckCode execute(const protocol::CommandFrame& command, bool authorised,
                             std::uint32_t& detail);
+  /// kStartCalibration: begins collecting, the auto-commit bit honoured when `authorised`.
+  protocol::AckCode start_calibration(const protocol::CommandFrame& command, bool authorised);
+  /// kAbort: ends the open calibration (its pending result dropped), nothing stored.
+  protocol::AckCode abort_calibration(bool authorised);
+  /// kReadParameters: sends the active record's results (arg 0) or the commit target's (1).
+  protocol::AckCode read_parameters(const protocol::CommandFrame& command);
+  /// kCommit: stores the commit target (pending result or in-use candidate).
+  protocol::AckCode commit_command(bool authorised);
+  /// kRevert or kFactoryReset, while idle: begins the write.
+  protocol::AckCode revert_or_reset(const protocol::CommandFrame& command, bool authorised);
+  /// kAuthChallenge: sends a challenge bound to the named opcode; `detail` gets its counter.
+  protocol::AckCode send_challenge(const protocol::CommandFrame& command,
+                                   std::uint32_t& detail);
   /// The record a kCommit would store now (pending result or in-use candidate), or null.
   const CalibrationRecord* commit_target() const;
   /// What a response for `opcode` is bound to besides its arguments (see auth_message.hpp).
@@ -215,21 +236,22 @@ class Application {
   protocol::AckCode end_storing(StoreJob job, Status status);
   void activate(const CalibrationRecord& record);
   /// The inverse model of `record`, when it describes the configured sensor.
-  bool inverse_of(const CalibrationRecord& record, InverseModel<Scalar>& out) const;
+  bool applicable_inverse(const CalibrationRecord& record, InverseModel<Scalar>& out) const;
   /// With a stored model the active record is a point of (model_agrees()) and a temperature
   /// read: applies the model at that temperature (clipped to its range) in place of the
   /// record. A model that does not agree is not applied: the record applies as it is.
   void apply_temperature();
-  CalibrationRecord record_of(const CalibrationResult<Scalar>& result,
-                              const QualityReport<Scalar>& quality) const;
-  Scalar norm_error_g(const InverseModel<Scalar>& m, const Vec3<Scalar>& mean) const;
   void send_periodic();
   void send_status();
   /// Items 0-9 of `record`; item 10 is certificate_ for the latest result, else "none".
   void send_results(const CalibrationRecord& record, bool latest_result = false);
   void send(const protocol::Frame& frame);
   void drive_led();
-  bool calibrating() const;
+  /// A calibration run has begun and not ended: collecting, solving, or its result awaiting
+  /// commit. Status frames (not heartbeats) go out, and kAbort applies.
+  bool calibration_open() const;
+  /// Collecting, solving or storing: a new run must wait (kBusy), a commit too.
+  bool collecting_solving_or_storing() const;
 
   Platform platform_;
   AppConfig<Scalar> config_{};
@@ -276,14 +298,7 @@ class Application {
   bool has_pending_ = false;
   CalibrationRecord pending_{};
   protocol::ResultFrame certificate_{};  ///< Certificate frame of the latest result.
-  // In-use mode: a candidate and its held-out score.
-  bool candidate_solving_ = false;
-  bool has_candidate_ = false;
-  CalibrationRecord candidate_{};
-  InverseModel<Scalar> candidate_model_{};
-  std::uint32_t holdout_seen_ = 0;
-  Scalar holdout_active_sq_ = Scalar(0);
-  Scalar holdout_candidate_sq_ = Scalar(0);
+  InUseLearner<Scalar> in_use_{};  ///< In-use mode: the candidate and its held-out score.
   std::uint32_t poses_seen_ = 0;
   bool have_pulse_sequence_ = false;
   std::uint32_t pulse_sequence_ = 0;

@@ -16,12 +16,25 @@ constexpr std::uint16_t kRecordVersion = 2;
 constexpr std::size_t kRecordSize = 148;  ///< Bytes of the layout written (and read).
 constexpr std::size_t kRecordSizeVersion1 = 140;
 
+/// Entries of Ka's upper triangle in CalibrationRecord::Ka (a thermal point's first values).
+constexpr int kRecordKaEntries = 6;
+
+/// The index in CalibrationRecord::Ka of Ka(i, j), 0 <= i <= j < 3: the upper triangle row by
+/// row, so the diagonal (the scales) is at 0, 3 and 5 and the cross-axis terms at 1, 2 and 4.
+constexpr int ka_index(int i, int j) { return i * (5 - i) / 2 + j; }
+
+/// The row of the Ka entry at record index `k`, 0 <= k < kRecordKaEntries.
+constexpr int ka_row(int k) { return k < 3 ? 0 : (k < 5 ? 1 : 2); }
+
+/// The column of the Ka entry at record index `k`, 0 <= k < kRecordKaEntries.
+constexpr int ka_column(int k) { return k - ka_index(ka_row(k), 0); }
+
 /// One calibration as stored: the canonical forward model, its uncertainty and quality.
 struct CalibrationRecord {
   std::uint32_t write_counter = 0;  ///< Increments with every write; the newest wins.
-  double Ka[6] = {};      ///< Canonical Ka upper triangle: 11 12 13 22 23 33, counts per g.
+  double Ka[kRecordKaEntries] = {};  ///< Canonical Ka upper triangle (ka_index()), counts per g.
   double Da[3] = {};      ///< Bias, counts.
-  float sigma_Ka[6] = {}; ///< 1-sigma of Ka, same order.
+  float sigma_Ka[kRecordKaEntries] = {};  ///< 1-sigma of Ka, same order.
   float sigma_Da[3] = {}; ///< 1-sigma of Da.
   float residual_rms_ug = 0;  ///< Residual RMS of the calibration, micro-g.
   float condition = 0;        ///< Information condition number of its pose set.
