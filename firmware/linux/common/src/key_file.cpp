@@ -26,6 +26,66 @@ struct Text {
   ~Text() { wipe(bytes, sizeof bytes); }
 };
 
+// The file's own checks: a regular file, of the user reading it, closed to group and others.
+bool check_file(int fd, const std::string& path, std::string& error) {
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    error = "cannot stat key file " + path;
+    return false;
+  }
+  if (!S_ISREG(st.st_mode)) {
+    error = "key file " + path + " is not a regular file";
+    return false;
+  }
+  if (st.st_uid != ::geteuid()) {
+    error = "key file " + path + " is not owned by the user reading it";
+    return false;
+  }
+  if ((st.st_mode & (S_IRWXG | S_IRWXO)) != 0) {
+    error = "key file " + path + " is accessible to group or others (chmod 600)";
+    return false;
+  }
+  return true;
+}
+
+// Reads the whole file into `text`; false, with `error`, on a read error or a file too long.
+bool read_text(int fd, const std::string& path, Text& text, std::string& error) {
+  for (;;) {
+    const ssize_t n = ::read(fd, text.bytes + text.length, sizeof text.bytes - text.length);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      error = "cannot read key file " + path;
+      return false;
+    }
+    if (n == 0) return true;
+    text.length += static_cast<std::size_t>(n);
+    if (text.length == sizeof text.bytes) {
+      error = "key file " + path + " is too long";
+      return false;
+    }
+  }
+}
+
+// Decodes pairs of hex digits (whitespace anywhere is skipped) into `bytes`: false for any other
+// character, an odd number of digits, or fewer than kMinKeyBytes or more than kMaxKeyBytes.
+bool parse_hex(const Text& text, std::uint8_t (&bytes)[kMaxKeyBytes], std::size_t& count) {
+  count = 0;
+  int high = -1;
+  for (std::size_t i = 0; i < text.length; ++i) {
+    const char c = text.bytes[i];
+    if (std::isspace(static_cast<unsigned char>(c))) continue;
+    const int v = hal::hex_digit(c);
+    if (v < 0 || (high < 0 && count == kMaxKeyBytes)) return false;
+    if (high < 0) {
+      high = v;
+    } else {
+      bytes[count++] = static_cast<std::uint8_t>(high * 16 + v);
+      high = -1;
+    }
+  }
+  return high < 0 && count >= kMinKeyBytes;
+}
+
 }  // namespace
 
 void wipe_key(std::vector<std::uint8_t>& key) {
@@ -39,57 +99,14 @@ bool read_key_file(const std::string& path, std::vector<std::uint8_t>& key, std:
     error = "cannot read key file " + path + ": " + std::strerror(errno);
     return false;
   }
-  struct stat st {};
   Text text;
-  bool ok = ::fstat(fd, &st) == 0;
-  if (!ok) {
-    error = "cannot stat key file " + path;
-  } else if (!S_ISREG(st.st_mode)) {
-    error = "key file " + path + " is not a regular file";
-    ok = false;
-  } else if (st.st_uid != ::geteuid()) {
-    error = "key file " + path + " is not owned by the user reading it";
-    ok = false;
-  } else if ((st.st_mode & (S_IRWXG | S_IRWXO)) != 0) {
-    error = "key file " + path + " is accessible to group or others (chmod 600)";
-    ok = false;
-  } else {
-    for (;;) {
-      const ssize_t n = ::read(fd, text.bytes + text.length, sizeof text.bytes - text.length);
-      if (n < 0 && errno == EINTR) continue;
-      if (n < 0) {
-        error = "cannot read key file " + path;
-        ok = false;
-      }
-      if (n <= 0) break;
-      text.length += static_cast<std::size_t>(n);
-      if (text.length == sizeof text.bytes) {
-        error = "key file " + path + " is too long";
-        ok = false;
-        break;
-      }
-    }
-  }
+  const bool read = check_file(fd, path, error) && read_text(fd, path, text, error);
   ::close(fd);
-  if (!ok) return false;
+  if (!read) return false;
 
   std::uint8_t bytes[kMaxKeyBytes];
   std::size_t count = 0;
-  int high = -1;
-  for (std::size_t i = 0; i < text.length && ok; ++i) {
-    const char c = text.bytes[i];
-    if (std::isspace(static_cast<unsigned char>(c))) continue;
-    const int v = hal::hex_digit(c);
-    if (v < 0 || (high < 0 && count == kMaxKeyBytes)) {
-      ok = false;
-    } else if (high < 0) {
-      high = v;
-    } else {
-      bytes[count++] = static_cast<std::uint8_t>(high * 16 + v);
-      high = -1;
-    }
-  }
-  if (ok && (high >= 0 || count < kMinKeyBytes)) ok = false;
+  const bool ok = parse_hex(text, bytes, count);
   if (ok) {
     wipe_key(key);
     key.reserve(count);  // one allocation: no reallocation leaves a copy behind
@@ -97,7 +114,7 @@ bool read_key_file(const std::string& path, std::vector<std::uint8_t>& key, std:
   } else {
     error = "key file " + path + " must hold 16..64 bytes as pairs of hex digits";
   }
-  wipe(bytes, sizeof bytes);
+  wipe(bytes, sizeof bytes);  // a partly decoded key too
   return ok;
 }
 
