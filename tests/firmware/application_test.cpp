@@ -818,7 +818,9 @@ TEST(Application, APowerUpSelfCalibrationWritesTheUnitsFirstModel) {
     EXPECT_EQ(model.points[0].value[k], record.Ka[k]) << k;
     EXPECT_NEAR(model.model.coefficient[k][0], record.Ka[k], 1e-9 * std::abs(record.Ka[k]) + 1e-9);
   }
-  for (int a = 0; a < 3; ++a) EXPECT_EQ(model.points[0].value[6 + a], record.Da[a]) << a;
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_EQ(model.points[0].value[kRecordKaEntries + a], record.Da[a]) << a;
+  }
   const auto said = model_frames(rig.can);
   ASSERT_EQ(said.size(), 1u);
   EXPECT_EQ(said[0].change, protocol::ModelChange::kCreated);
@@ -2085,7 +2087,7 @@ TEST(Application, InUseModeCommitsACandidateThatWinsOnHeldOutPoses) {
   ASSERT_TRUE(ack);
   EXPECT_EQ(ack->code, AckCode::kOk);
   EXPECT_EQ(rig.app->store().active().write_counter, 2u);
-  EXPECT_NEAR(rig.app->store().active().Ka[3], rig.sensor.Ka(1, 1), 300.0);
+  EXPECT_NEAR(rig.app->store().active().Ka[ka_index(1, 1)], rig.sensor.Ka(1, 1), 300.0);
   EXPECT_EQ(rig.app->state(), UnitState::kIdle);
 }
 

@@ -381,7 +381,7 @@ TEST(CalibrationRecord, OneValidationForStoreAndLoad) {
   bad[0].condition = std::nanf("");
   bad[1].sigma_Ka[2] = -1.0f;
   bad[2].sigma_Da[0] = -0.5f;
-  bad[3].Ka[3] = -5.6e5;
+  bad[3].Ka[ka_index(1, 1)] = -5.6e5;  // a scale
   bad[4].residual_rms_ug = std::numeric_limits<float>::infinity();
   bad[5].temperature_min_c = std::nanf("");  // half a range
   bad[6].temperature_max_c = std::nanf("");

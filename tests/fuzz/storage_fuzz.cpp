@@ -40,8 +40,9 @@ void check_loaded(const CalibrationRecord& r) {
                  static_cast<double>(r.sigma_Da[2]));
   }
   PSOCAL_FUZZ_CHECK(finite, "load() activated a record with a non-finite or negative field");
-  PSOCAL_FUZZ_CHECK(r.Ka[0] > 0 && r.Ka[3] > 0 && r.Ka[5] > 0,
-                    "load() activated a record with a non-positive diagonal");
+  bool diagonal = true;
+  for (int a = 0; a < 3; ++a) diagonal = diagonal && r.Ka[ka_index(a, a)] > 0;
+  PSOCAL_FUZZ_CHECK(diagonal, "load() activated a record with a non-positive diagonal");
 }
 
 CalibrationRecord record_from(fuzz::ByteReader& in) {
