@@ -60,12 +60,15 @@ AcquisitionReport acquire_and_calibrate(const Recording& recording,
   AcquisitionReport report;
   const NominalSensor<double>& nominal = settings.nominal;
 
-  DetectorConfig<double> detector_config = settings.detector;
+  DetectorConfig<double> detector_config;
+  static_cast<DetectorTuning<double>&>(detector_config) = settings.detector;
+  detector_config.kind = settings.sample_kind;
   detector_config.scale = nominal.scale;
   StaticDetector<double> detector;
   if (failed(report, detector.configure(detector_config), "detector configuration")) return report;
 
-  PoseSetConfig<double> set_config = settings.pose_set;
+  PoseSetConfig<double> set_config;
+  static_cast<PoseSetTuning<double>&>(set_config) = settings.pose_set;
   set_config.scale = nominal.scale;
   set_config.zero_g = nominal.zero_g;
   set_config.gravity = nominal.gravity;

@@ -282,7 +282,7 @@ std::vector<IntervalMean> interval_means(const Recording& recording,
 RecordingAnalysis analyse_recording(const Recording& recording, const AcquisitionReport& report,
                                     const AcquisitionSettings& settings, std::uint32_t seed) {
   RecordingAnalysis a;
-  a.intervals = interval_means(recording, report, settings.nominal, settings.detector.kind,
+  a.intervals = interval_means(recording, report, settings.nominal, settings.sample_kind,
                                settings.detector.window);
   const std::size_t n = a.intervals.size();
   if (n < 19) {

@@ -28,7 +28,7 @@ std::vector<Vec3<double>> schedule() {
 AcquisitionSettings pulse_settings() {
   AcquisitionSettings s;
   s.nominal = table2_nominal();
-  s.detector.kind = SampleKind::kAccumulated;
+  s.sample_kind = SampleKind::kAccumulated;
   return s;
 }
 
@@ -95,7 +95,7 @@ TEST(Acquisition, AdcStreamRepeatedAndShuffledMergesToTwelvePoses) {
   AcquisitionSettings settings;
   settings.nominal.scale.setConstant(4000.0);
   settings.nominal.zero_g.setConstant(32768.0);
-  settings.detector.kind = SampleKind::kLevel;
+  settings.sample_kind = SampleKind::kLevel;
   const AcquisitionReport r = acquire_and_calibrate(through_file(stream, config), settings);
   ASSERT_EQ(r.status, Status::kOk) << r.error;
   EXPECT_EQ(r.intervals.size(), 24u);
@@ -308,7 +308,7 @@ RecordingAnalysis analyse_adc_stream(double between_counts) {
   settings.nominal.scale.setConstant(4000.0);
   settings.nominal.zero_g.setConstant(32768.0);
   settings.nominal.bias_bound = 0.25;
-  settings.detector.kind = SampleKind::kLevel;
+  settings.sample_kind = SampleKind::kLevel;
   const Recording recording = through_file(stream, config);
   const AcquisitionReport report = acquire_and_calibrate(recording, settings);
   EXPECT_EQ(report.status, Status::kOk) << report.error;

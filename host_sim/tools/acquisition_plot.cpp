@@ -11,7 +11,7 @@ namespace psocal::sim::tool {
 std::string plot_acquisition(const std::string& directory, const Recording& recording,
                              const AcquisitionReport& report, const AcquisitionSettings& settings) {
   const NominalSensor<double>& n = settings.nominal;
-  const bool rate = settings.detector.kind == SampleKind::kAccumulated;
+  const bool rate = settings.sample_kind == SampleKind::kAccumulated;
   // A few thousand points per panel show the motion; more only make the file bigger.
   const std::size_t step = recording.samples.size() / 12000 + 1;
   std::ostringstream data;

@@ -29,7 +29,7 @@ AcquisitionSettings settings_from(const CalibrateOptions& o) {
   s.nominal.cross_axis_bound = o.cross_axis_bound;
   s.nominal.bias_bound = or_default(o.bias_bound_g, pulse ? 0.1 : 0.25);
   s.nominal.gravity = o.gravity;
-  s.detector.kind = pulse ? SampleKind::kAccumulated : SampleKind::kLevel;
+  s.sample_kind = pulse ? SampleKind::kAccumulated : SampleKind::kLevel;
   s.detector.window = o.window;
   s.detector.enter_ug = o.enter_ug;
   s.detector.exit_ug = o.exit_ug;

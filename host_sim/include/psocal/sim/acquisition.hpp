@@ -19,10 +19,12 @@ namespace psocal::sim {
 struct AcquisitionSettings {
   /// The data sheet. Its scale and zero_g also set the detector's and the pose set's units.
   NominalSensor<double> nominal{};
-  /// Window and thresholds; kind and scale are taken from here too (scale from nominal).
-  DetectorConfig<double> detector{};
-  /// Merging and sufficiency; scale, zero_g and gravity come from nominal.
-  PoseSetConfig<double> pose_set{};
+  /// How the recording's counts read (the detector's kind).
+  SampleKind sample_kind = SampleKind::kAccumulated;
+  /// Window and thresholds; the detector's scale is the nominal's.
+  DetectorTuning<double> detector{};
+  /// Merging and sufficiency; the pose set's scale, zero_g and gravity are the nominal's.
+  PoseSetTuning<double> pose_set{};
   QualityConfig<double> quality{};
   CalibratorConfig<double> calibrator{};
   std::uint32_t seed = 1;  ///< Seeds the swarm.
