@@ -250,7 +250,8 @@ class Application {
   /// A calibration run has begun and not ended: collecting, solving, or its result awaiting
   /// commit. Status frames (not heartbeats) go out, and kAbort applies.
   bool calibration_open() const;
-  /// Collecting, solving or storing: a new run must wait (kBusy), a commit too.
+  /// Collecting, solving or storing: kStartCalibration is answered kBusy, and so is a kCommit
+  /// with nothing to commit yet.
   bool collecting_solving_or_storing() const;
 
   Platform platform_;
