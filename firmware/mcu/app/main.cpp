@@ -131,6 +131,224 @@ void report_counters(const hal::SlcanLink& can, const hal::mps2::NorFlashStorage
   r.print();
 }
 
+std::uint32_t seed_from(hal::mps2::HostEntropy& entropy) {
+  std::uint32_t seed = 0;
+  entropy.fill(reinterpret_cast<std::uint8_t*>(&seed), sizeof seed);
+  return seed;
+}
+
+hal::mps2::EmulatedNorFlashConfig flash_config(const mcu::BootArgs& args) {
+  hal::mps2::EmulatedNorFlashConfig config;
+  config.power_loss_after = args.power_loss_after;
+  config.refuse_erase = args.flash_fails;
+  config.power_lost = on_power_lost;
+  config.sectors = hal::mps2::kLayoutSectors;
+  return config;
+}
+
+// The UART and its receive, transmit and overrun interrupts: from here bytes from the host
+// arrive.
+void start_uart() {
+  g_uart.start();
+  volatile std::uint32_t& iser0 = *reinterpret_cast<volatile std::uint32_t*>(kNvicIser0);
+  iser0 = (1u << kUart0RxIrq) | (1u << kUart0TxIrq) | (1u << kUartOverrunIrq);
+}
+
+// The spin loop runs two instructions a turn (subs, bne); rounded to the nearest whole.
+std::uint64_t instructions_per_tick(std::uint64_t spin_ticks) {
+  return spin_ticks == 0 ? 1 : (2u * kSpinIterations + spin_ticks / 2) / spin_ticks;
+}
+
+using App = firmware::Application<float>;
+
+// What the boot report says: what the unit found at power-up and what start() took.
+struct Boot {
+  bool entropy = false;
+  bool flash = false;
+  std::size_t key = 0;  // the device key's bytes; 0: none
+  bool temperature = false;
+  std::uint64_t spin_ticks = 0;
+  std::uint64_t instructions_per_tick = 1;
+  Status started = Status::kOk;
+  std::uint64_t start_began = 0;  // ticks since power-up
+  std::uint64_t start_ended = 0;
+};
+
+void report_boot(const App& app, const Boot& boot, const mcu::BootArgs& args) {
+  Report r;
+  r.text("boot").field("status", static_cast<unsigned>(boot.started))
+      .field("state", static_cast<unsigned>(app.state()))
+      .field("record", app.store().has_active() ? app.store().active().write_counter : 0u)
+      .field("previous", app.store().has_previous() ? app.store().previous().write_counter : 0u)
+      .field("calibrated", app.calibrated() ? 1u : 0u)
+      .field("last_error", static_cast<unsigned>(app.last_error()))
+      .field("flash", boot.flash ? 1u : 0u).field("key", boot.key)
+      .field("entropy", boot.entropy ? 1u : 0u)
+      .field("temperature", boot.temperature ? 1u : 0u).field("unknown_args", args.unknown)
+      .field("ticks_spin", boot.spin_ticks).field("spin_iterations", kSpinIterations)
+      .field("instructions_per_tick", boot.instructions_per_tick)
+      .field("ticks_start", boot.start_ended - boot.start_began)
+      .field("ticks_to_start", boot.start_ended);
+  r.print();
+}
+
+// One poll() timed, with the states it went between and what it did: the loop's reports are
+// made of these.
+struct Poll {
+  std::uint64_t before = 0;  // ticks since power-up
+  std::uint64_t after = 0;
+  std::uint64_t instructions = 0;
+  protocol::UnitState from = protocol::UnitState::kBoot;
+  protocol::UnitState to = protocol::UnitState::kBoot;
+  std::uint32_t frames = 0;    // received
+  std::uint32_t commands = 0;  // answered
+  std::uint32_t poses = 0;     // found
+};
+
+Poll timed_poll(App& app, protocol::UnitState from, std::uint64_t instructions_per_tick) {
+  const std::uint32_t poses_before = app.counters().poses;
+  const std::uint32_t frames_before = app.counters().frames_received;
+  const std::uint32_t commands_before = app.counters().commands;
+  Poll p;
+  p.from = from;
+  p.before = g_clock.ticks();
+  app.poll();
+  p.after = g_clock.ticks();
+  // The flash erases and programs while the loop sleeps: a poll never waits for it.
+  p.instructions = (p.after - p.before) * instructions_per_tick;
+  p.to = app.state();
+  p.frames = app.counters().frames_received - frames_before;
+  p.commands = app.counters().commands - commands_before;
+  p.poses = app.counters().poses - poses_before;
+  return p;
+}
+
+// What the poll loop keeps between polls for its reports.
+struct Watch {
+  std::uint64_t instructions_per_tick = 1;
+  std::uint64_t next_report_us = 0;
+  bool first_output_reported = false;
+  protocol::UnitState last_state = protocol::UnitState::kBoot;
+  std::uint64_t calibration_instructions = 0;  // of the calibration under way
+  std::uint64_t calibration_polls = 0;
+  std::uint64_t longest_poll_ticks = 0;
+  // The worst poll so far: its states, whether it found a pose, the frames it read.
+  protocol::UnitState worst_from = protocol::UnitState::kBoot;
+  protocol::UnitState worst_to = protocol::UnitState::kBoot;
+  bool worst_found_pose = false;
+  std::uint32_t worst_frames = 0;
+};
+
+// Before `stats` takes the poll in: it compares with the worst so far.
+void note_worst(Watch& w, const Poll& p, const mcu::PollStats& stats) {
+  if (p.instructions > stats.worst()) {
+    w.worst_from = p.from;
+    w.worst_to = p.to;
+    w.worst_found_pose = p.poses != 0;
+    w.worst_frames = p.frames;
+  }
+  if (p.after - p.before > w.longest_poll_ticks) w.longest_poll_ticks = p.after - p.before;
+}
+
+// Each poll over the bound, with its context.
+void report_slow(const Poll& p) {
+  if (p.instructions <= mcu::PollStats::kTarget) return;
+  Report r;
+  r.text("slow").field("instructions", p.instructions)
+      .field("from", static_cast<unsigned>(p.from))
+      .field("to", static_cast<unsigned>(p.to))
+      .field("frames", p.frames)
+      .field("commands", p.commands)
+      .field("poses", p.poses);
+  r.print();
+}
+
+void report_first_output(Watch& w, const App& app, const Poll& p) {
+  if (w.first_output_reported || !app.calibrated()) return;
+  w.first_output_reported = true;
+  Report r;
+  r.text("first_output").field("ticks", p.after)
+      .field("instructions", p.after * w.instructions_per_tick);
+  r.print();
+}
+
+// A poll that starts, continues or ends a calibration counts to it.
+void count_calibration(Watch& w, const Poll& p) {
+  if (calibrating(p.to) || calibrating(p.from)) {
+    w.calibration_instructions += p.instructions;
+    ++w.calibration_polls;
+  }
+}
+
+// A change of state, and the calibration's totals when it ends one.
+void report_state_change(Watch& w, const App& app, const Poll& p) {
+  if (p.to == p.from) return;
+  Report r;
+  r.text("state").field("from", static_cast<unsigned>(p.from))
+      .field("to", static_cast<unsigned>(p.to))
+      .field("last_error", static_cast<unsigned>(app.last_error()))
+      .field("record", app.store().has_active() ? app.store().active().write_counter : 0u);
+  r.print();
+  if (calibrating(p.from) && !calibrating(p.to)) {
+    r.text("calibration").field("polls", w.calibration_polls)
+        .field("instructions", w.calibration_instructions);
+    r.print();
+    w.calibration_instructions = 0;
+    w.calibration_polls = 0;
+  }
+  w.last_state = p.to;
+}
+
+void report_each_second(Watch& w, const App& app, const mcu::PollStats& stats,
+                        const hal::SlcanLink& can, const hal::mps2::NorFlashStorage& storage) {
+  const std::uint64_t now = g_clock.now_us();
+  if (now < w.next_report_us) return;
+  w.next_report_us = now + 1000000u;
+  Report r;
+  r.text("polls").field("count", stats.count()).field("worst", stats.worst())
+      .field("p99", stats.quantile(990)).field("above_50000", stats.above_target())
+      .field("p999", stats.quantile(999)).field("mean", stats.mean())
+      .field("worst_from", static_cast<unsigned>(w.worst_from))
+      .field("worst_to", static_cast<unsigned>(w.worst_to))
+      .field("worst_found_pose", w.worst_found_pose ? 1u : 0u)
+      .field("worst_frames", w.worst_frames)
+      .field("longest_us", w.longest_poll_ticks / g_clock.ticks_per_us())
+      .field("stack_used", board_stack_used());
+  r.print();
+  report_counters(can, storage, app.counters());
+}
+
+// Nothing to do until the next byte or the next millisecond: sleep (the UART and SysTick
+// interrupts wake the core). A solve keeps the loop busy.
+void sleep_unless_busy(protocol::UnitState state) {
+  if (state != protocol::UnitState::kSolving && g_uart.received() == 0) {
+    __asm__ volatile("dsb\n wfi" : : : "memory");
+  }
+}
+
+// The unit's life after start(): poll, measure each poll, report.
+[[noreturn]] void poll_forever(App& app, const hal::SlcanLink& can,
+                               const hal::mps2::NorFlashStorage& storage, mcu::PollStats& stats,
+                               std::uint64_t instructions_per_tick) {
+  Watch w;
+  w.instructions_per_tick = instructions_per_tick;
+  w.next_report_us = g_clock.now_us() + 1000000u;
+  w.last_state = app.state();
+  w.worst_from = w.last_state;
+  w.worst_to = w.last_state;
+  for (;;) {
+    const Poll p = timed_poll(app, w.last_state, instructions_per_tick);
+    note_worst(w, p, stats);
+    stats.add(p.instructions);
+    report_slow(p);
+    report_first_output(w, app, p);
+    count_calibration(w, p);
+    report_state_change(w, app, p);
+    report_each_second(w, app, stats, can, storage);
+    sleep_unless_busy(p.to);
+  }
+}
+
 }  // namespace
 
 // The unit never returns from main: destructors of its static objects never run, so their
@@ -155,148 +373,44 @@ extern "C" __attribute__((section(".vectors.irq"), used)) const Vector g_irq_vec
     UartOverrun_Handler, Unused_Handler, Unused_Handler, Unused_Handler,
 };
 
+// The unit's composition root. Its backends and the application are static objects here:
+// each shows by name in the image's symbols (app_footprint.py reads main::app, main::can and
+// the others) and stays alive for good, since main never returns.
 int main() {
   g_clock.start();
   char line[512];
   const mcu::BootArgs args =
       mcu::parse_boot_args(semihosting::command_line(line, sizeof line) ? line : "");
-
+  Boot boot;
   static hal::mps2::HostEntropy entropy;
-  const bool have_entropy = entropy.attach();
-  std::uint32_t seed = 0;
-  if (have_entropy) entropy.fill(reinterpret_cast<std::uint8_t*>(&seed), sizeof seed);
-
-  hal::mps2::EmulatedNorFlashConfig flash_config;
-  flash_config.power_loss_after = args.power_loss_after;
-  flash_config.refuse_erase = args.flash_fails;
-  flash_config.power_lost = on_power_lost;
-  flash_config.sectors = hal::mps2::kLayoutSectors;
-  static hal::mps2::EmulatedNorFlash flash(g_clock, flash_config);
-  const bool have_flash = flash.attach(args.flash);
+  boot.entropy = entropy.attach();
+  const std::uint32_t seed = boot.entropy ? seed_from(entropy) : 0;
+  static hal::mps2::EmulatedNorFlash flash(g_clock, flash_config(args));
+  boot.flash = flash.attach(args.flash);
   static hal::mps2::NorFlashStorage storage(flash, hal::mps2::kRecordFirstSector);
   static hal::mps2::NorFlashStorage thermal_storage(flash, hal::mps2::kThermalFirstSector);
-
   std::uint8_t key[hal::HmacAuthenticator::kMaxKey];
-  const std::size_t key_length = load_key(args.key, key, sizeof key);
-  static hal::HmacAuthenticator mac(key, key_length);
+  boot.key = load_key(args.key, key, sizeof key);
+  static hal::HmacAuthenticator mac(key, boot.key);
   std::memset(key, 0, sizeof key);
-
   static hal::SlcanLink can(g_uart, g_clock);
   static hal::mps2::BoardLines lines(args.strap, args.interlock);
   // `args` lives as long as the unit (main never returns): the sensor may hold its path.
-  const bool have_temperature = args.temperature[0] != '\0';
-  static hal::mps2::HostTemperature temperature(have_temperature ? args.temperature : nullptr);
+  boot.temperature = args.temperature[0] != '\0';
+  static hal::mps2::HostTemperature temperature(boot.temperature ? args.temperature : nullptr);
 
-  g_uart.start();
-  volatile std::uint32_t& iser0 = *reinterpret_cast<volatile std::uint32_t*>(kNvicIser0);
-  iser0 = (1u << kUart0RxIrq) | (1u << kUart0TxIrq) | (1u << kUartOverrunIrq);
-
-  const std::uint64_t spin_ticks = ticks_of_spin(kSpinIterations);
-  const std::uint64_t instructions_per_tick =
-      spin_ticks == 0 ? 1 : (2u * kSpinIterations + spin_ticks / 2) / spin_ticks;
+  start_uart();
+  boot.spin_ticks = ticks_of_spin(kSpinIterations);
+  boot.instructions_per_tick = instructions_per_tick(boot.spin_ticks);
 
   static firmware::Application<float> app(firmware::Platform{
-      g_clock, can, lines, storage, nullptr, key_length > 0 ? &mac : nullptr,
-      have_entropy ? &entropy : nullptr, have_temperature ? &temperature : nullptr,
+      g_clock, can, lines, storage, nullptr, boot.key > 0 ? &mac : nullptr,
+      boot.entropy ? &entropy : nullptr, boot.temperature ? &temperature : nullptr,
       &thermal_storage});
-  const std::uint64_t boot_start = g_clock.ticks();
-  const Status started = app.start(app_config(args, seed));
-  const std::uint64_t boot_end = g_clock.ticks();
-
-  Report r;
-  r.text("boot").field("status", static_cast<unsigned>(started))
-      .field("state", static_cast<unsigned>(app.state()))
-      .field("record", app.store().has_active() ? app.store().active().write_counter : 0u)
-      .field("previous", app.store().has_previous() ? app.store().previous().write_counter : 0u)
-      .field("calibrated", app.calibrated() ? 1u : 0u)
-      .field("last_error", static_cast<unsigned>(app.last_error()))
-      .field("flash", have_flash ? 1u : 0u).field("key", key_length)
-      .field("entropy", have_entropy ? 1u : 0u)
-      .field("temperature", have_temperature ? 1u : 0u).field("unknown_args", args.unknown)
-      .field("ticks_spin", spin_ticks).field("spin_iterations", kSpinIterations)
-      .field("instructions_per_tick", instructions_per_tick)
-      .field("ticks_start", boot_end - boot_start).field("ticks_to_start", boot_end);
-  r.print();
-
+  boot.start_began = g_clock.ticks();
+  boot.started = app.start(app_config(args, seed));
+  boot.start_ended = g_clock.ticks();
+  report_boot(app, boot, args);
   static mcu::PollStats stats;
-  std::uint64_t next_report = g_clock.now_us() + 1000000u;
-  bool first_output_reported = false;
-  protocol::UnitState last_state = app.state();
-  std::uint64_t calibration_instructions = 0;
-  std::uint64_t calibration_polls = 0;
-  std::uint64_t longest_poll_ticks = 0;
-  protocol::UnitState worst_from = last_state;
-  protocol::UnitState worst_to = last_state;
-  bool worst_found_pose = false;
-  std::uint32_t worst_frames = 0;
-  for (;;) {
-    const std::uint32_t poses_before = app.counters().poses;
-    const std::uint32_t frames_before = app.counters().frames_received;
-    const std::uint32_t commands_before = app.counters().commands;
-    const std::uint64_t before = g_clock.ticks();
-    app.poll();
-    const std::uint64_t after = g_clock.ticks();
-    // The flash erases and programs while the loop sleeps: a poll never waits for it.
-    const std::uint64_t instructions = (after - before) * instructions_per_tick;
-    if (instructions > stats.worst()) {
-      worst_from = last_state;
-      worst_to = app.state();
-      worst_found_pose = app.counters().poses != poses_before;
-      worst_frames = app.counters().frames_received - frames_before;
-    }
-    stats.add(instructions);
-    if (instructions > mcu::PollStats::kTarget) {  // each poll over the bound, with its context
-      r.text("slow").field("instructions", instructions)
-          .field("from", static_cast<unsigned>(last_state))
-          .field("to", static_cast<unsigned>(app.state()))
-          .field("frames", app.counters().frames_received - frames_before)
-          .field("commands", app.counters().commands - commands_before)
-          .field("poses", app.counters().poses - poses_before);
-      r.print();
-    }
-    if (after - before > longest_poll_ticks) longest_poll_ticks = after - before;
-    const protocol::UnitState state = app.state();
-    if (!first_output_reported && app.calibrated()) {
-      first_output_reported = true;
-      r.text("first_output").field("ticks", after).field("instructions", after * instructions_per_tick);
-      r.print();
-    }
-    if (calibrating(state) || calibrating(last_state)) {
-      calibration_instructions += instructions;
-      ++calibration_polls;
-    }
-    if (state != last_state) {
-      r.text("state").field("from", static_cast<unsigned>(last_state))
-          .field("to", static_cast<unsigned>(state))
-          .field("last_error", static_cast<unsigned>(app.last_error()))
-          .field("record", app.store().has_active() ? app.store().active().write_counter : 0u);
-      r.print();
-      if (calibrating(last_state) && !calibrating(state)) {
-        r.text("calibration").field("polls", calibration_polls)
-            .field("instructions", calibration_instructions);
-        r.print();
-        calibration_instructions = 0;
-        calibration_polls = 0;
-      }
-      last_state = state;
-    }
-    const std::uint64_t now = g_clock.now_us();
-    if (now >= next_report) {
-      next_report = now + 1000000u;
-      r.text("polls").field("count", stats.count()).field("worst", stats.worst())
-          .field("p99", stats.quantile(990)).field("above_50000", stats.above_target()).field("p999", stats.quantile(999))
-          .field("mean", stats.mean())
-          .field("worst_from", static_cast<unsigned>(worst_from))
-          .field("worst_to", static_cast<unsigned>(worst_to))
-          .field("worst_found_pose", worst_found_pose ? 1u : 0u).field("worst_frames", worst_frames).field("longest_us", longest_poll_ticks / g_clock.ticks_per_us())
-          .field("stack_used", board_stack_used());
-      r.print();
-      report_counters(can, storage, app.counters());
-    }
-    // Nothing to do until the next byte or the next millisecond: sleep (the UART and SysTick
-    // interrupts wake the core). A solve keeps the loop busy.
-    if (state != protocol::UnitState::kSolving && g_uart.received() == 0) {
-      __asm__ volatile("dsb\n wfi" : : : "memory");
-    }
-  }
+  poll_forever(app, can, storage, stats, boot.instructions_per_tick);
 }
