@@ -209,57 +209,80 @@ std::uint64_t ticks_of(const StepTicks& t, psocal::CalibrationPhase phase) {
   return t.by_phase[static_cast<std::size_t>(phase)];
 }
 
-int calibrate() {
-  board_write("psocal mcu: Table 2 calibration, Calibrator<float>, Cortex-M4F\n");
-  board_timer_start();
-  const std::uint64_t ticks_spin = board_ticks_of_spin(kSpinIterations);
+using Poses = std::array<psocal::Vec3<float>, kTable2PoseCount>;
 
-  const std::uint64_t t0 = board_ticks();
-  std::array<psocal::Vec3<float>, kTable2PoseCount> poses;
+// The Table 2 poses as the calibrator takes them.
+Poses table2_poses() {
+  Poses poses;
   for (std::size_t j = 0; j < kTable2PoseCount; ++j) {
     poses[j] = psocal::Vec3<float>(kTable2Poses[j][0], kTable2Poses[j][1], kTable2Poses[j][2]);
   }
+  return poses;
+}
+
+psocal::NominalSensor<float> table2_nominal() {
   psocal::NominalSensor<float> nominal;  // the Table 2 data sheet: 5.6e5 pulses/s per g
   nominal.scale.setConstant(5.6e5f);
-  psocal::Status status = g_problem.set({poses.data(), poses.size()}, nominal);
-  if (status == psocal::Status::kOk) {
-    status = g_calibrator.start(g_problem, psocal::CalibratorConfig<float>{},
-                                psocal::mcu::kTable2Seed);
-  }
-  const std::uint64_t t1 = board_ticks();
-  StepTicks guided;
-  if (status == psocal::Status::kOk) guided = run_steps();
-  if (status == psocal::Status::kOk) status = g_calibrator.result().status;
-  // Swarm phase, and the local work (closed form, polish, certificate) of the guided pipeline.
-  const std::uint64_t ticks_swarm = ticks_of(guided, psocal::CalibrationPhase::kSwarm);
-  const std::uint64_t ticks_closed_form = ticks_of(guided, psocal::CalibrationPhase::kClosedForm);
-  const std::uint64_t ticks_polish_only = ticks_of(guided, psocal::CalibrationPhase::kPolish);
-  const std::uint64_t ticks_certify = ticks_of(guided, psocal::CalibrationPhase::kCertify);
-  const psocal::CalibrationResult<float> result = g_calibrator.result();
+  return nominal;
+}
 
-  // The robust fit on the same poses with pose 3 corrupted by a 10 mg norm error.
-  poses[3] *= 1.01f;
+// The default (guided) calibration: its status, result and the ticks of its phases.
+struct GuidedRun {
+  psocal::Status status = psocal::Status::kOk;
+  std::uint64_t ticks_setup = 0;  // the poses made and set, the calibrator started
+  StepTicks steps;
+  psocal::CalibrationResult<float> result;
+};
+
+// `setup_began`: the ticks before the poses were made, where the setup's time starts.
+GuidedRun run_guided(const Poses& poses, const psocal::NominalSensor<float>& nominal,
+                     std::uint64_t setup_began) {
+  GuidedRun run;
+  run.status = g_problem.set({poses.data(), poses.size()}, nominal);
+  if (run.status == psocal::Status::kOk) {
+    run.status = g_calibrator.start(g_problem, psocal::CalibratorConfig<float>{},
+                                    psocal::mcu::kTable2Seed);
+  }
+  run.ticks_setup = board_ticks() - setup_began;
+  if (run.status == psocal::Status::kOk) run.steps = run_steps();
+  if (run.status == psocal::Status::kOk) run.status = g_calibrator.result().status;
+  run.result = g_calibrator.result();
+  return run;
+}
+
+// The robust fit: its status, its ticks in all and its longest step. Its result stays in
+// g_calibrator.
+struct RobustRun {
+  psocal::Status status = psocal::Status::kOk;
+  std::uint64_t ticks = 0;
+  StepTicks steps;
+};
+
+RobustRun run_robust(const Poses& poses, const psocal::NominalSensor<float>& nominal) {
   psocal::CalibratorConfig<float> robust_config;
   robust_config.robust = true;
-  std::uint64_t ticks_robust = 0;
-  StepTicks robust;
-  psocal::Status robust_status = g_robust_problem.set({poses.data(), poses.size()}, nominal);
-  if (robust_status == psocal::Status::kOk) {
-    robust_status = g_calibrator.start(g_robust_problem, robust_config, psocal::mcu::kTable2Seed);
+  RobustRun run;
+  run.status = g_robust_problem.set({poses.data(), poses.size()}, nominal);
+  if (run.status == psocal::Status::kOk) {
+    run.status = g_calibrator.start(g_robust_problem, robust_config, psocal::mcu::kTable2Seed);
   }
-  if (robust_status == psocal::Status::kOk) {
+  if (run.status == psocal::Status::kOk) {
     const std::uint64_t r0 = board_ticks();
-    robust = run_steps();
-    ticks_robust = board_ticks() - r0;
-    robust_status = g_calibrator.result().status;
+    run.steps = run_steps();
+    run.ticks = board_ticks() - r0;
+    run.status = g_calibrator.result().status;
   }
+  return run;
+}
 
+void print_parameters(const GuidedRun& guided) {
   Line line;
-  if (status == psocal::Status::kOk) {
+  if (guided.status == psocal::Status::kOk) {
     line.text("status ok").emit();
   } else {
-    line.text("status ").unsigned_decimal(static_cast<std::uint64_t>(status)).emit();
+    line.text("status ").unsigned_decimal(static_cast<std::uint64_t>(guided.status)).emit();
   }
+  const psocal::CalibrationResult<float>& result = guided.result;
   const char* const ka_keys[3][3] = {
       {"ka11", "ka12", "ka13"}, {nullptr, "ka22", "ka23"}, {nullptr, nullptr, "ka33"}};
   for (int i = 0; i < 3; ++i) {
@@ -272,27 +295,55 @@ int calibrate() {
   print_count("swarm_iterations", result.swarm_iterations);
   print_count("polish_iterations", result.polish_iterations);
   print_count("evaluations", result.evaluations);
+}
+
+void print_guided_ticks(const GuidedRun& guided, std::uint64_t ticks_spin) {
+  // Swarm phase, and the local work (closed form, polish, certificate) of the guided pipeline.
+  const std::uint64_t ticks_swarm = ticks_of(guided.steps, psocal::CalibrationPhase::kSwarm);
+  const std::uint64_t ticks_closed_form =
+      ticks_of(guided.steps, psocal::CalibrationPhase::kClosedForm);
+  const std::uint64_t ticks_polish_only = ticks_of(guided.steps, psocal::CalibrationPhase::kPolish);
+  const std::uint64_t ticks_certify = ticks_of(guided.steps, psocal::CalibrationPhase::kCertify);
   print_count("spin_iterations", kSpinIterations);
   print_count("ticks_spin", ticks_spin);
-  print_count("ticks_setup", t1 - t0);
+  print_count("ticks_setup", guided.ticks_setup);
   print_count("ticks_swarm", ticks_swarm);
   print_count("ticks_polish", ticks_closed_form + ticks_polish_only + ticks_certify);
   print_count("ticks_closed_form", ticks_closed_form);
   print_count("ticks_polish_only", ticks_polish_only);
   print_count("ticks_certify", ticks_certify);
-  print_count("ticks_step_max", guided.longest);
-  print_count("step_max_phase", guided.longest_phase);
-  print_count("certified", result.certificate.certified ? 1u : 0u);
-  print_real("region_sigma", result.certificate.region_sigma);
-  print_count("robust_status", static_cast<std::uint64_t>(robust_status));
+  print_count("ticks_step_max", guided.steps.longest);
+  print_count("step_max_phase", guided.steps.longest_phase);
+  print_count("certified", guided.result.certificate.certified ? 1u : 0u);
+  print_real("region_sigma", guided.result.certificate.region_sigma);
+}
+
+void print_robust(const RobustRun& robust) {
+  print_count("robust_status", static_cast<std::uint64_t>(robust.status));
   print_count("robust_rejected", g_calibrator.result().rejected_poses);
   print_count("robust_certified", g_calibrator.result().certificate.certified ? 1u : 0u);
-  print_count("ticks_robust", ticks_robust);
-  print_count("ticks_robust_step_max", robust.longest);
-  print_count("robust_step_max_phase", robust.longest_phase);
+  print_count("ticks_robust", robust.ticks);
+  print_count("ticks_robust_step_max", robust.steps.longest);
+  print_count("robust_step_max_phase", robust.steps.longest_phase);
+}
+
+int calibrate() {
+  board_write("psocal mcu: Table 2 calibration, Calibrator<float>, Cortex-M4F\n");
+  board_timer_start();
+  const std::uint64_t ticks_spin = board_ticks_of_spin(kSpinIterations);
+  const std::uint64_t setup_began = board_ticks();
+  Poses poses = table2_poses();
+  const psocal::NominalSensor<float> nominal = table2_nominal();
+  const GuidedRun guided = run_guided(poses, nominal, setup_began);
+  // The robust fit on the same poses with pose 3 corrupted by a 10 mg norm error.
+  poses[3] *= 1.01f;
+  const RobustRun robust = run_robust(poses, nominal);
+  print_parameters(guided);
+  print_guided_ticks(guided, ticks_spin);
+  print_robust(robust);
   print_count("stack_used", board_stack_used());
   print_count("stack_size", board_stack_size());
-  return status == psocal::Status::kOk ? 0 : 1;
+  return guided.status == psocal::Status::kOk ? 0 : 1;
 }
 #endif
 
