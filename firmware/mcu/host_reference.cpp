@@ -16,11 +16,16 @@
 #include <cmath>
 #include <cstdio>
 
-int main() {
-  using namespace psocal;
+namespace {
+
+using namespace psocal;
+using Poses = std::array<Vec3<double>, mcu::kTable2PoseCount>;
+
+// The image's pose table widened to double, after checking that it is the Table 2 sensor in
+// the twelve schedule poses rounded to float; false, with a message, when it is not.
+bool held_poses(Poses& poses) {
   const ForwardModel<double> truth = sim::table2_truth();
   const auto schedule = twelve_position_schedule<double>();
-  std::array<Vec3<double>, mcu::kTable2PoseCount> poses;
   for (std::size_t j = 0; j < mcu::kTable2PoseCount; ++j) {
     const Vec3<double> exact = truth.Ka * schedule[j] + truth.Da;
     for (int i = 0; i < 3; ++i) {
@@ -28,23 +33,15 @@ int main() {
       if (held != static_cast<float>(exact(i))) {
         std::fprintf(stderr, "table2_poses.hpp: pose %zu axis %d is %.9g, expected %.9g\n", j, i,
                      static_cast<double>(held), static_cast<double>(static_cast<float>(exact(i))));
-        return 1;
+        return false;
       }
       poses[j](i) = static_cast<double>(held);
     }
   }
+  return true;
+}
 
-  CalibrationProblem<double> problem;
-  NominalSensor<double> nominal;
-  nominal.scale.setConstant(5.6e5);
-  static Calibrator<double> calibrator;
-  if (problem.set({poses.data(), poses.size()}, nominal) != Status::kOk ||
-      calibrator.start(problem, CalibratorConfig<double>{}, mcu::kTable2Seed) != Status::kOk ||
-      calibrator.run() != Status::kOk) {
-    std::fprintf(stderr, "the double calibration failed\n");
-    return 1;
-  }
-  const CalibrationResult<double>& result = calibrator.result();
+void print_result(const CalibrationResult<double>& result) {
   std::printf("status ok\n");
   const char* const ka_keys[3][3] = {
       {"ka11", "ka12", "ka13"}, {nullptr, "ka22", "ka23"}, {nullptr, nullptr, "ka33"}};
@@ -56,5 +53,23 @@ int main() {
   std::printf("swarm_iterations %u\n", result.swarm_iterations);
   std::printf("polish_iterations %u\n", result.polish_iterations);
   std::printf("evaluations %u\n", result.evaluations);
+}
+
+}  // namespace
+
+int main() {
+  Poses poses;
+  if (!held_poses(poses)) return 1;
+  CalibrationProblem<double> problem;
+  NominalSensor<double> nominal;
+  nominal.scale.setConstant(5.6e5);
+  static Calibrator<double> calibrator;
+  if (problem.set({poses.data(), poses.size()}, nominal) != Status::kOk ||
+      calibrator.start(problem, CalibratorConfig<double>{}, mcu::kTable2Seed) != Status::kOk ||
+      calibrator.run() != Status::kOk) {
+    std::fprintf(stderr, "the double calibration failed\n");
+    return 1;
+  }
+  print_result(calibrator.result());
   return 0;
 }
