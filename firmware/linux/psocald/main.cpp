@@ -193,6 +193,32 @@ void poll_until_drained(firmware::Application<double>& app, linux_board::DrainWa
   }
 }
 
+// What the loop sleeps on: the signal first, the CAN socket second, then the GPIO pulse lines.
+std::vector<pollfd> watched_fds(int signal_fd, const Backends& b) {
+  std::vector<pollfd> fds{{signal_fd, POLLIN, 0}, {b.can->fd(), POLLIN, 0}};
+  if (b.gpio_pulses) {
+    for (int fd : b.gpio_pulses->fds()) fds.push_back({fd, POLLIN, 0});
+  }
+  return fds;
+}
+
+// Sends what the application queued; true when the socket took none of it, so that the loop
+// waits for it to become writable.
+bool flush_stalled(hal::SocketCanLink& can) {
+  const std::size_t queued = can.queued();
+  can.flush();
+  return queued > 0 && can.queued() >= queued;
+}
+
+// Pings the service watchdog at half its period, when the service has one (watchdog_us > 0).
+void ping_watchdog(linux_board::ServiceNotifier& notifier, const hal::Clock& clock,
+                   std::uint64_t watchdog_us, std::uint64_t& next_ping_us) {
+  if (watchdog_us > 0 && clock.now_us() >= next_ping_us) {
+    notifier.send("WATCHDOG=1");  // only a loop that runs pings
+    next_ping_us = clock.now_us() + watchdog_us / 2u;
+  }
+}
+
 // The loop of a started unit: sleeps in poll(2) on the signal, the CAN socket and the GPIO
 // lines, polls the application, flushes and pings the watchdog, logs what changed. The exit
 // status: 0 on a signal, 1 when poll(2) itself failed.
@@ -202,10 +228,7 @@ int serve(const DaemonConfig& config, firmware::Application<double>& app, Backen
   const std::uint64_t watchdog_us = notifier.watchdog_us();
   if (!notifier.send("READY=1")) log(kWarning, "sd_notify: %s", std::strerror(errno));
   std::uint64_t next_ping_us = clock.now_us();
-  std::vector<pollfd> fds{{signal_fd, POLLIN, 0}, {b.can->fd(), POLLIN, 0}};
-  if (b.gpio_pulses) {
-    for (int fd : b.gpio_pulses->fds()) fds.push_back({fd, POLLIN, 0});
-  }
+  std::vector<pollfd> fds = watched_fds(signal_fd, b);
   Logged logged{app.state(), app.last_error(), b.can->state()};
   log(kInfo, "state %s", protocol::to_string(logged.state));
   bool send_stalled = false;
@@ -223,13 +246,8 @@ int serve(const DaemonConfig& config, firmware::Application<double>& app, Backen
     }
     if ((fds[0].revents & POLLIN) && signalled(signal_fd)) break;
     poll_until_drained(app, link);
-    const std::size_t queued = b.can->queued();
-    b.can->flush();
-    send_stalled = queued > 0 && b.can->queued() >= queued;
-    if (watchdog_us > 0 && clock.now_us() >= next_ping_us) {
-      notifier.send("WATCHDOG=1");  // only a loop that runs pings
-      next_ping_us = clock.now_us() + watchdog_us / 2u;
-    }
+    send_stalled = flush_stalled(*b.can);
+    ping_watchdog(notifier, clock, watchdog_us, next_ping_us);
     log_changes(app, *b.can, logged);
   }
   b.can->flush();
