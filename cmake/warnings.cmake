@@ -9,7 +9,6 @@ target_compile_options(psocal_embedded_rules INTERFACE
   $<$<COMPILE_LANGUAGE:CXX>:-fno-exceptions -fno-rtti>)
 
 # clang (the fuzz preset): its -Wconversion also covers signedness, which gcc's does not, so
-# -Wno-sign-conversion keeps one rule for both. It also reports the swarm's arrays handed to
-# its base before they are constructed (only their addresses are taken): shown, not fatal.
+# -Wno-sign-conversion keeps one rule for both.
 target_compile_options(psocal_warnings INTERFACE
-  $<$<CXX_COMPILER_ID:Clang>:-Wno-sign-conversion -Wno-error=uninitialized>)
+  $<$<CXX_COMPILER_ID:Clang>:-Wno-sign-conversion>)

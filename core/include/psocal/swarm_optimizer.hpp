@@ -9,6 +9,7 @@
 #include "psocal/status.hpp"
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 
 namespace psocal {
@@ -139,28 +140,42 @@ class SwarmOptimizerBase {
   SwarmStop stop_ = SwarmStop::kNotStarted;
 };
 
+namespace detail {
+
+/// The arrays of a SwarmOptimizer. A base class listed before SwarmOptimizerBase, so that they
+/// are constructed before that base is handed their addresses.
+template <typename Scalar, int MaxDim, int Size>
+struct SwarmArrays {
+  static constexpr std::size_t kCells =
+      static_cast<std::size_t>(MaxDim) * static_cast<std::size_t>(Size);
+  std::array<Scalar, kCells> position{};
+  std::array<Scalar, kCells> velocity{};
+  std::array<Scalar, kCells> personal{};
+  std::array<Scalar, static_cast<std::size_t>(Size)> personal_cost{};
+  std::array<Scalar, static_cast<std::size_t>(MaxDim)> best{};
+  std::array<Scalar, static_cast<std::size_t>(MaxDim)> lower{};
+  std::array<Scalar, static_cast<std::size_t>(MaxDim)> upper{};
+  std::array<Scalar, static_cast<std::size_t>(MaxDim)> vmax{};
+};
+
+}  // namespace detail
+
 /// A swarm of `Size` particles for problems of up to `MaxDim` coordinates, storage inside.
 template <typename Scalar, int MaxDim, int Size>
-class SwarmOptimizer : public SwarmOptimizerBase<Scalar> {
+class SwarmOptimizer : private detail::SwarmArrays<Scalar, MaxDim, Size>,
+                       public SwarmOptimizerBase<Scalar> {
   static_assert(MaxDim >= 1, "a problem has at least one coordinate");
   static_assert(Size >= 2, "a swarm needs at least two particles");
+  using Arrays = detail::SwarmArrays<Scalar, MaxDim, Size>;
 
  public:
   SwarmOptimizer()
-      : SwarmOptimizerBase<Scalar>({position_.data(), velocity_.data(), personal_.data(),
-                                    personal_cost_.data(), best_.data(), lower_.data(),
-                                    upper_.data(), vmax_.data()},
-                                   MaxDim, Size) {}
-
- private:
-  std::array<Scalar, MaxDim * Size> position_{};
-  std::array<Scalar, MaxDim * Size> velocity_{};
-  std::array<Scalar, MaxDim * Size> personal_{};
-  std::array<Scalar, Size> personal_cost_{};
-  std::array<Scalar, MaxDim> best_{};
-  std::array<Scalar, MaxDim> lower_{};
-  std::array<Scalar, MaxDim> upper_{};
-  std::array<Scalar, MaxDim> vmax_{};
+      : Arrays(),
+        SwarmOptimizerBase<Scalar>(
+            {Arrays::position.data(), Arrays::velocity.data(), Arrays::personal.data(),
+             Arrays::personal_cost.data(), Arrays::best.data(), Arrays::lower.data(),
+             Arrays::upper.data(), Arrays::vmax.data()},
+            MaxDim, Size) {}
 };
 
 }  // namespace psocal
