@@ -125,6 +125,9 @@ Status closed_form(Span<Vec3<Scalar>> poses, Scalar gravity, NormalisedModel<Sca
   return calibration_from_algebraic(x, gravity, out);
 }
 
+// The check reads Scalar>> in the template arguments as a shift: Scalar is a type here, and
+// parentheses around it would not compile.
+// NOLINTBEGIN(bugprone-macro-parentheses)
 #define PSOCAL_CLOSED_FORM(Scalar)                                                              \
   template AlgebraicVector<Scalar> algebraic_row(const Vec3<Scalar>&);                          \
   template AlgebraicVector<Scalar> algebraic_parameters(const NormalisedModel<Scalar>&, Scalar); \
@@ -133,6 +136,7 @@ Status closed_form(Span<Vec3<Scalar>> poses, Scalar gravity, NormalisedModel<Sca
   template Status calibration_from_algebraic(const AlgebraicVector<Scalar>&, Scalar,            \
                                              NormalisedModel<Scalar>&);                         \
   template Status closed_form(Span<Vec3<Scalar>>, Scalar, NormalisedModel<Scalar>&);
+// NOLINTEND(bugprone-macro-parentheses)
 PSOCAL_CLOSED_FORM(float)
 PSOCAL_CLOSED_FORM(double)
 #undef PSOCAL_CLOSED_FORM

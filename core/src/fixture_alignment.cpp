@@ -18,7 +18,7 @@ bool wahba(const CalibrationProblem<Scalar>& problem, const NormalisedModel<Scal
   }
   const Eigen::JacobiSVD<Mat3<Scalar>, Eigen::NoQRPreconditioner> svd(
       B, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Vec3<Scalar> s = svd.singularValues();
+  const Vec3<Scalar>& s = svd.singularValues();
   if (!(s(1) > Scalar(1e-6) * s(0))) return false;
   Vec3<Scalar> d(Scalar(1), Scalar(1), (svd.matrixU() * svd.matrixV().transpose()).determinant());
   rotation = svd.matrixU() * d.asDiagonal() * svd.matrixV().transpose();

@@ -45,11 +45,11 @@ std::uint32_t crc32(const std::uint8_t* data, std::size_t length) {
 void serialise(const CalibrationRecord& r, std::uint8_t (&out)[kRecordSize]) {
   std::memset(out, 0, kRecordSize);
   put_header(out, kRecordMagic, kRecordVersion, static_cast<std::uint16_t>(kRecordSize), r.write_counter);
-  for (int i = 0; i < 6; ++i) {
+  for (std::size_t i = 0; i < 6; ++i) {
     put_f64(out + kKaAt + 8 * i, r.Ka[i]);
     put_f32(out + kSigmaKaAt + 4 * i, r.sigma_Ka[i]);
   }
-  for (int i = 0; i < 3; ++i) {
+  for (std::size_t i = 0; i < 3; ++i) {
     put_f64(out + kDaAt + 8 * i, r.Da[i]);
     put_f32(out + kSigmaDaAt + 4 * i, r.sigma_Da[i]);
   }
@@ -96,11 +96,11 @@ Status deserialise(const std::uint8_t (&in)[kRecordSize], CalibrationRecord& out
   if (!current && !version1) return Status::kCorruptRecord;
   CalibrationRecord r;
   r.write_counter = get_u32(in + kCounterAt);
-  for (int i = 0; i < 6; ++i) {
+  for (std::size_t i = 0; i < 6; ++i) {
     r.Ka[i] = get_f64(in + kKaAt + 8 * i);
     r.sigma_Ka[i] = get_f32(in + kSigmaKaAt + 4 * i);
   }
-  for (int i = 0; i < 3; ++i) {
+  for (std::size_t i = 0; i < 3; ++i) {
     r.Da[i] = get_f64(in + kDaAt + 8 * i);
     r.sigma_Da[i] = get_f32(in + kSigmaDaAt + 4 * i);
   }

@@ -23,7 +23,6 @@ namespace {
 using nlohmann::json;
 using protocol::AckCode;
 using protocol::Opcode;
-using protocol::UnitState;
 
 
 double now_s() {

@@ -53,10 +53,12 @@ void SlcanLink::take_bytes() {
 void SlcanLink::take_byte(char c) {
   if (c == kDone) {
     end_line();
-  } else if (c == '\n' && line_length_ == 0 && !discarding_) {
-    // A \r\n host: the \n after a line is not a line of its own.
-  } else if (discarding_) {
-  } else if (line_length_ == kMaxLine) {
+    return;
+  }
+  // An overlong line is dropped up to its end; from a \r\n host, the \n after a line is not a
+  // line of its own.
+  if (discarding_ || (c == '\n' && line_length_ == 0)) return;
+  if (line_length_ == kMaxLine) {
     discarding_ = true;
   } else {
     line_[line_length_++] = c;
