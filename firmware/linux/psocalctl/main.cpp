@@ -9,6 +9,8 @@
 #include "fleet.hpp"
 
 #include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
 
 #include <string>
 
@@ -145,9 +147,8 @@ int run_unit_command(const CommandLine& c, Session& session) {
   return kExitUsage;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+// The command line's run; main() turns an exception from it into kExitInternal.
+int run_main(int argc, char** argv) {
   CommandLine c;
   CLI::App cli{"psocalctl: command a psocal unit over SocketCAN"};
   add_common_options(cli, c.o);
@@ -169,4 +170,17 @@ int main(int argc, char** argv) {
   }
   Session session(std::move(link), c.o);
   return run_unit_command(c, session);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run_main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "psocalctl: %s\n", e.what());
+  } catch (...) {
+    std::fputs("psocalctl: unknown exception\n", stderr);
+  }
+  return kExitInternal;
 }

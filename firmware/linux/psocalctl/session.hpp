@@ -21,6 +21,7 @@ enum ExitCode : int {
   kExitTimeout = 3,
   kExitRefused = 4,
   kExitCalibrationFailed = 5,
+  kExitInternal = 6,  ///< An exception (out of memory, an I/O or JSON error): printed.
 };
 
 struct Options {

@@ -22,6 +22,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <memory>
 #include <vector>
 
@@ -274,9 +275,8 @@ int run(const DaemonConfig& config) {
   return exit_status;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+// The daemon's run; main() turns an exception from it into exit status 1.
+int run_main(int argc, char** argv) {
   CLI::App cli{"psocal unit daemon: in-field accelerometer calibration over CAN"};
   std::string config_path = "/etc/psocal/psocald.json";
   std::string interface_override;
@@ -292,4 +292,17 @@ int main(int argc, char** argv) {
   }
   if (!interface_override.empty()) config.can_interface = interface_override;
   return run(config);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run_main(argc, argv);
+  } catch (const std::exception& e) {
+    log(kError, "exception: %s", e.what());
+  } catch (...) {
+    log(kError, "unknown exception");
+  }
+  return 1;  // a failure, so that systemd's Restart=on-failure restarts it
 }
