@@ -16,9 +16,12 @@ using namespace layout;
 // Field offsets of the layout; the static_assert below keeps them and the size in step.
 constexpr std::size_t kCountAt = 12, kModelPointsAt = 13, kOrderAt = 14;
 constexpr std::size_t kReferenceAt = 24, kMinAt = 32, kMaxAt = 40, kCoefficientAt = 48;
-constexpr std::size_t kCoefficients = kThermalParameters * (kMaxThermalOrder + 1);
+constexpr std::size_t kParameters = kThermalParameters;
+constexpr std::size_t kCoefficients = kParameters * (kMaxThermalOrder + 1);
 constexpr std::size_t kPointsAt = kCoefficientAt + 8 * kCoefficients;
-constexpr std::size_t kPointSize = 4 + 8 * kThermalParameters + 4 * kThermalParameters;
+// A point: its temperature (4 bytes), its values (8 each), then their sigmas (4 each).
+constexpr std::size_t kPointSigmaAt = 4 + 8 * kParameters;
+constexpr std::size_t kPointSize = kPointSigmaAt + 4 * kParameters;
 constexpr std::size_t kCrcAt = kPointsAt + kPointSize * kThermalRecordPoints;
 static_assert(kOrderAt + kThermalParameters <= kReferenceAt, "orders overlap the reference");
 static_assert(kCrcAt + 4 == kThermalRecordSize, "thermal layout and size disagree");
@@ -97,7 +100,7 @@ void put_point(std::uint8_t* q, const ThermalRecordPoint& point) {
   put_f32(q, point.temperature_c);
   for (int p = 0; p < kThermalParameters; ++p) {
     put_f64(q + 4 + 8 * static_cast<std::size_t>(p), point.value[p]);
-    put_f32(q + 4 + 8 * kThermalParameters + 4 * static_cast<std::size_t>(p), point.sigma[p]);
+    put_f32(q + kPointSigmaAt + 4 * static_cast<std::size_t>(p), point.sigma[p]);
   }
 }
 
@@ -155,7 +158,7 @@ Status deserialise(const std::uint8_t (&in)[kThermalRecordSize], ThermalRecord& 
     r.points[i].temperature_c = get_f32(q);
     for (int p = 0; p < kThermalParameters; ++p) {
       r.points[i].value[p] = get_f64(q + 4 + 8 * static_cast<std::size_t>(p));
-      r.points[i].sigma[p] = get_f32(q + 4 + 8 * kThermalParameters + 4 * static_cast<std::size_t>(p));
+      r.points[i].sigma[p] = get_f32(q + kPointSigmaAt + 4 * static_cast<std::size_t>(p));
     }
   }
   const ThermalFault found = check(r);
