@@ -13,6 +13,8 @@ option(PSOCAL_SANITIZE "Sanitizer build: skip the heavy statistical tests" OFF)
 # leave out what only the development host runs: psocal-sim and its tests, the benchmarks and
 # the fuzz replays (the host and sanitize builds run those).
 option(PSOCAL_BUILD_TOOLS "Build psocal-sim, its tests, the benchmarks and the fuzz replays" ON)
+# The lint tests (cmake/lint.cmake): clang-format's check and clang-tidy; the host preset.
+option(PSOCAL_LINT "Register the lint tests (clang-format-14, clang-tidy-14)" OFF)
 option(PSOCAL_FUZZ "Also build the libFuzzer targets of tests/fuzz (clang, the fuzz preset)" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
@@ -35,6 +37,9 @@ if(PSOCAL_BUILD_HOST)
   enable_testing()
   add_subdirectory(host_sim)
   add_subdirectory(tests)
+  if(PSOCAL_LINT)
+    include(cmake/lint.cmake)
+  endif()
 endif()
 
 # Footprint report of the bare-metal build (`cmake --build --preset cortex-m4f --target size`).
