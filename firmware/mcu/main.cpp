@@ -16,8 +16,9 @@
 //   ticks_step_max, step_max_phase   the longest single Calibrator::step() (one poll's work)
 //                              and the CalibrationPhase it started in
 //   certified, region_sigma    the guided result's certificate
-//   robust_*, ticks_robust, ticks_robust_step_max, robust_step_max_phase   the robust fit of the same poses with
-//                              pose 3 given a 10 mg norm error: status, rejected-pose mask
+//   robust_*, ticks_robust, ticks_robust_step_max, robust_step_max_phase
+//                              the robust fit of the same poses with pose 3 given a 10 mg
+//                              norm error: status, rejected-pose mask
 //   stack_used, stack_size     bytes
 // Under QEMU's -icount shift=0 every instruction advances virtual time by the same amount, so
 // ticks_spin turns ticks into instructions. Exit status: 0 for a calibration with status kOk,

@@ -17,7 +17,8 @@ std::string plot_acquisition(const std::string& directory, const Recording& reco
                              const AcquisitionReport& report, const AcquisitionSettings& settings);
 
 /// calibrate --analyse --plot: each interval's norm residual under the linear and the K2
-/// model, with the white-noise, block-averaged and total (with between-interval) 1-sigma. Returns the PNG's path.
+/// model, with the white-noise, block-averaged and total (with between-interval) 1-sigma.
+/// Returns the PNG's path.
 std::string plot_recording_analysis(const std::string& directory,
                                     const RecordingAnalysis& analysis);
 

@@ -61,7 +61,8 @@ enum class CalibrationPhase : std::uint8_t {
   kFailed,  ///< result().status says why.
   kClosedForm,  ///< Folding poses into the algebraic fit.
   kCertify,     ///< Computing the certificate of the polished result.
-  kRobustSeed,  ///< Robust fit: the exact outlier search (a bounded part per step), the swarm's seed.
+  /// Robust fit: the exact outlier search (a bounded part per step), the swarm's seed.
+  kRobustSeed,
 };
 
 template <typename Scalar>

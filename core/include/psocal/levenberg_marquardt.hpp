@@ -19,8 +19,9 @@ struct PolishConfig {
 template <typename Scalar>
 class LevenbergMarquardt {
  public:
-  /// Starts from theta (dimension(p) entries), which is copied; kOk when started. kInvalidArgument for a zero
-  /// budget or an empty problem; kNonFiniteInput when theta or its cost is not finite.
+  /// Starts from theta (dimension(p) entries), which is copied; kOk when started.
+  /// kInvalidArgument for a zero budget or an empty problem; kNonFiniteInput when theta or its
+  /// cost is not finite.
   Status start(const CalibrationProblem<Scalar>& problem, Parameterization p, const Scalar* theta,
                const PolishConfig<Scalar>& config);
   /// One damped Gauss-Newton iteration, or half of an accepted one: the step that accepts a

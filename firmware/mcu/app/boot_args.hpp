@@ -1,6 +1,8 @@
 // The image's boot arguments (QEMU: -semihosting-config ...,arg=WORD,...), `key=value` words:
-//   flash=PATH      the NOR flash image file (created erased when missing); default psocal-flash.bin
-//   key=PATH        the device key, hex text as psocald's key file; none: challenge-response off
+//   flash=PATH      the NOR flash image file (created erased when missing); default
+//                   psocal-flash.bin
+//   key=PATH        the device key, hex text as psocald's key file; none: challenge-response
+//                   off
 //   temperature=PATH the chip temperature, a host file of millidegrees C (hal/mps2
 //                   HostTemperature, re-read at each reading); none: the unit has no sensor
 //   node=N          CAN node id, 0..15 (default 3)

@@ -36,7 +36,8 @@ std::vector<IntervalMean> interval_means(const Recording& recording,
                                          std::size_t trim);
 
 /// Terms beyond the linear model f = K n - f0 (K upper triangular). With them
-/// f = K q(n, t) - f0, q_i = n_i + k2_i n_i^2 + sum_{j != i} c_ij n_i n_j + d_i (t - t_mid) / 100 s,
+///   f = K q(n, t) - f0,
+///   q_i = n_i + k2_i n_i^2 + sum_{j != i} c_ij n_i n_j + d_i (t - t_mid) / 100 s,
 /// in the sensor's own axes, so K's triangular form still fixes the rotation.
 enum ModelTerms : unsigned {
   kLinear = 0,
