@@ -2,11 +2,15 @@
 # Debian packages it needs and lacks (as root, or through sudo).
 
 SHELL := /bin/bash
-PACKAGES := cmake ninja-build g++ pkg-config \
+# What configuring the host preset and building psocal-sim need (make sim installs these only).
+SIM_PACKAGES := cmake ninja-build g++ pkg-config python3 \
 	libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev \
-	libcli11-dev nlohmann-json3-dev gnuplot-nox libmbedtls-dev libceres-dev \
+	libcli11-dev nlohmann-json3-dev libmbedtls-dev libgpiod-dev
+PACKAGES := $(SIM_PACKAGES) gnuplot-nox libceres-dev \
 	gcc-arm-none-eabi binutils-arm-none-eabi libnewlib-arm-none-eabi \
 	libstdc++-arm-none-eabi-newlib
+# The lint tests of the host preset and make format (docs/development.md).
+PACKAGES += clang-format-14 clang-tidy-14
 # The Linux board (hal/socketcan, hal/gpiod, psocald) and its real-kernel rig (tests/rig):
 # libgpiod, CAN tools, and User-Mode Linux with busybox's insmod for the CAN modules.
 PACKAGES += libgpiod-dev gpiod can-utils iproute2 user-mode-linux busybox-static jq
@@ -31,7 +35,20 @@ PACKAGES += clang-14 libclang-rt-14-dev
 # How long `make fuzz` runs each target, seconds.
 FUZZ_SECONDS ?= 600
 
-.PHONY: all deps build sim test rig-long bench size footprint figures fuzz clean
+# Installs those of the Debian packages $(1) that are missing (as root, or through sudo).
+define install-missing
+@missing=$$(for p in $(1); do \
+    dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; \
+  done); \
+if [ -n "$$missing" ]; then \
+  echo "installing:" $$missing; \
+  if [ "$$(id -u)" -eq 0 ]; then sudo=; else sudo=sudo; fi; \
+  $$sudo apt-get update -qq && \
+  DEBIAN_FRONTEND=noninteractive $$sudo apt-get install -y -qq --no-install-recommends $$missing; \
+fi
+endef
+
+.PHONY: all deps sim-deps build sim test rig-long bench size footprint figures fuzz format clean
 
 all: build
 
@@ -41,15 +58,7 @@ deps:
 	  if [ "$$(id -u)" -eq 0 ]; then sudo=; else sudo=sudo; fi; \
 	  echo "adding architecture $$a"; $$sudo dpkg --add-architecture $$a; \
 	done
-	@missing=$$(for p in $(PACKAGES); do \
-	    dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; \
-	  done); \
-	if [ -n "$$missing" ]; then \
-	  echo "installing:" $$missing; \
-	  if [ "$$(id -u)" -eq 0 ]; then sudo=; else sudo=sudo; fi; \
-	  $$sudo apt-get update -qq && \
-	  DEBIAN_FRONTEND=noninteractive $$sudo apt-get install -y -qq --no-install-recommends $$missing; \
-	fi
+	$(call install-missing,$(PACKAGES))
 	@# Node.js runs the independent DBC decoder (candied, pinned in package-lock.json).
 	@if ! command -v node >/dev/null || ! command -v npm >/dev/null; then \
 	  if [ "$$(id -u)" -eq 0 ]; then sudo=; else sudo=sudo; fi; \
@@ -64,9 +73,14 @@ build: deps
 	cmake --preset host
 	cmake --build --preset host
 
-# Only what psocal-sim needs, not the tests and benchmarks.
-sim: deps
-	cmake --preset host
+sim-deps:
+	$(call install-missing,$(SIM_PACKAGES))
+
+# Only what psocal-sim needs: its packages (no emulators, cross toolchains or kernels) and its
+# target (not the tests and benchmarks). The lint tests are left unregistered: they need
+# packages make sim does not install.
+sim: sim-deps
+	cmake --preset host -DPSOCAL_LINT=OFF
 	cmake --build --preset host --target psocal-sim
 	./build/host/bin/psocal-sim table2
 
@@ -122,6 +136,11 @@ fuzz: deps
 	cmake --preset fuzz
 	cmake --build --preset fuzz
 	tests/fuzz/run.sh build/fuzz $(FUZZ_SECONDS)
+
+# Rewrites the project's sources with clang-format-14 and .clang-format; the file list is
+# cmake/lint/format.cmake's, which the lint.format test checks.
+format: deps
+	cmake -DMODE=fix -P cmake/lint/format.cmake
 
 clean:
 	rm -rf build
