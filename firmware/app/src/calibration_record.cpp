@@ -11,8 +11,9 @@ namespace {
 using namespace layout;
 
 // Field offsets of the layout; the static_assert below keeps them and kRecordSize in step.
-constexpr std::size_t kKaAt = 16, kDaAt = kKaAt + 6 * 8, kSigmaKaAt = kDaAt + 3 * 8;
-constexpr std::size_t kSigmaDaAt = kSigmaKaAt + 6 * 4, kResidualAt = kSigmaDaAt + 3 * 4;
+constexpr std::size_t kF64 = 8, kF32 = 4;  // bytes of a double, of a float
+constexpr std::size_t kKaAt = 16, kDaAt = kKaAt + 6 * kF64, kSigmaKaAt = kDaAt + 3 * kF64;
+constexpr std::size_t kSigmaDaAt = kSigmaKaAt + 6 * kF32, kResidualAt = kSigmaDaAt + 3 * kF32;
 constexpr std::size_t kConditionAt = kResidualAt + 4, kVerdictAt = kConditionAt + 4;
 constexpr std::size_t kPosesAt = kVerdictAt + 1;
 // Version 1 ends with its CRC here; version 2 puts the temperatures there and its CRC after.
