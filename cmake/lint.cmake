@@ -14,9 +14,9 @@ add_test(NAME lint.format
                  -P ${PROJECT_SOURCE_DIR}/cmake/lint/format.cmake)
 set_tests_properties(lint.format PROPERTIES LABELS lint COST 1)
 
-# clang-tidy takes about 10 s of CPU for a translation unit that includes Eigen. Two tests of
-# about equal cost, so that ctest -j2 runs them side by side: core/ with the firmware's
-# portable code, and the HAL backends with the Linux board's tools.
+# clang-tidy: about 340 s of CPU for the 51 translation units (Eigen's headers are most of it).
+# Two tests of about equal cost, so that ctest -j2 runs them side by side: core/ with the
+# firmware's portable code, and the HAL backends with the Linux board's tools.
 set(_tidy ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/cmake/lint/clang_tidy.py
     ${PSOCAL_CLANG_TIDY} ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 add_test(NAME lint.tidy.core
