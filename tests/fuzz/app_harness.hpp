@@ -134,6 +134,7 @@ class Harness {
     app_.emplace(Platform{clock_, can_, io_, storage_, nullptr, nullptr});
     PSOCAL_FUZZ_CHECK(app_->start(config_) == Status::kOk, "start() refused the configuration");
     self_run_ = app_->state() == UnitState::kCollecting;
+    auto_run_ = false;
     const bool reads_ok = !storage_.fail_reads;
     if (reads_ok && expected_store_known_) {
       PSOCAL_FUZZ_CHECK(app_->store().has_active() == expected_store_.stored,
@@ -252,10 +253,12 @@ class Harness {
   void deliver(const hal::CanFrame& f) {
     can_.inbox.push_back(f);
     if (is_for_us(f, protocol::Function::kCommand)) {
-      expected_.emplace_back(f.length > 0 ? f.data[0] : 0, f.length > 1 ? f.data[1] : 0);
+      expected_.push_back({f.length > 0 ? f.data[0] : std::uint8_t{0},
+                           f.length > 1 ? f.data[1] : std::uint8_t{0},
+                           f.length > 2 ? f.data[2] : std::uint8_t{0}});
       ++queued_commands_;
     } else if (is_for_us(f, protocol::Function::kAuthResponse)) {
-      expected_.emplace_back(kAnyOpcode, f.length > 0 ? f.data[0] : 0);
+      expected_.push_back({kAnyOpcode, f.length > 0 ? f.data[0] : std::uint8_t{0}, 0});
       ++queued_commands_;
     }
   }
@@ -304,7 +307,7 @@ class Harness {
 
   void poll(std::uint32_t advance_ms) {
     clock_.advance_ms(advance_ms);
-    const bool self_run = self_run_;
+    const bool self_run = self_run_ || auto_run_;
     const std::size_t inbox_before = can_.inbox.size();
     std::size_t commands_read = 0;
     for (std::size_t i = 0; i < inbox_before && i < kMaxFramesRead; ++i) {
@@ -332,7 +335,7 @@ class Harness {
     // Answers: exactly one per command, paired by opcode and tag as a host pairs them
     // (docs/can-protocol.md). Not necessarily in order: a command whose write runs is answered
     // when the write ends, and commands read meanwhile are answered at once.
-    bool change_acked = false, reset_run = false;
+    bool change_acked = false, reset_run = false, auto_started = false;
     for (std::size_t i = sent_before; i < can_.sent.size(); ++i) {
       const protocol::Frame f = protocol::to_protocol(can_.sent[i]);
       PSOCAL_FUZZ_CHECK(f.id <= 0x7FFu && protocol::node_of(f.id) == kNode,
@@ -340,10 +343,11 @@ class Harness {
       protocol::AckFrame ack;
       if (protocol::decode(f, ack) != protocol::DecodeError::kOk) continue;
       const auto want = std::find_if(expected_.begin(), expected_.end(), [&](const auto& e) {
-        return (e.first == kAnyOpcode || static_cast<std::uint8_t>(ack.opcode) == e.first) &&
-               ack.tag == e.second;
+        return (e.opcode == kAnyOpcode || static_cast<std::uint8_t>(ack.opcode) == e.opcode) &&
+               ack.tag == e.tag;
       });
       PSOCAL_FUZZ_CHECK(want != expected_.end(), "an answer to no outstanding command");
+      const std::uint8_t arg0 = want->arg0;
       expected_.erase(want);
       if (ack.tag == tag_) last_ack_ = ack.code;
       if (ack.code != AckCode::kOk) continue;
@@ -355,7 +359,17 @@ class Harness {
           change_acked = true;
           break;
         case Opcode::kStartCalibration:
-        case Opcode::kAbort: reset_run = true; break;
+          // An auto-committing start is the commit decided in advance (docs/security.md): it
+          // is authorised when it is asked for, and its run may then commit on its own.
+          PSOCAL_FUZZ_CHECK((arg0 & protocol::kStartAutoCommit) == 0 || io_.interlock,
+                            "ok to an auto-committing start without authorisation");
+          reset_run = true;
+          auto_started = (arg0 & protocol::kStartAutoCommit) != 0;
+          break;
+        case Opcode::kAbort:
+          reset_run = true;
+          auto_started = false;
+          break;
         default: break;
       }
     }
@@ -380,6 +394,10 @@ class Harness {
     if (reset_run || (app_->state() != UnitState::kCollecting &&
                       app_->state() != UnitState::kSolving)) {
       self_run_ = false;
+    }
+    if (reset_run) auto_run_ = auto_started;
+    if (app_->state() != UnitState::kCollecting && app_->state() != UnitState::kSolving) {
+      auto_run_ = false;
     }
   }
 
@@ -431,9 +449,15 @@ class Harness {
   Snapshot last_{};
   bool expected_store_known_ = false;
   Snapshot expected_store_{};
-  std::deque<std::pair<std::uint8_t, std::uint8_t>> expected_;
+  struct Outstanding {
+    std::uint8_t opcode;  ///< kAnyOpcode for a challenge response
+    std::uint8_t tag;
+    std::uint8_t arg0;  ///< the command's first argument (a start's auto-commit flag)
+  };
+  std::deque<Outstanding> expected_;
   std::size_t queued_commands_ = 0;
-  bool self_run_ = false;
+  bool self_run_ = false;  ///< a power-up self-calibration runs: it may commit on its own
+  bool auto_run_ = false;  ///< an authorised auto-committing start's run: the same
   std::uint32_t solving_polls_ = 0;
   psocal::testing::PulseAccumulator pulses_;  // fractions carried between gates
   std::uint16_t sequence_ = 0;
