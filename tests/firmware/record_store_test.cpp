@@ -454,5 +454,32 @@ TEST(CalibrationStore, AFailedWriteAndFailedRecoveryReadThenARetryDoesNotRollBac
   EXPECT_EQ(after_reboot.previous().Ka[0], 2.0e5) << "the record active before is kept";
 }
 
+// A factory reset after a boot whose read failed: the store does not know which slot is
+// active, so it must read the medium before erasing, or a torn erase may hit the active
+// record first (found by the app fuzz target).
+TEST(CalibrationStore, AnEraseAfterAFailedBootReadReadsFirstAndKeepsTheActiveRecordIfTorn) {
+  for (int tear = 0; tear < static_cast<int>(kRecordSize); tear += 7) {
+    hal::StorageFake storage;
+    {
+      CalibrationStore store(storage);
+      ASSERT_EQ(store.load(), Status::kOk);
+      ASSERT_EQ(store.store(sample_record(1.0e5)), Status::kOk);  // slot 0, counter 1
+    }
+    CalibrationStore store(storage);  // a reboot whose read fails
+    storage.fail_reads = true;
+    ASSERT_EQ(store.load(), Status::kStorageFailed);
+    const int writes = storage.writes;
+    EXPECT_EQ(store.erase(), Status::kStorageFailed) << "the slots cannot be read";
+    EXPECT_EQ(storage.writes, writes) << "nothing erased while the slots are unknown";
+    storage.fail_reads = false;
+    storage.tear_at = tear;
+    EXPECT_EQ(store.erase(), Status::kStorageFailed) << "tear at " << tear;
+    CalibrationStore after_reboot(storage);
+    ASSERT_EQ(after_reboot.load(), Status::kOk);
+    ASSERT_TRUE(after_reboot.has_active()) << "tear at " << tear;
+    EXPECT_EQ(after_reboot.active().Ka[0], 1.0e5);
+  }
+}
+
 }  // namespace
 }  // namespace psocal::firmware

@@ -483,6 +483,32 @@ TEST(ThermalStore, AFailedLoadBlocksWritesAndAFailedWriteKeepsTheModel) {
   EXPECT_EQ(blind.active().write_counter, 3u);  // above the newest: no rollback
 }
 
+// As the calibration store: an erase after a failed boot read reads the slots first, so a
+// torn erase never hits the active model first.
+TEST(ThermalStore, AnEraseAfterAFailedBootReadReadsFirstAndKeepsTheModelIfTorn) {
+  for (int offset = 0; offset < static_cast<int>(kThermalRecordSize); offset += 97) {
+    ModelStorage storage;
+    {
+      ThermalStore store(&storage);
+      ASSERT_EQ(store.load(), Status::kOk);
+      ASSERT_EQ(store.store(fitted(3, 10.0f, 30.0f)), Status::kOk);  // slot 0
+    }
+    ThermalStore blind(&storage);
+    storage.fail_reads = true;
+    ASSERT_EQ(blind.load(), Status::kStorageFailed);
+    const int writes = storage.writes;
+    EXPECT_EQ(blind.erase(), Status::kStorageFailed);
+    EXPECT_EQ(storage.writes, writes) << "nothing erased while the slots are unknown";
+    storage.fail_reads = false;
+    storage.tear_at = offset;
+    EXPECT_EQ(blind.erase(), Status::kStorageFailed) << "offset " << offset;
+    ThermalStore rebooted(&storage);
+    ASSERT_EQ(rebooted.load(), Status::kOk);
+    ASSERT_TRUE(rebooted.has_active()) << "offset " << offset;
+    EXPECT_EQ(rebooted.active().model.max_c, 30.0);
+  }
+}
+
 TEST(ThermalStore, EraseLeavesNoModel) {
   ModelStorage storage;
   ThermalStore store(&storage);

@@ -88,6 +88,9 @@ Status CalibrationStore::begin_revert() {
 
 Status CalibrationStore::begin_erase() {
   if (busy()) return Status::kBusy;
+  // The order below keeps the active record through a failure midway only if the store knows
+  // which slot is active: after a failed read it must read the medium again first.
+  if (!known_ && load() != Status::kOk) return Status::kStorageFailed;
   std::memset(bytes_, 0xFF, kRecordSize);
   // The slot that is not active goes first, so a failure midway leaves the active record.
   erase_next_ = active_slot_ == 0 ? 0 : 1;

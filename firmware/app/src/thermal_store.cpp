@@ -121,7 +121,8 @@ Status ThermalStore::begin_store(const ThermalRecord& record) {
 
 Status ThermalStore::begin_erase() {
   if (busy()) return Status::kBusy;
-  if (storage_ == nullptr) return Status::kStorageFailed;
+  // As CalibrationStore::begin_erase(): the order protects the active model only when known.
+  if (storage_ == nullptr || (!known_ && load() != Status::kOk)) return Status::kStorageFailed;
   std::memset(bytes_, 0xFF, kThermalRecordSize);
   erase_next_ = active_slot_ == 0 ? 0 : 1;
   operation_ = Operation::kErase;

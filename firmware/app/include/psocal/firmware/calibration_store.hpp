@@ -55,7 +55,8 @@ class CalibrationStore {
   /// the current one). kBadState when there is no previous record; otherwise as begin_store().
   Status begin_revert();
   /// Starts erasing both slots, older first. kBusy while another write runs; kStorageFailed
-  /// when the medium refuses at once.
+  /// when the medium refuses at once, or cannot be read after a failed load() (the order
+  /// needs the active slot known).
   Status begin_erase();
   /// Advances the running write with bounded work (never waiting for the medium). kBusy while
   /// it runs, then its outcome once: kOk (active() and previous() describe the slots now), or

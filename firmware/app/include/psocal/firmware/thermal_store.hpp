@@ -60,7 +60,8 @@ class ThermalStore {
   /// kBusy while another write runs; kStorageFailed when the slots are not known and a load
   /// still fails, or the medium refuses at once. On any failure the active model is unchanged.
   Status begin_store(const ThermalRecord& record);
-  /// Starts erasing both slots, the one not active first.
+  /// Starts erasing both slots, the one not active first. kStorageFailed as begin_store()
+  /// when the store does not know its slots and cannot read them.
   Status begin_erase();
   /// Advances the running write with bounded work: kBusy while it runs, then kOk (active()
   /// is the model written, or none after an erase) or kStorageFailed (a write error or a
