@@ -136,7 +136,15 @@ class Harness {
     self_run_ = app_->state() == UnitState::kCollecting;
     auto_run_ = false;
     const bool reads_ok = !storage_.fail_reads;
-    if (reads_ok && expected_store_known_) {
+    if (reads_ok && expected_store_known_ && unverified_write_ && !same_as_expected()) {
+      // A write that landed but could not be read back: the boot may find it landed (the
+      // next counter), or, for a factory reset, nothing; never an older record.
+      const std::uint32_t next =
+          expected_store_.stored ? expected_store_.record.write_counter + 1u : 1u;
+      PSOCAL_FUZZ_CHECK(app_->store().has_active() ? app_->store().active().write_counter == next
+                                                   : unverified_erase_,
+                        "after an unverified write the boot found neither record");
+    } else if (reads_ok && expected_store_known_) {
       PSOCAL_FUZZ_CHECK(app_->store().has_active() == expected_store_.stored,
                         "after a power cycle the stored calibration is lost (or reappeared)");
       if (expected_store_.stored) {
@@ -146,7 +154,10 @@ class Harness {
     }
     if (app_->calibrated()) check_applied_in_bounds();
     last_ = snapshot();
-    if (reads_ok) remember_store(last_);
+    if (reads_ok) {
+      remember_store(last_);
+      unverified_write_ = unverified_erase_ = false;
+    }
     counters_ = app_->counters();
   }
 
@@ -281,6 +292,10 @@ class Harness {
     }
     return s;
   }
+  bool same_as_expected() const {
+    return app_->store().has_active() == expected_store_.stored &&
+           (!expected_store_.stored || same_record(app_->store().active(), expected_store_.record));
+  }
   void remember_store(const Snapshot& s) {
     expected_store_known_ = true;
     expected_store_.stored = s.stored;
@@ -314,7 +329,11 @@ class Harness {
       if (is_command_for_us(can_.inbox[i])) ++commands_read;
     }
     const std::size_t sent_before = can_.sent.size();
+    const bool known_before = app_->store().known();
     app_->poll();
+    // A write whose read-back failed: the store no longer knows what the slot holds.
+    const bool unverified = known_before && !app_->store().known() && storage_.fail_reads;
+    unverified_write_ = unverified_write_ || unverified;
 
     // Work bound.
     const std::size_t read = inbox_before - can_.inbox.size();
@@ -350,6 +369,7 @@ class Harness {
       const std::uint8_t arg0 = want->arg0;
       expected_.erase(want);
       if (ack.tag == tag_) last_ack_ = ack.code;
+      if (ack.opcode == Opcode::kFactoryReset && unverified) unverified_erase_ = true;
       if (ack.code != AckCode::kOk) continue;
       switch (ack.opcode) {
         case Opcode::kCommit:
@@ -456,6 +476,8 @@ class Harness {
   };
   std::deque<Outstanding> expected_;
   std::size_t queued_commands_ = 0;
+  bool unverified_write_ = false;  ///< since the last boot that read the slots
+  bool unverified_erase_ = false;  ///< ...and one was a factory reset's
   bool self_run_ = false;  ///< a power-up self-calibration runs: it may commit on its own
   bool auto_run_ = false;  ///< an authorised auto-committing start's run: the same
   std::uint32_t solving_polls_ = 0;
