@@ -95,9 +95,10 @@ struct Snapshot {
   bool same_store(const Snapshot& o) const {
     return stored == o.stored && (!stored || same_record(record, o.record));
   }
-  bool operator==(const Snapshot& o) const {
-    return same_store(o) && applied == o.applied && std::memcmp(model, o.model, sizeof model) == 0;
+  bool same_output(const Snapshot& o) const {
+    return applied == o.applied && std::memcmp(model, o.model, sizeof model) == 0;
   }
+  bool operator==(const Snapshot& o) const { return same_store(o) && same_output(o); }
 };
 
 bool counters_grew(const AppCounters& a, const AppCounters& b) {  // b is later
@@ -398,7 +399,11 @@ class Harness {
     const Snapshot now_state = snapshot();
     if (!(now_state == last_)) {
       const bool self_commit = self_run && !reset_run && now_state.stored;
-      PSOCAL_FUZZ_CHECK(change_acked || self_commit,
+      // A store that did not know its slots (a failed read) read them again, before a write:
+      // what it holds is what the medium was known to hold, and nothing else changed.
+      const bool reread = expected_store_known_ && now_state.same_store(expected_store_) &&
+                          now_state.same_output(last_);
+      PSOCAL_FUZZ_CHECK(change_acked || self_commit || reread,
                         "what is stored or applied changed without an authorised command");
     }
     if (!now_state.same_store(last_)) {
