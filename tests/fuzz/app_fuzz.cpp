@@ -14,6 +14,13 @@
 //   rolled back), and what it applies is finite and within the nominal sensor's bounds.
 #include "app_harness.hpp"
 
+// The firmware under test allocates nothing (tests/alloc counts it); only the harness's
+// containers use the heap. ASan's large quarantine and its fill of every allocation then
+// cost page faults and memset per input and check nothing of the firmware's.
+extern "C" const char* __asan_default_options() {
+  return "quarantine_size_mb=16:max_malloc_fill_size=0";
+}
+
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   psocal::fuzz::ByteReader in(data, size);
   psocal::firmware::fuzz_app::Harness harness(in);
