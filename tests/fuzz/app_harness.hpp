@@ -96,9 +96,10 @@ struct Snapshot {
   bool same_store(const Snapshot& o) const {
     return stored == o.stored && (!stored || same_record(record, o.record));
   }
-  bool operator==(const Snapshot& o) const {
-    return same_store(o) && applied == o.applied && std::memcmp(model, o.model, sizeof model) == 0;
+  bool same_output(const Snapshot& o) const {
+    return applied == o.applied && std::memcmp(model, o.model, sizeof model) == 0;
   }
+  bool operator==(const Snapshot& o) const { return same_store(o) && same_output(o); }
 };
 
 bool counters_grew(const AppCounters& a, const AppCounters& b) {  // b is later
@@ -135,8 +136,17 @@ class Harness {
     app_.emplace(Platform{clock_, can_, io_, storage_, nullptr, nullptr});
     PSOCAL_FUZZ_CHECK(app_->start(config_) == Status::kOk, "start() refused the configuration");
     self_run_ = app_->state() == UnitState::kCollecting;
+    auto_run_ = false;
     const bool reads_ok = !storage_.fail_reads;
-    if (reads_ok && expected_store_known_) {
+    if (reads_ok && expected_store_known_ && unverified_write_ && !same_as_expected()) {
+      // A write that landed but could not be read back: the boot may find it landed (the
+      // next counter), or, for a factory reset, nothing; never an older record.
+      const std::uint32_t next =
+          expected_store_.stored ? expected_store_.record.write_counter + 1u : 1u;
+      PSOCAL_FUZZ_CHECK(app_->store().has_active() ? app_->store().active().write_counter == next
+                                                   : unverified_erase_,
+                        "after an unverified write the boot found neither record");
+    } else if (reads_ok && expected_store_known_) {
       PSOCAL_FUZZ_CHECK(app_->store().has_active() == expected_store_.stored,
                         "after a power cycle the stored calibration is lost (or reappeared)");
       if (expected_store_.stored) {
@@ -146,7 +156,10 @@ class Harness {
     }
     if (app_->calibrated()) check_applied_in_bounds();
     last_ = snapshot();
-    if (reads_ok) remember_store(last_);
+    if (reads_ok) {
+      remember_store(last_);
+      unverified_write_ = unverified_erase_ = false;
+    }
     counters_ = app_->counters();
   }
 
@@ -253,10 +266,12 @@ class Harness {
   void deliver(const hal::CanFrame& f) {
     can_.inbox.push_back(f);
     if (is_for_us(f, protocol::Function::kCommand)) {
-      expected_.emplace_back(f.length > 0 ? f.data[0] : 0, f.length > 1 ? f.data[1] : 0);
+      expected_.push_back({f.length > 0 ? f.data[0] : std::uint8_t{0},
+                           f.length > 1 ? f.data[1] : std::uint8_t{0},
+                           f.length > 2 ? f.data[2] : std::uint8_t{0}});
       ++queued_commands_;
     } else if (is_for_us(f, protocol::Function::kAuthResponse)) {
-      expected_.emplace_back(kAnyOpcode, f.length > 0 ? f.data[0] : 0);
+      expected_.push_back({kAnyOpcode, f.length > 0 ? f.data[0] : std::uint8_t{0}, 0});
       ++queued_commands_;
     }
   }
@@ -278,6 +293,10 @@ class Harness {
       for (int i = 0; i < 3; ++i) s.model[9 + i] = m.f0(i);
     }
     return s;
+  }
+  bool same_as_expected() const {
+    return app_->store().has_active() == expected_store_.stored &&
+           (!expected_store_.stored || same_record(app_->store().active(), expected_store_.record));
   }
   void remember_store(const Snapshot& s) {
     expected_store_known_ = true;
@@ -307,14 +326,18 @@ class Harness {
 
   void poll(std::uint32_t advance_ms) {
     clock_.advance_ms(advance_ms);
-    const bool self_run = self_run_;
+    const bool self_run = self_run_ || auto_run_;
     const std::size_t inbox_before = can_.inbox.size();
     std::size_t commands_read = 0;
     for (std::size_t i = 0; i < inbox_before && i < kMaxFramesRead; ++i) {
       if (is_command_for_us(can_.inbox[i])) ++commands_read;
     }
     const std::size_t sent_before = can_.sent.size();
+    const bool known_before = app_->store().known();
     app_->poll();
+    // A write whose read-back failed: the store no longer knows what the slot holds.
+    const bool unverified = known_before && !app_->store().known() && storage_.fail_reads;
+    unverified_write_ = unverified_write_ || unverified;
 
     // Work bound.
     const std::size_t read = inbox_before - can_.inbox.size();
@@ -335,7 +358,7 @@ class Harness {
     // Answers: exactly one per command, paired by opcode and tag as a host pairs them
     // (docs/can-protocol.md). Not necessarily in order: a command whose write runs is answered
     // when the write ends, and commands read meanwhile are answered at once.
-    bool change_acked = false, reset_run = false;
+    bool change_acked = false, reset_run = false, auto_started = false;
     for (std::size_t i = sent_before; i < can_.sent.size(); ++i) {
       const protocol::Frame f = protocol::to_protocol(can_.sent[i]);
       PSOCAL_FUZZ_CHECK(f.id <= 0x7FFu && protocol::node_of(f.id) == kNode,
@@ -343,12 +366,14 @@ class Harness {
       protocol::AckFrame ack;
       if (protocol::decode(f, ack) != protocol::DecodeError::kOk) continue;
       const auto want = std::find_if(expected_.begin(), expected_.end(), [&](const auto& e) {
-        return (e.first == kAnyOpcode || static_cast<std::uint8_t>(ack.opcode) == e.first) &&
-               ack.tag == e.second;
+        return (e.opcode == kAnyOpcode || static_cast<std::uint8_t>(ack.opcode) == e.opcode) &&
+               ack.tag == e.tag;
       });
       PSOCAL_FUZZ_CHECK(want != expected_.end(), "an answer to no outstanding command");
+      const std::uint8_t arg0 = want->arg0;
       expected_.erase(want);
       if (ack.tag == tag_) last_ack_ = ack.code;
+      if (ack.opcode == Opcode::kFactoryReset && unverified) unverified_erase_ = true;
       if (ack.code != AckCode::kOk) continue;
       switch (ack.opcode) {
         case Opcode::kCommit:
@@ -358,7 +383,17 @@ class Harness {
           change_acked = true;
           break;
         case Opcode::kStartCalibration:
-        case Opcode::kAbort: reset_run = true; break;
+          // An auto-committing start is the commit decided in advance (docs/security.md): it
+          // is authorised when it is asked for, and its run may then commit on its own.
+          PSOCAL_FUZZ_CHECK((arg0 & protocol::kStartAutoCommit) == 0 || io_.interlock,
+                            "ok to an auto-committing start without authorisation");
+          reset_run = true;
+          auto_started = (arg0 & protocol::kStartAutoCommit) != 0;
+          break;
+        case Opcode::kAbort:
+          reset_run = true;
+          auto_started = false;
+          break;
         default: break;
       }
     }
@@ -367,7 +402,11 @@ class Harness {
     const Snapshot now_state = snapshot();
     if (!(now_state == last_)) {
       const bool self_commit = self_run && !reset_run && now_state.stored;
-      PSOCAL_FUZZ_CHECK(change_acked || self_commit,
+      // A store that did not know its slots (a failed read) read them again, before a write:
+      // what it holds is what the medium was known to hold, and nothing else changed.
+      const bool reread = expected_store_known_ && now_state.same_store(expected_store_) &&
+                          now_state.same_output(last_);
+      PSOCAL_FUZZ_CHECK(change_acked || self_commit || reread,
                         "what is stored or applied changed without an authorised command");
     }
     if (!now_state.same_store(last_)) {
@@ -383,6 +422,10 @@ class Harness {
     if (reset_run || (app_->state() != UnitState::kCollecting &&
                       app_->state() != UnitState::kSolving)) {
       self_run_ = false;
+    }
+    if (reset_run) auto_run_ = auto_started;
+    if (app_->state() != UnitState::kCollecting && app_->state() != UnitState::kSolving) {
+      auto_run_ = false;
     }
   }
 
@@ -434,9 +477,17 @@ class Harness {
   Snapshot last_{};
   bool expected_store_known_ = false;
   Snapshot expected_store_{};
-  std::deque<std::pair<std::uint8_t, std::uint8_t>> expected_;
+  struct Outstanding {
+    std::uint8_t opcode;  ///< kAnyOpcode for a challenge response
+    std::uint8_t tag;
+    std::uint8_t arg0;  ///< the command's first argument (a start's auto-commit flag)
+  };
+  std::deque<Outstanding> expected_;
   std::size_t queued_commands_ = 0;
-  bool self_run_ = false;
+  bool unverified_write_ = false;  ///< since the last boot that read the slots
+  bool unverified_erase_ = false;  ///< ...and one was a factory reset's
+  bool self_run_ = false;  ///< a power-up self-calibration runs: it may commit on its own
+  bool auto_run_ = false;  ///< an authorised auto-committing start's run: the same
   std::uint32_t solving_polls_ = 0;
   psocal::testing::PulseAccumulator pulses_;  // fractions carried between gates
   std::uint16_t sequence_ = 0;
