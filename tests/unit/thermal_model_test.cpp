@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <cstdint>
 #include <limits>
 #include <random>
@@ -236,6 +238,171 @@ TEST(ThermalModel, SinglePrecisionFitsTheSameOrdersOnTheChamberRun) {
   ASSERT_EQ(fit_thermal_model(single.data(), single.size(), ThermalFitConfig<float>{}, mf),
             Status::kOk);
   for (int q = 0; q < kThermalParameters; ++q) EXPECT_EQ(mf.order[q], md.order[q]) << q;
+}
+
+// ThermalFit's data: the points in a vector, what it puts into a model, and the reads of the
+// step that runs (to bound one step's work).
+class VectorData final : public ThermalFitData<double> {
+ public:
+  explicit VectorData(const std::vector<ThermalPoint<double>>& points) : points_(points) {}
+  ThermalPoint<double> point(std::size_t i) const override {
+    ++reads;
+    return points_.at(i);
+  }
+  double temperature(std::size_t i) const override { return points_.at(i).temperature_c; }
+  void put(int parameter, int order, const double (&coefficient)[kMaxThermalOrder + 1]) override {
+    ++puts;
+    model.order[parameter] = static_cast<std::uint8_t>(order);
+    for (int k = 0; k <= kMaxThermalOrder; ++k) model.coefficient[parameter][k] = coefficient[k];
+  }
+  ThermalModel<double> model{};
+  mutable std::size_t reads = 0;
+  int puts = 0;
+
+ private:
+  const std::vector<ThermalPoint<double>>& points_;
+};
+
+struct SteppedFit {
+  Status status = Status::kOk;
+  ThermalModel<double> model{};
+  std::size_t steps = 0;
+  std::size_t most_reads = 0;  ///< point() calls of the heaviest step.
+};
+
+SteppedFit fit_stepped(const std::vector<ThermalPoint<double>>& points,
+                       const ThermalFitConfig<double>& config) {
+  SteppedFit out;
+  VectorData data(points);
+  ThermalFit<double> fit;
+  out.status = fit.begin(data, points.size(), config);
+  if (out.status != Status::kOk) return out;
+  do {
+    data.reads = 0;
+    out.status = fit.step();
+    ++out.steps;
+    out.most_reads = std::max(out.most_reads, data.reads);
+  } while (out.status == Status::kBusy);
+  EXPECT_FALSE(fit.running());
+  if (out.status == Status::kOk) {
+    EXPECT_EQ(data.puts, kThermalParameters);
+    out.model = data.model;
+    out.model.reference_c = fit.reference_c();
+    out.model.min_c = fit.min_c();
+    out.model.max_c = fit.max_c();
+    out.model.points = static_cast<std::uint8_t>(fit.count());
+  }
+  return out;
+}
+
+// Bit for bit: the same doubles, compared by their bits (NaN-safe, -0 told from +0).
+void expect_identical(const ThermalModel<double>& a, const ThermalModel<double>& b) {
+  const auto bits = [](double v) {
+    std::uint64_t u;
+    std::memcpy(&u, &v, sizeof u);
+    return u;
+  };
+  EXPECT_EQ(bits(a.reference_c), bits(b.reference_c));
+  EXPECT_EQ(bits(a.min_c), bits(b.min_c));
+  EXPECT_EQ(bits(a.max_c), bits(b.max_c));
+  EXPECT_EQ(a.points, b.points);
+  for (int q = 0; q < kThermalParameters; ++q) {
+    EXPECT_EQ(a.order[q], b.order[q]) << q;
+    for (int k = 0; k <= kMaxThermalOrder; ++k) {
+      EXPECT_EQ(bits(a.coefficient[q][k]), bits(b.coefficient[q][k])) << q << " " << k;
+    }
+  }
+}
+
+TEST(ThermalFit, SteppedFitIsBitIdenticalToTheOneShotFit) {
+  const Truth truth = drifting_sensor();
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> temperature(-40.0, 85.0);
+  int compared = 0;
+  for (std::size_t n : {1u, 2u, 3u, 4u, 5u, 8u, 13u, 32u}) {
+    for (int trial = 0; trial < 6; ++trial) {
+      std::vector<double> temps(n);
+      for (double& t : temps) t = temperature(rng);
+      if (trial == 1 && n > 2) temps[1] = temps[0];  // a repeated temperature
+      if (trial == 2) temps.assign(n, 30.0);         // one temperature only
+      const std::vector<ThermalPoint<double>> points = observe(truth, temps, 100 + n * 7 + trial);
+      for (OrderCriterion criterion : {OrderCriterion::kHeldOut, OrderCriterion::kBic}) {
+        for (ThermalWeighting weighting : {ThermalWeighting::kPooled, ThermalWeighting::kPerPoint}) {
+          for (int max_order = 0; max_order <= kMaxThermalOrder; ++max_order) {
+            ThermalFitConfig<double> config;
+            config.criterion = criterion;
+            config.weighting = weighting;
+            config.max_order = max_order;
+            config.reference_c = trial == 3 ? 40.0 : 25.0;
+            ThermalModel<double> one_shot;
+            ASSERT_EQ(fit_thermal_model(points.data(), points.size(), config, one_shot),
+                      Status::kOk);
+            const SteppedFit stepped = fit_stepped(points, config);
+            ASSERT_EQ(stepped.status, Status::kOk) << n << " " << trial;
+            expect_identical(stepped.model, one_shot);
+            // No step reads more than one pass over the points.
+            EXPECT_LE(stepped.most_reads, n);
+            ++compared;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_EQ(compared, 8 * 6 * 2 * 2 * 4);
+}
+
+TEST(ThermalFit, EightPointsTakeManySmallSteps) {
+  // The unit's refit: eight calibrations, held-out orders up to 3. Most steps read one point.
+  const std::vector<ThermalPoint<double>> points =
+      observe(drifting_sensor(), {-20, -5, 10, 25, 40, 55, 70, 85}, 3);
+  const SteppedFit stepped = fit_stepped(points, ThermalFitConfig<double>{});
+  ASSERT_EQ(stepped.status, Status::kOk);
+  // Scan 8, then per parameter 1 + per order (8 + 1 + 8): 8 + 9 * (1 + 4 * 17).
+  EXPECT_EQ(stepped.steps, 8u + 9u * (1u + 4u * 17u));
+  EXPECT_EQ(stepped.most_reads, 8u);
+}
+
+TEST(ThermalFit, RefusesAsTheOneShotFitDoes) {
+  const Truth truth = drifting_sensor();
+  const std::vector<ThermalPoint<double>> points = observe(truth, kChamber, 4);
+  const ThermalFitConfig<double> config;
+  const auto same_status = [&](const std::vector<ThermalPoint<double>>& p,
+                               const ThermalFitConfig<double>& c) {
+    ThermalModel<double> model;
+    const Status one_shot = fit_thermal_model(p.data(), p.size(), c, model);
+    EXPECT_NE(one_shot, Status::kOk);
+    EXPECT_EQ(fit_stepped(p, c).status, one_shot);
+  };
+  same_status({}, config);
+  std::vector<ThermalPoint<double>> many(kMaxThermalPoints + 1, points[0]);
+  same_status(many, config);
+  ThermalFitConfig<double> bad_order;
+  bad_order.max_order = 4;
+  same_status(points, bad_order);
+  ThermalFitConfig<double> bad_reference;
+  bad_reference.reference_c = std::numeric_limits<double>::infinity();
+  same_status(points, bad_reference);
+  std::vector<ThermalPoint<double>> broken = points;
+  broken[3].temperature_c = std::nan("");
+  same_status(broken, config);
+  broken = points;
+  broken[4].value[6] = std::numeric_limits<double>::infinity();
+  same_status(broken, config);
+  broken = points;
+  broken[5].sigma[2] = 0.0;
+  broken[6].value[1] = std::nan("");  // the first refusal in point order is the one told
+  same_status(broken, config);
+
+  // Stepping an idle fit, and one aborted, does nothing.
+  VectorData data(points);
+  ThermalFit<double> fit;
+  EXPECT_EQ(fit.step(), Status::kBadState);
+  ASSERT_EQ(fit.begin(data, points.size(), config), Status::kOk);
+  EXPECT_EQ(fit.step(), Status::kBusy);
+  fit.abort();
+  EXPECT_FALSE(fit.running());
+  EXPECT_EQ(fit.step(), Status::kBadState);
+  EXPECT_EQ(data.puts, 0);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #pragma once
 
 #include "psocal/status.hpp"
+#include "psocal/types.hpp"
 
 #include <cstddef>
 #include <cstdint>
@@ -81,6 +82,89 @@ struct ThermalEvaluation {
 template <typename Scalar>
 Status fit_thermal_model(const ThermalPoint<Scalar>* points, std::size_t count,
                          const ThermalFitConfig<Scalar>& config, ThermalModel<Scalar>& model);
+
+/// What a stepped fit (ThermalFit) reads and writes: its points, read again at every step
+/// (they must not change while it runs), and each parameter's result as it is chosen.
+template <typename Scalar>
+class ThermalFitData {
+ public:
+  /// Point `i` (i < the count given to begin()).
+  virtual ThermalPoint<Scalar> point(std::size_t i) const = 0;
+  /// Point `i`'s temperature alone (what the scan for distinct temperatures reads).
+  virtual Scalar temperature(std::size_t i) const = 0;
+  /// Parameter `parameter`'s chosen order and its coefficients of (T - Tref)^k, zero above
+  /// the order: ThermalModel::order and ::coefficient of the one-shot fit.
+  virtual void put(int parameter, int order,
+                   const Scalar (&coefficient)[kMaxThermalOrder + 1]) = 0;
+
+ protected:
+  ~ThermalFitData() = default;
+};
+
+/// fit_thermal_model() in bounded steps, for a poll loop: each step() reads at most every
+/// point once (most steps one point: one point's share of one order's normal equations or of
+/// its leave-one-out score), so the work of one step does not grow with the orders tried or
+/// the parameters fitted. Its results are bit-identical to fit_thermal_model()'s on the same
+/// points: the two run the same arithmetic in the same order. It holds no point: `data` is
+/// read again at every step.
+template <typename Scalar>
+class ThermalFit {
+ public:
+  /// Starts fitting `count` points of `data` (which must outlive the fit). The argument
+  /// statuses of fit_thermal_model() (kTooFewPoses, kCapacityExceeded, kInvalidArgument), at
+  /// once; the points' statuses come from step().
+  Status begin(ThermalFitData<Scalar>& data, std::size_t count,
+               const ThermalFitConfig<Scalar>& config);
+  /// One slice of the fit: kBusy while it runs; kOk when every parameter has been put() (the
+  /// range and count then read from min_c(), max_c(), count()); fit_thermal_model()'s status
+  /// on a refused point or a failed fit (what was put() is then no model); kBadState when no
+  /// fit runs.
+  Status step();
+  /// Stops the fit; nothing more is read or put.
+  void abort() { phase_ = Phase::kIdle; }
+  bool running() const { return phase_ != Phase::kIdle; }
+
+  /// The model's fields besides the orders and coefficients, valid once step() gave kOk.
+  Scalar reference_c() const { return config_.reference_c; }
+  Scalar min_c() const { return min_c_; }
+  Scalar max_c() const { return max_c_; }
+  std::size_t count() const { return count_; }
+
+ private:
+  enum class Phase : std::uint8_t { kIdle, kScan, kVariance, kAccumulate, kSolve, kLeftOut };
+  static constexpr int kTerms = kMaxThermalOrder + 1;
+
+  Status scan();
+  void start_parameter();
+  void start_order();
+  Status finish_order(bool ok, Scalar score);
+  Status put_parameter();
+  ThermalPoint<Scalar> weighted(std::size_t i, Scalar& x, Scalar& y, Scalar& w) const;
+
+  ThermalFitData<Scalar>* data_ = nullptr;
+  ThermalFitConfig<Scalar> config_{};
+  Mat<Scalar, kTerms, kTerms> normal_ = Mat<Scalar, kTerms, kTerms>::Zero();  ///< Then its factor.
+  Vec<Scalar, kTerms> rhs_ = Vec<Scalar, kTerms>::Zero();
+  Vec<Scalar, kTerms> a_ = Vec<Scalar, kTerms>::Zero();       ///< The order's solution.
+  Vec<Scalar, kTerms> best_a_ = Vec<Scalar, kTerms>::Zero();  ///< The parameter's best so far.
+  Scalar min_c_ = 0;
+  Scalar max_c_ = 0;
+  Scalar half_width_ = 1;
+  Scalar mean_variance_ = 0;
+  Scalar chi2_ = 0;
+  Scalar press_ = 0;
+  Scalar best_penalised_ = 0;
+  std::size_t count_ = 0;
+  std::size_t distinct_ = 0;
+  std::size_t point_ = 0;  ///< The point the phase reads next.
+  Phase phase_ = Phase::kIdle;
+  std::uint8_t parameter_ = 0;
+  std::uint8_t order_ = 0;
+  std::uint8_t top_ = 0;
+  std::uint8_t best_order_ = 0;
+  bool best_ok_ = false;
+  bool fallback_ = false;  ///< Fitting the weighted mean after every order failed.
+};
 
 /// `model` at `t_c`, clipped to its range.
 template <typename Scalar>
