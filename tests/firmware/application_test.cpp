@@ -37,6 +37,8 @@ using protocol::Opcode;
 using protocol::UnitState;
 
 constexpr std::uint8_t kNode = 3;
+/// Polls a write, with the model fit before it (a step a poll), may take at most.
+constexpr int kStoringPolls = 5000;
 const std::uint8_t kKey[] = {'k', 'e', 'y'};
 
 struct FirmwareRig {
@@ -144,6 +146,13 @@ struct FirmwareRig {
     const std::size_t mark = can.sent.size();
     deliver(f);
     app->poll();
+    // A commit's or revert's model fit runs a step a poll before its writes, and its ack
+    // waits for them: polled through (no time passes; the fake media write at once).
+    refit_polls = 0;
+    while (app->thermal_store().refitting() && refit_polls < kMaxRefitPolls) {
+      app->poll();
+      ++refit_polls;
+    }
     for (std::size_t i = mark; i < can.sent.size(); ++i) {
       protocol::Frame out;
       out.id = can.sent[i].id;
@@ -154,6 +163,8 @@ struct FirmwareRig {
     }
     return std::nullopt;
   }
+  static constexpr int kMaxRefitPolls = 5000;
+  int refit_polls = 0;  ///< Polls the last command's model fit took.
   protocol::Frame sent_frame(std::size_t i) const {
     protocol::Frame out;
     out.id = can.sent[i].id;
@@ -628,7 +639,7 @@ TEST(Application, ASelfCalibrationBeyondTheModelsRangeExtendsItAndKeepsTheFactor
   ASSERT_EQ(rig.app->state(), UnitState::kCollecting);
   rig.dwell(3.0);
   rig.follow_guidance();
-  for (int k = 0; k < 10 && rig.app->state() == UnitState::kStoring; ++k) rig.idle_ms(1);
+  for (int k = 0; k < kStoringPolls && rig.app->state() == UnitState::kStoring; ++k) rig.idle_ms(1);
   ASSERT_EQ(rig.app->state(), UnitState::kIdle) << to_string(rig.app->last_error());
   // The factory record stands; the model holds the new point and reaches 0 C now.
   EXPECT_EQ(rig.app->store().active().write_counter, factory.write_counter);
@@ -685,7 +696,7 @@ TEST(Application, AModelChangeIsAuthorisedExactlyAsACommit) {
   rig.idle_ms(1100);
   const auto ack = rig.authorised(Opcode::kCommit);
   ASSERT_TRUE(ack);
-  for (int k = 0; k < 10 && rig.app->state() == UnitState::kStoring; ++k) rig.idle_ms(1);
+  for (int k = 0; k < kStoringPolls && rig.app->state() == UnitState::kStoring; ++k) rig.idle_ms(1);
   EXPECT_EQ(rig.app->state(), UnitState::kIdle);
   EXPECT_EQ(rig.app->store().active().write_counter, 2u);
   EXPECT_EQ(rig.app->thermal_store().active().write_counter, 2u);
@@ -739,7 +750,7 @@ TEST(Application, AnInUseCandidateAtANewTemperatureFillsTheModelWhenCommitted) {
   EXPECT_EQ(rig.app->thermal_store().active().write_counter, 1u);
   rig.clock.advance_ms(1100);
   const auto ack = rig.authorised(Opcode::kCommit);
-  for (int k = 0; k < 10 && rig.app->state() == UnitState::kStoring; ++k) rig.idle_ms(1);
+  for (int k = 0; k < kStoringPolls && rig.app->state() == UnitState::kStoring; ++k) rig.idle_ms(1);
   ASSERT_TRUE(ack);
   EXPECT_EQ(rig.app->store().active().write_counter, 2u);
   EXPECT_EQ(rig.app->thermal_store().active().write_counter, 2u);
@@ -774,7 +785,7 @@ bool model_area_blank(const hal::SizedStorageFake<2048>& area) {
 
 /// Polls until a running write has ended.
 void until_stored(FirmwareRig& rig) {
-  for (int k = 0; k < 20 && rig.app->state() == UnitState::kStoring; ++k) rig.idle_ms(1);
+  for (int k = 0; k < kStoringPolls && rig.app->state() == UnitState::kStoring; ++k) rig.idle_ms(1);
 }
 
 /// A unit self-calibrated at 25 C (sensor fitted, no model area then: every unit in the

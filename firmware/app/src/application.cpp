@@ -343,8 +343,11 @@ AckCode Application<Scalar>::execute(const protocol::CommandFrame& c, bool autho
       return AckCode::kOk;
     }
     case Opcode::kAbort: {
-      if (!calibrating()) return AckCode::kBadState;
+      // A commit's or revert's fit may be aborted too: nothing has been written yet.
+      const bool refitting = state_ == UnitState::kStoring && store_job_ == StoreJob::kRefit;
+      if (!calibrating() && !refitting) return AckCode::kBadState;
       if ((has_pending_ || self_calibration_) && !authorised) return AckCode::kNotAuthorised;
+      if (refitting) abort_refit();
       calibrator_.abort();
       work_ = SolverWork::kNone;
       has_pending_ = false;
@@ -677,23 +680,6 @@ bool Application<Scalar>::model_readable() {
 }
 
 template <typename Scalar>
-Status Application<Scalar>::first_model(const ThermalRecordPoint& point, ThermalRecord& out) const {
-  // Tref is the committed calibration's temperature; the record it replaces is a second
-  // point when it carries its temperature range (a version-1 record does not), and is
-  // replaced by the new one when within kThermalSameTemperatureC of it.
-  const double reference_c = static_cast<double>(point.temperature_c);
-  ThermalRecordPoint before;
-  ThermalRecord both;
-  if (store_.has_active() && point_of(store_.active(), before) &&
-      single_point_model(before, reference_c, both) == Status::kOk &&
-      extend(both, point) == Status::kOk) {
-    out = both;
-    return Status::kOk;
-  }
-  return single_point_model(point, reference_c, out);
-}
-
-template <typename Scalar>
 AckCode Application<Scalar>::commit(const CalibrationRecord& record) {
   if (!within_nominal(record, config_.nominal)) return AckCode::kBadArgument;
   // A calibration carrying its temperature becomes a point of the model (what the commit
@@ -702,37 +688,52 @@ AckCode Application<Scalar>::commit(const CalibrationRecord& record) {
   // between the two applies what the records and the model then agree on). A power-up
   // self-calibration beyond the range of a model that applies extends the model only: the
   // factory record stays, a point of it. A calibration without a temperature range leaves
-  // the model as it is, set aside while that record is active.
+  // the model as it is, set aside while that record is active. The model's fit runs a step
+  // a poll (begin_refit()) before anything is written.
+  chained_ = record;
   ThermalRecordPoint point;
   if (point_of(record, point) && model_readable()) {
-    ThermalRecord next;
-    Status fitted = Status::kOk;
-    bool beyond = false;
     // A model whose records are gone (a factory reset torn between the records' erase and
     // the model's) is no history of this unit's records: the first model replaces it.
     const bool orphan = thermal_.has_active() && store_.known() && !store_.has_active() &&
                         !store_.has_previous();
-    if (thermal_.has_active() && !orphan) {
-      const ThermalModel<double>& model = thermal_.active().model;
-      const double t_c = static_cast<double>(point.temperature_c);
-      beyond = t_c < model.min_c || t_c > model.max_c;
-      fitted = thermal_.active_record(next);
-      if (fitted == Status::kOk) fitted = extend(next, point);
-      model_change_ = beyond ? protocol::ModelChange::kExtended : protocol::ModelChange::kRefitted;
-    } else {
-      fitted = first_model(point, next);
+    if (!thermal_.has_active() || orphan) {
       model_change_ = protocol::ModelChange::kCreated;
-    }
-    if (fitted == Status::kOk) {
-      if (beyond && self_calibration_ && has_pending_ && model_agrees()) {
-        return begin_storing(StoreJob::kExtendModel, thermal_.begin_store(next));
+      // Tref is the committed calibration's temperature; the record it replaces is a second
+      // point when it carries its temperature range (a version-1 record does not), and is
+      // replaced by the new one when within kThermalSameTemperatureC of it.
+      ThermalRecord before;
+      if (store_.has_active() && point_of(store_.active(), before.points[0])) {
+        before.count = 1;
+        before.model.reference_c = static_cast<double>(point.temperature_c);
+        return begin_refit(Refit::kFirstBefore, before, StoreJob::kModelThenRecord);
       }
-      chained_ = record;
-      return begin_storing(StoreJob::kModelThenRecord, thermal_.begin_store(next));
+      return first_alone();
     }
-    last_error_ = fitted;  // the model cannot take it: the record is stored as it would be
+    const ThermalModel<double>& model = thermal_.active().model;
+    const double t_c = static_cast<double>(point.temperature_c);
+    const bool beyond = t_c < model.min_c || t_c > model.max_c;
+    model_change_ = beyond ? protocol::ModelChange::kExtended : protocol::ModelChange::kRefitted;
+    const StoreJob then = beyond && self_calibration_ && has_pending_ && model_agrees()
+                              ? StoreJob::kExtendModel
+                              : StoreJob::kModelThenRecord;
+    ThermalRecord next;
+    Status placed = thermal_.active_record(next);
+    if (placed == Status::kOk) placed = place(next, point);
+    if (placed == Status::kOk) return begin_refit(Refit::kExtend, next, then);
+    last_error_ = placed;  // the model cannot take it: the record is stored as it would be
   }
   return begin_storing(StoreJob::kCommit, store_.begin_store(record));
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::first_alone() {
+  ThermalRecord alone;
+  refit_ = Refit::kFirstAlone;
+  if (!point_of(chained_, alone.points[0])) return refit_failed(Status::kBadState);
+  alone.count = 1;
+  alone.model.reference_c = static_cast<double>(alone.points[0].temperature_c);
+  return begin_refit(Refit::kFirstAlone, alone, StoreJob::kModelThenRecord);
 }
 
 template <typename Scalar>
@@ -749,34 +750,134 @@ AckCode Application<Scalar>::revert() {
   // The model follows the records, written first as a commit's: the calibration reverted
   // leaves it, the record made active again joins it as a commit of it would (replacing a
   // point within kThermalSameTemperatureC). A model left without points is erased. Nothing
-  // is rolled back: the model is written anew with a higher counter.
+  // is rolled back: the model is written anew with a higher counter. Its fits run a step a
+  // poll (begin_refit()) before anything is written.
   ThermalRecord next;
   ThermalRecordPoint leaving;
   ThermalRecordPoint returning;
-  bool changed = false;
   bool empty = false;
-  Status fitted = thermal_.active_record(next);
-  if (fitted == Status::kOk && point_of(store_.active(), leaving) && holds(next, leaving)) {
-    fitted = without(next, leaving);
-    empty = fitted == Status::kTooFewPoses;
-    if (empty) fitted = Status::kOk;
-    changed = true;
+  Status status = thermal_.active_record(next);
+  if (status == Status::kOk && point_of(store_.active(), leaving) && holds(next, leaving)) {
+    status = remove(next, leaving);
+    model_change_ = protocol::ModelChange::kReverted;
+    if (status == Status::kOk) {
+      return begin_refit(Refit::kRevertWithout, next, StoreJob::kModelThenRevert);
+    }
+    empty = status == Status::kTooFewPoses;  // `next` untouched: the model as stored
+    if (empty) status = Status::kOk;
   }
-  if (fitted == Status::kOk && point_of(store_.previous(), returning) &&
+  if (status == Status::kOk && point_of(store_.previous(), returning) &&
       (empty || !holds(next, returning))) {
-    fitted = empty ? single_point_model(returning, next.model.reference_c, next)
-                   : extend(next, returning);
-    empty = false;
-    changed = true;
+    model_change_ = protocol::ModelChange::kReverted;
+    if (empty) {
+      // single_point_model() of the restored record, Tref kept.
+      const double reference_c = next.model.reference_c;
+      for (ThermalRecordPoint& p : next.points) p = ThermalRecordPoint{};
+      next.points[0] = returning;
+      next.count = 1;
+      next.model.reference_c = reference_c;
+    } else {
+      status = place(next, returning);
+    }
+    if (status == Status::kOk) {
+      return begin_refit(Refit::kRevertReturning, next, StoreJob::kModelThenRevert);
+    }
   }
-  if (fitted != Status::kOk) {  // the model cannot follow: nothing is written
-    last_error_ = fitted;
+  if (status != Status::kOk) {  // the model cannot follow: nothing is written
+    last_error_ = status;
     return AckCode::kBadState;
   }
-  if (!changed) return begin_storing(StoreJob::kRevert, store_.begin_revert());
-  model_change_ = empty ? protocol::ModelChange::kErased : protocol::ModelChange::kReverted;
-  return begin_storing(StoreJob::kModelThenRevert,
-                       empty ? thermal_.begin_erase() : thermal_.begin_store(next));
+  if (!empty) return begin_storing(StoreJob::kRevert, store_.begin_revert());
+  model_change_ = protocol::ModelChange::kErased;
+  return begin_storing(StoreJob::kModelThenRevert, thermal_.begin_erase());
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::begin_refit(Refit refit, const ThermalRecord& record, StoreJob then) {
+  refit_ = refit;
+  refit_then_ = then;
+  const Status begun = thermal_.begin_refit(record);
+  if (begun != Status::kOk) return refit_failed(begun);
+  // The fit's first step waits for the next poll: this one read the record and placed it.
+  store_job_ = StoreJob::kRefit;
+  state_ = UnitState::kStoring;
+  defer_ack_ = true;
+  return AckCode::kOk;
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::step_refit() {
+  const Status status = thermal_.step_refit();
+  if (status == Status::kBusy) {
+    defer_ack_ = true;
+    return AckCode::kOk;
+  }
+  return status == Status::kOk ? refit_done() : refit_failed(status);
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::refit_done() {
+  if (refit_ == Refit::kFirstBefore) {
+    // extend() of the replaced record's model with the committed calibration.
+    ThermalRecord both;
+    ThermalRecordPoint point;
+    if (thermal_.fitted(both) == Status::kOk && point_of(chained_, point) &&
+        place(both, point) == Status::kOk) {
+      return begin_refit(Refit::kFirstBoth, both, refit_then_);
+    }
+    thermal_.cancel_refit();
+    return first_alone();
+  }
+  if (refit_ == Refit::kRevertWithout) {
+    // The restored record joins the model unless it is one of its points already.
+    ThermalRecord next;
+    ThermalRecordPoint returning;
+    Status status = thermal_.fitted(next);
+    if (status == Status::kOk && point_of(store_.previous(), returning) && !holds(next, returning)) {
+      status = place(next, returning);
+      if (status == Status::kOk) return begin_refit(Refit::kRevertReturning, next, refit_then_);
+    }
+    if (status != Status::kOk) return refit_failed(status);
+  }
+  refit_ = Refit::kNone;
+  return begin_storing(refit_then_, thermal_.store_fitted());
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::refit_failed(Status status) {
+  thermal_.cancel_refit();
+  const Refit failed = refit_;
+  refit_ = Refit::kNone;
+  // The medium refused (a write would have too): as a model write that cannot begin.
+  if (status == Status::kStorageFailed || status == Status::kBusy) {
+    return end_storing(refit_then_, status);
+  }
+  switch (failed) {
+    case Refit::kFirstBefore:
+    case Refit::kFirstBoth: return first_alone();  // first_model()'s fallback
+    case Refit::kExtend:
+    case Refit::kFirstAlone:
+      last_error_ = status;  // the model cannot take it: the record is stored as it would be
+      return begin_storing(StoreJob::kCommit, store_.begin_store(chained_));
+    case Refit::kNone:
+    case Refit::kRevertWithout:
+    case Refit::kRevertReturning: break;
+  }
+  last_error_ = status;  // the model cannot follow the revert: nothing is written
+  state_ = UnitState::kIdle;
+  return AckCode::kBadState;
+}
+
+template <typename Scalar>
+void Application<Scalar>::abort_refit() {
+  thermal_.cancel_refit();
+  refit_ = Refit::kNone;
+  if (ack_waiting_) {  // the commit or revert that waited for the fit: refused
+    ack_waiting_ = false;
+    waiting_ack_.code = AckCode::kBadState;
+    ++counters_.nacks;
+    send(protocol::encode(waiting_ack_, config_.node_id));
+  }
 }
 
 template <typename Scalar>
@@ -789,6 +890,7 @@ AckCode Application<Scalar>::begin_storing(StoreJob job, Status begun) {
 
 template <typename Scalar>
 AckCode Application<Scalar>::step_storing() {
+  if (store_job_ == StoreJob::kRefit) return step_refit();
   const bool model = store_job_ == StoreJob::kEraseModel || store_job_ == StoreJob::kExtendModel ||
                      store_job_ == StoreJob::kModelThenRecord ||
                      store_job_ == StoreJob::kModelThenRevert;

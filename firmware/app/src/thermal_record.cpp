@@ -101,6 +101,14 @@ void put_point(std::uint8_t* q, const ThermalRecordPoint& point) {
   }
 }
 
+void get_point(const std::uint8_t* q, ThermalRecordPoint& point) {
+  point.temperature_c = get_f32(q);
+  for (int p = 0; p < kThermalParameters; ++p) {
+    point.value[p] = get_f64(q + 4 + 8 * static_cast<std::size_t>(p));
+    point.sigma[p] = get_f32(q + 4 + 8 * kThermalParameters + 4 * static_cast<std::size_t>(p));
+  }
+}
+
 }  // namespace
 
 void serialise(const ThermalRecord& r, std::uint8_t (&out)[kThermalRecordSize]) {
@@ -127,17 +135,10 @@ std::uint32_t point_digest(const ThermalRecordPoint& point) {
   return crc32(bytes, kPointSize);
 }
 
-Status deserialise(const std::uint8_t (&in)[kThermalRecordSize], ThermalRecord& out,
-                   ThermalFault* fault) {
-  if (fault != nullptr) *fault = ThermalFault::kNone;
-  if (get_u32(in + kMagicAt) != kThermalMagic) return Status::kCorruptRecord;
-  // A later layout keeps the magic and version fields where they are.
-  if (get_u16(in + kVersionAt) > kThermalVersion) return Status::kUnsupportedRecordVersion;
-  if (get_u16(in + kVersionAt) != kThermalVersion ||
-      get_u16(in + kLengthAt) != kThermalRecordSize || get_u32(in + kCrcAt) != crc32(in, kCrcAt)) {
-    return Status::kCorruptRecord;
-  }
-  ThermalRecord r;
+namespace {
+
+void read_fields(const std::uint8_t (&in)[kThermalRecordSize], ThermalRecord& out) {
+  ThermalRecord& r = out;
   r.write_counter = get_u32(in + kCounterAt);
   r.count = in[kCountAt];
   r.model.points = in[kModelPointsAt];
@@ -150,14 +151,23 @@ Status deserialise(const std::uint8_t (&in)[kThermalRecordSize], ThermalRecord& 
     for (int k = 0; k <= kMaxThermalOrder; ++k, c += 8) r.model.coefficient[p][k] = get_f64(c);
   }
   const std::size_t used = r.count < kThermalRecordPoints ? r.count : kThermalRecordPoints;
-  for (std::size_t i = 0; i < used; ++i) {
-    const std::uint8_t* q = in + kPointsAt + i * kPointSize;
-    r.points[i].temperature_c = get_f32(q);
-    for (int p = 0; p < kThermalParameters; ++p) {
-      r.points[i].value[p] = get_f64(q + 4 + 8 * static_cast<std::size_t>(p));
-      r.points[i].sigma[p] = get_f32(q + 4 + 8 * kThermalParameters + 4 * static_cast<std::size_t>(p));
-    }
+  for (std::size_t i = 0; i < used; ++i) get_point(in + kPointsAt + i * kPointSize, r.points[i]);
+}
+
+}  // namespace
+
+Status deserialise(const std::uint8_t (&in)[kThermalRecordSize], ThermalRecord& out,
+                   ThermalFault* fault) {
+  if (fault != nullptr) *fault = ThermalFault::kNone;
+  if (get_u32(in + kMagicAt) != kThermalMagic) return Status::kCorruptRecord;
+  // A later layout keeps the magic and version fields where they are.
+  if (get_u16(in + kVersionAt) > kThermalVersion) return Status::kUnsupportedRecordVersion;
+  if (get_u16(in + kVersionAt) != kThermalVersion ||
+      get_u16(in + kLengthAt) != kThermalRecordSize || get_u32(in + kCrcAt) != crc32(in, kCrcAt)) {
+    return Status::kCorruptRecord;
   }
+  ThermalRecord r;
+  read_fields(in, r);
   const ThermalFault found = check(r);
   if (fault != nullptr) *fault = found;
   if (found != ThermalFault::kNone) return Status::kInvalidThermalModel;
@@ -170,13 +180,7 @@ Status refit(ThermalRecord& record, double reference_c, OrderCriterion criterion
   if (record.count == 0) return Status::kTooFewPoses;
   if (record.count > kThermalRecordPoints) return Status::kCapacityExceeded;
   ThermalPoint<double> points[kThermalRecordPoints];
-  for (std::size_t i = 0; i < record.count; ++i) {
-    points[i].temperature_c = static_cast<double>(record.points[i].temperature_c);
-    for (int p = 0; p < kThermalParameters; ++p) {
-      points[i].value[p] = record.points[i].value[p];
-      points[i].sigma[p] = static_cast<double>(record.points[i].sigma[p]);
-    }
-  }
+  for (std::size_t i = 0; i < record.count; ++i) points[i] = fit_point(record.points[i]);
   ThermalFitConfig<double> config;
   config.reference_c = reference_c;
   config.criterion = criterion;
@@ -187,11 +191,29 @@ Status refit(ThermalRecord& record, double reference_c, OrderCriterion criterion
 // Below four points held-out allows order 0 only (its small-sample penalty needs order + 3
 // points), so two and three points are ordered by BIC, a line when they differ by more than
 // their sigmas, never a curve through three points (no degree of freedom left to judge it).
+ThermalFitConfig<double> stored_fit_config(std::size_t count, double reference_c) {
+  const bool few = count < 4;
+  ThermalFitConfig<double> config;
+  config.reference_c = reference_c;
+  config.criterion = few ? OrderCriterion::kBic : OrderCriterion::kHeldOut;
+  config.max_order = few ? 1 : kMaxThermalOrder;
+  return config;
+}
+
+ThermalPoint<double> fit_point(const ThermalRecordPoint& point) {
+  ThermalPoint<double> p;
+  p.temperature_c = static_cast<double>(point.temperature_c);
+  for (int q = 0; q < kThermalParameters; ++q) {
+    p.value[q] = point.value[q];
+    p.sigma[q] = static_cast<double>(point.sigma[q]);
+  }
+  return p;
+}
+
 Status refit_stored(ThermalRecord& record, double reference_c) {
-  const bool few = record.count < 4;
+  const ThermalFitConfig<double> config = stored_fit_config(record.count, reference_c);
   ThermalRecord next = record;
-  const Status fitted = refit(next, reference_c, few ? OrderCriterion::kBic : OrderCriterion::kHeldOut,
-                              few ? 1 : kMaxThermalOrder);
+  const Status fitted = refit(next, reference_c, config.criterion, config.max_order);
   if (fitted != Status::kOk) return fitted;
   if (check(next) != ThermalFault::kNone) return Status::kInvalidThermalModel;
   record = next;
@@ -220,22 +242,28 @@ Status single_point_model(const ThermalRecordPoint& point, double reference_c, T
   return Status::kOk;
 }
 
-Status extend(ThermalRecord& record, const ThermalRecordPoint& point) {
+Status place(ThermalRecord& record, const ThermalRecordPoint& point) {
   if (record.count == 0 || record.count > kThermalRecordPoints) return Status::kInvalidThermalModel;
-  ThermalRecord next = record;
   std::size_t nearest = 0;
-  float nearest_k = std::abs(next.points[0].temperature_c - point.temperature_c);
-  for (std::size_t i = 1; i < next.count; ++i) {
-    const float k = std::abs(next.points[i].temperature_c - point.temperature_c);
+  float nearest_k = std::abs(record.points[0].temperature_c - point.temperature_c);
+  for (std::size_t i = 1; i < record.count; ++i) {
+    const float k = std::abs(record.points[i].temperature_c - point.temperature_c);
     if (k < nearest_k) {
       nearest = i;
       nearest_k = k;
     }
   }
-  const bool replace = nearest_k < kThermalSameTemperatureC || next.count == kThermalRecordPoints;
-  const std::size_t at = replace ? nearest : next.count;
-  next.points[at] = point;
-  if (!replace) ++next.count;
+  const bool replace = nearest_k < kThermalSameTemperatureC || record.count == kThermalRecordPoints;
+  const std::size_t at = replace ? nearest : record.count;
+  record.points[at] = point;
+  if (!replace) ++record.count;
+  return Status::kOk;
+}
+
+Status extend(ThermalRecord& record, const ThermalRecordPoint& point) {
+  ThermalRecord next = record;
+  const Status placed = place(next, point);
+  if (placed != Status::kOk) return placed;
   const Status fitted = refit_stored(next, record.model.reference_c);
   if (fitted != Status::kOk) return fitted;
   record = next;
@@ -271,20 +299,69 @@ bool holds(const ThermalRecord& model, const CalibrationRecord& record) {
   return point_of(record, p) && holds(model, p);
 }
 
-Status without(ThermalRecord& record, const ThermalRecordPoint& point) {
+Status remove(ThermalRecord& record, const ThermalRecordPoint& point) {
   if (record.count == 0 || record.count > kThermalRecordPoints) return Status::kInvalidThermalModel;
-  ThermalRecord next = record;
   std::size_t kept = 0;
-  for (std::size_t i = 0; i < next.count; ++i) {
-    if (!same_point(next.points[i], point)) next.points[kept++] = next.points[i];
+  for (std::size_t i = 0; i < record.count; ++i) {
+    if (!same_point(record.points[i], point)) ++kept;
   }
-  if (kept == next.count) return Status::kBadState;
+  if (kept == record.count) return Status::kBadState;
   if (kept == 0) return Status::kTooFewPoses;
-  for (std::size_t i = kept; i < kThermalRecordPoints; ++i) next.points[i] = {};
-  next.count = static_cast<std::uint8_t>(kept);
+  kept = 0;
+  for (std::size_t i = 0; i < record.count; ++i) {
+    if (!same_point(record.points[i], point)) record.points[kept++] = record.points[i];
+  }
+  for (std::size_t i = kept; i < kThermalRecordPoints; ++i) record.points[i] = {};
+  record.count = static_cast<std::uint8_t>(kept);
+  return Status::kOk;
+}
+
+Status without(ThermalRecord& record, const ThermalRecordPoint& point) {
+  ThermalRecord next = record;
+  const Status removed = remove(next, point);
+  if (removed != Status::kOk) return removed;
   const Status fitted = refit_stored(next, record.model.reference_c);
   if (fitted != Status::kOk) return fitted;
   record = next;
+  return Status::kOk;
+}
+
+ThermalRecordPoint point_in(const std::uint8_t (&bytes)[kThermalRecordSize], std::size_t i) {
+  ThermalRecordPoint point;
+  get_point(bytes + kPointsAt + i * kPointSize, point);
+  return point;
+}
+
+double temperature_in(const std::uint8_t (&bytes)[kThermalRecordSize], std::size_t i) {
+  return static_cast<double>(get_f32(bytes + kPointsAt + i * kPointSize));
+}
+
+void put_parameter(std::uint8_t (&bytes)[kThermalRecordSize], int parameter, int order,
+                   const double (&coefficient)[kMaxThermalOrder + 1]) {
+  const auto p = static_cast<std::size_t>(parameter);
+  bytes[kOrderAt + p] = static_cast<std::uint8_t>(order);
+  std::uint8_t* c = bytes + kCoefficientAt + p * 8 * (kMaxThermalOrder + 1);
+  for (int k = 0; k <= kMaxThermalOrder; ++k, c += 8) put_f64(c, coefficient[k]);
+}
+
+void put_range(std::uint8_t (&bytes)[kThermalRecordSize], double reference_c, double min_c,
+               double max_c, std::uint8_t points) {
+  bytes[kModelPointsAt] = points;
+  put_f64(bytes + kReferenceAt, reference_c);
+  put_f64(bytes + kMinAt, min_c);
+  put_f64(bytes + kMaxAt, max_c);
+}
+
+void seal(std::uint8_t (&bytes)[kThermalRecordSize], std::uint32_t write_counter) {
+  put_u32(bytes + kCounterAt, write_counter);
+  put_u32(bytes + kCrcAt, crc32(bytes, kCrcAt));
+}
+
+Status decode_fields(const std::uint8_t (&bytes)[kThermalRecordSize], ThermalRecord& out) {
+  ThermalRecord r;
+  read_fields(bytes, r);
+  if (check(r) != ThermalFault::kNone) return Status::kInvalidThermalModel;
+  out = r;
   return Status::kOk;
 }
 

@@ -146,7 +146,7 @@ bool ThermalStore::reads_back(int slot) {
 }
 
 Status ThermalStore::step() {
-  if (!busy()) return Status::kBadState;
+  if (operation_ != Operation::kStore && operation_ != Operation::kErase) return Status::kBadState;
   const hal::Result result = storage_->step_write();
   if (result == hal::Result::kBusy) return Status::kBusy;
   const int slot = target_;
@@ -169,6 +169,81 @@ Status ThermalStore::step() {
   }
   operation_ = Operation::kNone;
   return Status::kOk;
+}
+
+Status ThermalStore::begin_refit(const ThermalRecord& record) {
+  if (operation_ == Operation::kFitted) operation_ = Operation::kNone;
+  if (busy()) return Status::kBusy;
+  if (storage_ == nullptr || (!known_ && load() != Status::kOk)) return Status::kStorageFailed;
+  if (record.count == 0) return Status::kTooFewPoses;  // refit()'s statuses
+  if (record.count > kThermalRecordPoints) return Status::kCapacityExceeded;
+  // From here bytes_ holds the record being fitted, not the active record's bytes: a fit
+  // that ends without a write puts them back (restore()).
+  serialise(record, bytes_);
+  const Status begun =
+      fit_.begin(*this, record.count, stored_fit_config(record.count, record.model.reference_c));
+  if (begun != Status::kOk) {
+    restore();
+    return begun;
+  }
+  operation_ = Operation::kRefit;
+  return Status::kOk;
+}
+
+Status ThermalStore::step_refit() {
+  if (operation_ != Operation::kRefit) return Status::kBadState;
+  const Status status = fit_.step();
+  if (status == Status::kBusy) return status;
+  if (status == Status::kOk) {
+    put_range(bytes_, fit_.reference_c(), fit_.min_c(), fit_.max_c(),
+              static_cast<std::uint8_t>(fit_.count()));
+    // refit_stored()'s check of the result.
+    ThermalRecord result;
+    if (decode_fields(bytes_, result) == Status::kOk) {
+      operation_ = Operation::kFitted;
+      return Status::kOk;
+    }
+  }
+  operation_ = Operation::kNone;
+  restore();
+  return status == Status::kOk ? Status::kInvalidThermalModel : status;
+}
+
+Status ThermalStore::fitted(ThermalRecord& out) const {
+  if (operation_ != Operation::kFitted) return Status::kBadState;
+  return decode_fields(bytes_, out);
+}
+
+Status ThermalStore::store_fitted() {
+  if (operation_ != Operation::kFitted) return Status::kBadState;
+  // bytes_ hold the record serialise() wrote (points past the count zero) with the model
+  // step_refit() checked: begin_store()'s bytes but for the counter and the CRC.
+  seal(bytes_, has_active() ? active_.write_counter + 1u : 1u);
+  expected_crc_ = layout::get_u32(bytes_ + kThermalRecordSize - 4);
+  operation_ = Operation::kStore;
+  return begin_slot(active_slot_ == 0 ? 1 : 0);
+}
+
+void ThermalStore::cancel_refit() {
+  if (!refitting()) return;
+  fit_.abort();
+  operation_ = Operation::kNone;
+  restore();
+}
+
+void ThermalStore::restore() {
+  if (has_active() && storage_->read(static_cast<std::size_t>(active_slot_), bytes_,
+                                     kThermalRecordSize) != hal::Result::kOk) {
+    known_ = false;
+  }
+}
+
+ThermalPoint<double> ThermalStore::point(std::size_t i) const { return fit_point(point_in(bytes_, i)); }
+
+double ThermalStore::temperature(std::size_t i) const { return temperature_in(bytes_, i); }
+
+void ThermalStore::put(int parameter, int order, const double (&coefficient)[kMaxThermalOrder + 1]) {
+  put_parameter(bytes_, parameter, order, coefficient);
 }
 
 Status ThermalStore::finish(Status begun) {

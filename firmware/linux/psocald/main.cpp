@@ -212,7 +212,7 @@ int serve(const DaemonConfig& config, firmware::Application<double>& app, Backen
   int exit_status = 0;
   for (;;) {
     fds[1].events = linux_board::can_events(b.can->queued(), send_stalled);
-    const bool busy = app.state() == protocol::UnitState::kSolving;
+    const bool busy = app.working();
     const int ready = ::poll(fds.data(), fds.size(),
                              linux_board::poll_timeout_ms(config.poll_timeout_ms, busy,
                                                           send_stalled, watchdog_us));

@@ -294,8 +294,8 @@ int main() {
       report_counters(can, storage, app.counters());
     }
     // Nothing to do until the next byte or the next millisecond: sleep (the UART and SysTick
-    // interrupts wake the core). A solve keeps the loop busy.
-    if (state != protocol::UnitState::kSolving && g_uart.received() == 0) {
+    // interrupts wake the core). A solve or a model fit keeps the loop busy.
+    if (!app.working() && g_uart.received() == 0) {
       __asm__ volatile("dsb\n wfi" : : : "memory");
     }
   }

@@ -118,6 +118,12 @@ class Application {
   void poll();
 
   protocol::UnitState state() const { return state_; }
+  /// True while work is stepped a poll at a time with nothing to wait for (a solve, a
+  /// commit's or revert's model fit): a loop that sleeps between polls should poll again at
+  /// once.
+  bool working() const {
+    return state_ == protocol::UnitState::kSolving || thermal_.refitting();
+  }
   /// StatusFlags of the unit now.
   std::uint8_t flags();
   /// The last failure, kOk when none.
@@ -191,8 +197,6 @@ class Application {
   /// An authorised revert: the model follows the records (the reverted calibration's point
   /// out, the restored record's in), written before the record's revert.
   protocol::AckCode revert();
-  /// The unit's first model, of the calibration `point` is of and the record it replaces.
-  Status first_model(const ThermalRecordPoint& point, ThermalRecord& out) const;
   /// True when a model is stored and the active record is one of its points: the model is
   /// applied in place of the record (at a temperature read).
   bool model_agrees() const;
@@ -206,7 +210,37 @@ class Application {
     kExtendModel,       ///< A self-calibration beyond the model's range: the model only.
     kModelThenRecord,   ///< The model with the committed calibration in it, then the record.
     kModelThenRevert,   ///< The model following a revert (written or erased), then the revert.
+    kRefit,             ///< The model's fit before its write (refit_ says which), a step a poll.
   };
+  /// The fits of a commit's or revert's model, run a step a poll before anything is written
+  /// (ThermalStore::begin_refit()); each is a refit_stored() of the one-shot forms they stand
+  /// for (extend(), single_point_model(), without()), in the same order, so the model
+  /// written is the one those give.
+  enum class Refit : std::uint8_t {
+    kNone,
+    kExtend,           ///< The stored model with the committed calibration placed in it.
+    kFirstBefore,      ///< The first model: the record it replaces alone, then kFirstBoth.
+    kFirstBoth,        ///< The replaced record's point and the committed calibration's.
+    kFirstAlone,       ///< The committed calibration alone (no point before it, or it failed).
+    kRevertWithout,    ///< The model without the reverted calibration, then kRevertReturning.
+    kRevertReturning,  ///< The model with the record the revert makes active again.
+  };
+  /// Starts fit `refit` of `record`'s points; the job `then` writes its result. A fit that
+  /// cannot start goes on as refit_failed() says.
+  protocol::AckCode begin_refit(Refit refit, const ThermalRecord& record, StoreJob then);
+  /// One step of the running fit; at its end the next fit or the write starts.
+  protocol::AckCode step_refit();
+  /// The fit that ran ended with kOk: the next fit, or the write of its result.
+  protocol::AckCode refit_done();
+  /// The fit ended with `status`, nothing written: a first model falls back to the committed
+  /// calibration alone, a commit stores its record alone (as when the model cannot take it),
+  /// a revert is refused.
+  protocol::AckCode refit_failed(Status status);
+  /// kFirstAlone of the calibration being committed (chained_).
+  protocol::AckCode first_alone();
+  /// An authorised abort while a fit runs: the fit dropped, nothing written, the commit or
+  /// revert waiting for it refused (its ack kBadState), the run's result discarded.
+  void abort_refit();
   /// Enters kStoring for the write `begun` (the store's begin_* outcome) and steps it once;
   /// a write that ends at once is answered at once, otherwise its ack waits (defer_ack_).
   protocol::AckCode begin_storing(StoreJob job, Status begun);
@@ -256,6 +290,8 @@ class Application {
   QualityWork<Scalar> quality_{};
   protocol::UnitState state_ = protocol::UnitState::kBoot;
   StoreJob store_job_ = StoreJob::kCommit;
+  Refit refit_ = Refit::kNone;              ///< The fit a kRefit job runs.
+  StoreJob refit_then_ = StoreJob::kCommit; ///< The job that writes its result.
   bool defer_ack_ = false;          ///< The command just run answers when its write ends.
   bool ack_waiting_ = false;        ///< waiting_ack_ goes out when the write ends.
   protocol::AckFrame waiting_ack_{};
@@ -300,7 +336,9 @@ class Application {
   ThermalStore thermal_;
   bool model_applied_ = false;
   bool model_outside_ = false;
-  CalibrationRecord chained_{};  ///< The record a kModelThenRecord job stores second.
+  /// The record a commit stores: second, after its model (kModelThenRecord), or alone when
+  /// the model cannot take it; its point is what a commit's fits place.
+  CalibrationRecord chained_{};
   protocol::ModelChange model_change_ = protocol::ModelChange::kRefitted;  ///< Of the write.
   /// Sends the thermal model frame: what the model write just ended changed.
   void send_model_change(bool record_kept);

@@ -115,4 +115,40 @@ bool holds(const ThermalRecord& model, const CalibrationRecord& record);
 /// the caller erases); the refit's status otherwise. `record` untouched on error.
 Status without(ThermalRecord& record, const ThermalRecordPoint& point);
 
+// The same changes with the fit apart, for a refit in steps (ThermalStore::begin_refit):
+// what extend() and without() do to the points, and the fit refit_stored() runs on them.
+
+/// extend()'s change to the points, without the refit (the model is then stale).
+/// kInvalidThermalModel for a record without points or with too many; `record` untouched
+/// on error.
+Status place(ThermalRecord& record, const ThermalRecordPoint& point);
+
+/// without()'s change to the points, without the refit; its kBadState and kTooFewPoses.
+/// `record` untouched on error.
+Status remove(ThermalRecord& record, const ThermalRecordPoint& point);
+
+/// refit_stored()'s fit of `count` points: the criterion and orders it picks by the count.
+ThermalFitConfig<double> stored_fit_config(std::size_t count, double reference_c);
+
+/// A stored point as the fit takes it (refit()'s conversion).
+ThermalPoint<double> fit_point(const ThermalRecordPoint& point);
+
+/// Point `i` of a record's bytes (serialise()'s layout); no check of the bytes.
+ThermalRecordPoint point_in(const std::uint8_t (&bytes)[kThermalRecordSize], std::size_t i);
+/// The temperature of point `i` of a record's bytes, as fit_point() gives it.
+double temperature_in(const std::uint8_t (&bytes)[kThermalRecordSize], std::size_t i);
+/// Writes one parameter's order and coefficients into a record's bytes (the CRC goes stale).
+void put_parameter(std::uint8_t (&bytes)[kThermalRecordSize], int parameter, int order,
+                   const double (&coefficient)[kMaxThermalOrder + 1]);
+/// Writes the model's reference, range and point count into a record's bytes (the CRC goes
+/// stale).
+void put_range(std::uint8_t (&bytes)[kThermalRecordSize], double reference_c, double min_c,
+               double max_c, std::uint8_t points);
+/// Sets the write counter of a record's bytes and their CRC.
+void seal(std::uint8_t (&bytes)[kThermalRecordSize], std::uint32_t write_counter);
+/// The fields of a record's bytes with no header or CRC check (bytes composed in RAM, not
+/// read from a medium), checked by check(): kInvalidThermalModel when they fail it. `out`
+/// untouched on error.
+Status decode_fields(const std::uint8_t (&bytes)[kThermalRecordSize], ThermalRecord& out);
+
 }  // namespace psocal::firmware

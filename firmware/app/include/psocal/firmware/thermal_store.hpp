@@ -28,7 +28,7 @@ struct ThermalActive {
 /// points have; two different points share one with odds of 2^-32).
 bool holds(const ThermalActive& active, const CalibrationRecord& record);
 
-class ThermalStore {
+class ThermalStore : private ThermalFitData<double> {
  public:
   /// `storage` null: no model storage (has_active() stays false, writes are kStorageFailed).
   explicit ThermalStore(hal::Storage* storage) : storage_(storage) {}
@@ -69,12 +69,40 @@ class ThermalStore {
   Status step();
   bool busy() const { return operation_ != Operation::kNone; }
 
+  /// Starts fitting a model to `record`'s points in steps (step_refit()), with the fit
+  /// refit_stored() runs (Tref `record.model.reference_c`): the store's buffer holds the
+  /// record while it runs and the fitted model lands in it, so the fit needs no second copy
+  /// of the record. Nothing is written to the medium; the active model is unchanged.
+  /// kBusy while a write runs; kStorageFailed as begin_store(); the fit's argument statuses
+  /// (refit_stored()'s) at once. May follow a fit that gave kOk (its result is dropped).
+  Status begin_refit(const ThermalRecord& record);
+  /// One bounded slice of the fit (ThermalFit::step()): kBusy while it runs; kOk when the
+  /// fitted record is ready (fitted(), store_fitted()); else refit_stored()'s status, the fit
+  /// dropped. kBadState when no fit runs.
+  Status step_refit();
+  /// The record a fit that gave kOk produced (refit_stored()'s result); kBadState otherwise.
+  Status fitted(ThermalRecord& out) const;
+  /// Starts storing the fitted record, as begin_store() with it.
+  Status store_fitted();
+  /// Drops a fit, running or done: nothing is written, the store is as before begin_refit().
+  void cancel_refit();
+  bool refitting() const {
+    return operation_ == Operation::kRefit || operation_ == Operation::kFitted;
+  }
+
   /// Blocking forms for tools and tests; a poll loop steps.
   Status store(const ThermalRecord& record);
   Status erase();
 
  private:
-  enum class Operation : std::uint8_t { kNone, kStore, kErase };
+  enum class Operation : std::uint8_t { kNone, kStore, kErase, kRefit, kFitted };
+
+  // The fit's data: the points of the record in bytes_, and its results written there.
+  ThermalPoint<double> point(std::size_t i) const override;
+  double temperature(std::size_t i) const override;
+  void put(int parameter, int order, const double (&coefficient)[kMaxThermalOrder + 1]) override;
+  /// bytes_ back to the active slot's (after a fit held the record there).
+  void restore();
 
   Status begin_slot(int slot);
   Status finish(Status begun);
@@ -94,6 +122,7 @@ class ThermalStore {
   int target_ = -1;
   int erase_next_ = -1;
   std::uint32_t expected_crc_ = 0;
+  ThermalFit<double> fit_{};
   /// While no write runs and the slots are known: the active slot's bytes (its points are
   /// read from here). Otherwise the write's bytes, or a slot being read.
   std::uint8_t bytes_[kThermalRecordSize]{};
