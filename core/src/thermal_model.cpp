@@ -255,7 +255,7 @@ Status ThermalFit<Scalar>::begin(ThermalFitData<Scalar>& data, std::size_t count
   if (valid != Status::kOk) return valid;
   data_ = &data;
   config_ = config;
-  count_ = count;
+  count_ = static_cast<std::uint8_t>(count);
   distinct_ = 0;
   point_ = 0;
   phase_ = Phase::kScan;
@@ -317,7 +317,6 @@ template <typename Scalar>
 void ThermalFit<Scalar>::start_order() {
   normal_ = Mat<Scalar, kTerms, kTerms>::Zero();
   rhs_ = Vec<Scalar, kTerms>::Zero();
-  a_ = Vec<Scalar, kTerms>::Zero();
   point_ = 0;
   phase_ = Phase::kAccumulate;
 }
@@ -330,7 +329,7 @@ Status ThermalFit<Scalar>::finish_order(bool ok, Scalar score) {
       phase_ = Phase::kIdle;
       return Status::kNonFiniteInput;
     }
-    best_a_ = a_;
+    best_a_ = rhs_;
     best_order_ = 0;
     return put_parameter();
   }
@@ -339,7 +338,7 @@ Status ThermalFit<Scalar>::finish_order(bool ok, Scalar score) {
   // A higher order must do better, penalty included; ties keep the simpler model.
   if (ok && (!best_ok_ || penalised < best_penalised_)) {
     best_penalised_ = penalised;
-    best_a_ = a_;
+    best_a_ = rhs_;
     best_order_ = order_;
     best_ok_ = true;
   }
@@ -391,7 +390,8 @@ Status ThermalFit<Scalar>::step() {
       if (++point_ == count_) phase_ = Phase::kSolve;
       return Status::kBusy;
     case Phase::kSolve:
-      if (!solve(normal_, rhs_, order_, a_)) {
+      // The solution replaces the right-hand side (cholesky_solve() returns a new vector).
+      if (!solve(normal_, rhs_, order_, rhs_)) {
         return finish_order(false, std::numeric_limits<Scalar>::infinity());
       }
       chi2_ = 0;
@@ -401,10 +401,10 @@ Status ThermalFit<Scalar>::step() {
       return Status::kBusy;
     case Phase::kLeftOut: {
       weighted(point_, x, y, w);
-      left_out(normal_, a_, x, y, w, order_, chi2_, press_);
+      left_out(normal_, rhs_, x, y, w, order_, chi2_, press_);
       if (++point_ < count_) return Status::kBusy;
       OrderFit<Scalar> fit;
-      fit.a = a_;
+      fit.a = rhs_;
       score(fit, chi2_, press_, count_, order_, criterion);
       return finish_order(fit.ok, fit.score);
     }

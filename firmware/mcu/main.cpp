@@ -31,6 +31,7 @@
 #include "psocal/calibrator.hpp"
 #ifdef PSOCAL_MCU_THERMAL_REFIT
 #include "psocal/firmware/thermal_record.hpp"
+#include "psocal/firmware/thermal_store.hpp"
 #endif
 #endif
 
@@ -119,8 +120,38 @@ void print_real(const char* key, float value) {
 
 #if defined(PSOCAL_MCU_THERMAL_REFIT)
 // The thermal model's refit of a commit (firmware::extend: a calibration added to a stored
-// model of seven, the model fitted again to the eight, in double), timed on its own.
+// model of seven, the model fitted again to the eight, in double), timed on its own: once
+// in one call (extend()), then as the unit runs it, stepped by ThermalStore::step_refit()
+// (a step a poll), with its longest step and its total; the two models compared bit for bit.
 psocal::firmware::ThermalRecord g_record;
+
+// A model area in RAM: the store's medium, writes done at once (the fit writes nothing).
+class RamStorage final : public psocal::hal::ImmediateStorage {
+ public:
+  std::size_t slot_size() const override { return sizeof slots_[0]; }
+  psocal::hal::Result read(std::size_t slot, std::uint8_t* data, std::size_t length) override {
+    if (slot >= psocal::hal::kStorageSlots || length > slot_size()) {
+      return psocal::hal::Result::kInvalidArgument;
+    }
+    std::memcpy(data, slots_[slot], length);
+    return psocal::hal::Result::kOk;
+  }
+
+ private:
+  psocal::hal::Result write_now(std::size_t slot, const std::uint8_t* data,
+                                std::size_t length) override {
+    if (slot >= psocal::hal::kStorageSlots || length > slot_size()) {
+      return psocal::hal::Result::kInvalidArgument;
+    }
+    std::memset(slots_[slot], 0xFF, sizeof slots_[slot]);
+    std::memcpy(slots_[slot], data, length);
+    return psocal::hal::Result::kOk;
+  }
+  std::uint8_t slots_[psocal::hal::kStorageSlots][psocal::firmware::kThermalRecordSize];
+};
+
+RamStorage g_storage;
+psocal::firmware::ThermalStore g_store(&g_storage);
 
 psocal::firmware::ThermalRecordPoint point_at(float t_c) {
   // A unit whose scales drift by -120 ppm/K and 0.05 ppm/K^2, biases by 2 counts/K.
@@ -138,6 +169,16 @@ psocal::firmware::ThermalRecordPoint point_at(float t_c) {
   return p;
 }
 
+// The two models' bits agree (order, range and every coefficient).
+bool identical(const psocal::ThermalModel<double>& a, const psocal::ThermalModel<double>& b) {
+  return std::memcmp(&a.reference_c, &b.reference_c, sizeof a.reference_c) == 0 &&
+         std::memcmp(&a.min_c, &b.min_c, sizeof a.min_c) == 0 &&
+         std::memcmp(&a.max_c, &b.max_c, sizeof a.max_c) == 0 &&
+         std::memcmp(a.order, b.order, sizeof a.order) == 0 &&
+         std::memcmp(a.coefficient, b.coefficient, sizeof a.coefficient) == 0 &&
+         a.points == b.points;
+}
+
 int calibrate() {
   board_write("psocal mcu: thermal model refit (firmware::extend), double on FPv4-SP\n");
   board_timer_start();
@@ -147,9 +188,45 @@ int calibrate() {
   for (std::size_t i = 0; i < kCount; ++i) g_record.points[i] = point_at(kStored[i]);
   g_record.count = static_cast<std::uint8_t>(kCount);
   psocal::Status status = psocal::firmware::refit(g_record, 25.0, psocal::OrderCriterion::kHeldOut);
+  if (status == psocal::Status::kOk && g_store.load() == psocal::Status::kOk) {
+    status = g_store.store(g_record);
+  }
   const std::uint64_t t0 = board_ticks();
   if (status == psocal::Status::kOk) status = psocal::firmware::extend(g_record, point_at(85.0f));
   const std::uint64_t t1 = board_ticks();
+  // The unit's way: the point placed in the store's copy of the stored record (in the
+  // commit's poll: counted as a step), the fit a step a poll, then the model written.
+  std::uint64_t step_max = 0, steps_total = 0, steps = 0, step_max_at = 0;
+  psocal::Status stepped = psocal::Status::kBadState;
+  if (status == psocal::Status::kOk) {
+    const std::uint64_t before = board_ticks();
+    stepped = g_store.begin_refit(psocal::firmware::ThermalStore::Edit::kPlace, point_at(85.0f));
+    step_max = steps_total = board_ticks() - before;
+  }
+  while (stepped == psocal::Status::kOk || stepped == psocal::Status::kBusy) {
+    const std::uint64_t before = board_ticks();
+    stepped = g_store.step_refit();
+    const std::uint64_t spent = board_ticks() - before;
+    ++steps;
+    steps_total += spent;
+    if (spent > step_max) {
+      step_max = spent;
+      step_max_at = steps;
+    }
+    if (stepped == psocal::Status::kOk) break;
+  }
+  bool same = false;
+  if (stepped == psocal::Status::kOk) {
+    const std::uint64_t before = board_ticks();
+    stepped = g_store.store_fitted();
+    const std::uint64_t spent = board_ticks() - before;
+    if (spent > step_max) {
+      step_max = spent;
+      step_max_at = steps + 1;
+    }
+    if (stepped == psocal::Status::kOk) stepped = g_store.step();  // RAM: done at once
+    same = stepped == psocal::Status::kOk && identical(g_store.active().model, g_record.model);
+  }
   print_count("status_code", static_cast<std::uint64_t>(status));
   print_count("points", g_record.count);
   print_count("order_ka11", g_record.model.order[0]);
@@ -157,8 +234,14 @@ int calibrate() {
   print_count("spin_iterations", kSpinIterations);
   print_count("ticks_spin", ticks_spin);
   print_count("ticks_extend", t1 - t0);
+  print_count("stepped_status_code", static_cast<std::uint64_t>(stepped));
+  print_count("stepped_identical", same ? 1u : 0u);
+  print_count("steps", steps);
+  print_count("ticks_step_max", step_max);
+  print_count("step_max_at", step_max_at);
+  print_count("ticks_steps_total", steps_total);
   print_count("stack_used", board_stack_used());
-  return status == psocal::Status::kOk ? 0 : 1;
+  return status == psocal::Status::kOk && stepped == psocal::Status::kOk && same ? 0 : 1;
 }
 #elif defined(PSOCAL_MCU_BASELINE)
 // The same program without the calibration (its footprint baseline): startup, semihosting

@@ -144,8 +144,8 @@ class ThermalFit {
   ThermalFitData<Scalar>* data_ = nullptr;
   ThermalFitConfig<Scalar> config_{};
   Mat<Scalar, kTerms, kTerms> normal_ = Mat<Scalar, kTerms, kTerms>::Zero();  ///< Then its factor.
+  /// The normal equations' right-hand side, then the order's solution (one vector: RAM).
   Vec<Scalar, kTerms> rhs_ = Vec<Scalar, kTerms>::Zero();
-  Vec<Scalar, kTerms> a_ = Vec<Scalar, kTerms>::Zero();       ///< The order's solution.
   Vec<Scalar, kTerms> best_a_ = Vec<Scalar, kTerms>::Zero();  ///< The parameter's best so far.
   Scalar min_c_ = 0;
   Scalar max_c_ = 0;
@@ -154,9 +154,10 @@ class ThermalFit {
   Scalar chi2_ = 0;
   Scalar press_ = 0;
   Scalar best_penalised_ = 0;
-  std::size_t count_ = 0;
-  std::size_t distinct_ = 0;
-  std::size_t point_ = 0;  ///< The point the phase reads next.
+  // Counts of points: at most kMaxThermalPoints.
+  std::uint8_t count_ = 0;
+  std::uint8_t distinct_ = 0;
+  std::uint8_t point_ = 0;  ///< The point the phase reads next.
   Phase phase_ = Phase::kIdle;
   std::uint8_t parameter_ = 0;
   std::uint8_t order_ = 0;

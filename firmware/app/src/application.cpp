@@ -717,10 +717,9 @@ AckCode Application<Scalar>::commit(const CalibrationRecord& record) {
     const StoreJob then = beyond && self_calibration_ && has_pending_ && model_agrees()
                               ? StoreJob::kExtendModel
                               : StoreJob::kModelThenRecord;
-    ThermalRecord next;
-    Status placed = thermal_.active_record(next);
-    if (placed == Status::kOk) placed = place(next, point);
-    if (placed == Status::kOk) return begin_refit(Refit::kExtend, next, then);
+    // extend() of the active record: the point placed in the store's copy of it.
+    const Status placed = thermal_.begin_refit(ThermalStore::Edit::kPlace, point);
+    if (placed == Status::kOk) return refit_started(Refit::kExtend, then, placed);
     last_error_ = placed;  // the model cannot take it: the record is stored as it would be
   }
   return begin_storing(StoreJob::kCommit, store_.begin_store(record));
@@ -752,40 +751,30 @@ AckCode Application<Scalar>::revert() {
   // point within kThermalSameTemperatureC). A model left without points is erased. Nothing
   // is rolled back: the model is written anew with a higher counter. Its fits run a step a
   // poll (begin_refit()) before anything is written.
-  ThermalRecord next;
   ThermalRecordPoint leaving;
   ThermalRecordPoint returning;
   bool empty = false;
-  Status status = thermal_.active_record(next);
-  if (status == Status::kOk && point_of(store_.active(), leaving) && holds(next, leaving)) {
-    status = remove(next, leaving);
+  const std::size_t held = point_of(store_.active(), leaving) ? thermal_.matches(leaving) : 0;
+  if (held > 0) {
     model_change_ = protocol::ModelChange::kReverted;
-    if (status == Status::kOk) {
-      return begin_refit(Refit::kRevertWithout, next, StoreJob::kModelThenRevert);
+    if (held < thermal_.active().count) {  // without() leaves points: its refit
+      return refit_started(Refit::kRevertWithout, StoreJob::kModelThenRevert,
+                           thermal_.begin_refit(ThermalStore::Edit::kRemove, leaving));
     }
-    empty = status == Status::kTooFewPoses;  // `next` untouched: the model as stored
-    if (empty) status = Status::kOk;
+    empty = true;  // without() leaves none
   }
-  if (status == Status::kOk && point_of(store_.previous(), returning) &&
-      (empty || !holds(next, returning))) {
+  if (point_of(store_.previous(), returning) && (empty || thermal_.matches(returning) == 0)) {
     model_change_ = protocol::ModelChange::kReverted;
-    if (empty) {
-      // single_point_model() of the restored record, Tref kept.
-      const double reference_c = next.model.reference_c;
-      for (ThermalRecordPoint& p : next.points) p = ThermalRecordPoint{};
-      next.points[0] = returning;
-      next.count = 1;
-      next.model.reference_c = reference_c;
-    } else {
-      status = place(next, returning);
+    if (!empty) {  // extend() of the active record
+      return refit_started(Refit::kRevertReturning, StoreJob::kModelThenRevert,
+                           thermal_.begin_refit(ThermalStore::Edit::kPlace, returning));
     }
-    if (status == Status::kOk) {
-      return begin_refit(Refit::kRevertReturning, next, StoreJob::kModelThenRevert);
-    }
-  }
-  if (status != Status::kOk) {  // the model cannot follow: nothing is written
-    last_error_ = status;
-    return AckCode::kBadState;
+    // single_point_model() of the restored record, Tref kept.
+    ThermalRecord alone;
+    alone.points[0] = returning;
+    alone.count = 1;
+    alone.model.reference_c = thermal_.active().model.reference_c;
+    return begin_refit(Refit::kRevertReturning, alone, StoreJob::kModelThenRevert);
   }
   if (!empty) return begin_storing(StoreJob::kRevert, store_.begin_revert());
   model_change_ = protocol::ModelChange::kErased;
@@ -794,11 +783,15 @@ AckCode Application<Scalar>::revert() {
 
 template <typename Scalar>
 AckCode Application<Scalar>::begin_refit(Refit refit, const ThermalRecord& record, StoreJob then) {
+  return refit_started(refit, then, thermal_.begin_refit(record));
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::refit_started(Refit refit, StoreJob then, Status begun) {
   refit_ = refit;
   refit_then_ = then;
-  const Status begun = thermal_.begin_refit(record);
   if (begun != Status::kOk) return refit_failed(begun);
-  // The fit's first step waits for the next poll: this one read the record and placed it.
+  // The fit's first step waits for the next poll: this one began it.
   store_job_ = StoreJob::kRefit;
   state_ = UnitState::kStoring;
   defer_ack_ = true;
@@ -819,25 +812,20 @@ template <typename Scalar>
 AckCode Application<Scalar>::refit_done() {
   if (refit_ == Refit::kFirstBefore) {
     // extend() of the replaced record's model with the committed calibration.
-    ThermalRecord both;
     ThermalRecordPoint point;
-    if (thermal_.fitted(both) == Status::kOk && point_of(chained_, point) &&
-        place(both, point) == Status::kOk) {
-      return begin_refit(Refit::kFirstBoth, both, refit_then_);
+    if (point_of(chained_, point)) {
+      return refit_started(Refit::kFirstBoth, refit_then_,
+                           thermal_.begin_refit(ThermalStore::Edit::kPlace, point));
     }
-    thermal_.cancel_refit();
-    return first_alone();
+    return refit_failed(Status::kBadState);
   }
   if (refit_ == Refit::kRevertWithout) {
     // The restored record joins the model unless it is one of its points already.
-    ThermalRecord next;
     ThermalRecordPoint returning;
-    Status status = thermal_.fitted(next);
-    if (status == Status::kOk && point_of(store_.previous(), returning) && !holds(next, returning)) {
-      status = place(next, returning);
-      if (status == Status::kOk) return begin_refit(Refit::kRevertReturning, next, refit_then_);
+    if (point_of(store_.previous(), returning) && thermal_.matches(returning) == 0) {
+      return refit_started(Refit::kRevertReturning, refit_then_,
+                           thermal_.begin_refit(ThermalStore::Edit::kPlace, returning));
     }
-    if (status != Status::kOk) return refit_failed(status);
   }
   refit_ = Refit::kNone;
   return begin_storing(refit_then_, thermal_.store_fitted());
@@ -848,10 +836,6 @@ AckCode Application<Scalar>::refit_failed(Status status) {
   thermal_.cancel_refit();
   const Refit failed = refit_;
   refit_ = Refit::kNone;
-  // The medium refused (a write would have too): as a model write that cannot begin.
-  if (status == Status::kStorageFailed || status == Status::kBusy) {
-    return end_storing(refit_then_, status);
-  }
   switch (failed) {
     case Refit::kFirstBefore:
     case Refit::kFirstBoth: return first_alone();  // first_model()'s fallback

@@ -112,6 +112,11 @@ void get_point(const std::uint8_t* q, ThermalRecordPoint& point) {
 }  // namespace
 
 void serialise(const ThermalRecord& r, std::uint8_t (&out)[kThermalRecordSize]) {
+  serialise_fields(r, out);
+  put_u32(out + kCrcAt, crc32(out, kCrcAt));
+}
+
+void serialise_fields(const ThermalRecord& r, std::uint8_t (&out)[kThermalRecordSize]) {
   std::memset(out, 0, kThermalRecordSize);
   put_header(out, kThermalMagic, kThermalVersion, static_cast<std::uint16_t>(kThermalRecordSize), r.write_counter);
   out[kCountAt] = r.count;
@@ -126,7 +131,6 @@ void serialise(const ThermalRecord& r, std::uint8_t (&out)[kThermalRecordSize]) 
   }
   const std::size_t used = r.count < kThermalRecordPoints ? r.count : kThermalRecordPoints;
   for (std::size_t i = 0; i < used; ++i) put_point(out + kPointsAt + i * kPointSize, r.points[i]);
-  put_u32(out + kCrcAt, crc32(out, kCrcAt));
 }
 
 std::uint32_t point_digest(const ThermalRecordPoint& point) {
@@ -350,6 +354,66 @@ void put_range(std::uint8_t (&bytes)[kThermalRecordSize], double reference_c, do
   put_f64(bytes + kReferenceAt, reference_c);
   put_f64(bytes + kMinAt, min_c);
   put_f64(bytes + kMaxAt, max_c);
+}
+
+std::uint8_t count_in(const std::uint8_t (&bytes)[kThermalRecordSize]) { return bytes[kCountAt]; }
+
+double reference_in(const std::uint8_t (&bytes)[kThermalRecordSize]) {
+  return get_f64(bytes + kReferenceAt);
+}
+
+std::uint32_t counter_in(const std::uint8_t (&bytes)[kThermalRecordSize]) {
+  return get_u32(bytes + kCounterAt);
+}
+
+std::size_t matches_in(const std::uint8_t (&bytes)[kThermalRecordSize],
+                       const ThermalRecordPoint& point) {
+  std::size_t matches = 0;
+  const std::size_t count = std::min<std::size_t>(bytes[kCountAt], kThermalRecordPoints);
+  for (std::size_t i = 0; i < count; ++i) {
+    if (same_point(point_in(bytes, i), point)) ++matches;
+  }
+  return matches;
+}
+
+Status place_in(std::uint8_t (&bytes)[kThermalRecordSize], const ThermalRecordPoint& point) {
+  // place()'s choice, on the stored temperatures (the floats place() compares).
+  const std::size_t count = bytes[kCountAt];
+  if (count == 0 || count > kThermalRecordPoints) return Status::kInvalidThermalModel;
+  std::size_t nearest = 0;
+  float nearest_k = std::abs(get_f32(bytes + kPointsAt) - point.temperature_c);
+  for (std::size_t i = 1; i < count; ++i) {
+    const float k = std::abs(get_f32(bytes + kPointsAt + i * kPointSize) - point.temperature_c);
+    if (k < nearest_k) {
+      nearest = i;
+      nearest_k = k;
+    }
+  }
+  const bool replace = nearest_k < kThermalSameTemperatureC || count == kThermalRecordPoints;
+  const std::size_t at = replace ? nearest : count;
+  put_point(bytes + kPointsAt + at * kPointSize, point);
+  if (!replace) bytes[kCountAt] = static_cast<std::uint8_t>(count + 1);
+  return Status::kOk;
+}
+
+Status remove_in(std::uint8_t (&bytes)[kThermalRecordSize], const ThermalRecordPoint& point) {
+  const std::size_t count = bytes[kCountAt];
+  if (count == 0 || count > kThermalRecordPoints) return Status::kInvalidThermalModel;
+  const std::size_t matches = matches_in(bytes, point);
+  if (matches == 0) return Status::kBadState;
+  if (matches == count) return Status::kTooFewPoses;
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < count; ++i) {
+    if (same_point(point_in(bytes, i), point)) continue;
+    if (kept != i) {
+      std::memmove(bytes + kPointsAt + kept * kPointSize, bytes + kPointsAt + i * kPointSize,
+                   kPointSize);
+    }
+    ++kept;
+  }
+  std::memset(bytes + kPointsAt + kept * kPointSize, 0, (kThermalRecordPoints - kept) * kPointSize);
+  bytes[kCountAt] = static_cast<std::uint8_t>(kept);
+  return Status::kOk;
 }
 
 void seal(std::uint8_t (&bytes)[kThermalRecordSize], std::uint32_t write_counter) {

@@ -178,40 +178,71 @@ Status ThermalStore::begin_refit(const ThermalRecord& record) {
   if (record.count == 0) return Status::kTooFewPoses;  // refit()'s statuses
   if (record.count > kThermalRecordPoints) return Status::kCapacityExceeded;
   // From here bytes_ holds the record being fitted, not the active record's bytes: a fit
-  // that ends without a write puts them back (restore()).
-  serialise(record, bytes_);
-  const Status begun =
-      fit_.begin(*this, record.count, stored_fit_config(record.count, record.model.reference_c));
+  // that ends without a write puts them back (restore()). No CRC yet: seal() adds it.
+  serialise_fields(record, bytes_);
+  return begin_fit();
+}
+
+Status ThermalStore::begin_refit(Edit edit, const ThermalRecordPoint& point) {
+  const bool fitted = operation_ == Operation::kFitted;
+  if (!fitted) {
+    if (busy()) return Status::kBusy;
+    if (!has_active()) return Status::kBadState;
+    // bytes_ hold the active slot's bytes only while the slots are known (active_record()).
+    if (!known_ || counter_in(bytes_) != active_.write_counter) return Status::kStorageFailed;
+  }
+  const Status edited = edit == Edit::kPlace ? place_in(bytes_, point) : remove_in(bytes_, point);
+  if (edited != Status::kOk) return edited;  // nothing changed
+  operation_ = Operation::kNone;
+  return begin_fit();
+}
+
+Status ThermalStore::begin_fit() {
+  const std::uint8_t count = count_in(bytes_);
+  const double reference_c = reference_in(bytes_);
+  const Status begun = fit_.begin(*this, count, stored_fit_config(count, reference_c));
   if (begun != Status::kOk) {
     restore();
     return begun;
   }
+  fit_checked_ = false;
   operation_ = Operation::kRefit;
   return Status::kOk;
 }
 
 Status ThermalStore::step_refit() {
   if (operation_ != Operation::kRefit) return Status::kBadState;
-  const Status status = fit_.step();
-  if (status == Status::kBusy) return status;
-  if (status == Status::kOk) {
-    put_range(bytes_, fit_.reference_c(), fit_.min_c(), fit_.max_c(),
-              static_cast<std::uint8_t>(fit_.count()));
+  if (fit_checked_) {  // apart from the check: the caller's next work gets a poll of its own
+    operation_ = Operation::kFitted;
+    return Status::kOk;
+  }
+  Status status = Status::kOk;
+  if (fit_.running()) {
+    status = fit_.step();
+    if (status == Status::kBusy) return status;
+    if (status == Status::kOk) {
+      put_range(bytes_, fit_.reference_c(), fit_.min_c(), fit_.max_c(),
+                static_cast<std::uint8_t>(fit_.count()));
+      return Status::kBusy;  // the check has a step of its own
+    }
+  } else {
     // refit_stored()'s check of the result.
     ThermalRecord result;
     if (decode_fields(bytes_, result) == Status::kOk) {
-      operation_ = Operation::kFitted;
-      return Status::kOk;
+      fit_checked_ = true;
+      return Status::kBusy;
     }
+    status = Status::kInvalidThermalModel;
   }
   operation_ = Operation::kNone;
   restore();
-  return status == Status::kOk ? Status::kInvalidThermalModel : status;
+  return status;
 }
 
-Status ThermalStore::fitted(ThermalRecord& out) const {
-  if (operation_ != Operation::kFitted) return Status::kBadState;
-  return decode_fields(bytes_, out);
+std::size_t ThermalStore::matches(const ThermalRecordPoint& point) const {
+  const bool active_bytes = !busy() && known_ && has_active();
+  if (operation_ != Operation::kFitted && !active_bytes) return 0;
+  return matches_in(bytes_, point);
 }
 
 Status ThermalStore::store_fitted() {

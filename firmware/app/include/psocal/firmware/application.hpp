@@ -228,6 +228,8 @@ class Application {
   /// Starts fit `refit` of `record`'s points; the job `then` writes its result. A fit that
   /// cannot start goes on as refit_failed() says.
   protocol::AckCode begin_refit(Refit refit, const ThermalRecord& record, StoreJob then);
+  /// Enters the kRefit job for fit `refit` the store began with `begun`.
+  protocol::AckCode refit_started(Refit refit, StoreJob then, Status begun);
   /// One step of the running fit; at its end the next fit or the write starts.
   protocol::AckCode step_refit();
   /// The fit that ran ended with kOk: the next fit, or the write of its result.

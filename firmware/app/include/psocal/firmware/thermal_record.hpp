@@ -144,6 +144,21 @@ void put_parameter(std::uint8_t (&bytes)[kThermalRecordSize], int parameter, int
 /// stale).
 void put_range(std::uint8_t (&bytes)[kThermalRecordSize], double reference_c, double min_c,
                double max_c, std::uint8_t points);
+/// serialise() without the CRC (bytes composed in RAM for a fit; seal() adds it).
+void serialise_fields(const ThermalRecord& record, std::uint8_t (&out)[kThermalRecordSize]);
+/// The point count of a record's bytes.
+std::uint8_t count_in(const std::uint8_t (&bytes)[kThermalRecordSize]);
+/// The model's reference temperature in a record's bytes.
+double reference_in(const std::uint8_t (&bytes)[kThermalRecordSize]);
+/// The write counter of a record's bytes.
+std::uint32_t counter_in(const std::uint8_t (&bytes)[kThermalRecordSize]);
+/// Points of a record's bytes equal to `point` in every field (holds()'s comparison).
+std::size_t matches_in(const std::uint8_t (&bytes)[kThermalRecordSize],
+                       const ThermalRecordPoint& point);
+/// place() on a record's bytes (the model goes stale, the CRC too); its statuses.
+Status place_in(std::uint8_t (&bytes)[kThermalRecordSize], const ThermalRecordPoint& point);
+/// remove() on a record's bytes (the model goes stale, the CRC too); its statuses.
+Status remove_in(std::uint8_t (&bytes)[kThermalRecordSize], const ThermalRecordPoint& point);
 /// Sets the write counter of a record's bytes and their CRC.
 void seal(std::uint8_t (&bytes)[kThermalRecordSize], std::uint32_t write_counter);
 /// The fields of a record's bytes with no header or CRC check (bytes composed in RAM, not

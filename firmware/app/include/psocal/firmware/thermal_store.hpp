@@ -69,22 +69,35 @@ class ThermalStore : private ThermalFitData<double> {
   Status step();
   bool busy() const { return operation_ != Operation::kNone; }
 
-  /// Starts fitting a model to `record`'s points in steps (step_refit()), with the fit
-  /// refit_stored() runs (Tref `record.model.reference_c`): the store's buffer holds the
-  /// record while it runs and the fitted model lands in it, so the fit needs no second copy
-  /// of the record. Nothing is written to the medium; the active model is unchanged.
-  /// kBusy while a write runs; kStorageFailed as begin_store(); the fit's argument statuses
-  /// (refit_stored()'s) at once. May follow a fit that gave kOk (its result is dropped).
+  // A model's refit, in steps, before it is written. The record being fitted is held in the
+  // store's own buffer (no second copy of it in RAM) and the fitted model lands there; each
+  // fit is refit_stored()'s (Tref the record's reference), bit for bit. Nothing is written to
+  // the medium and the active model is unchanged until store_fitted().
+
+  /// Starts fitting `record`'s points. kBusy while a write runs; kStorageFailed as
+  /// begin_store(); refit()'s statuses for no points or too many. May follow a fit that gave
+  /// kOk (its result is dropped).
   Status begin_refit(const ThermalRecord& record);
-  /// One bounded slice of the fit (ThermalFit::step()): kBusy while it runs; kOk when the
-  /// fitted record is ready (fitted(), store_fitted()); else refit_stored()'s status, the fit
-  /// dropped. kBadState when no fit runs.
+  /// What a record is changed by before its fit: extend()'s placing of a point, without()'s
+  /// removal of it.
+  enum class Edit : std::uint8_t { kPlace, kRemove };
+  /// Starts fitting the active record changed by `edit` with `point` (extend() or
+  /// without() of active_record()), or, after a fit that gave kOk, that fit's record so
+  /// changed. kBadState without an active model or a fitted record; kStorageFailed when the
+  /// slots are not known or the buffer does not hold the active record; place()'s or
+  /// remove()'s statuses (nothing changed then). The edit is done here (one pass over the
+  /// points), the fit by step_refit().
+  Status begin_refit(Edit edit, const ThermalRecordPoint& point);
+  /// One bounded slice of the fit: kBusy while it runs; kOk when the fitted record is ready
+  /// (store_fitted()); else refit_stored()'s status, the fit dropped. kBadState when no fit
+  /// runs.
   Status step_refit();
-  /// The record a fit that gave kOk produced (refit_stored()'s result); kBadState otherwise.
-  Status fitted(ThermalRecord& out) const;
-  /// Starts storing the fitted record, as begin_store() with it.
+  /// Points of the record a fit that gave kOk produced, or of the active record when no fit
+  /// or write runs, equal to `point` in every field (holds()'s comparison); 0 otherwise.
+  std::size_t matches(const ThermalRecordPoint& point) const;
+  /// Starts storing the fitted record, as begin_store() with it; kBadState without one.
   Status store_fitted();
-  /// Drops a fit, running or done: nothing is written, the store is as before begin_refit().
+  /// Drops a fit, running or done: nothing is written, the store is as before it began.
   void cancel_refit();
   bool refitting() const {
     return operation_ == Operation::kRefit || operation_ == Operation::kFitted;
@@ -103,6 +116,8 @@ class ThermalStore : private ThermalFitData<double> {
   void put(int parameter, int order, const double (&coefficient)[kMaxThermalOrder + 1]) override;
   /// bytes_ back to the active slot's (after a fit held the record there).
   void restore();
+  /// Starts the fit of the record in bytes_.
+  Status begin_fit();
 
   Status begin_slot(int slot);
   Status finish(Status begun);
@@ -123,6 +138,7 @@ class ThermalStore : private ThermalFitData<double> {
   int erase_next_ = -1;
   std::uint32_t expected_crc_ = 0;
   ThermalFit<double> fit_{};
+  bool fit_checked_ = false;  ///< The fit ended and its record passed check(): kOk is next.
   /// While no write runs and the slots are known: the active slot's bytes (its points are
   /// read from here). Otherwise the write's bytes, or a slot being read.
   std::uint8_t bytes_[kThermalRecordSize]{};
