@@ -86,7 +86,12 @@ struct FirmwareRig {
     ASSERT_EQ(boot(), Status::kOk);
     dwell(3.0);
     follow_guidance();
+    finish_refit();
     ASSERT_TRUE(app->store().has_active());
+  }
+  // Polls through a commit's or revert's model fit (no time passes; it is a step a poll).
+  void finish_refit() {
+    for (int k = 0; k < kMaxRefitPolls && app->thermal_store().refitting(); ++k) app->poll();
   }
 
   Status boot() {
@@ -146,6 +151,9 @@ struct FirmwareRig {
     const std::size_t mark = can.sent.size();
     deliver(f);
     app->poll();
+    // A poll that read input leaves the work's step (a write's) to the next: the ack of a
+    // command that began a write comes from there.
+    if (!ack_since(mark)) app->poll();
     // A commit's or revert's model fit runs a step a poll before its writes, and its ack
     // waits for them: polled through (no time passes; the fake media write at once).
     refit_polls = 0;
@@ -153,6 +161,9 @@ struct FirmwareRig {
       app->poll();
       ++refit_polls;
     }
+    return ack_since(mark);
+  }
+  std::optional<protocol::AckFrame> ack_since(std::size_t mark) const {
     for (std::size_t i = mark; i < can.sent.size(); ++i) {
       protocol::Frame out;
       out.id = can.sent[i].id;
@@ -702,6 +713,114 @@ TEST(Application, AModelChangeIsAuthorisedExactlyAsACommit) {
   EXPECT_EQ(rig.app->thermal_store().active().write_counter, 2u);
   EXPECT_EQ(rig.app->thermal_store().active().model.min_c, 0.0);
   EXPECT_EQ(rig.app->thermal_store().active().count, 4);
+}
+
+// A commit that changes the model fits it a step a poll before anything is written: the
+// stored model is, bit for bit, what the one-shot extend() of the stored record gives.
+TEST(Application, ACommitsSteppedRefitStoresTheModelTheOneShotFitGives) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  factory_unit_with_model(rig, kDrift, {10, 25, 40});
+  rig.sensor = sensor_at(rig.sensor, kDrift, 0.0);
+  rig.temperature.millicelsius = 0;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  ThermalRecord expected;
+  ASSERT_EQ(rig.app->thermal_store().active_record(expected), Status::kOk);
+  rig.recalibrate_to_pending();
+  rig.idle_ms(1100);
+  const int model_writes = rig.thermal_storage.writes;
+  const auto ack = rig.authorised(Opcode::kCommit);
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->code, AckCode::kOk);
+  // Four points: 4 scanned, then per parameter its variance and, per order tried, the
+  // points summed, the solve and the points left out in turn; the check and its end.
+  EXPECT_GT(rig.refit_polls, 9 * (1 + 4 + 1 + 4)) << "the fit took many polls";
+  EXPECT_EQ(rig.thermal_storage.writes, model_writes + 1);
+  // The one-shot fit of the stored model with the calibration committed (now the record).
+  ThermalRecordPoint point;
+  ASSERT_TRUE(point_of(rig.app->store().active(), point));
+  ASSERT_EQ(extend(expected, point), Status::kOk);
+  ThermalRecord stored;
+  ASSERT_EQ(rig.app->thermal_store().active_record(stored), Status::kOk);
+  EXPECT_EQ(stored.write_counter, expected.write_counter + 1);
+  EXPECT_EQ(stored.count, 4);
+  stored.write_counter = expected.write_counter;
+  std::uint8_t a[kThermalRecordSize], b[kThermalRecordSize];
+  serialise(stored, a);
+  serialise(expected, b);
+  EXPECT_EQ(std::memcmp(a, b, kThermalRecordSize), 0) << "bit for bit";
+  EXPECT_EQ(rig.app->store().active().write_counter, 2u);
+}
+
+// An authorised abort while a commit's model fit runs writes nothing: record and model stay
+// as stored, the commit is refused, the result discarded; an unauthorised one is refused.
+TEST(Application, AnAbortDuringTheModelFitWritesNothing) {
+  constexpr double kDrift = 1000.0;
+  FirmwareRig rig;
+  factory_unit_with_model(rig, kDrift, {10, 25, 40});
+  rig.sensor = sensor_at(rig.sensor, kDrift, 0.0);
+  rig.temperature.millicelsius = 0;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+  rig.recalibrate_to_pending();
+  const auto records = rig.storage.slots;
+  const auto models = rig.thermal_storage.slots;
+  const int record_writes = rig.storage.writes;
+  const int model_writes = rig.thermal_storage.writes;
+  rig.io.interlock = true;
+  protocol::CommandFrame c;
+  c.opcode = Opcode::kCommit;
+  c.tag = 0x42;
+  rig.deliver(protocol::encode(c, kNode));
+  rig.app->poll();  // the commit: its fit begins
+  for (int k = 0; k < 20; ++k) rig.app->poll();
+  rig.io.interlock = false;
+  ASSERT_TRUE(rig.app->thermal_store().refitting());
+  EXPECT_EQ(rig.app->state(), UnitState::kStoring);
+  // The abort is read by a poll that steps no work (raw_command() would poll the fit through).
+  const auto abort_now = [&] {
+    protocol::CommandFrame a;
+    a.opcode = Opcode::kAbort;
+    const std::size_t from = rig.can.sent.size();
+    rig.deliver(protocol::encode(a, kNode));
+    rig.app->poll();
+    rig.app->poll();
+    return rig.ack_since(from);
+  };
+  const auto refused = abort_now();
+  ASSERT_TRUE(refused);
+  EXPECT_EQ(refused->code, AckCode::kNotAuthorised);
+  ASSERT_TRUE(rig.app->thermal_store().refitting());
+  const std::size_t mark = rig.can.sent.size();
+  rig.io.interlock = true;
+  const auto abort_ack = abort_now();
+  rig.io.interlock = false;
+  ASSERT_TRUE(abort_ack);
+  bool commit_refused = false;
+  for (std::size_t i = mark; i < rig.can.sent.size(); ++i) {
+    protocol::AckFrame ack;
+    if (protocol::decode(rig.sent_frame(i), ack) != protocol::DecodeError::kOk) continue;
+    if (ack.opcode == Opcode::kCommit && ack.tag == 0x42) {
+      commit_refused = ack.code == AckCode::kBadState;
+    }
+    if (ack.opcode == Opcode::kAbort) {
+      EXPECT_EQ(ack.code, AckCode::kOk);
+    }
+  }
+  EXPECT_TRUE(commit_refused) << "the commit waiting for the fit is answered, refused";
+  EXPECT_FALSE(rig.app->thermal_store().refitting());
+  EXPECT_EQ(rig.app->state(), UnitState::kIdle);
+  EXPECT_FALSE(rig.app->flags() & protocol::kFlagResultPending);
+  rig.idle_ms(100);
+  EXPECT_EQ(rig.storage.writes, record_writes);
+  EXPECT_EQ(rig.thermal_storage.writes, model_writes);
+  EXPECT_EQ(rig.storage.slots, records);
+  EXPECT_EQ(rig.thermal_storage.slots, models);
+  EXPECT_EQ(rig.app->thermal_store().active().write_counter, 1u);
+  ThermalRecord kept;
+  EXPECT_EQ(rig.app->thermal_store().active_record(kept), Status::kOk)
+      << "the store's copy of the active record is back";
+  EXPECT_EQ(kept.count, 3);
+  EXPECT_EQ(rig.app->store().active().write_counter, 1u);
 }
 
 // A torn model write during a commit keeps the model and the record as they were, and the

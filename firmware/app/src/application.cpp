@@ -142,36 +142,33 @@ void Application<Scalar>::poll() {
   if (state_ == UnitState::kFault) return;
   now_us_ = platform_.clock.now_us();
 
-  hal::CanFrame frame;
-  for (int i = 0; i < kFramesPerPoll && platform_.can.receive(frame); ++i) handle_frame(frame);
-
-  if (config_.pulse_input == PulseInput::kPulseSource) {
-    hal::PulseSample sample;
-    for (int i = 0; i < kSamplesPerPoll; ++i) {
-      const hal::PulseRead read = platform_.pulses->poll(sample);
-      if (read == hal::PulseRead::kNone) break;
-      if (read == hal::PulseRead::kOverrun) ++counters_.pulse_overruns;
-      handle_sample(sample);
+  // One bound for the whole poll: the frames and samples read (about 5,800 instructions
+  // each) and a step of the work (a solver step, up to about 45,000; a write's or a model
+  // fit's) do not share a poll. A poll that read input leaves the work's step to the next,
+  // which reads none; the link's ring holds what arrives meanwhile (input is read at least
+  // every other poll, up to kFramesPerPoll frames each time).
+  int inputs = 0;
+  if (!work_deferred_) {
+    hal::CanFrame frame;
+    for (int i = 0; i < kFramesPerPoll && platform_.can.receive(frame); ++i) {
+      handle_frame(frame);
+      ++inputs;
+    }
+    if (config_.pulse_input == PulseInput::kPulseSource) {
+      hal::PulseSample sample;
+      for (int i = 0; i < kSamplesPerPoll; ++i) {
+        const hal::PulseRead read = platform_.pulses->poll(sample);
+        if (read == hal::PulseRead::kNone) break;
+        if (read == hal::PulseRead::kOverrun) ++counters_.pulse_overruns;
+        handle_sample(sample);
+        ++inputs;
+      }
     }
   }
-
-  if (state_ == UnitState::kStoring) {
-    defer_ack_ = false;
-    const AckCode code = step_storing();
-    if (!defer_ack_ && ack_waiting_) {
-      ack_waiting_ = false;
-      waiting_ack_.code = code;
-      if (code != AckCode::kOk) ++counters_.nacks;
-      send(protocol::encode(waiting_ack_, config_.node_id));
-    }
-    defer_ack_ = false;
-  }
-  if (work_ != SolverWork::kNone) {
-    step_work();
-  } else if (state_ == UnitState::kSolving || candidate_solving_) {
-    const CalibrationPhase phase = calibrator_.step();
-    if (phase == CalibrationPhase::kDone || phase == CalibrationPhase::kFailed) begin_finishing();
-  }
+  const bool work_waiting = state_ == UnitState::kStoring || work_ != SolverWork::kNone ||
+                            state_ == UnitState::kSolving || candidate_solving_;
+  work_deferred_ = inputs > 0 && work_waiting;
+  if (!work_deferred_) step_all_work();
   if (state_ == UnitState::kCollecting) {
     if (now_us_ - calibration_started_us_ > ms(config_.calibration_timeout_ms) ||
         now_us_ - last_progress_us_ > ms(config_.pose_timeout_ms)) {
@@ -196,6 +193,27 @@ void Application<Scalar>::poll() {
   }
   drive_led();
   platform_.can.flush();
+}
+
+template <typename Scalar>
+void Application<Scalar>::step_all_work() {
+  if (state_ == UnitState::kStoring) {
+    defer_ack_ = false;
+    const AckCode code = step_storing();
+    if (!defer_ack_ && ack_waiting_) {
+      ack_waiting_ = false;
+      waiting_ack_.code = code;
+      if (code != AckCode::kOk) ++counters_.nacks;
+      send(protocol::encode(waiting_ack_, config_.node_id));
+    }
+    defer_ack_ = false;
+  }
+  if (work_ != SolverWork::kNone) {
+    step_work();
+  } else if (state_ == UnitState::kSolving || candidate_solving_) {
+    const CalibrationPhase phase = calibrator_.step();
+    if (phase == CalibrationPhase::kDone || phase == CalibrationPhase::kFailed) begin_finishing();
+  }
 }
 
 template <typename Scalar>

@@ -149,6 +149,9 @@ class Application {
   bool model_aside() const;
 
  private:
+  /// The poll's step of the work: the running write's (or model fit's), then the solver's
+  /// or the assessment's.
+  void step_all_work();
   void handle_frame(const hal::CanFrame& frame);
   void handle_command(const protocol::Frame& frame);
   void handle_response(const protocol::Frame& frame);
@@ -293,6 +296,7 @@ class Application {
   protocol::UnitState state_ = protocol::UnitState::kBoot;
   StoreJob store_job_ = StoreJob::kCommit;
   Refit refit_ = Refit::kNone;              ///< The fit a kRefit job runs.
+  bool work_deferred_ = false;  ///< The last poll read input and left its work step to this one.
   StoreJob refit_then_ = StoreJob::kCommit; ///< The job that writes its result.
   bool defer_ack_ = false;          ///< The command just run answers when its write ends.
   bool ack_waiting_ = false;        ///< waiting_ack_ goes out when the write ends.
