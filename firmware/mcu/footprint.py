@@ -385,26 +385,43 @@ def main():
     w("")
     if thermal is not None:
         refit = mcu_image.instructions(thermal, thermal["ticks_extend"])
+        step_max = mcu_image.instructions(thermal, thermal["ticks_step_max"])
+        steps_total = mcu_image.instructions(thermal, thermal["ticks_steps_total"])
         t_per_tick = 2 * thermal["spin_iterations"] / thermal["ticks_spin"]
+        if thermal.get("stepped_identical") != 1:
+            sys.exit("footprint: the stepped refit's model differs from extend()'s")
         w("## The thermal model's refit")
         w("")
         w("`psocal-mcu-thermal` (the same `main.cpp` with `PSOCAL_MCU_THERMAL_REFIT`) times the")
-        w("refit a commit makes when a thermal model is stored: `firmware::extend` adds a")
-        w("calibration to a stored model of seven and fits the model again to the %d, with the"
+        w("refit a commit makes when a thermal model is stored: a calibration added to a stored")
+        w("model of seven and the model fitted again to the %d, with the held-out choice of each"
           % thermal["points"])
-        w("held-out choice of each parameter's order (the scale's order chosen: %d), in double on"
+        w("parameter's order (the scale's order chosen: %d), in double on the single-precision FPU"
           % thermal["order_ka11"])
-        w("the single-precision FPU (libgcc's soft double). Measured as above (%.3f instructions"
-          % t_per_tick)
-        w("a tick):")
+        w("(libgcc's soft double). Once in one call (`firmware::extend`), and as the unit runs it:")
+        w("`ThermalStore::begin_refit` places the point in the store's copy of the record (in the")
+        w("commit's poll), `step_refit` fits a step a poll (`ThermalFit`: one point's share of one")
+        w("order of one parameter), checks the result in a step of its own, and `store_fitted`")
+        w("seals it for the write. The stepped model is compared with `extend()`'s bit for bit")
+        w("(identical: %s). Measured as above (%.3f instructions a tick):"
+          % ("yes" if thermal["stepped_identical"] == 1 else "no", t_per_tick))
         w("")
         w("| work | instructions | at 168 MHz, 1 cycle/instruction | polls of the 50000 bound |")
         w("|---|---:|---:|---:|")
-        w("| `extend()`: %d points, orders 0..3 by leave-one-out | %.0f | %.2f ms | %.0f |"
+        w("| `extend()` in one call: %d points, orders 0..3 by leave-one-out | %.0f | %.2f ms | %.0f |"
           % (thermal["points"], refit, refit / CLOCK_HZ * 1e3, refit / 50000.0))
+        w("| stepped: all %d steps (begin, fit, check, seal) | %.0f | %.2f ms | %d polls |"
+          % (thermal["steps"] + 2, steps_total, steps_total / CLOCK_HZ * 1e3, thermal["steps"] + 2))
+        w("| stepped: the longest step | %.0f | %.3f ms | %.2f |"
+          % (step_max, step_max / CLOCK_HZ * 1e3, step_max / 50000.0))
         w("")
-        w("It runs inside one poll today (the poll of the commit); stack measured %d B."
-          % thermal["stack_used"])
+        longest = {thermal["steps"] - 1: "the check of the fitted record (its decode and `check()`)",
+                   0: "the begin (the point placed)",
+                   thermal["steps"] + 1: "the seal (the record's CRC)"}.get(
+                       thermal["step_max_at"], "a step of the fit (step %d)" % thermal["step_max_at"])
+        w("The steps re-read the points from the record's bytes each time, which is what the")
+        w("stepped total adds to the one-shot fit; the longest step is %s. Stack measured %d B."
+          % (longest, thermal["stack_used"]))
         w("")
     w("## Result of the run")
     w("")

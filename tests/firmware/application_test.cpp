@@ -603,7 +603,11 @@ TEST(Application, AFactoryResetErasesTheModelTooAndOnlyWhenAuthorised) {
   rig.io.interlock = true;
   const std::size_t mark = rig.can.sent.size();
   // The records' erase, then the model's: the ack waits for the second to end.
-  EXPECT_FALSE(rig.command(Opcode::kFactoryReset).has_value());
+  protocol::CommandFrame reset_command;
+  reset_command.opcode = Opcode::kFactoryReset;
+  rig.deliver(protocol::encode(reset_command, kNode));
+  rig.app->poll();
+  EXPECT_FALSE(rig.ack_since(mark).has_value());
   rig.idle_ms(2);
   std::optional<protocol::AckFrame> reset;
   for (std::size_t i = mark; i < rig.can.sent.size(); ++i) {

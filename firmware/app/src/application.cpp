@@ -143,8 +143,10 @@ void Application<Scalar>::poll() {
   now_us_ = platform_.clock.now_us();
 
   // One bound for the whole poll: the frames and samples read (about 5,800 instructions
-  // each) and a step of the work (a solver step, up to about 45,000; a write's or a model
-  // fit's) do not share a poll. A poll that read input leaves the work's step to the next,
+  // each) and a step of the heavy work (a solver step, up to about 45,000; a model fit's, or
+  // a model write's, whose last step reads the 1.2 KiB record back) do not share a poll. A
+  // record write's steps are light and keep their poll: a command's write that ends at once
+  // is acked in the poll that read it. A poll that read input leaves the work's step to the next,
   // which reads none; the link's ring holds what arrives meanwhile (input is read at least
   // every other poll, up to kFramesPerPoll frames each time).
   int inputs = 0;
@@ -165,10 +167,11 @@ void Application<Scalar>::poll() {
       }
     }
   }
-  const bool work_waiting = state_ == UnitState::kStoring || work_ != SolverWork::kNone ||
+  const bool model_storing = state_ == UnitState::kStoring && model_job(store_job_);
+  const bool work_waiting = model_storing || work_ != SolverWork::kNone ||
                             state_ == UnitState::kSolving || candidate_solving_;
   work_deferred_ = inputs > 0 && work_waiting;
-  if (!work_deferred_) step_all_work();
+  step_all_work(!work_deferred_);
   if (state_ == UnitState::kCollecting) {
     if (now_us_ - calibration_started_us_ > ms(config_.calibration_timeout_ms) ||
         now_us_ - last_progress_us_ > ms(config_.pose_timeout_ms)) {
@@ -196,8 +199,15 @@ void Application<Scalar>::poll() {
 }
 
 template <typename Scalar>
-void Application<Scalar>::step_all_work() {
-  if (state_ == UnitState::kStoring) {
+bool Application<Scalar>::model_job(StoreJob job) {
+  return job == StoreJob::kRefit || job == StoreJob::kEraseModel ||
+         job == StoreJob::kExtendModel || job == StoreJob::kModelThenRecord ||
+         job == StoreJob::kModelThenRevert;
+}
+
+template <typename Scalar>
+void Application<Scalar>::step_all_work(bool heavy) {
+  if (state_ == UnitState::kStoring && (heavy || !model_job(store_job_))) {
     defer_ack_ = false;
     const AckCode code = step_storing();
     if (!defer_ack_ && ack_waiting_) {
@@ -208,6 +218,7 @@ void Application<Scalar>::step_all_work() {
     }
     defer_ack_ = false;
   }
+  if (!heavy) return;
   if (work_ != SolverWork::kNone) {
     step_work();
   } else if (state_ == UnitState::kSolving || candidate_solving_) {

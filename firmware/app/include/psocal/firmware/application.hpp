@@ -150,8 +150,8 @@ class Application {
 
  private:
   /// The poll's step of the work: the running write's (or model fit's), then the solver's
-  /// or the assessment's.
-  void step_all_work();
+  /// or the assessment's; without `heavy`, a record write's step only.
+  void step_all_work(bool heavy);
   void handle_frame(const hal::CanFrame& frame);
   void handle_command(const protocol::Frame& frame);
   void handle_response(const protocol::Frame& frame);
@@ -251,6 +251,8 @@ class Application {
   protocol::AckCode begin_storing(StoreJob job, Status begun);
   /// One bounded step of the running write; its outcome when it ended, else kOk and defer_ack_.
   protocol::AckCode step_storing();
+  /// True for the jobs that fit or write the thermal model (heavy steps: see poll()).
+  static bool model_job(StoreJob job);
   protocol::AckCode end_storing(StoreJob job, Status status);
   void activate(const CalibrationRecord& record);
   /// The inverse model of `record`, when it describes the configured sensor.
