@@ -248,12 +248,10 @@ Status fit_thermal_model(const ThermalPoint<Scalar>* points, std::size_t count,
 }
 
 template <typename Scalar>
-Status ThermalFit<Scalar>::begin(ThermalFitData<Scalar>& data, std::size_t count,
-                                 const ThermalFitConfig<Scalar>& config) {
+Status ThermalFit<Scalar>::begin(std::size_t count, const ThermalFitConfig<Scalar>& config) {
   phase_ = Phase::kIdle;
   const Status valid = check_config(count, config);
   if (valid != Status::kOk) return valid;
-  data_ = &data;
   config_ = config;
   count_ = static_cast<std::uint8_t>(count);
   distinct_ = 0;
@@ -370,7 +368,15 @@ Status ThermalFit<Scalar>::put_parameter() {
 }
 
 template <typename Scalar>
-Status ThermalFit<Scalar>::step() {
+Status ThermalFit<Scalar>::step(ThermalFitData<Scalar>& data) {
+  data_ = &data;
+  const Status status = run_step();
+  data_ = nullptr;
+  return status;
+}
+
+template <typename Scalar>
+Status ThermalFit<Scalar>::run_step() {
   // The fallback's order-0 fit is judged by BIC, as the one-shot fit's.
   const OrderCriterion criterion = fallback_ ? OrderCriterion::kBic : config_.criterion;
   Scalar x = 0, y = 0, w = 0;

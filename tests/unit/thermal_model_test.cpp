@@ -275,11 +275,11 @@ SteppedFit fit_stepped(const std::vector<ThermalPoint<double>>& points,
   SteppedFit out;
   VectorData data(points);
   ThermalFit<double> fit;
-  out.status = fit.begin(data, points.size(), config);
+  out.status = fit.begin(points.size(), config);
   if (out.status != Status::kOk) return out;
   do {
     data.reads = 0;
-    out.status = fit.step();
+    out.status = fit.step(data);
     ++out.steps;
     out.most_reads = std::max(out.most_reads, data.reads);
   } while (out.status == Status::kBusy);
@@ -396,12 +396,12 @@ TEST(ThermalFit, RefusesAsTheOneShotFitDoes) {
   // Stepping an idle fit, and one aborted, does nothing.
   VectorData data(points);
   ThermalFit<double> fit;
-  EXPECT_EQ(fit.step(), Status::kBadState);
-  ASSERT_EQ(fit.begin(data, points.size(), config), Status::kOk);
-  EXPECT_EQ(fit.step(), Status::kBusy);
+  EXPECT_EQ(fit.step(data), Status::kBadState);
+  ASSERT_EQ(fit.begin(points.size(), config), Status::kOk);
+  EXPECT_EQ(fit.step(data), Status::kBusy);
   fit.abort();
   EXPECT_FALSE(fit.running());
-  EXPECT_EQ(fit.step(), Status::kBadState);
+  EXPECT_EQ(fit.step(data), Status::kBadState);
   EXPECT_EQ(data.puts, 0);
 }
 

@@ -105,21 +105,20 @@ class ThermalFitData {
 /// point once (most steps one point: one point's share of one order's normal equations or of
 /// its leave-one-out score), so the work of one step does not grow with the orders tried or
 /// the parameters fitted. Its results are bit-identical to fit_thermal_model()'s on the same
-/// points: the two run the same arithmetic in the same order. It holds no point: `data` is
-/// read again at every step.
+/// points: the two run the same arithmetic in the same order. It holds no point: each step
+/// is given the data (the same points every time) and reads them again.
 template <typename Scalar>
 class ThermalFit {
  public:
-  /// Starts fitting `count` points of `data` (which must outlive the fit). The argument
-  /// statuses of fit_thermal_model() (kTooFewPoses, kCapacityExceeded, kInvalidArgument), at
-  /// once; the points' statuses come from step().
-  Status begin(ThermalFitData<Scalar>& data, std::size_t count,
-               const ThermalFitConfig<Scalar>& config);
-  /// One slice of the fit: kBusy while it runs; kOk when every parameter has been put() (the
+  /// Starts fitting `count` points. The argument statuses of fit_thermal_model()
+  /// (kTooFewPoses, kCapacityExceeded, kInvalidArgument), at once; the points' statuses come
+  /// from step().
+  Status begin(std::size_t count, const ThermalFitConfig<Scalar>& config);
+  /// One slice of the fit of `data`'s points: kBusy while it runs; kOk when every parameter has been put() (the
   /// range and count then read from min_c(), max_c(), count()); fit_thermal_model()'s status
   /// on a refused point or a failed fit (what was put() is then no model); kBadState when no
   /// fit runs.
-  Status step();
+  Status step(ThermalFitData<Scalar>& data);
   /// Stops the fit; nothing more is read or put.
   void abort() { phase_ = Phase::kIdle; }
   bool running() const { return phase_ != Phase::kIdle; }
@@ -134,6 +133,7 @@ class ThermalFit {
   enum class Phase : std::uint8_t { kIdle, kScan, kVariance, kAccumulate, kSolve, kLeftOut };
   static constexpr int kTerms = kMaxThermalOrder + 1;
 
+  Status run_step();
   Status scan();
   void start_parameter();
   void start_order();
@@ -141,7 +141,7 @@ class ThermalFit {
   Status put_parameter();
   ThermalPoint<Scalar> weighted(std::size_t i, Scalar& x, Scalar& y, Scalar& w) const;
 
-  ThermalFitData<Scalar>* data_ = nullptr;
+  ThermalFitData<Scalar>* data_ = nullptr;  ///< The data of the step that runs (else null).
   ThermalFitConfig<Scalar> config_{};
   Mat<Scalar, kTerms, kTerms> normal_ = Mat<Scalar, kTerms, kTerms>::Zero();  ///< Then its factor.
   /// The normal equations' right-hand side, then the order's solution (one vector: RAM).

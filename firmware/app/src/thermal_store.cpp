@@ -5,6 +5,24 @@
 #include <cstring>
 
 namespace psocal::firmware {
+namespace {
+
+// The fit's data: the points of the record in the store's buffer, and its results written
+// there. Made for each step (the store itself stays a plain class).
+class RecordBytes final : public ThermalFitData<double> {
+ public:
+  explicit RecordBytes(std::uint8_t (&bytes)[kThermalRecordSize]) : bytes_(bytes) {}
+  ThermalPoint<double> point(std::size_t i) const override { return fit_point(point_in(bytes_, i)); }
+  double temperature(std::size_t i) const override { return temperature_in(bytes_, i); }
+  void put(int parameter, int order, const double (&coefficient)[kMaxThermalOrder + 1]) override {
+    put_parameter(bytes_, parameter, order, coefficient);
+  }
+
+ private:
+  std::uint8_t (&bytes_)[kThermalRecordSize];
+};
+
+}  // namespace
 
 Status ThermalStore::load() {
   if (busy()) return Status::kBusy;
@@ -200,7 +218,7 @@ Status ThermalStore::begin_refit(Edit edit, const ThermalRecordPoint& point) {
 Status ThermalStore::begin_fit() {
   const std::uint8_t count = count_in(bytes_);
   const double reference_c = reference_in(bytes_);
-  const Status begun = fit_.begin(*this, count, stored_fit_config(count, reference_c));
+  const Status begun = fit_.begin(count, stored_fit_config(count, reference_c));
   if (begun != Status::kOk) {
     restore();
     return begun;
@@ -218,7 +236,8 @@ Status ThermalStore::step_refit() {
   }
   Status status = Status::kOk;
   if (fit_.running()) {
-    status = fit_.step();
+    RecordBytes data(bytes_);
+    status = fit_.step(data);
     if (status == Status::kBusy) return status;
     if (status == Status::kOk) {
       put_range(bytes_, fit_.reference_c(), fit_.min_c(), fit_.max_c(),
@@ -267,14 +286,6 @@ void ThermalStore::restore() {
                                      kThermalRecordSize) != hal::Result::kOk) {
     known_ = false;
   }
-}
-
-ThermalPoint<double> ThermalStore::point(std::size_t i) const { return fit_point(point_in(bytes_, i)); }
-
-double ThermalStore::temperature(std::size_t i) const { return temperature_in(bytes_, i); }
-
-void ThermalStore::put(int parameter, int order, const double (&coefficient)[kMaxThermalOrder + 1]) {
-  put_parameter(bytes_, parameter, order, coefficient);
 }
 
 Status ThermalStore::finish(Status begun) {

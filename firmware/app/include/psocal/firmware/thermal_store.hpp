@@ -28,7 +28,7 @@ struct ThermalActive {
 /// points have; two different points share one with odds of 2^-32).
 bool holds(const ThermalActive& active, const CalibrationRecord& record);
 
-class ThermalStore : private ThermalFitData<double> {
+class ThermalStore {
  public:
   /// `storage` null: no model storage (has_active() stays false, writes are kStorageFailed).
   explicit ThermalStore(hal::Storage* storage) : storage_(storage) {}
@@ -110,10 +110,6 @@ class ThermalStore : private ThermalFitData<double> {
  private:
   enum class Operation : std::uint8_t { kNone, kStore, kErase, kRefit, kFitted };
 
-  // The fit's data: the points of the record in bytes_, and its results written there.
-  ThermalPoint<double> point(std::size_t i) const override;
-  double temperature(std::size_t i) const override;
-  void put(int parameter, int order, const double (&coefficient)[kMaxThermalOrder + 1]) override;
   /// bytes_ back to the active slot's (after a fit held the record there).
   void restore();
   /// Starts the fit of the record in bytes_.
