@@ -143,36 +143,36 @@ void Application<Scalar>::poll() {
   if (state_ == UnitState::kFault) return;
   now_us_ = platform_.clock.now_us();
 
-  hal::CanFrame frame;
-  for (int i = 0; i < kFramesPerPoll && platform_.can.receive(frame); ++i) handle_frame(frame);
-
-  if (config_.pulse_input == PulseInput::kPulseSource) {
-    hal::PulseSample sample;
-    for (int i = 0; i < kSamplesPerPoll; ++i) {
-      const hal::PulseRead read = platform_.pulses->poll(sample);
-      if (read == hal::PulseRead::kNone) break;
-      if (read == hal::PulseRead::kOverrun) ++counters_.pulse_overruns;
-      handle_sample(sample);
+  // One bound for the whole poll: the frames and samples read (about 5,800 instructions
+  // each) and a step of the heavy work (a solver step, up to about 45,000; a model fit's, or
+  // a model write's, whose last step reads the 1.2 KiB record back) do not share a poll. A
+  // record write's steps are light and keep their poll: a command's write that ends at once
+  // is acked in the poll that read it. A poll that read input leaves the work's step to the next,
+  // which reads none; the link's ring holds what arrives meanwhile (input is read at least
+  // every other poll, up to kFramesPerPoll frames each time).
+  int inputs = 0;
+  if (!work_deferred_) {
+    hal::CanFrame frame;
+    for (int i = 0; i < kFramesPerPoll && platform_.can.receive(frame); ++i) {
+      handle_frame(frame);
+      ++inputs;
+    }
+    if (config_.pulse_input == PulseInput::kPulseSource) {
+      hal::PulseSample sample;
+      for (int i = 0; i < kSamplesPerPoll; ++i) {
+        const hal::PulseRead read = platform_.pulses->poll(sample);
+        if (read == hal::PulseRead::kNone) break;
+        if (read == hal::PulseRead::kOverrun) ++counters_.pulse_overruns;
+        handle_sample(sample);
+        ++inputs;
+      }
     }
   }
-
-  if (state_ == UnitState::kStoring) {
-    defer_ack_ = false;
-    const AckCode code = step_storing();
-    if (!defer_ack_ && ack_waiting_) {
-      ack_waiting_ = false;
-      waiting_ack_.code = code;
-      if (code != AckCode::kOk) ++counters_.nacks;
-      send(protocol::encode(waiting_ack_, config_.node_id));
-    }
-    defer_ack_ = false;
-  }
-  if (work_ != SolverWork::kNone) {
-    step_work();
-  } else if (state_ == UnitState::kSolving || in_use_.solving()) {
-    const CalibrationPhase phase = calibrator_.step();
-    if (phase == CalibrationPhase::kDone || phase == CalibrationPhase::kFailed) begin_finishing();
-  }
+  const bool model_storing = state_ == UnitState::kStoring && model_job(store_job_);
+  const bool work_waiting = model_storing || work_ != SolverWork::kNone ||
+                            state_ == UnitState::kSolving || in_use_.solving();
+  work_deferred_ = inputs > 0 && work_waiting;
+  step_all_work(!work_deferred_);
   if (state_ == UnitState::kCollecting) {
     if (now_us_ - calibration_started_us_ > ms(config_.calibration_timeout_ms) ||
         now_us_ - last_progress_us_ > ms(config_.pose_timeout_ms)) {
@@ -197,6 +197,35 @@ void Application<Scalar>::poll() {
   }
   drive_led();
   platform_.can.flush();
+}
+
+template <typename Scalar>
+bool Application<Scalar>::model_job(StoreJob job) {
+  return job == StoreJob::kRefit || job == StoreJob::kEraseModel ||
+         job == StoreJob::kExtendModel || job == StoreJob::kModelThenRecord ||
+         job == StoreJob::kModelThenRevert;
+}
+
+template <typename Scalar>
+void Application<Scalar>::step_all_work(bool heavy) {
+  if (state_ == UnitState::kStoring && (heavy || !model_job(store_job_))) {
+    defer_ack_ = false;
+    const AckCode code = step_storing();
+    if (!defer_ack_ && ack_waiting_) {
+      ack_waiting_ = false;
+      waiting_ack_.code = code;
+      if (code != AckCode::kOk) ++counters_.nacks;
+      send(protocol::encode(waiting_ack_, config_.node_id));
+    }
+    defer_ack_ = false;
+  }
+  if (!heavy) return;
+  if (work_ != SolverWork::kNone) {
+    step_work();
+  } else if (state_ == UnitState::kSolving || in_use_.solving()) {
+    const CalibrationPhase phase = calibrator_.step();
+    if (phase == CalibrationPhase::kDone || phase == CalibrationPhase::kFailed) begin_finishing();
+  }
 }
 
 template <typename Scalar>
@@ -360,8 +389,11 @@ AckCode Application<Scalar>::start_calibration(const protocol::CommandFrame& c,
 
 template <typename Scalar>
 AckCode Application<Scalar>::abort_calibration(bool authorised) {
-  if (!calibration_open()) return AckCode::kBadState;
+  // A commit's or revert's fit may be aborted too: nothing has been written yet.
+  const bool refitting = state_ == UnitState::kStoring && store_job_ == StoreJob::kRefit;
+  if (!calibration_open() && !refitting) return AckCode::kBadState;
   if ((has_pending_ || self_calibration_) && !authorised) return AckCode::kNotAuthorised;
+  if (refitting) abort_refit();
   calibrator_.abort();
   work_ = SolverWork::kNone;
   has_pending_ = false;
@@ -685,23 +717,6 @@ bool Application<Scalar>::model_readable() {
 }
 
 template <typename Scalar>
-Status Application<Scalar>::first_model(const ThermalRecordPoint& point, ThermalRecord& out) const {
-  // Tref is the committed calibration's temperature; the record it replaces is a second
-  // point when it carries its temperature range (a version-1 record does not), and is
-  // replaced by the new one when within kThermalSameTemperatureC of it.
-  const double reference_c = static_cast<double>(point.temperature_c);
-  ThermalRecordPoint before;
-  ThermalRecord both;
-  if (store_.has_active() && point_of(store_.active(), before) &&
-      single_point_model(before, reference_c, both) == Status::kOk &&
-      extend(both, point) == Status::kOk) {
-    out = both;
-    return Status::kOk;
-  }
-  return single_point_model(point, reference_c, out);
-}
-
-template <typename Scalar>
 AckCode Application<Scalar>::commit(const CalibrationRecord& record) {
   if (!within_nominal(record, config_.nominal)) return AckCode::kBadArgument;
   // A calibration carrying its temperature becomes a point of the model (what the commit
@@ -710,37 +725,51 @@ AckCode Application<Scalar>::commit(const CalibrationRecord& record) {
   // between the two applies what the records and the model then agree on). A power-up
   // self-calibration beyond the range of a model that applies extends the model only: the
   // factory record stays, a point of it. A calibration without a temperature range leaves
-  // the model as it is, set aside while that record is active.
+  // the model as it is, set aside while that record is active. The model's fit runs a step
+  // a poll (begin_refit()) before anything is written.
+  chained_ = record;
   ThermalRecordPoint point;
   if (point_of(record, point) && model_readable()) {
-    ThermalRecord next;
-    Status fitted = Status::kOk;
-    bool beyond = false;
     // A model whose records are gone (a factory reset torn between the records' erase and
     // the model's) is no history of this unit's records: the first model replaces it.
     const bool orphan = thermal_.has_active() && store_.known() && !store_.has_active() &&
                         !store_.has_previous();
-    if (thermal_.has_active() && !orphan) {
-      const ThermalModel<double>& model = thermal_.active().model;
-      const double t_c = static_cast<double>(point.temperature_c);
-      beyond = t_c < model.min_c || t_c > model.max_c;
-      fitted = thermal_.active_record(next);
-      if (fitted == Status::kOk) fitted = extend(next, point);
-      model_change_ = beyond ? protocol::ModelChange::kExtended : protocol::ModelChange::kRefitted;
-    } else {
-      fitted = first_model(point, next);
+    if (!thermal_.has_active() || orphan) {
       model_change_ = protocol::ModelChange::kCreated;
-    }
-    if (fitted == Status::kOk) {
-      if (beyond && self_calibration_ && has_pending_ && model_agrees()) {
-        return begin_storing(StoreJob::kExtendModel, thermal_.begin_store(next));
+      // Tref is the committed calibration's temperature; the record it replaces is a second
+      // point when it carries its temperature range (a version-1 record does not), and is
+      // replaced by the new one when within kThermalSameTemperatureC of it.
+      ThermalRecord before;
+      if (store_.has_active() && point_of(store_.active(), before.points[0])) {
+        before.count = 1;
+        before.model.reference_c = static_cast<double>(point.temperature_c);
+        return begin_refit(Refit::kFirstBefore, before, StoreJob::kModelThenRecord);
       }
-      chained_ = record;
-      return begin_storing(StoreJob::kModelThenRecord, thermal_.begin_store(next));
+      return first_alone();
     }
-    last_error_ = fitted;  // the model cannot take it: the record is stored as it would be
+    const ThermalModel<double>& model = thermal_.active().model;
+    const double t_c = static_cast<double>(point.temperature_c);
+    const bool beyond = t_c < model.min_c || t_c > model.max_c;
+    model_change_ = beyond ? protocol::ModelChange::kExtended : protocol::ModelChange::kRefitted;
+    const StoreJob then = beyond && self_calibration_ && has_pending_ && model_agrees()
+                              ? StoreJob::kExtendModel
+                              : StoreJob::kModelThenRecord;
+    // extend() of the active record: the point placed in the store's copy of it.
+    const Status placed = thermal_.begin_refit(ThermalStore::Edit::kPlace, point);
+    if (placed == Status::kOk) return refit_started(Refit::kExtend, then, placed);
+    last_error_ = placed;  // the model cannot take it: the record is stored as it would be
   }
   return begin_storing(StoreJob::kCommit, store_.begin_store(record));
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::first_alone() {
+  ThermalRecord alone;
+  refit_ = Refit::kFirstAlone;
+  if (!point_of(chained_, alone.points[0])) return refit_failed(Status::kBadState);
+  alone.count = 1;
+  alone.model.reference_c = static_cast<double>(alone.points[0].temperature_c);
+  return begin_refit(Refit::kFirstAlone, alone, StoreJob::kModelThenRecord);
 }
 
 template <typename Scalar>
@@ -757,34 +786,119 @@ AckCode Application<Scalar>::revert() {
   // The model follows the records, written first as a commit's: the calibration reverted
   // leaves it, the record made active again joins it as a commit of it would (replacing a
   // point within kThermalSameTemperatureC). A model left without points is erased. Nothing
-  // is rolled back: the model is written anew with a higher counter.
-  ThermalRecord next;
+  // is rolled back: the model is written anew with a higher counter. Its fits run a step a
+  // poll (begin_refit()) before anything is written.
   ThermalRecordPoint leaving;
   ThermalRecordPoint returning;
-  bool changed = false;
   bool empty = false;
-  Status fitted = thermal_.active_record(next);
-  if (fitted == Status::kOk && point_of(store_.active(), leaving) && holds(next, leaving)) {
-    fitted = without(next, leaving);
-    empty = fitted == Status::kTooFewPoses;
-    if (empty) fitted = Status::kOk;
-    changed = true;
+  const std::size_t held = point_of(store_.active(), leaving) ? thermal_.matches(leaving) : 0;
+  if (held > 0) {
+    model_change_ = protocol::ModelChange::kReverted;
+    if (held < thermal_.active().count) {  // without() leaves points: its refit
+      return refit_started(Refit::kRevertWithout, StoreJob::kModelThenRevert,
+                           thermal_.begin_refit(ThermalStore::Edit::kRemove, leaving));
+    }
+    empty = true;  // without() leaves none
   }
-  if (fitted == Status::kOk && point_of(store_.previous(), returning) &&
-      (empty || !holds(next, returning))) {
-    fitted = empty ? single_point_model(returning, next.model.reference_c, next)
-                   : extend(next, returning);
-    empty = false;
-    changed = true;
+  if (point_of(store_.previous(), returning) && (empty || thermal_.matches(returning) == 0)) {
+    model_change_ = protocol::ModelChange::kReverted;
+    if (!empty) {  // extend() of the active record
+      return refit_started(Refit::kRevertReturning, StoreJob::kModelThenRevert,
+                           thermal_.begin_refit(ThermalStore::Edit::kPlace, returning));
+    }
+    // single_point_model() of the restored record, Tref kept.
+    ThermalRecord alone;
+    alone.points[0] = returning;
+    alone.count = 1;
+    alone.model.reference_c = thermal_.active().model.reference_c;
+    return begin_refit(Refit::kRevertReturning, alone, StoreJob::kModelThenRevert);
   }
-  if (fitted != Status::kOk) {  // the model cannot follow: nothing is written
-    last_error_ = fitted;
-    return AckCode::kBadState;
+  if (!empty) return begin_storing(StoreJob::kRevert, store_.begin_revert());
+  model_change_ = protocol::ModelChange::kErased;
+  return begin_storing(StoreJob::kModelThenRevert, thermal_.begin_erase());
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::begin_refit(Refit refit, const ThermalRecord& record, StoreJob then) {
+  return refit_started(refit, then, thermal_.begin_refit(record));
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::refit_started(Refit refit, StoreJob then, Status begun) {
+  refit_ = refit;
+  refit_then_ = then;
+  if (begun != Status::kOk) return refit_failed(begun);
+  // The fit's first step waits for the next poll: this one began it.
+  store_job_ = StoreJob::kRefit;
+  state_ = UnitState::kStoring;
+  defer_ack_ = true;
+  return AckCode::kOk;
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::step_refit() {
+  const Status status = thermal_.step_refit();
+  if (status == Status::kBusy) {
+    defer_ack_ = true;
+    return AckCode::kOk;
   }
-  if (!changed) return begin_storing(StoreJob::kRevert, store_.begin_revert());
-  model_change_ = empty ? protocol::ModelChange::kErased : protocol::ModelChange::kReverted;
-  return begin_storing(StoreJob::kModelThenRevert,
-                       empty ? thermal_.begin_erase() : thermal_.begin_store(next));
+  return status == Status::kOk ? refit_done() : refit_failed(status);
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::refit_done() {
+  if (refit_ == Refit::kFirstBefore) {
+    // extend() of the replaced record's model with the committed calibration.
+    ThermalRecordPoint point;
+    if (point_of(chained_, point)) {
+      return refit_started(Refit::kFirstBoth, refit_then_,
+                           thermal_.begin_refit(ThermalStore::Edit::kPlace, point));
+    }
+    return refit_failed(Status::kBadState);
+  }
+  if (refit_ == Refit::kRevertWithout) {
+    // The restored record joins the model unless it is one of its points already.
+    ThermalRecordPoint returning;
+    if (point_of(store_.previous(), returning) && thermal_.matches(returning) == 0) {
+      return refit_started(Refit::kRevertReturning, refit_then_,
+                           thermal_.begin_refit(ThermalStore::Edit::kPlace, returning));
+    }
+  }
+  refit_ = Refit::kNone;
+  return begin_storing(refit_then_, thermal_.store_fitted());
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::refit_failed(Status status) {
+  thermal_.cancel_refit();
+  const Refit failed = refit_;
+  refit_ = Refit::kNone;
+  switch (failed) {
+    case Refit::kFirstBefore:
+    case Refit::kFirstBoth: return first_alone();  // first_model()'s fallback
+    case Refit::kExtend:
+    case Refit::kFirstAlone:
+      last_error_ = status;  // the model cannot take it: the record is stored as it would be
+      return begin_storing(StoreJob::kCommit, store_.begin_store(chained_));
+    case Refit::kNone:
+    case Refit::kRevertWithout:
+    case Refit::kRevertReturning: break;
+  }
+  last_error_ = status;  // the model cannot follow the revert: nothing is written
+  state_ = UnitState::kIdle;
+  return AckCode::kBadState;
+}
+
+template <typename Scalar>
+void Application<Scalar>::abort_refit() {
+  thermal_.cancel_refit();
+  refit_ = Refit::kNone;
+  if (ack_waiting_) {  // the commit or revert that waited for the fit: refused
+    ack_waiting_ = false;
+    waiting_ack_.code = AckCode::kBadState;
+    ++counters_.nacks;
+    send(protocol::encode(waiting_ack_, config_.node_id));
+  }
 }
 
 template <typename Scalar>
@@ -797,6 +911,7 @@ AckCode Application<Scalar>::begin_storing(StoreJob job, Status begun) {
 
 template <typename Scalar>
 AckCode Application<Scalar>::step_storing() {
+  if (store_job_ == StoreJob::kRefit) return step_refit();
   const bool model = store_job_ == StoreJob::kEraseModel || store_job_ == StoreJob::kExtendModel ||
                      store_job_ == StoreJob::kModelThenRecord ||
                      store_job_ == StoreJob::kModelThenRevert;

@@ -5,6 +5,24 @@
 #include <cstring>
 
 namespace psocal::firmware {
+namespace {
+
+// The fit's data: the points of the record in the store's buffer, and its results written
+// there. Made for each step (the store itself stays a plain class).
+class RecordBytes final : public ThermalFitData<double> {
+ public:
+  explicit RecordBytes(std::uint8_t (&bytes)[kThermalRecordSize]) : bytes_(bytes) {}
+  ThermalPoint<double> point(std::size_t i) const override { return fit_point(point_in(bytes_, i)); }
+  double temperature(std::size_t i) const override { return temperature_in(bytes_, i); }
+  void put(int parameter, int order, const double (&coefficient)[kMaxThermalOrder + 1]) override {
+    put_parameter(bytes_, parameter, order, coefficient);
+  }
+
+ private:
+  std::uint8_t (&bytes_)[kThermalRecordSize];
+};
+
+}  // namespace
 
 Status ThermalStore::load() {
   if (busy()) return Status::kBusy;
@@ -147,7 +165,7 @@ bool ThermalStore::reads_back(int slot) {
 }
 
 Status ThermalStore::step() {
-  if (!busy()) return Status::kBadState;
+  if (operation_ != Operation::kStore && operation_ != Operation::kErase) return Status::kBadState;
   const hal::Result result = storage_->step_write();
   if (result == hal::Result::kBusy) return Status::kBusy;
   const int slot = target_;
@@ -170,6 +188,105 @@ Status ThermalStore::step() {
   }
   operation_ = Operation::kNone;
   return Status::kOk;
+}
+
+Status ThermalStore::begin_refit(const ThermalRecord& record) {
+  if (operation_ == Operation::kFitted) operation_ = Operation::kNone;
+  if (busy()) return Status::kBusy;
+  if (storage_ == nullptr || (!known_ && load() != Status::kOk)) return Status::kStorageFailed;
+  if (record.count == 0) return Status::kTooFewPoses;  // refit()'s statuses
+  if (record.count > kThermalRecordPoints) return Status::kCapacityExceeded;
+  // From here bytes_ holds the record being fitted, not the active record's bytes: a fit
+  // that ends without a write puts them back (restore()). No CRC yet: seal() adds it.
+  serialise_fields(record, bytes_);
+  return begin_fit();
+}
+
+Status ThermalStore::begin_refit(Edit edit, const ThermalRecordPoint& point) {
+  const bool fitted = operation_ == Operation::kFitted;
+  if (!fitted) {
+    if (busy()) return Status::kBusy;
+    if (!has_active()) return Status::kBadState;
+    // bytes_ hold the active slot's bytes only while the slots are known (active_record()).
+    if (!known_ || counter_in(bytes_) != active_.write_counter) return Status::kStorageFailed;
+  }
+  const Status edited = edit == Edit::kPlace ? place_in(bytes_, point) : remove_in(bytes_, point);
+  if (edited != Status::kOk) return edited;  // nothing changed
+  operation_ = Operation::kNone;
+  return begin_fit();
+}
+
+Status ThermalStore::begin_fit() {
+  const std::uint8_t count = count_in(bytes_);
+  const double reference_c = reference_in(bytes_);
+  const Status begun = fit_.begin(count, stored_fit_config(count, reference_c));
+  if (begun != Status::kOk) {
+    restore();
+    return begun;
+  }
+  fit_checked_ = false;
+  operation_ = Operation::kRefit;
+  return Status::kOk;
+}
+
+Status ThermalStore::step_refit() {
+  if (operation_ != Operation::kRefit) return Status::kBadState;
+  if (fit_checked_) {  // apart from the check: the caller's next work gets a poll of its own
+    operation_ = Operation::kFitted;
+    return Status::kOk;
+  }
+  Status status = Status::kOk;
+  if (fit_.running()) {
+    RecordBytes data(bytes_);
+    status = fit_.step(data);
+    if (status == Status::kBusy) return status;
+    if (status == Status::kOk) {
+      put_range(bytes_, fit_.reference_c(), fit_.min_c(), fit_.max_c(),
+                static_cast<std::uint8_t>(fit_.count()));
+      return Status::kBusy;  // the check has a step of its own
+    }
+  } else {
+    // refit_stored()'s check of the result.
+    ThermalRecord result;
+    if (decode_fields(bytes_, result) == Status::kOk) {
+      fit_checked_ = true;
+      return Status::kBusy;
+    }
+    status = Status::kInvalidThermalModel;
+  }
+  operation_ = Operation::kNone;
+  restore();
+  return status;
+}
+
+std::size_t ThermalStore::matches(const ThermalRecordPoint& point) const {
+  const bool active_bytes = !busy() && known_ && has_active();
+  if (operation_ != Operation::kFitted && !active_bytes) return 0;
+  return matches_in(bytes_, point);
+}
+
+Status ThermalStore::store_fitted() {
+  if (operation_ != Operation::kFitted) return Status::kBadState;
+  // bytes_ hold the record serialise() wrote (points past the count zero) with the model
+  // step_refit() checked: begin_store()'s bytes but for the counter and the CRC.
+  seal(bytes_, has_active() ? active_.write_counter + 1u : 1u);
+  expected_crc_ = layout::get_u32(bytes_ + kThermalRecordSize - 4);
+  operation_ = Operation::kStore;
+  return begin_slot(active_slot_ == 0 ? 1 : 0);
+}
+
+void ThermalStore::cancel_refit() {
+  if (!refitting()) return;
+  fit_.abort();
+  operation_ = Operation::kNone;
+  restore();
+}
+
+void ThermalStore::restore() {
+  if (has_active() && storage_->read(static_cast<std::size_t>(active_slot_), bytes_,
+                                     kThermalRecordSize) != hal::Result::kOk) {
+    known_ = false;
+  }
 }
 
 Status ThermalStore::finish(Status begun) {

@@ -319,9 +319,9 @@ void report_each_second(Watch& w, const App& app, const mcu::PollStats& stats,
 }
 
 // Nothing to do until the next byte or the next millisecond: sleep (the UART and SysTick
-// interrupts wake the core). A solve keeps the loop busy.
-void sleep_unless_busy(protocol::UnitState state) {
-  if (state != protocol::UnitState::kSolving && g_uart.received() == 0) {
+// interrupts wake the core). A solve or a model fit keeps the loop busy.
+void sleep_unless_busy(const App& app) {
+  if (!app.working() && g_uart.received() == 0) {
     __asm__ volatile("dsb\n wfi" : : : "memory");
   }
 }
@@ -345,7 +345,7 @@ void sleep_unless_busy(protocol::UnitState state) {
     count_calibration(w, p);
     report_state_change(w, app, p);
     report_each_second(w, app, stats, can, storage);
-    sleep_unless_busy(p.to);
+    sleep_unless_busy(app);
   }
 }
 

@@ -70,12 +70,51 @@ class ThermalStore {
   Status step();
   bool busy() const { return operation_ != Operation::kNone; }
 
+  // A model's refit, in steps, before it is written. The record being fitted is held in the
+  // store's own buffer (no second copy of it in RAM) and the fitted model lands there; each
+  // fit is refit_stored()'s (Tref the record's reference), bit for bit. Nothing is written to
+  // the medium and the active model is unchanged until store_fitted().
+
+  /// Starts fitting `record`'s points. kBusy while a write runs; kStorageFailed as
+  /// begin_store(); refit()'s statuses for no points or too many. May follow a fit that gave
+  /// kOk (its result is dropped).
+  Status begin_refit(const ThermalRecord& record);
+  /// What a record is changed by before its fit: extend()'s placing of a point, without()'s
+  /// removal of it.
+  enum class Edit : std::uint8_t { kPlace, kRemove };
+  /// Starts fitting the active record changed by `edit` with `point` (extend() or
+  /// without() of active_record()), or, after a fit that gave kOk, that fit's record so
+  /// changed. kBadState without an active model or a fitted record; kStorageFailed when the
+  /// slots are not known or the buffer does not hold the active record; place()'s or
+  /// remove()'s statuses (nothing changed then). The edit is done here (one pass over the
+  /// points), the fit by step_refit().
+  Status begin_refit(Edit edit, const ThermalRecordPoint& point);
+  /// One bounded slice of the fit: kBusy while it runs; kOk when the fitted record is ready
+  /// (store_fitted()); else refit_stored()'s status, the fit dropped. kBadState when no fit
+  /// runs.
+  Status step_refit();
+  /// Points of the record a fit that gave kOk produced, or of the active record when no fit
+  /// or write runs, equal to `point` in every field (holds()'s comparison); 0 otherwise.
+  std::size_t matches(const ThermalRecordPoint& point) const;
+  /// Starts storing the fitted record, as begin_store() with it; kBadState without one.
+  Status store_fitted();
+  /// Drops a fit, running or done: nothing is written, the store is as before it began.
+  void cancel_refit();
+  bool refitting() const {
+    return operation_ == Operation::kRefit || operation_ == Operation::kFitted;
+  }
+
   /// Blocking forms for tools and tests; a poll loop steps.
   Status store(const ThermalRecord& record);
   Status erase();
 
  private:
-  enum class Operation : std::uint8_t { kNone, kStore, kErase };
+  enum class Operation : std::uint8_t { kNone, kStore, kErase, kRefit, kFitted };
+
+  /// bytes_ back to the active slot's (after a fit held the record there).
+  void restore();
+  /// Starts the fit of the record in bytes_.
+  Status begin_fit();
 
   Status begin_slot(int slot);
   Status finish(Status begun);
@@ -95,6 +134,8 @@ class ThermalStore {
   int target_ = -1;
   int erase_next_ = -1;
   std::uint32_t expected_crc_ = 0;
+  ThermalFit<double> fit_{};
+  bool fit_checked_ = false;  ///< The fit ended and its record passed check(): kOk is next.
   /// While no write runs and the slots are known: the active slot's bytes (its points are
   /// read from here). Otherwise the write's bytes, or a slot being read.
   std::uint8_t bytes_[kThermalRecordSize]{};
