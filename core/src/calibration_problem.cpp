@@ -108,8 +108,8 @@ Scalar CalibrationProblem<Scalar>::cost_gradient(Parameterization p, const Scala
   Scalar row[kMaxDimension];
   Scalar sum = Scalar(0);
   for (std::size_t j = 0; j < count_; ++j) {
-    const Scalar e = residual_row(ResidualKind::kModulusSquared, p, m, poses_[j],
-                                  nominal_.gravity, row);
+    const Scalar e =
+        residual_row(ResidualKind::kModulusSquared, p, m, poses_[j], nominal_.gravity, row);
     sum += e * e;
     for (int k = 0; k < dim; ++k) gradient[k] += Scalar(2) * e * row[k];
   }
@@ -135,7 +135,8 @@ void CalibrationProblem<Scalar>::search_box(Parameterization p, Scalar* lower,
 }
 
 template <typename Scalar>
-InverseModel<Scalar> CalibrationProblem<Scalar>::to_physical(const NormalisedModel<Scalar>& m) const {
+InverseModel<Scalar> CalibrationProblem<Scalar>::to_physical(
+    const NormalisedModel<Scalar>& m) const {
   // f = Kn (N - zero_g) / scale - f0n = K N - f0 with K = Kn diag(1/scale).
   InverseModel<Scalar> out;
   out.K = m.K * nominal_.scale.cwiseInverse().asDiagonal();
@@ -144,7 +145,8 @@ InverseModel<Scalar> CalibrationProblem<Scalar>::to_physical(const NormalisedMod
 }
 
 template <typename Scalar>
-NormalisedModel<Scalar> CalibrationProblem<Scalar>::to_normalised(const InverseModel<Scalar>& m) const {
+NormalisedModel<Scalar> CalibrationProblem<Scalar>::to_normalised(
+    const InverseModel<Scalar>& m) const {
   NormalisedModel<Scalar> out;
   out.K = m.K * nominal_.scale.asDiagonal();
   out.f0 = m.f0 - m.K * nominal_.zero_g;

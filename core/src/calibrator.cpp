@@ -26,8 +26,8 @@ Scalar Calibrator<Scalar>::RobustCost::evaluate(const Scalar* x) const {
   const Scalar c2 = scale * scale;
   Scalar sum = Scalar(0);
   for (std::size_t j = 0; j < problem->pose_count(); ++j) {
-    const Scalar r = residual(ResidualKind::kNorm, m, problem->normalised_pose(j),
-                              problem->gravity());
+    const Scalar r =
+        residual(ResidualKind::kNorm, m, problem->normalised_pose(j), problem->gravity());
     const Scalar u = Scalar(1) - r * r / c2;
     sum += u > Scalar(0) ? Scalar(1) - u * u * u : Scalar(1);  // rho / (c^2 / 6)
   }
@@ -133,7 +133,7 @@ void Calibrator<Scalar>::start_swarm(const NormalisedModel<Scalar>* seed_model) 
   problem_->search_box(config_.space, lower, upper);
   if (seed_model != nullptr) pack(config_.space, *seed_model, initial);
   const Status status = swarm_work().start(cost_, lower, upper, config_.swarm, seed_,
-                                     seed_model != nullptr ? initial : nullptr);
+                                           seed_model != nullptr ? initial : nullptr);
   if (status != Status::kOk) return fail(status);
   phase_ = CalibrationPhase::kSwarm;
 }
@@ -203,8 +203,7 @@ void Calibrator<Scalar>::certify_step() {
     certifying_ = result_.closed_form == Status::kOk &&
                   certificate_work_.start(active_->normalised_poses(), active_->gravity(),
                                           active_->bias_norm_bound(), fit_, algebraic_,
-                                          result_.normalised,
-                                          config_.certify_sigma) == Status::kOk;
+                                          result_.normalised, config_.certify_sigma) == Status::kOk;
     if (!certifying_) return judge_certificate();
   }
   if (certificate_work_.step()) return;
@@ -313,14 +312,15 @@ void Calibrator<Scalar>::reject_and_refit(const NormalisedModel<Scalar>& best) {
 template <typename Scalar>
 void Calibrator<Scalar>::refit_kept() {
   // The kept poses' observability check, nine rotations a step (calibration_problem.hpp).
-  const Status status = kept_setting_ ? kept_.step_set()
-                                      : kept_.begin_set({kept_counts_.data(), kept_count_},
-                                                        problem_->nominal());
+  const Status status =
+      kept_setting_ ? kept_.step_set()
+                    : kept_.begin_set({kept_counts_.data(), kept_count_}, problem_->nominal());
   kept_setting_ = status == Status::kBusy;
   if (kept_setting_) return;
   keep_pending_ = false;
   if (status != Status::kOk) {
-    phase_ = CalibrationPhase::kDone;  // the kept poses do not observe the nine: the latest fit stands
+    phase_ =
+        CalibrationPhase::kDone;  // the kept poses do not observe the nine: the latest fit stands
     return;
   }
   result_.rejected_poses = kept_rejected_;
@@ -394,8 +394,8 @@ std::uint8_t Calibrator<Scalar>::phase_progress() const {
     case CalibrationPhase::kClosedForm: return 1;
     case CalibrationPhase::kSwarm: {
       const std::uint32_t budget = config_.swarm.max_iterations;
-      return static_cast<std::uint8_t>(5u + 85u * search_.swarm.iterations() /
-                                       (budget ? budget : 1u));
+      return static_cast<std::uint8_t>(5u +
+                                       85u * search_.swarm.iterations() / (budget ? budget : 1u));
     }
     case CalibrationPhase::kPolish: {
       const std::uint32_t budget = config_.polish_config.max_iterations;

@@ -7,7 +7,6 @@
 namespace psocal {
 namespace {
 
-
 // d x / d theta at the canonical model: column k is the change of (P upper, q) along the k-th
 // canonical parameter (K11 K12 K13 K22 K23 K33 f0), from P = K^T K / d, q = K^T f0 / d.
 template <typename Scalar>
@@ -183,8 +182,8 @@ bool CertificateWork<Scalar>::step() {
 template <typename Scalar>
 Status certify(Span<Vec3<Scalar>> poses, Scalar gravity, Scalar f_max,
                const AlgebraicFit<Scalar>& fit, const AlgebraicVector<Scalar>& x,
-               const NormalisedModel<Scalar>& model, Scalar threshold,
-               Certificate<Scalar>& out, Vec<Scalar, 9>* sigma) {
+               const NormalisedModel<Scalar>& model, Scalar threshold, Certificate<Scalar>& out,
+               Vec<Scalar, 9>* sigma) {
   CertificateWork<Scalar> work;
   const Status status = work.start(poses, gravity, f_max, fit, x, model, threshold);
   if (status == Status::kOk) {

@@ -8,8 +8,7 @@ template <typename Scalar>
 AlgebraicVector<Scalar> algebraic_row(const Vec3<Scalar>& n) {
   AlgebraicVector<Scalar> a;
   a << n(0) * n(0), Scalar(2) * n(0) * n(1), Scalar(2) * n(0) * n(2), n(1) * n(1),
-      Scalar(2) * n(1) * n(2), n(2) * n(2), Scalar(-2) * n(0), Scalar(-2) * n(1),
-      Scalar(-2) * n(2);
+      Scalar(2) * n(1) * n(2), n(2) * n(2), Scalar(-2) * n(0), Scalar(-2) * n(1), Scalar(-2) * n(2);
   return a;
 }
 
@@ -128,13 +127,13 @@ Status closed_form(Span<Vec3<Scalar>> poses, Scalar gravity, NormalisedModel<Sca
 // The check reads Scalar>> in the template arguments as a shift: Scalar is a type here, and
 // parentheses around it would not compile.
 // NOLINTBEGIN(bugprone-macro-parentheses)
-#define PSOCAL_CLOSED_FORM(Scalar)                                                              \
-  template AlgebraicVector<Scalar> algebraic_row(const Vec3<Scalar>&);                          \
+#define PSOCAL_CLOSED_FORM(Scalar)                                                               \
+  template AlgebraicVector<Scalar> algebraic_row(const Vec3<Scalar>&);                           \
   template AlgebraicVector<Scalar> algebraic_parameters(const NormalisedModel<Scalar>&, Scalar); \
-  template Scalar algebraic_cost(Span<Vec3<Scalar>>, const AlgebraicVector<Scalar>&);           \
-  template class AlgebraicFit<Scalar>;                                                          \
-  template Status calibration_from_algebraic(const AlgebraicVector<Scalar>&, Scalar,            \
-                                             NormalisedModel<Scalar>&);                         \
+  template Scalar algebraic_cost(Span<Vec3<Scalar>>, const AlgebraicVector<Scalar>&);            \
+  template class AlgebraicFit<Scalar>;                                                           \
+  template Status calibration_from_algebraic(const AlgebraicVector<Scalar>&, Scalar,             \
+                                             NormalisedModel<Scalar>&);                          \
   template Status closed_form(Span<Vec3<Scalar>>, Scalar, NormalisedModel<Scalar>&);
 // NOLINTEND(bugprone-macro-parentheses)
 PSOCAL_CLOSED_FORM(float)

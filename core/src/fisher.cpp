@@ -15,8 +15,8 @@ template <typename Scalar>
 void summarise(FisherReport<Scalar>& report, const Vec<Scalar, 9>& lambda) {
   report.determinant = lambda.prod();
   const Scalar smallest = lambda(0);
-  report.condition = smallest > Scalar(0) ? lambda(8) / smallest
-                                          : std::numeric_limits<Scalar>::infinity();
+  report.condition =
+      smallest > Scalar(0) ? lambda(8) / smallest : std::numeric_limits<Scalar>::infinity();
   if (!(report.determinant > Scalar(0))) report.determinant = Scalar(0);
 }
 
@@ -39,8 +39,8 @@ Information<Scalar> information_matrix(Span<Vec3<Scalar>> poses, const Normalise
 }
 
 template <typename Scalar>
-FisherReport<Scalar> fisher_information(Span<Vec3<Scalar>> poses,
-                                        const NormalisedModel<Scalar>& m, Scalar gravity) {
+FisherReport<Scalar> fisher_information(Span<Vec3<Scalar>> poses, const NormalisedModel<Scalar>& m,
+                                        Scalar gravity) {
   FisherReport<Scalar> report;
   report.information = information_matrix(poses, m, gravity);
   summarise(report);
@@ -81,20 +81,20 @@ template void summarise(FisherReport<float>&, const Vec<float, 9>&);
 template void summarise(FisherReport<double>&, const Vec<double, 9>&);
 template void add_schedule_information(Information<float>&, Span<Vec3<float>>, float);
 template void add_schedule_information(Information<double>&, Span<Vec3<double>>, double);
-template void add_information(Information<float>&, Span<Vec3<float>>,
-                              const NormalisedModel<float>&, float);
+template void add_information(Information<float>&, Span<Vec3<float>>, const NormalisedModel<float>&,
+                              float);
 template void add_information(Information<double>&, Span<Vec3<double>>,
                               const NormalisedModel<double>&, double);
 template Information<float> schedule_information(Span<Vec3<float>>, float);
 template Information<double> schedule_information(Span<Vec3<double>>, double);
 template Information<float> information_matrix(Span<Vec3<float>>, const NormalisedModel<float>&,
                                                float);
-template Information<double> information_matrix(Span<Vec3<double>>,
-                                                const NormalisedModel<double>&, double);
+template Information<double> information_matrix(Span<Vec3<double>>, const NormalisedModel<double>&,
+                                                double);
 template FisherReport<float> fisher_information(Span<Vec3<float>>, const NormalisedModel<float>&,
                                                 float);
-template FisherReport<double> fisher_information(Span<Vec3<double>>,
-                                                 const NormalisedModel<double>&, double);
+template FisherReport<double> fisher_information(Span<Vec3<double>>, const NormalisedModel<double>&,
+                                                 double);
 template FisherReport<float> score_schedule(Span<Vec3<float>>, float);
 template FisherReport<double> score_schedule(Span<Vec3<double>>, double);
 

@@ -109,7 +109,8 @@ Status align_to_fixture(const CalibrationProblem<Scalar>& problem,
     }
     G.col(k) = (y_plus - y_minus) / (Scalar(2) * h);
   }
-  const Vec<Scalar, 24> sigma = (G * covariance * G.transpose()).diagonal().cwiseMax(Scalar(0)).cwiseSqrt();
+  const Vec<Scalar, 24> sigma =
+      (G * covariance * G.transpose()).diagonal().cwiseMax(Scalar(0)).cwiseSqrt();
 
   out.rotation = R;
   for (int i = 0; i < 9; ++i) {

@@ -78,7 +78,8 @@ void OutlierSearch<Scalar>::start_rivals() {
   // The residual variance of the poses the best set keeps (at least kMinPoses + 1 of them).
   const std::size_t left = static_cast<std::size_t>(__builtin_popcount(best_set_));
   const Scalar rss = best_cost_ - static_cast<Scalar>(left) * penalty_;
-  const Scalar dof = static_cast<Scalar>(poses_.size - left - static_cast<std::size_t>(kAlgebraicUnknowns));
+  const Scalar dof =
+      static_cast<Scalar>(poses_.size - left - static_cast<std::size_t>(kAlgebraicUnknowns));
   const Scalar sigmas = static_cast<Scalar>(kAmbiguitySigmas);
   Scalar margin = sigmas * sigmas * (rss > Scalar(0) ? rss : Scalar(0)) / dof;
   if (margin < penalty_ / Scalar(100)) margin = penalty_ / Scalar(100);

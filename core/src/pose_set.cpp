@@ -26,8 +26,8 @@ Status PoseSet<Scalar>::configure(const PoseSetConfig<Scalar>& c) {
   }
   if (!(c.scale.minCoeff() > Scalar(0)) || !(c.gravity > Scalar(0))) return Status::kZeroNorm;
   if (!(c.min_separation_deg > Scalar(0) && c.min_separation_deg < Scalar(90)) ||
-      !(c.coverage_deg > Scalar(0) && c.coverage_deg < Scalar(90)) ||
-      c.min_poses < kMinPoses || c.min_poses > kMaxPoses || !(c.max_condition >= Scalar(1))) {
+      !(c.coverage_deg > Scalar(0) && c.coverage_deg < Scalar(90)) || c.min_poses < kMinPoses ||
+      c.min_poses > kMaxPoses || !(c.max_condition >= Scalar(1))) {
     return Status::kInvalidArgument;
   }
   config_ = c;
@@ -75,7 +75,8 @@ Status PoseSet<Scalar>::add(const PoseObservation<Scalar>& pose, PoseAdded* what
       // One direction, two measurements: keep the more precise, judged in g.
       const Scalar held = poses_[i].standard_error.cwiseQuotient(config_.scale).norm();
       const Scalar offered = pose.standard_error.cwiseQuotient(config_.scale).norm();
-      const bool better = offered < held || (offered == held && pose.duration_s > poses_[i].duration_s);
+      const bool better =
+          offered < held || (offered == held && pose.duration_s > poses_[i].duration_s);
       if (better) {
         poses_[i] = pose;
         means_[i] = pose.mean;

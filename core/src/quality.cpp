@@ -95,7 +95,8 @@ Status QualityWork<Scalar>::start(const CalibrationProblem<Scalar>& problem,
 
   sum_squares_ = Scalar(0);
   for (std::size_t j = 0; j < poses; ++j) {
-    const Scalar r = residual(ResidualKind::kNorm, m, problem.normalised_pose(j), problem.gravity());
+    const Scalar r =
+        residual(ResidualKind::kNorm, m, problem.normalised_pose(j), problem.gravity());
     sum_squares_ += r * r;
   }
   report_.residual_rms_ug = std::sqrt(sum_squares_ / static_cast<Scalar>(poses)) * Scalar(1e6);

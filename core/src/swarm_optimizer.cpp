@@ -8,19 +8,20 @@ namespace psocal {
 template <typename Scalar>
 Status validate(const SwarmConfig<Scalar>& c) {
   if (!std::isfinite(c.inertia_start) || !std::isfinite(c.inertia_end) || !std::isfinite(c.c1) ||
-      !std::isfinite(c.c2) || !std::isfinite(c.velocity_clamp) ||
-      std::isnan(c.cost_tolerance) || !std::isfinite(c.stagnation_improvement)) {
+      !std::isfinite(c.c2) || !std::isfinite(c.velocity_clamp) || std::isnan(c.cost_tolerance) ||
+      !std::isfinite(c.stagnation_improvement)) {
     return Status::kNonFiniteInput;
   }
   // w moves linearly between its ends, so checking both ends checks every iteration.
   const Scalar w_min = c.inertia_start < c.inertia_end ? c.inertia_start : c.inertia_end;
   const Scalar w_max = c.inertia_start < c.inertia_end ? c.inertia_end : c.inertia_start;
   if (c.c1 < Scalar(0) || c.c2 < Scalar(0)) return Status::kInvalidArgument;
-  if (!(w_min > Scalar(0)) || !(w_max < Scalar(1)) || !(c.c1 + c.c2 < Scalar(2) * w_min + Scalar(2))) {
+  if (!(w_min > Scalar(0)) || !(w_max < Scalar(1)) ||
+      !(c.c1 + c.c2 < Scalar(2) * w_min + Scalar(2))) {
     return Status::kUnstableCoefficients;
   }
-  if (!(c.velocity_clamp > Scalar(0) && c.velocity_clamp <= Scalar(1)) ||
-      c.max_iterations == 0 || c.schedule_iterations == 0 || c.stagnation_iterations == 0 ||
+  if (!(c.velocity_clamp > Scalar(0) && c.velocity_clamp <= Scalar(1)) || c.max_iterations == 0 ||
+      c.schedule_iterations == 0 || c.stagnation_iterations == 0 ||
       c.stagnation_improvement < Scalar(0)) {
     return Status::kInvalidArgument;
   }

@@ -23,7 +23,7 @@ Vec<Scalar, kTerms> powers(Scalar x) {
 template <typename Scalar>
 struct OrderFit {
   bool ok = false;
-  Vec<Scalar, kTerms> a = Vec<Scalar, kTerms>::Zero();  ///< Coefficients of x^k.
+  Vec<Scalar, kTerms> a = Vec<Scalar, kTerms>::Zero();     ///< Coefficients of x^k.
   Scalar score = std::numeric_limits<Scalar>::infinity();  ///< PRESS or BIC; lower is better.
 };
 
@@ -268,8 +268,8 @@ ThermalPoint<Scalar> ThermalFit<Scalar>::weighted(std::size_t i, Scalar& x, Scal
   const int q = parameter_;
   x = scaled(p.temperature_c, config_.reference_c, half_width_);
   y = p.value[q];
-  w = Scalar(1) / (config_.weighting == ThermalWeighting::kPooled ? mean_variance_
-                                                                  : p.sigma[q] * p.sigma[q]);
+  w = Scalar(1) /
+      (config_.weighting == ThermalWeighting::kPooled ? mean_variance_ : p.sigma[q] * p.sigma[q]);
   return p;
 }
 
@@ -331,8 +331,7 @@ Status ThermalFit<Scalar>::finish_order(bool ok, Scalar score) {
     best_order_ = 0;
     return put_parameter();
   }
-  const Scalar penalised =
-      score + penalty(config_.criterion, static_cast<Scalar>(count_), order_);
+  const Scalar penalised = score + penalty(config_.criterion, static_cast<Scalar>(count_), order_);
   // A higher order must do better, penalty included; ties keep the simpler model.
   if (ok && (!best_ok_ || penalised < best_penalised_)) {
     best_penalised_ = penalised;
@@ -387,9 +386,7 @@ Status ThermalFit<Scalar>::run_step() {
       if (status != Status::kBusy) phase_ = Phase::kIdle;
       return status;
     }
-    case Phase::kVariance:
-      start_parameter();
-      return Status::kBusy;
+    case Phase::kVariance: start_parameter(); return Status::kBusy;
     case Phase::kAccumulate:
       weighted(point_, x, y, w);
       accumulate(normal_, rhs_, x, y, w, order_);

@@ -159,9 +159,15 @@ psocal::firmware::ThermalRecordPoint point_at(float t_c) {
   psocal::firmware::ThermalRecordPoint p;
   const double dt = static_cast<double>(t_c) - 25.0;
   const double scale = 5.6e5 * (1.0 - 1.2e-4 * dt + 5e-8 * dt * dt);
-  const double v[psocal::kThermalParameters] = {scale, -500.0, -270.0, scale * 1.001, -700.0,
-                                                scale * 1.002, -3000.0 + 2.0 * dt,
-                                                11700.0 - 1.5 * dt, 6000.0 + 0.5 * dt};
+  const double v[psocal::kThermalParameters] = {scale,
+                                                -500.0,
+                                                -270.0,
+                                                scale * 1.001,
+                                                -700.0,
+                                                scale * 1.002,
+                                                -3000.0 + 2.0 * dt,
+                                                11700.0 - 1.5 * dt,
+                                                6000.0 + 0.5 * dt};
   p.temperature_c = t_c;
   for (int k = 0; k < psocal::kThermalParameters; ++k) {
     p.value[k] = v[k];
@@ -324,8 +330,8 @@ GuidedRun run_guided(const Poses& poses, const psocal::NominalSensor<float>& nom
   GuidedRun run;
   run.status = g_problem.set({poses.data(), poses.size()}, nominal);
   if (run.status == psocal::Status::kOk) {
-    run.status = g_calibrator.start(g_problem, psocal::CalibratorConfig<float>{},
-                                    psocal::mcu::kTable2Seed);
+    run.status =
+        g_calibrator.start(g_problem, psocal::CalibratorConfig<float>{}, psocal::mcu::kTable2Seed);
   }
   run.ticks_setup = board_ticks() - setup_began;
   if (run.status == psocal::Status::kOk) run.steps = run_steps();

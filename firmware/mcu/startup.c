@@ -42,7 +42,7 @@ static volatile uint32_t g_systick_wraps;
 void board_timer_start(void) {
   SYST_CSR = 0;
   SYST_RVR = SYST_RELOAD;
-  SYST_CVR = 0; /* clears the counter; the next tick loads SYST_RELOAD */
+  SYST_CVR = 0;    /* clears the counter; the next tick loads SYST_RELOAD */
   SYST_CSR = 0x5u; /* ENABLE | CLKSOURCE (processor clock) */
   while (SYST_CVR == 0u) {
   }

@@ -76,9 +76,11 @@ AcquisitionReport acquire_and_calibrate(const Recording& recording,
   if (failed(report, set.configure(set_config), "pose set configuration")) return report;
 
   for (const CountSample& sample : recording.samples) {
-    if (detector.push(sample) == DetectorEvent::kPose) record(report, recording, nominal, set, detector.pose());
+    if (detector.push(sample) == DetectorEvent::kPose)
+      record(report, recording, nominal, set, detector.pose());
   }
-  if (detector.flush() == DetectorEvent::kPose) record(report, recording, nominal, set, detector.pose());
+  if (detector.flush() == DetectorEvent::kPose)
+    record(report, recording, nominal, set, detector.pose());
   report.gaps = detector.gaps();
   report.short_intervals = detector.short_intervals();
   report.rejected = detector.rejected();

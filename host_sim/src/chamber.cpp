@@ -127,8 +127,8 @@ ChamberReport run_chamber(const ChamberSettings& settings) {
   check(settings);
   ChamberReport report;
   report.settings = settings;
-  const ThermalSensitivity drift = linear_sensitivity(
-      settings.bias_ug_per_k, settings.scale_ppm_per_k, settings.reference_c);
+  const ThermalSensitivity drift =
+      linear_sensitivity(settings.bias_ug_per_k, settings.scale_ppm_per_k, settings.reference_c);
   const double t_min = *std::min_element(settings.setpoints_c.begin(), settings.setpoints_c.end());
   const double t_max = *std::max_element(settings.setpoints_c.begin(), settings.setpoints_c.end());
 

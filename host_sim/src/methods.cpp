@@ -4,9 +4,9 @@
 #include "psocal/newton.hpp"
 
 #include <chrono>
-#include <random>
 #include <limits>
 #include <memory>
+#include <random>
 
 namespace psocal::sim {
 namespace {
@@ -93,7 +93,8 @@ double many_start_minimum(const CalibrationProblem<double>& problem, int starts,
     double theta[kMaxDimension];
     for (int d = 0; d < 9; ++d) theta[d] = lower[d] + (upper[d] - lower[d]) * unit(rng);
     LevenbergMarquardt<double> polish;
-    if (polish.start(problem, Parameterization::kGaugeFixed9, theta, config) != Status::kOk) continue;
+    if (polish.start(problem, Parameterization::kGaugeFixed9, theta, config) != Status::kOk)
+      continue;
     polish.run();
     if (polish.cost() < best) best = polish.cost();
   }

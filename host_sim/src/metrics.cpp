@@ -3,8 +3,8 @@
 #include "psocal/fisher.hpp"
 #include "psocal/gauge.hpp"
 
-#include <Eigen/LU>
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 
 #include <cmath>
 #include <limits>

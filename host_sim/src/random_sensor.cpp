@@ -15,7 +15,8 @@ RandomSensor random_sensor(const NominalSensor<double>& nominal, const RandomSen
     for (int j = 0; j < 3; ++j) {
       if (j != i) axis(j) = std::tan(uniform(-bounds.misalignment, bounds.misalignment));
     }
-    const double scale = nominal.scale(i) * (1.0 + uniform(-bounds.scale_error, bounds.scale_error));
+    const double scale =
+        nominal.scale(i) * (1.0 + uniform(-bounds.scale_error, bounds.scale_error));
     sensor.truth.Ka.row(i) = scale * axis.normalized().transpose();
   }
   for (int i = 0; i < 3; ++i) sensor.bias_g(i) = uniform(-bounds.bias, bounds.bias);

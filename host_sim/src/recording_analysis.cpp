@@ -18,9 +18,9 @@ using VecX = Eigen::VectorXd;
 using MatX = Eigen::MatrixXd;
 
 constexpr double kDriftTime = 100.0;  // seconds: d_i is the drift per 100 s
-constexpr unsigned kAllTerms[] = {kLinear,        kSecondOrder,      kCrossCoupling,
-                                  kSecondOrder | kCrossCoupling, kTimeDrift,
-                                  kSecondOrder | kTimeDrift};
+constexpr unsigned kAllTerms[] = {kLinear,        kSecondOrder,
+                                  kCrossCoupling, kSecondOrder | kCrossCoupling,
+                                  kTimeDrift,     kSecondOrder | kTimeDrift};
 
 struct Sampled {
   double mean = 0.0, white = 0.0, block = 0.0;
@@ -208,7 +208,8 @@ std::vector<double> norm_variances(const std::vector<IntervalMean>& intervals, c
 
 double chi2(const VecX& r, const std::vector<double>& variance) {
   double c = 0.0;
-  for (Eigen::Index j = 0; j < r.size(); ++j) c += r(j) * r(j) / variance[static_cast<std::size_t>(j)];
+  for (Eigen::Index j = 0; j < r.size(); ++j)
+    c += r(j) * r(j) / variance[static_cast<std::size_t>(j)];
   return c;
 }
 
@@ -245,10 +246,10 @@ std::vector<IntervalMean> interval_means(const Recording& recording,
                                          std::size_t trim) {
   std::vector<IntervalMean> out;
   for (const DetectedInterval& interval : report.intervals) {
-    const auto first = std::lower_bound(recording.time_s.begin(), recording.time_s.end(),
-                                        interval.start_s - 1e-9);
-    const auto last = std::upper_bound(recording.time_s.begin(), recording.time_s.end(),
-                                       interval.end_s + 1e-9);
+    const auto first =
+        std::lower_bound(recording.time_s.begin(), recording.time_s.end(), interval.start_s - 1e-9);
+    const auto last =
+        std::upper_bound(recording.time_s.begin(), recording.time_s.end(), interval.end_s + 1e-9);
     // Without the detector window's length at each end: samples there can belong to the
     // start or end of a motion that the window's dispersion had not yet seen.
     const auto begin = static_cast<std::size_t>(first - recording.time_s.begin()) + trim;
@@ -263,9 +264,8 @@ std::vector<IntervalMean> interval_means(const Recording& recording,
       x.reserve(m.samples);
       for (std::size_t i = begin; i < end; ++i) {
         const CountSample& s = recording.samples[i];
-        const double value = kind == SampleKind::kLevel
-                                 ? s.counts[axis]
-                                 : s.counts[axis] / (1e-6 * s.interval_us);
+        const double value =
+            kind == SampleKind::kLevel ? s.counts[axis] : s.counts[axis] / (1e-6 * s.interval_us);
         x.push_back((value - nominal.zero_g(axis)) / nominal.scale(axis));
       }
       const Sampled st = statistics(x);

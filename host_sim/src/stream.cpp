@@ -68,7 +68,8 @@ class AdcSampler {
   std::optional<Vec3<double>> read(const Vec3<double>& f) {
     std::normal_distribution<double> gauss(0.0, 1.0);
     Vec3<double> level = predict(config_.truth, f);
-    for (int axis = 0; axis < 3; ++axis) level(axis) = std::round(level(axis) + noise_ * gauss(rng_));
+    for (int axis = 0; axis < 3; ++axis)
+      level(axis) = std::round(level(axis) + noise_ * gauss(rng_));
     if (config_.drop_probability > 0.0) {
       std::bernoulli_distribution dropped(config_.drop_probability);
       if (dropped(rng_)) return std::nullopt;
@@ -178,8 +179,8 @@ void write_stream(const Stream& stream, const StreamConfig& config, std::ostream
       << " deg, " << stream.dropped << " samples dropped\n";
   out << "# columns: time_s x y z ("
       << (pulse ? "whole pulses counted in the gate starting at time_s" : "ADC levels") << ")\n";
-  out << "# truth Ka (" << (pulse ? "counts per second per g" : "counts per g") << ") rows, then Da ("
-      << (pulse ? "counts per second" : "counts") << "):\n";
+  out << "# truth Ka (" << (pulse ? "counts per second per g" : "counts per g")
+      << ") rows, then Da (" << (pulse ? "counts per second" : "counts") << "):\n";
   for (int i = 0; i < 3; ++i) {
     std::snprintf(line, sizeof line, "#   %.6f %.6f %.6f\n", config.truth.Ka(i, 0),
                   config.truth.Ka(i, 1), config.truth.Ka(i, 2));

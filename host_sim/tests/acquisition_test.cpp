@@ -1,9 +1,9 @@
 // Continuous streams through the acquisition chain: the simulated sensor is recovered, lost
 // samples are gaps, candump logs decode, and bad recordings fail with the right status.
+#include "psocal/sim/acquisition.hpp"
 #include "psocal/gauge.hpp"
 #include "psocal/protocol/codec.hpp"
 #include "psocal/schedule.hpp"
-#include "psocal/sim/acquisition.hpp"
 #include "psocal/sim/recording.hpp"
 #include "psocal/sim/recording_analysis.hpp"
 #include "psocal/sim/stream.hpp"
@@ -12,8 +12,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <random>
 #include <cstdio>
+#include <random>
 #include <sstream>
 #include <vector>
 
@@ -129,7 +129,8 @@ TEST(Acquisition, DroppedSamplesAreGapsAndTheCalibrationStillPasses) {
 std::string candump_line(double time, const protocol::Frame& f) {
   char line[96];
   int n = std::snprintf(line, sizeof line, "(%.6f) vcan0 %03X#", time, f.id);
-  for (int b = 0; b < f.length; ++b) n += std::snprintf(line + n, sizeof line - n, "%02X", f.data[b]);
+  for (int b = 0; b < f.length; ++b)
+    n += std::snprintf(line + n, sizeof line - n, "%02X", f.data[b]);
   return line;
 }
 
@@ -150,8 +151,8 @@ TEST(Acquisition, CandumpLogDecodesPulseFramesOfOneNodeAndUnwrapsTheSequence) {
     // Another node's pulses and this node's heartbeat are not this stream.
     log << candump_line(t0 + 0.01 * k + 0.002, protocol::encode(p, 4)) << "\n";
     if (k % 100 == 0) {
-      log << candump_line(t0 + 0.01 * k + 0.004,
-                          protocol::encode(protocol::HeartbeatFrame{}, 3)) << "\n";
+      log << candump_line(t0 + 0.01 * k + 0.004, protocol::encode(protocol::HeartbeatFrame{}, 3))
+          << "\n";
     }
   }
   std::istringstream in(log.str());
@@ -233,10 +234,12 @@ TEST(Acquisition, SeparatorLinesHugeTimesAndEndlessLinesAreErrorsNotCrashes) {
   EXPECT_EQ(status_of_reading("0 1 2 3\n0.01 1 2 3\n" + std::string(100000, '7') + "\n"),
             Status::kInvalidArgument);
   EXPECT_EQ(status_of_reading("0 1 2 3\n" + std::string(5000, ' ') + "0.01 1 2 3\n"),
-            Status::kInvalidArgument) << "the bound counts every byte of the line";
-  std::istringstream dump("(0.00) vcan0 100#0000000000000000\n"
-                          "(0.01) vcan0 100#0000000000000000\n"
-                          "(1e300) vcan0 100#0000000000000000\n");
+            Status::kInvalidArgument)
+      << "the bound counts every byte of the line";
+  std::istringstream dump(
+      "(0.00) vcan0 100#0000000000000000\n"
+      "(0.01) vcan0 100#0000000000000000\n"
+      "(1e300) vcan0 100#0000000000000000\n");
   try {
     read_candump(dump, 0);
     FAIL() << "no error";
@@ -264,9 +267,8 @@ TEST(Acquisition, TooFewOrCoplanarPosesAreRefused) {
   StreamConfig config = pulse_stream();
   const std::vector<Vec3<double>> all = schedule();
   const std::vector<Vec3<double>> three(all.begin(), all.begin() + 3);
-  AcquisitionReport r =
-      acquire_and_calibrate(through_file(generate_stream(config, three, 1), config),
-                            pulse_settings());
+  AcquisitionReport r = acquire_and_calibrate(
+      through_file(generate_stream(config, three, 1), config), pulse_settings());
   EXPECT_EQ(r.status, Status::kTooFewPoses);
   EXPECT_EQ(r.poses.size(), 3u);
 

@@ -1,7 +1,7 @@
 // The bus model (exact frame bit lengths, load meter), the simulated controller's acceptance
 // filters, and psocal-sim bus: sixteen units calibrated at once on one bus.
-#include "psocal/protocol/codec.hpp"
 #include "psocal/sim/backends/bus_model.hpp"
+#include "psocal/protocol/codec.hpp"
 #include "psocal/sim/backends/sim_can_bus.hpp"
 #include "psocal/sim/backends/sim_clock.hpp"
 

@@ -94,13 +94,13 @@ TEST(CalibrateTool, StreamThenCalibrateReportsTheDocumentedJson) {
 TEST(CalibrateTool, AdcStreamWithDropsAlignsToTheFixture) {
   const fs::path dir = scratch("adc_fixture");
   const fs::path file = dir / "stream.txt";
-  ASSERT_EQ(run("stream --kind adc --drop 0.002 --dwell-s 8 --pose-error-deg 0.5 --out " +
-                    quoted(file),
-                dir)
-                .exit_code,
-            0);
-  const Outcome r = run("calibrate " + quoted(file) + " --kind adc --fixture-sigma-deg 0.5 --json",
-                    dir);
+  ASSERT_EQ(
+      run("stream --kind adc --drop 0.002 --dwell-s 8 --pose-error-deg 0.5 --out " + quoted(file),
+          dir)
+          .exit_code,
+      0);
+  const Outcome r =
+      run("calibrate " + quoted(file) + " --kind adc --fixture-sigma-deg 0.5 --json", dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Json j = Json::parse(r.out);
   EXPECT_EQ(j.at("verdict"), "pass");
@@ -161,8 +161,8 @@ TEST(RealRecording, XsensRecordingPassesWithTheDocumentedCommand) {
                  << " (../shared/data/xsens_acc.mat from the repository root), which is absent";
   }
   const fs::path dir = scratch("xsens");
-  const Outcome r = run("calibrate " + quoted(data) + " --kind adc --scale 4000 --zero-g 32768 --json",
-                    dir);
+  const Outcome r =
+      run("calibrate " + quoted(data) + " --kind adc --scale 4000 --zero-g 32768 --json", dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Json j = Json::parse(r.out);
   EXPECT_EQ(j.at("verdict"), "pass");
@@ -179,9 +179,9 @@ TEST(RealRecording, XsensRecordingPassesWithTheDocumentedCommand) {
 TEST(RealRecording, AnalyseFindsNoiseBetweenIntervalsRatherThanSecondOrderTerms) {
   const fs::path data = PSOCAL_XSENS_RECORDING;
   if (!fs::exists(data)) GTEST_SKIP() << "the real recording " << data.string() << " is absent";
-  const Outcome r = run("calibrate " + quoted(data) +
-                            " --kind adc --scale 4000 --zero-g 32768 --analyse --json",
-                        scratch("xsens_analyse"));
+  const Outcome r =
+      run("calibrate " + quoted(data) + " --kind adc --scale 4000 --zero-g 32768 --analyse --json",
+          scratch("xsens_analyse"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Json j = Json::parse(r.out);
   EXPECT_EQ(j.at("intervals").get<int>(), 38);
@@ -253,9 +253,11 @@ TEST(Plot, ChamberRendersTheErrorAgainstTemperature) {
 TEST(Plot, InUseRendersTheErrorAgainstTemperature) {
   if (!have_gnuplot()) GTEST_SKIP() << "gnuplot is not installed";
   const fs::path dir = scratch("plot_in_use");
-  const Outcome r = run("chamber --in-use --cold 15 --warm 30 --cold-hold-min 1 --ramp-min 10 "
-                        "--warm-hold-min 1 --plot " + quoted(dir),
-                        dir);
+  const Outcome r =
+      run("chamber --in-use --cold 15 --warm 30 --cold-hold-min 1 --ramp-min 10 "
+          "--warm-hold-min 1 --plot " +
+              quoted(dir),
+          dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   expect_png(dir / "in_use_error.png");
   // Two blocks: the curve every 5 C over the sensor's temperatures rounded out to 5 C (15 C
@@ -270,9 +272,8 @@ TEST(Plot, AnalyseRendersTheResidualsPerInterval) {
   const fs::path dir = scratch("plot_analyse");
   const fs::path file = dir / "stream.txt";
   ASSERT_EQ(run("stream --kind adc --repeat 2 --out " + quoted(file), dir).exit_code, 0);
-  const Outcome r = run("calibrate " + quoted(file) + " --kind adc --analyse --plot " +
-                            quoted(dir / "figures"),
-                        dir);
+  const Outcome r = run(
+      "calibrate " + quoted(file) + " --kind adc --analyse --plot " + quoted(dir / "figures"), dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   expect_png(dir / "figures" / "recording_residuals.png");
 }

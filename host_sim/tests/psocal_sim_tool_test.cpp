@@ -165,8 +165,9 @@ TEST(PsocalSimChamber, AUnitWithNoModelBuildsItsOwnFromItsCalibrations) {
 // in-use learning and auto-commit on local counts. The candidates that win join the model,
 // and at 45 C the model it ends with is far better than the factory record alone there.
 TEST(PsocalSimChamber, AUnitInServiceFillsItsModelFromChancePosesWhileWarmingUp) {
-  const Json r = run("chamber --in-use --json --cold 15 --warm 45 --cold-hold-min 2 "
-                     "--ramp-min 30 --warm-hold-min 15");
+  const Json r =
+      run("chamber --in-use --json --cold 15 --warm 45 --cold-hold-min 2 "
+          "--ramp-min 30 --warm-hold-min 15");
   // Every candidate that passed was judged once (committed or lost), but the last may still
   // be judged when the run ends; none passes without a solve.
   const int passed = r.at("passed").get<int>();

@@ -2,8 +2,8 @@
 // assumes is the one the simulator produces.
 #include "psocal/calibrator.hpp"
 #include "psocal/gauge.hpp"
-#include "psocal/sim/chamber.hpp"
 #include "psocal/sim/accelerometer.hpp"
+#include "psocal/sim/chamber.hpp"
 #include "psocal/sim/metrics.hpp"
 #include "psocal/sim/poses.hpp"
 #include "psocal/sim/random_sensor.hpp"

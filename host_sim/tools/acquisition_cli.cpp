@@ -14,9 +14,10 @@ AcquisitionCommands::AcquisitionCommands(CLI::App& app) {
   stream_cmd_->add_option("--out", s.out, "Output file")->required();
   stream_cmd_->add_option("--seed", s.seed, "Seed of the pose errors, order, noise and drops")
       ->capture_default_str();
-  stream_cmd_->add_option("--kind", s.kind,
-                          "pulse: whole pulses per gate of the Table 2 sensor; adc: levels of "
-                          "a 4000 counts/g 16-bit sensor")
+  stream_cmd_
+      ->add_option("--kind", s.kind,
+                   "pulse: whole pulses per gate of the Table 2 sensor; adc: levels of "
+                   "a 4000 counts/g 16-bit sensor")
       ->check(kinds)
       ->capture_default_str();
   stream_cmd_->add_option("--noise-ug", s.noise_ug, "White noise of one reading, micro-g")
@@ -34,8 +35,9 @@ AcquisitionCommands::AcquisitionCommands(CLI::App& app) {
   stream_cmd_->add_option("--drop", s.drop, "Probability that a sample is lost")
       ->check(CLI::Range(0.0, 0.99))
       ->capture_default_str();
-  stream_cmd_->add_option("--pose-error-deg", s.pose_error_deg,
-                          "Bound on each pose's orientation error, degrees")
+  stream_cmd_
+      ->add_option("--pose-error-deg", s.pose_error_deg,
+                   "Bound on each pose's orientation error, degrees")
       ->check(CLI::Range(0.0, 90.0))
       ->capture_default_str();
   stream_cmd_->add_option("--repeat", s.repeat, "Passes over the schedule")
@@ -51,8 +53,8 @@ AcquisitionCommands::AcquisitionCommands(CLI::App& app) {
       "static intervals, merges repeated poses, solves and judges (see docs/acquisition.md). "
       "Exit status 0 pass, 3 solved but failing the quality checks, 2 no calibration.");
   calibrate_cmd_->add_option("file", c.file, "Recording")->required();
-  calibrate_cmd_->add_option("--kind", c.kind,
-                             "pulse: counts per gate, poses in counts/s; adc: levels")
+  calibrate_cmd_
+      ->add_option("--kind", c.kind, "pulse: counts per gate, poses in counts/s; adc: levels")
       ->check(kinds)
       ->capture_default_str();
   calibrate_cmd_->add_option("--scale", c.scale,
@@ -60,22 +62,26 @@ AcquisitionCommands::AcquisitionCommands(CLI::App& app) {
                              "5.6e5 for pulse, 4000 for adc");
   calibrate_cmd_->add_option("--zero-g", c.zero_g,
                              "Nominal counts at zero g; default 0 for pulse, 32768 for adc");
-  calibrate_cmd_->add_option("--scale-tolerance", c.scale_tolerance,
-                             "Relative scale-factor tolerance of the data sheet")
+  calibrate_cmd_
+      ->add_option("--scale-tolerance", c.scale_tolerance,
+                   "Relative scale-factor tolerance of the data sheet")
       ->check(CLI::Range(1e-6, 0.999))
       ->capture_default_str();
-  calibrate_cmd_->add_option("--cross-axis-bound", c.cross_axis_bound,
-                             "Bound on cross-axis terms relative to the scale")
+  calibrate_cmd_
+      ->add_option("--cross-axis-bound", c.cross_axis_bound,
+                   "Bound on cross-axis terms relative to the scale")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  calibrate_cmd_->add_option("--bias-bound-g", c.bias_bound_g,
-                             "Bound on the bias, g; default 0.1 for pulse, 0.25 for adc")
+  calibrate_cmd_
+      ->add_option("--bias-bound-g", c.bias_bound_g,
+                   "Bound on the bias, g; default 0.1 for pulse, 0.25 for adc")
       ->check(CLI::PositiveNumber);
   calibrate_cmd_->add_option("--gravity", c.gravity, "Local gravity, standard g")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  calibrate_cmd_->add_option("--columns", c.columns,
-                             "Column names in file order: t, x, y, z once each, _ to skip")
+  calibrate_cmd_
+      ->add_option("--columns", c.columns,
+                   "Column names in file order: t, x, y, z once each, _ to skip")
       ->capture_default_str();
   calibrate_cmd_->add_option("--node", c.node, "candump logs: node whose pulse frames to read")
       ->check(CLI::Range(0u, 15u))
@@ -83,30 +89,34 @@ AcquisitionCommands::AcquisitionCommands(CLI::App& app) {
   calibrate_cmd_->add_option("--window", c.window, "Detector: samples in the dispersion window")
       ->check(CLI::Range(2u, 64u))
       ->capture_default_str();
-  calibrate_cmd_->add_option("--enter-ug", c.enter_ug,
-                             "Detector: static below this dispersion, micro-g")
+  calibrate_cmd_
+      ->add_option("--enter-ug", c.enter_ug, "Detector: static below this dispersion, micro-g")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  calibrate_cmd_->add_option("--exit-ug", c.exit_ug,
-                             "Detector: moving again above this dispersion, micro-g")
+  calibrate_cmd_
+      ->add_option("--exit-ug", c.exit_ug, "Detector: moving again above this dispersion, micro-g")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  calibrate_cmd_->add_option("--min-dwell-s", c.min_dwell_s,
-                             "Detector: shortest static interval kept, seconds")
+  calibrate_cmd_
+      ->add_option("--min-dwell-s", c.min_dwell_s,
+                   "Detector: shortest static interval kept, seconds")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  calibrate_cmd_->add_option("--min-separation-deg", c.min_separation_deg,
-                             "Intervals closer in direction than this are one pose")
+  calibrate_cmd_
+      ->add_option("--min-separation-deg", c.min_separation_deg,
+                   "Intervals closer in direction than this are one pose")
       ->check(CLI::Range(0.01, 89.9))
       ->capture_default_str();
-  calibrate_cmd_->add_option("--max-residual-ug", c.max_residual_ug,
-                             "Quality: largest acceptable residual RMS, micro-g")
+  calibrate_cmd_
+      ->add_option("--max-residual-ug", c.max_residual_ug,
+                   "Quality: largest acceptable residual RMS, micro-g")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   calibrate_cmd_->add_option("--seed", c.seed, "Seed of the swarm")->capture_default_str();
-  calibrate_cmd_->add_option("--fixture-sigma-deg", c.fixture_sigma_deg,
-                             "The poses were the schedule's on a fixture known to this 1-sigma: "
-                             "also report all twelve parameters in the fixture's frame")
+  calibrate_cmd_
+      ->add_option("--fixture-sigma-deg", c.fixture_sigma_deg,
+                   "The poses were the schedule's on a fixture known to this 1-sigma: "
+                   "also report all twelve parameters in the fixture's frame")
       ->check(CLI::NonNegativeNumber);
   calibrate_cmd_->add_flag("--json", c.json, "Print one JSON object instead of the report");
   calibrate_cmd_->add_option("--plot", c.plot_dir,

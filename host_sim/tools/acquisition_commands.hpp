@@ -32,11 +32,11 @@ struct CalibrateOptions {
   std::string file;
   std::string kind = "pulse";
   // NaN: the kind's default.
-  double scale = kByKind;              ///< 5.6e5 counts/s per g (pulse), 4000 counts/g (adc).
-  double zero_g = kByKind;             ///< 0 (pulse), 32768 (adc).
+  double scale = kByKind;   ///< 5.6e5 counts/s per g (pulse), 4000 counts/g (adc).
+  double zero_g = kByKind;  ///< 0 (pulse), 32768 (adc).
   double scale_tolerance = 0.15;
   double cross_axis_bound = 0.05;
-  double bias_bound_g = kByKind;       ///< 0.1 g (pulse), 0.25 g (adc).
+  double bias_bound_g = kByKind;  ///< 0.1 g (pulse), 0.25 g (adc).
   double gravity = 1.0;
   std::string columns = "t,x,y,z";
   unsigned node = 0;

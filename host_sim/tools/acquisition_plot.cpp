@@ -35,7 +35,8 @@ std::string plot_acquisition(const std::string& directory, const Recording& reco
     std::snprintf(line, sizeof line,
                   "set object rect from %.4f, graph 0 to %.4f, graph 1 behind fc rgb '%s' "
                   "fs solid 0.45 noborder\n",
-                  i.start_s, i.end_s, i.outcome == PoseAdded::kKeptExisting ? "#c8e6c9" : "#81c784");
+                  i.start_s, i.end_s,
+                  i.outcome == PoseAdded::kKeptExisting ? "#c8e6c9" : "#81c784");
     script << line;
   }
   std::snprintf(line, sizeof line,

@@ -152,8 +152,8 @@ int run_bus(const BusOptions& options, std::ostream& out) {
   RandomSensorBounds bounds;
   for (unsigned n = 0; n < options.units; ++n) {
     const RandomSensor sensor = random_sensor(table2_nominal(), bounds, rng);
-    units.push_back(std::make_unique<Unit>(bus, clock, static_cast<std::uint8_t>(n), sensor.truth,
-                                           options));
+    units.push_back(
+        std::make_unique<Unit>(bus, clock, static_cast<std::uint8_t>(n), sensor.truth, options));
   }
   const std::uint64_t start_us = clock.now_us();
   const std::uint64_t deadline = start_us + static_cast<std::uint64_t>(options.timeout_s * 1e6);
@@ -194,25 +194,27 @@ int run_bus(const BusOptions& options, std::ostream& out) {
       worst = std::max(worst, sigmas);
       worst_ug = std::max(worst_ug, ug);
     }
-    per_unit.push_back(Json{{"node", u->config.node_id},
-                            {"stored", stored},
-                            {"verdict", stored ? u->app->store().active().verdict : 255},
-                            {"worst_error_sigmas", number(sigmas)},
-                            {"worst_error_ug", number(ug)},
-                            {"done_s", number(u->done_at_us ? static_cast<double>(u->done_at_us - start_us) * 1e-6 : NAN)},
-                            {"pulse_gaps", u->app->counters().pulse_gaps}});
+    per_unit.push_back(
+        Json{{"node", u->config.node_id},
+             {"stored", stored},
+             {"verdict", stored ? u->app->store().active().verdict : 255},
+             {"worst_error_sigmas", number(sigmas)},
+             {"worst_error_ug", number(ug)},
+             {"done_s",
+              number(u->done_at_us ? static_cast<double>(u->done_at_us - start_us) * 1e-6 : NAN)},
+             {"pulse_gaps", u->app->counters().pulse_gaps}});
   }
 
   // The load, and the capacity of one bus per pulse rate (from the measured frame lengths:
   // the pulse frames' mean, and everything else per unit per second).
   const double pulse_mean_bits =
       pulse_frames ? static_cast<double>(pulse_bits) / static_cast<double>(pulse_frames) : 0;
-  const double other_bits_per_unit_s = static_cast<double>(meter.bits() - pulse_bits) /
-                                       seconds / static_cast<double>(units.size());
+  const double other_bits_per_unit_s =
+      static_cast<double>(meter.bits() - pulse_bits) / seconds / static_cast<double>(units.size());
   Json loads = Json::object();
   for (double rate : kBitRates) {
-    loads[text("%.0f", rate)] = Json{{"mean", meter.mean_load(rate, end_us)},
-                                     {"peak_100ms", meter.peak_load(rate)}};
+    loads[text("%.0f", rate)] =
+        Json{{"mean", meter.mean_load(rate, end_us)}, {"peak_100ms", meter.peak_load(rate)}};
   }
   Json capacity = Json::array();
   for (std::uint32_t gate : kRateGatesUs) {
@@ -222,7 +224,8 @@ int run_bus(const BusOptions& options, std::ostream& out) {
       for (double limit : kLoadLimits) {
         const double unit_bits = pulse_rate * pulse_mean_bits + other_bits_per_unit_s;
         const double worst_case = pulse_rate * worst_case_frame_bits(8) + other_bits_per_unit_s;
-        const std::string key = text("%.0f", rate / 1000) + "k_at_" + text("%.0f", limit * 100) + "pct";
+        const std::string key =
+            text("%.0f", rate / 1000) + "k_at_" + text("%.0f", limit * 100) + "pct";
         row[key] = std::min(16.0, std::floor(limit * rate / unit_bits));
         row[key + "_worst_stuffing"] = std::min(16.0, std::floor(limit * rate / worst_case));
       }
@@ -255,8 +258,7 @@ int run_bus(const BusOptions& options, std::ostream& out) {
       << " pulse frames/s each, calibrated at once in " << text("%.1f", seconds)
       << " s of simulated time: " << passed << " passed (worst parameter error "
       << text("%.0f", worst_ug) << " micro-g of full scale, " << text("%.2f", worst)
-      << " reported sigma), " << lost << " frames lost, " << gaps
-      << " sequence gaps\n";
+      << " reported sigma), " << lost << " frames lost, " << gaps << " sequence gaps\n";
   out << "bus: " << meter.frames() << " frames; pulse frame " << text("%.1f", pulse_mean_bits)
       << " bits on average (worst case " << worst_case_frame_bits(8) << "); other traffic "
       << text("%.0f", other_bits_per_unit_s) << " bit/s per unit\n";

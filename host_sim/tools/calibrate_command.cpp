@@ -1,9 +1,9 @@
 // psocal-sim calibrate: a recorded stream through StaticDetector, PoseSet, CalibrationProblem,
 // Calibrator and assess, reported as text or JSON.
 #include "acquisition_commands.hpp"
+#include "json_models.hpp"
 #include "plots.hpp"
 #include "recording_analysis_command.hpp"
-#include "json_models.hpp"
 
 #include "psocal/sim/acquisition.hpp"
 
@@ -88,10 +88,12 @@ Json report_json(const Recording& recording, const AcquisitionReport& r,
   Json j = Json::object();
   j["status"] = to_string(r.status);
   if (r.status != Status::kOk) j["error"] = r.error;
-  j["recording"] = {{"format", recording.format}, {"samples", recording.samples.size()},
-                    {"gate_s", number(recording.gate_seconds)}, {"gaps", recording.gaps}};
-  j["detector"] = {{"gaps", r.gaps}, {"short_intervals", r.short_intervals},
-                   {"rejected", r.rejected}};
+  j["recording"] = {{"format", recording.format},
+                    {"samples", recording.samples.size()},
+                    {"gate_s", number(recording.gate_seconds)},
+                    {"gaps", recording.gaps}};
+  j["detector"] = {
+      {"gaps", r.gaps}, {"short_intervals", r.short_intervals}, {"rejected", r.rejected}};
   j["intervals"] = Json::array();
   for (const DetectedInterval& i : r.intervals) {
     Json e = pose_json(i.pose, i.start_s);
@@ -157,14 +159,13 @@ void print_model(const ForwardModel<double>& forward, const InverseModel<double>
   print_vector("f0", inverse.f0, sigma_inverse.f0, out);
 }
 
-void print_report(const CalibrateOptions& o, const Recording& recording,
-                  const AcquisitionReport& r, const QualityConfig<double>& quality,
-                  std::ostream& out) {
+void print_report(const CalibrateOptions& o, const Recording& recording, const AcquisitionReport& r,
+                  const QualityConfig<double>& quality, std::ostream& out) {
   const bool pulse = o.kind == "pulse";
   char line[256];
-  std::snprintf(line, sizeof line, "%s: %s, %zu samples, gate %.6g s, %zu gaps\n",
-                o.file.c_str(), recording.format.c_str(), recording.samples.size(),
-                recording.gate_seconds, recording.gaps);
+  std::snprintf(line, sizeof line, "%s: %s, %zu samples, gate %.6g s, %zu gaps\n", o.file.c_str(),
+                recording.format.c_str(), recording.samples.size(), recording.gate_seconds,
+                recording.gaps);
   out << line;
   std::snprintf(line, sizeof line,
                 "%zu static intervals (%u shorter than %.3g s dropped), %zu distinct poses, "
@@ -194,8 +195,8 @@ void print_report(const CalibrateOptions& o, const Recording& recording,
   if (r.status != Status::kOk) return;
   out << "\nCalibration (canonical gauge: Ka upper triangular), swarm " << r.result.swarm_iterations
       << " + polish " << r.result.polish_iterations << " iterations:\n";
-  print_model(r.result.forward, r.result.inverse, r.quality.sigma_forward,
-              r.quality.sigma_inverse, pulse, out);
+  print_model(r.result.forward, r.result.inverse, r.quality.sigma_forward, r.quality.sigma_inverse,
+              pulse, out);
   out << "  bias relative to the nominal zero-g, f0 - K zero_g, in g:\n";
   print_vector("", r.result.normalised.f0, r.quality.sigma_normalised.tail<3>(), out);
   if (r.fixture) {

@@ -55,8 +55,8 @@ void print_text(const ChamberReport& r, std::ostream& out) {
                 "single record, worst over the range: %.1f ug = %.1f x noise-limited\n",
                 s.reference_c, r.noise_limited_ug, r.worst_after_ug, r.worst_after_c,
                 r.worst_after_ug / r.noise_limited_ug,
-                r.worst_after_ug <= 2.0 * r.noise_limited_ug ? "met" : "missed",
-                r.worst_before_ug, r.worst_before_ug / r.noise_limited_ug);
+                r.worst_after_ug <= 2.0 * r.noise_limited_ug ? "met" : "missed", r.worst_before_ug,
+                r.worst_before_ug / r.noise_limited_ug);
   out << line;
   out << "\nOrders chosen (order:runs)\n";
   for (std::size_t q = 0; q < kThermalParameters; ++q) {
@@ -69,18 +69,22 @@ void print_text(const ChamberReport& r, std::ostream& out) {
                 "  the model before it          %8.1f ug\n"
                 "  the model extended with it   %8.1f ug\n"
                 "  it alone, replacing a record %8.1f ug\n",
-                s.self_cal_c, s.reference_c, r.at_reference_model_ug,
-                r.at_reference_extended_ug, r.at_reference_replaced_ug);
+                s.self_cal_c, s.reference_c, r.at_reference_model_ug, r.at_reference_extended_ug,
+                r.at_reference_replaced_ug);
   out << line;
 }
 
 Json to_json(const ChamberReport& r) {
   const ChamberSettings& s = r.settings;
   Json j = Json::object();
-  j["settings"] = {{"bias_ug_per_k", s.bias_ug_per_k}, {"scale_ppm_per_k", s.scale_ppm_per_k},
-                   {"noise_ug", s.noise_ug},           {"runs", s.runs},
-                   {"reference_c", s.reference_c},     {"self_cal_c", s.self_cal_c},
-                   {"setpoints_c", s.setpoints_c},     {"criterion", criterion_name(s.criterion)},
+  j["settings"] = {{"bias_ug_per_k", s.bias_ug_per_k},
+                   {"scale_ppm_per_k", s.scale_ppm_per_k},
+                   {"noise_ug", s.noise_ug},
+                   {"runs", s.runs},
+                   {"reference_c", s.reference_c},
+                   {"self_cal_c", s.self_cal_c},
+                   {"setpoints_c", s.setpoints_c},
+                   {"criterion", criterion_name(s.criterion)},
                    {"seed", s.seed}};
   j["noise_limited_ug"] = number(r.noise_limited_ug);
   j["worst_after_ug"] = number(r.worst_after_ug);
@@ -94,7 +98,8 @@ Json to_json(const ChamberReport& r) {
   }
   j["curve"] = curve;
   Json orders = Json::object();
-  for (std::size_t q = 0; q < kThermalParameters; ++q) orders[kCanonicalNames[q]] = r.order_counts[q];
+  for (std::size_t q = 0; q < kThermalParameters; ++q)
+    orders[kCanonicalNames[q]] = r.order_counts[q];
   j["order_counts"] = orders;
   j["self_calibration"] = {{"model_ug", number(r.at_reference_model_ug)},
                            {"extended_ug", number(r.at_reference_extended_ug)},
@@ -111,13 +116,17 @@ std::string plot(const std::string& directory, const ChamberReport& r) {
   script << "set grid\nset logscale y\nset xlabel 'temperature (C)'\n"
             "set ylabel 'norm error, RMS over directions and runs (micro-g)'\n"
             "set title 'Applied calibration against temperature: "
-         << r.settings.bias_ug_per_k << " ug/K, " << r.settings.scale_ppm_per_k
-         << " ppm/K, " << r.settings.runs << " chamber runs'\n"
+         << r.settings.bias_ug_per_k << " ug/K, " << r.settings.scale_ppm_per_k << " ppm/K, "
+         << r.settings.runs
+         << " chamber runs'\n"
             "set key top center font ',9'\n"
             "plot 'chamber_error.dat' u 1:2 w lp pt 7 ps 0.6 lw 2 lc rgb '#d62728' "
-            "t 'before: one record at " << r.settings.reference_c << " C', "
+            "t 'before: one record at "
+         << r.settings.reference_c
+         << " C', "
             "'' u 1:3 w lp pt 5 ps 0.6 lw 2 lc rgb '#1f77b4' t 'after: the thermal model', "
-         << r.noise_limited_ug << " w l dt 2 lc rgb 'black' t 'noise-limited (one record at Tref)', "
+         << r.noise_limited_ug
+         << " w l dt 2 lc rgb 'black' t 'noise-limited (one record at Tref)', "
          << 2.0 * r.noise_limited_ug << " w l dt 3 lc rgb 'gray40' t 'twice noise-limited'\n";
   Figure figure;
   figure.name = "chamber_error";
@@ -140,22 +149,21 @@ int print_unit(const ChamberOptions& options, std::ostream& out) {
   const UnitChamberReport r = firmware_run::run_unit_chamber(firmware, settings);
   if (options.json) {
     Json j = Json::object();
-    j["settings"] = {{"bias_ug_per_k", settings.bias_ug_per_k},
-                     {"scale_ppm_per_k", settings.scale_ppm_per_k},
-                     {"noise_ug_per_gate", firmware.noise_ug},
-                     {"calibrations_c", settings.calibrations_c},
-                     {"evaluation_c", settings.evaluation_c},
-                     {"seed", options.seed}};
+    j["settings"] = {
+        {"bias_ug_per_k", settings.bias_ug_per_k}, {"scale_ppm_per_k", settings.scale_ppm_per_k},
+        {"noise_ug_per_gate", firmware.noise_ug},  {"calibrations_c", settings.calibrations_c},
+        {"evaluation_c", settings.evaluation_c},   {"seed", options.seed}};
     Json stages = Json::array();
     for (const UnitChamberStage& s : r.stages) {
-      stages.push_back({{"t_c", s.temperature_c},
-                        {"record", s.record_counter},
-                        {"change", protocol::to_string(s.said.change)},
-                        {"points", s.said.points},
-                        {"range_c", {s.said.min_c, s.said.max_c}},
-                        {"orders", std::vector<int>(std::begin(s.said.order), std::end(s.said.order))},
-                        {"error_ug", s.error_ug},
-                        {"worst_ug", number(s.worst_ug)}});
+      stages.push_back(
+          {{"t_c", s.temperature_c},
+           {"record", s.record_counter},
+           {"change", protocol::to_string(s.said.change)},
+           {"points", s.said.points},
+           {"range_c", {s.said.min_c, s.said.max_c}},
+           {"orders", std::vector<int>(std::begin(s.said.order), std::end(s.said.order))},
+           {"error_ug", s.error_ug},
+           {"worst_ug", number(s.worst_ug)}});
     }
     j["stages"] = stages;
     out << j.dump(2) << '\n';
@@ -226,15 +234,18 @@ std::string plot_in_use(const std::string& directory, const firmware_run::InUseR
   script << "set grid\nset logscale y\nset xlabel 'sensor temperature (C)'\n"
             "set ylabel 'norm error, RMS over 26 directions (micro-g)'\n"
             "set title 'A unit warming up in service from "
-         << r.settings.cold_c << " C ambient, learning from chance poses ("
-         << r.committed << " candidates committed)'\n"
+         << r.settings.cold_c << " C ambient, learning from chance poses (" << r.committed
+         << " candidates committed)'\n"
             "set key top center font ',9'\n"
             "plot 'in_use_error.dat' index 0 u 1:2 w lp pt 7 ps 0.6 lw 2 lc rgb '#d62728' "
-            "t 'before: the factory record at " << r.settings.factory_c << " C alone', "
+            "t 'before: the factory record at "
+         << r.settings.factory_c
+         << " C alone', "
             "'' index 0 u 1:3 w lp pt 5 ps 0.6 lw 2 lc rgb '#1f77b4' "
             "t 'after: the model at the end of service', "
             "'' index 1 u 1:2 w p pt 1 ps 0.5 lc rgb 'gray40' "
-            "t 'applied during service, every " << r.settings.sample_period_s << " s'\n";
+            "t 'applied during service, every "
+         << r.settings.sample_period_s << " s'\n";
   Figure figure;
   figure.name = "in_use_error";
   figure.data = data.str();
@@ -344,9 +355,9 @@ int print_in_use(const ChamberOptions& options, std::ostream& out) {
   std::snprintf(line, sizeof line,
                 "Service %.0f min: %u poses found, %u candidates solved, %zu passed, %u won and "
                 "committed, %u lost on held-out poses\n\n",
-                r.service_s / 60.0, static_cast<unsigned>(r.poses),
-                static_cast<unsigned>(r.solves), r.candidates.size(),
-                static_cast<unsigned>(r.committed), static_cast<unsigned>(r.lost));
+                r.service_s / 60.0, static_cast<unsigned>(r.poses), static_cast<unsigned>(r.solves),
+                r.candidates.size(), static_cast<unsigned>(r.committed),
+                static_cast<unsigned>(r.lost));
   out << line;
   out << "Candidates (ready at, sensor temperature, fate; a commit's 0x61 frame)\n";
   for (const firmware_run::InUseCandidate& c : r.candidates) {
@@ -389,8 +400,8 @@ int print_in_use(const ChamberOptions& options, std::ostream& out) {
                 "model at start", "model at end");
   out << line;
   for (const firmware_run::InUseCurvePoint& p : r.curve) {
-    std::snprintf(line, sizeof line, "%8.1f %16.1f %16.1f %16.1f\n", p.temperature_c,
-                  p.factory_ug, p.start_ug, p.end_ug);
+    std::snprintf(line, sizeof line, "%8.1f %16.1f %16.1f %16.1f\n", p.temperature_c, p.factory_ug,
+                  p.start_ug, p.end_ug);
     out << line;
   }
   if (!png.empty()) out << "figure: " << png << '\n';

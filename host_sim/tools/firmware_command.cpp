@@ -36,8 +36,8 @@ int run_firmware(const FirmwareOptions& options, std::ostream& out) {
       out << "# OK: self-calibrated, recalibrated over CAN, committed, and in use after a power "
              "cycle ("
           << monitor.total() << " frames, " << text("%.1f", world.seconds())
-          << " s simulated; largest poll() " << text("%.1f", world.poll_times().to_json()["max_us"].get<double>())
-          << " us)\n";
+          << " s simulated; largest poll() "
+          << text("%.1f", world.poll_times().to_json()["max_us"].get<double>()) << " us)\n";
     } else {
       out << "# FAILED: " << failure << '\n';
     }

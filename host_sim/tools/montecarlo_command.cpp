@@ -138,8 +138,8 @@ std::vector<Trial> run_trials(const MonteCarloOptions& options) {
       next = options.trials;  // stop the others
     }
   };
-  const unsigned count = static_cast<unsigned>(
-      std::min<std::uint64_t>(options.threads, options.trials));
+  const unsigned count =
+      static_cast<unsigned>(std::min<std::uint64_t>(options.threads, options.trials));
   std::vector<std::thread> workers;
   for (unsigned t = 0; t < count; ++t) workers.emplace_back(worker);
   if (isatty(STDERR_FILENO)) {
@@ -246,8 +246,8 @@ int run_montecarlo(const MonteCarloOptions& options, std::ostream& out) {
   if (options.json) {
     Json report = Json::object();
     report["trials"] = options.trials;
-    report["many_start"] = {{"starts", options.many_starts}, {"certified_checked", checked},
-                            {"beaten", beaten}};
+    report["many_start"] = {
+        {"starts", options.many_starts}, {"certified_checked", checked}, {"beaten", beaten}};
     report["seed"] = options.seed;
     report["methods"] = Json::array();
     for (const Summary& s : summaries) {
@@ -256,8 +256,8 @@ int run_montecarlo(const MonteCarloOptions& options, std::ostream& out) {
       m["trials"] = options.trials;
       m["success_rate"] = s.success_rate;
       m["status_ok_rate"] = s.ok_rate;
-      m["max_rel_err"] = {{"median", number(s.median)}, {"p95", number(s.p95)},
-                          {"max", number(s.max)}};
+      m["max_rel_err"] = {
+          {"median", number(s.median)}, {"p95", number(s.p95)}, {"max", number(s.max)}};
       m["evaluations_mean"] = s.evaluations_mean;
       m["solve_us_mean"] = s.solve_us_mean;
       m["certified_rate"] = s.certified_rate;
@@ -275,15 +275,15 @@ int run_montecarlo(const MonteCarloOptions& options, std::ostream& out) {
          "(normalised units).\n\n";
   char line[256];
   std::snprintf(line, sizeof line, "%-11s %9s %9s %11s %11s %11s %12s %12s %10s %10s %10s\n",
-                "method", "success", "status ok", "err median", "err p95", "err max",
-                "evals mean", "time us mean", "certified", "swarm ran", "region p95");
+                "method", "success", "status ok", "err median", "err p95", "err max", "evals mean",
+                "time us mean", "certified", "swarm ran", "region p95");
   out << line;
   for (const Summary& s : summaries) {
-    std::snprintf(line, sizeof line,
-                  "%-11s %8.2f%% %8.2f%% %11.2e %11.2e %11.2e %12.1f %12.1f %9.2f%% %9.2f%% %10.3f\n",
-                  s.name, 100.0 * s.success_rate, 100.0 * s.ok_rate, s.median, s.p95, s.max,
-                  s.evaluations_mean, s.solve_us_mean, 100.0 * s.certified_rate,
-                  100.0 * s.swarm_rate, s.region_p95);
+    std::snprintf(
+        line, sizeof line,
+        "%-11s %8.2f%% %8.2f%% %11.2e %11.2e %11.2e %12.1f %12.1f %9.2f%% %9.2f%% %10.3f\n", s.name,
+        100.0 * s.success_rate, 100.0 * s.ok_rate, s.median, s.p95, s.max, s.evaluations_mean,
+        s.solve_us_mean, 100.0 * s.certified_rate, 100.0 * s.swarm_rate, s.region_p95);
     out << line;
   }
   out << "(err: max relative error over the nine canonical parameters; inf: no estimate. "

@@ -37,7 +37,8 @@ std::string plot_montecarlo(const std::string& directory,
     // Density, so that the histogram compares directly with the normal density.
     for (int b = 0; b < kBins; ++b) {
       const double centre = -kLimit + (b + 0.5) * kWidth;
-      const double density = finite > 0.0 ? counts[static_cast<std::size_t>(b)] / (finite * kWidth) : 0.0;
+      const double density =
+          finite > 0.0 ? counts[static_cast<std::size_t>(b)] / (finite * kWidth) : 0.0;
       data << centre << ' ' << density << '\n';
     }
     data << "\n\n";
@@ -52,8 +53,7 @@ std::string plot_montecarlo(const std::string& directory,
       name.insert(at, "\\");
     }
     plot << "'montecarlo_errors.dat' index " << m << " u 1:2 w histeps lw " << 4 - m % 3
-         << " lc rgb '"
-         << colours[m % 4] << "' t '" << name << "', ";
+         << " lc rgb '" << colours[m % 4] << "' t '" << name << "', ";
   }
   plot << "exp(-x*x/2)/sqrt(2*pi) w l lw 1 dt 2 lc rgb 'black' t 'standard normal'\n";
 

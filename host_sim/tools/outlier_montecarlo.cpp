@@ -33,10 +33,10 @@ namespace psocal::sim::tool {
 namespace {
 
 struct OutlierTrial {
-  bool corrupted = false;   // one or two poses corrupted
-  bool ok = false;          // the calibrator gave a model
+  bool corrupted = false;  // one or two poses corrupted
+  bool ok = false;         // the calibrator gave a model
   bool within_4_sigma = false;
-  bool named = false;       // every corrupted pose rejected
+  bool named = false;             // every corrupted pose rejected
   bool wrongly_rejected = false;  // a clean pose rejected
   bool certified = false;
   bool exact_named = false;       // the exact search alone names the corrupted poses exactly
@@ -49,13 +49,13 @@ struct OutlierTrial {
   // them than any other set the search may choose (robust cost, square root, g), in units of
   // the trial's noise. Negative when another set explains them at least as well.
   double margin_sigma = 0;
-  bool ambiguous = false;         // the single pass's verdict is ambiguous
-  bool asked_again = false;       // the guided flow measured at least one pose again
-  std::uint32_t reask_rounds = 0;  // rounds of measuring again
+  bool ambiguous = false;           // the single pass's verdict is ambiguous
+  bool asked_again = false;         // the guided flow measured at least one pose again
+  std::uint32_t reask_rounds = 0;   // rounds of measuring again
   std::uint32_t reasked_poses = 0;  // poses measured again, over every round
-  bool guided_ok = false;         // the guided flow's last fit gave a model
-  bool guided_named = false;      // every corrupted pose measured again or rejected at the end
-  bool guided_within = false;     // the guided flow's result within 4 sigma
+  bool guided_ok = false;           // the guided flow's last fit gave a model
+  bool guided_named = false;        // every corrupted pose measured again or rejected at the end
+  bool guided_within = false;       // the guided flow's result within 4 sigma
   bool guided_wrongly_rejected = false;  // its last fit rejects a pose measured clean
 };
 
@@ -66,7 +66,8 @@ double leave_out_cost(const std::vector<Vec3<double>>& poses, std::uint32_t set,
   AlgebraicFit<double> fit;
   int left = 0;
   for (std::size_t j = 0; j < poses.size(); ++j) {
-    if (set & (1u << j)) ++left; else fit.add(poses[j]);
+    if (set & (1u << j)) ++left;
+    else fit.add(poses[j]);
   }
   AlgebraicVector<double> x;
   if (fit.solve(x) != Status::kOk) return HUGE_VAL;
@@ -150,20 +151,21 @@ OutlierTrial run_outlier_trial(std::uint64_t seed) {
   Information<double> info = information_matrix<double>(
       {clean_normalised.data(), clean_normalised.size()}, truth, nominal.gravity);
   if (!cholesky<double, 9>(info)) return t;
-  const Vec<double, 9> sigma = (noise * noise * cholesky_inverse<double, 9>(info).diagonal()).cwiseSqrt();
+  const Vec<double, 9> sigma =
+      (noise * noise * cholesky_inverse<double, 9>(info).diagonal()).cwiseSqrt();
   double want[9];
   pack(Parameterization::kGaugeFixed9, truth, want);
   CalibrationProblem<double> noise_free;
-  if (t.corrupted &&
-      noise_free.set({noise_free_counts.data(), noise_free_counts.size()}, nominal) == Status::kOk) {
+  if (t.corrupted && noise_free.set({noise_free_counts.data(), noise_free_counts.size()},
+                                    nominal) == Status::kOk) {
     std::vector<Vec3<double>> normalised(noise_free.normalised_poses().begin(),
                                          noise_free.normalised_poses().end());
     // Norm residual r = -d e / (2 g) of the algebraic one e.
     const double g = nominal.gravity;
     const double d = g * g - truth.f0.squaredNorm();
     const double scale = CalibratorConfig<double>{}.robust_scale;
-    t.margin_sigma = identifiability_margin(normalised, corrupted, d * d / (4 * g * g),
-                                            scale * scale, noise);
+    t.margin_sigma =
+        identifiability_margin(normalised, corrupted, d * d / (4 * g * g), scale * scale, noise);
   }
   auto calibrator = std::make_unique<Calibrator<double>>();
   // One robust fit; false when it gave no model.
@@ -236,9 +238,8 @@ int run_outlier_montecarlo(const MonteCarloOptions& options, std::ostream& out) 
   std::uint64_t within_clean = 0, exact_named = 0, swarm_named = 0, swarm_within = 0;
   // The guided flow (rejected and ambiguous poses measured again).
   std::uint64_t ambiguous = 0, clean_ambiguous = 0, guided_named = 0, guided_within = 0,
-                clean_asked = 0, clean_guided_wrong = 0, clean_guided_within = 0,
-                reasked_poses = 0, reask_rounds = 0, corrupted_reasked_poses = 0,
-                tied_guided_named = 0;
+                clean_asked = 0, clean_guided_wrong = 0, clean_guided_within = 0, reasked_poses = 0,
+                reask_rounds = 0, corrupted_reasked_poses = 0, tied_guided_named = 0;
   // Corrupted trials by identifiability margin: tied (another set explains the noise-free
   // poses as well: < 0.01 sigma), below kMargin sigma, and identifiable (>= kMargin sigma).
   constexpr double kMargin = 8.0;
@@ -253,8 +254,18 @@ int run_outlier_montecarlo(const MonteCarloOptions& options, std::ostream& out) 
       ++class_trials[a][b];
       class_named[a][b] += t.named;
       class_within[a][b] += t.within_4_sigma;
-      if (!t.guided_named && std::getenv("PSOCAL_OUTLIER_TRACE")) std::fprintf(stderr, "guided miss: trial %llu poses %zu outliers %zu smallest %.4f margin %.2f ambiguous %d rounds %u model %d\n", (unsigned long long)i, t.poses, t.outliers, t.smallest_error, t.margin_sigma, t.ambiguous, t.reask_rounds, t.ok);
-      if (!t.named && std::getenv("PSOCAL_OUTLIER_TRACE")) std::fprintf(stderr, "trial %llu poses %zu outliers %zu smallest %.4f within %d margin %.2f exact %d\n", (unsigned long long)i, t.poses, t.outliers, t.smallest_error, t.within_4_sigma, t.margin_sigma, t.exact_named);
+      if (!t.guided_named && std::getenv("PSOCAL_OUTLIER_TRACE"))
+        std::fprintf(stderr,
+                     "guided miss: trial %llu poses %zu outliers %zu smallest %.4f margin %.2f "
+                     "ambiguous %d rounds %u model %d\n",
+                     (unsigned long long)i, t.poses, t.outliers, t.smallest_error, t.margin_sigma,
+                     t.ambiguous, t.reask_rounds, t.ok);
+      if (!t.named && std::getenv("PSOCAL_OUTLIER_TRACE"))
+        std::fprintf(
+            stderr,
+            "trial %llu poses %zu outliers %zu smallest %.4f within %d margin %.2f exact %d\n",
+            (unsigned long long)i, t.poses, t.outliers, t.smallest_error, t.within_4_sigma,
+            t.margin_sigma, t.exact_named);
     }
     ok += t.ok;
     certified += t.certified;
@@ -292,8 +303,12 @@ int run_outlier_montecarlo(const MonteCarloOptions& options, std::ostream& out) 
       clean_guided_within += t.guided_within;
     }
   }
-  auto mean = [](std::uint64_t a, std::uint64_t b) { return b ? static_cast<double>(a) / static_cast<double>(b) : 0.0; };
-  auto pct = [](std::uint64_t a, std::uint64_t b) { return b ? 100.0 * static_cast<double>(a) / static_cast<double>(b) : 0.0; };
+  auto mean = [](std::uint64_t a, std::uint64_t b) {
+    return b ? static_cast<double>(a) / static_cast<double>(b) : 0.0;
+  };
+  auto pct = [](std::uint64_t a, std::uint64_t b) {
+    return b ? 100.0 * static_cast<double>(a) / static_cast<double>(b) : 0.0;
+  };
   if (options.json) {
     Json j = Json::object();
     j["trials"] = options.trials;
@@ -334,38 +349,67 @@ int run_outlier_montecarlo(const MonteCarloOptions& options, std::ostream& out) 
   char line[400];
   out << options.trials << " robust fits (random sensors, 12-24 poses, noise 20-200 micro-g; "
       << "4 in 5 trials with 1 or 2 poses off by 5-50 mg), seed " << options.seed << "\n";
-  std::snprintf(line, sizeof line, "corrupted trials %llu: every parameter within 4 sigma (clean-pose bound) %.2f%%, corrupted poses named %.2f%%\n",
-                static_cast<unsigned long long>(corrupted), pct(within, corrupted), pct(named, corrupted));
+  std::snprintf(line, sizeof line,
+                "corrupted trials %llu: every parameter within 4 sigma (clean-pose bound) %.2f%%, "
+                "corrupted poses named %.2f%%\n",
+                static_cast<unsigned long long>(corrupted), pct(within, corrupted),
+                pct(named, corrupted));
   out << line;
-  std::snprintf(line, sizeof line, "  the exact search alone names exactly the corrupted poses in %.2f%%; the swarm seeded with the least-squares result alone: named %.2f%%, within 4 sigma %.2f%%\n",
-                pct(exact_named, corrupted), pct(swarm_named, corrupted), pct(swarm_within, corrupted));
+  std::snprintf(line, sizeof line,
+                "  the exact search alone names exactly the corrupted poses in %.2f%%; the swarm "
+                "seeded with the least-squares result alone: named %.2f%%, within 4 sigma %.2f%%\n",
+                pct(exact_named, corrupted), pct(swarm_named, corrupted),
+                pct(swarm_within, corrupted));
   out << line;
-  std::snprintf(line, sizeof line, "  identifiable (noise-free margin >= %.0f sigma): %llu trials, named %.2f%%, within 4 sigma %.2f%%\n", kMargin,
-                static_cast<unsigned long long>(identifiable), pct(identifiable_named, identifiable), pct(identifiable_within, identifiable));
+  std::snprintf(line, sizeof line,
+                "  identifiable (noise-free margin >= %.0f sigma): %llu trials, named %.2f%%, "
+                "within 4 sigma %.2f%%\n",
+                kMargin, static_cast<unsigned long long>(identifiable),
+                pct(identifiable_named, identifiable), pct(identifiable_within, identifiable));
   out << line;
-  std::snprintf(line, sizeof line, "  not identifiable (another set explains the noise-free poses as well or better): %llu trials; margin 0.01-%.0f sigma: %llu trials, named %.2f%%\n",
-                static_cast<unsigned long long>(tied), kMargin, static_cast<unsigned long long>(weak), pct(weak_named, weak));
+  std::snprintf(line, sizeof line,
+                "  not identifiable (another set explains the noise-free poses as well or better): "
+                "%llu trials; margin 0.01-%.0f sigma: %llu trials, named %.2f%%\n",
+                static_cast<unsigned long long>(tied), kMargin,
+                static_cast<unsigned long long>(weak), pct(weak_named, weak));
   out << line;
   for (int a = 0; a < 2; ++a) {
     for (int b = 0; b < 2; ++b) {
-      std::snprintf(line, sizeof line, "  %d corrupted, %s poses: %llu trials, named %.2f%%, within 4 sigma %.2f%%\n", a + 1,
-                    b ? "16-24" : "12-15", static_cast<unsigned long long>(class_trials[a][b]),
-                    pct(class_named[a][b], class_trials[a][b]), pct(class_within[a][b], class_trials[a][b]));
+      std::snprintf(
+          line, sizeof line,
+          "  %d corrupted, %s poses: %llu trials, named %.2f%%, within 4 sigma %.2f%%\n", a + 1,
+          b ? "16-24" : "12-15", static_cast<unsigned long long>(class_trials[a][b]),
+          pct(class_named[a][b], class_trials[a][b]), pct(class_within[a][b], class_trials[a][b]));
       out << line;
     }
   }
-  std::snprintf(line, sizeof line, "clean trials %llu: within 4 sigma %.2f%%, a clean pose wrongly rejected %.2f%%\n",
-                static_cast<unsigned long long>(clean), pct(within_clean, clean), pct(wrong, clean));
+  std::snprintf(line, sizeof line,
+                "clean trials %llu: within 4 sigma %.2f%%, a clean pose wrongly rejected %.2f%%\n",
+                static_cast<unsigned long long>(clean), pct(within_clean, clean),
+                pct(wrong, clean));
   out << line;
-  std::snprintf(line, sizeof line, "model %.2f%%, certified on the kept poses %.2f%%\n", pct(ok, options.trials), pct(certified, options.trials));
+  std::snprintf(line, sizeof line, "model %.2f%%, certified on the kept poses %.2f%%\n",
+                pct(ok, options.trials), pct(certified, options.trials));
   out << line;
-  std::snprintf(line, sizeof line, "ambiguous verdict: corrupted trials %.2f%%, clean trials %.2f%%\n", pct(ambiguous, corrupted), pct(clean_ambiguous, clean));
+  std::snprintf(line, sizeof line,
+                "ambiguous verdict: corrupted trials %.2f%%, clean trials %.2f%%\n",
+                pct(ambiguous, corrupted), pct(clean_ambiguous, clean));
   out << line;
-  std::snprintf(line, sizeof line, "guided (rejected and ambiguous poses measured again, clean, up to %u rounds): corrupted poses named or measured again %.2f%%, within 4 sigma %.2f%%; not identifiable: named %.2f%%\n",
-                static_cast<unsigned>(firmware::AppConfig<double>{}.guided_reasks), pct(guided_named, corrupted), pct(guided_within, corrupted), pct(tied_guided_named, tied));
+  std::snprintf(line, sizeof line,
+                "guided (rejected and ambiguous poses measured again, clean, up to %u rounds): "
+                "corrupted poses named or measured again %.2f%%, within 4 sigma %.2f%%; not "
+                "identifiable: named %.2f%%\n",
+                static_cast<unsigned>(firmware::AppConfig<double>{}.guided_reasks),
+                pct(guided_named, corrupted), pct(guided_within, corrupted),
+                pct(tied_guided_named, tied));
   out << line;
-  std::snprintf(line, sizeof line, "  poses measured again per trial %.3f (per corrupted trial %.3f), rounds per trial %.3f; clean trials: asked again %.2f%%, a pose wrongly rejected at the end %.2f%%, within 4 sigma %.2f%%\n",
-                mean(reasked_poses, options.trials), mean(corrupted_reasked_poses, corrupted), mean(reask_rounds, options.trials), pct(clean_asked, clean), pct(clean_guided_wrong, clean), pct(clean_guided_within, clean));
+  std::snprintf(line, sizeof line,
+                "  poses measured again per trial %.3f (per corrupted trial %.3f), rounds per "
+                "trial %.3f; clean trials: asked again %.2f%%, a pose wrongly rejected at the end "
+                "%.2f%%, within 4 sigma %.2f%%\n",
+                mean(reasked_poses, options.trials), mean(corrupted_reasked_poses, corrupted),
+                mean(reask_rounds, options.trials), pct(clean_asked, clean),
+                pct(clean_guided_wrong, clean), pct(clean_guided_within, clean));
   out << line;
   return 0;
 }

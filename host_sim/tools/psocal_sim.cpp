@@ -27,8 +27,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   table2_cmd->add_flag("--quantise", table2.quantise,
                        "Count whole pulses per gate (default: ideal real-valued rates)");
-  table2_cmd->add_option("--pose-error", table2.orientation_error_deg,
-                         "Bound on the pose orientation errors, degrees")
+  table2_cmd
+      ->add_option("--pose-error", table2.orientation_error_deg,
+                   "Bound on the pose orientation errors, degrees")
       ->check(CLI::Range(0.0, 90.0))
       ->capture_default_str();
   table2_cmd->add_option("--repeat", table2.repetitions, "Timing: best of this many solves")
@@ -91,8 +92,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   firmware_cmd->add_option("--seed", firmware.seed, "Seed of the sensor noise and the unit")
       ->capture_default_str();
-  firmware_cmd->add_option("--noise-ug", firmware.noise_ug,
-                           "White noise of each 10 ms gate reading, micro-g")
+  firmware_cmd
+      ->add_option("--noise-ug", firmware.noise_ug,
+                   "White noise of each 10 ms gate reading, micro-g")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   firmware_cmd->add_option("--log", firmware.log_path,
@@ -115,16 +117,18 @@ int main(int argc, char** argv) {
   bus_cmd->add_option("--gate-us", bus.gate_us, "Gate of every front-end, microseconds")
       ->check(CLI::Range(500u, 1000000u))
       ->capture_default_str();
-  bus_cmd->add_option("--seed", bus.seed, "Seed of the sensors and their noise")->capture_default_str();
+  bus_cmd->add_option("--seed", bus.seed, "Seed of the sensors and their noise")
+      ->capture_default_str();
   bus_cmd->add_option("--noise-ug", bus.noise_ug, "White noise of each 10 ms gate reading, micro-g")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   bus_cmd->add_flag("--json", bus.json, "Print a JSON report");
 
   std::string busload_log;
-  CLI::App* busload_cmd = app.add_subcommand(
-      "busload", "The bus load a candump -l log records, at 500 kbit/s and 1 Mbit/s (exact "
-                 "frame lengths, stuff bits included)");
+  CLI::App* busload_cmd =
+      app.add_subcommand("busload",
+                         "The bus load a candump -l log records, at 500 kbit/s and 1 Mbit/s (exact "
+                         "frame lengths, stuff bits included)");
   busload_cmd->add_option("log", busload_log, "candump -l log")->required();
 
   ChamberOptions chamber;
@@ -145,8 +149,8 @@ int main(int argc, char** argv) {
   chamber_cmd->add_option("--runs", chamber.runs, "Chamber runs (noise draws)")
       ->check(CLI::Range(2, 100000))
       ->capture_default_str();
-  chamber_cmd->add_option("--self-cal", chamber.self_cal_c,
-                          "Temperature of the self-calibration, C")
+  chamber_cmd
+      ->add_option("--self-cal", chamber.self_cal_c, "Temperature of the self-calibration, C")
       ->capture_default_str();
   chamber_cmd->add_option("--seed", chamber.seed, "Seed of the whole run")->capture_default_str();
   chamber_cmd->add_flag("--bic", chamber.bic, "Choose the orders by BIC (default: held-out)");
@@ -162,8 +166,9 @@ int main(int argc, char** argv) {
                         "poses, with in-use learning and auto-commit on local counts");
   chamber_cmd->add_option("--cold", chamber.cold_c, "--in-use: ambient at power-on, C")
       ->capture_default_str();
-  chamber_cmd->add_option("--cold-hold-min", chamber.cold_hold_min,
-                          "--in-use: minutes the cold ambient is held")
+  chamber_cmd
+      ->add_option("--cold-hold-min", chamber.cold_hold_min,
+                   "--in-use: minutes the cold ambient is held")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   chamber_cmd->add_option("--warm", chamber.warm_c, "--in-use: ambient at the end of the ramp, C")
@@ -171,8 +176,9 @@ int main(int argc, char** argv) {
   chamber_cmd->add_option("--ramp-min", chamber.ramp_min, "--in-use: minutes of the ramp")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  chamber_cmd->add_option("--warm-hold-min", chamber.warm_hold_min,
-                          "--in-use: minutes the warm ambient is held")
+  chamber_cmd
+      ->add_option("--warm-hold-min", chamber.warm_hold_min,
+                   "--in-use: minutes the warm ambient is held")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   chamber_cmd->add_flag("--json", chamber.json, "Print one JSON object instead of the text");

@@ -38,19 +38,18 @@ void print_text(const RecordingAnalysis& a, std::ostream& out) {
                 a.repeated_intervals, a.repeated_poses, a.repeat_scatter_ug, a.between_ug,
                 a.total_expected_ug);
   out << line;
-  std::snprintf(line, sizeof line, "%-16s %3s %9s %10s %11s %11s %11s %10s %7s\n", "model",
-                "p", "RMS (ug)", "held-out", "chi2/dof w", "chi2/dof b", "chi2/dof t",
-                "BIC (t)", "swarm");
+  std::snprintf(line, sizeof line, "%-16s %3s %9s %10s %11s %11s %11s %10s %7s\n", "model", "p",
+                "RMS (ug)", "held-out", "chi2/dof w", "chi2/dof b", "chi2/dof t", "BIC (t)",
+                "swarm");
   out << line;
   for (std::size_t i = 0; i < a.models.size(); ++i) {
     const ModelFit& f = a.models[i];
     const double dof = static_cast<double>(n) - f.parameters;
-    const char* swarm = f.terms == kLinear ? "-"
-                        : f.swarm_cost < f.lm_cost * (1 - 1e-6) ? "lower"
+    const char* swarm = f.terms == kLinear                       ? "-"
+                        : f.swarm_cost < f.lm_cost * (1 - 1e-6)  ? "lower"
                         : f.swarm_cost <= f.lm_cost * (1 + 1e-6) ? "same"
-                                                                   : "higher";
-    std::snprintf(line, sizeof line,
-                  "%-16s %3d %9.1f %10.1f %11.2f %11.2f %11.2f %10.1f %7s%s%s\n",
+                                                                 : "higher";
+    std::snprintf(line, sizeof line, "%-16s %3d %9.1f %10.1f %11.2f %11.2f %11.2f %10.1f %7s%s%s\n",
                   terms_name(f.terms).c_str(), f.parameters, f.rms_ug, f.held_out_rms_ug,
                   f.chi2_white / dof, f.chi2_block / dof, f.chi2_total / dof, f.bic_total, swarm,
                   i == a.chosen_bic ? "  <- BIC" : "",

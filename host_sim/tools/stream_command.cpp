@@ -25,18 +25,16 @@ int run_stream(const StreamOptions& options, std::ostream& out) {
   config.repeat = options.repeat;
   config.shuffle = options.shuffle;
   const auto schedule = twelve_position_schedule<double>();
-  const Stream stream =
-      generate_stream(config, std::vector<Vec3<double>>(schedule.begin(), schedule.end()),
-                      options.seed);
+  const Stream stream = generate_stream(
+      config, std::vector<Vec3<double>>(schedule.begin(), schedule.end()), options.seed);
   std::ofstream file(options.out);
   if (!file) throw std::runtime_error("cannot write " + options.out);
   write_stream(stream, config, file);
   file.close();
   if (!file) throw std::runtime_error("cannot write " + options.out);
   const double duration = stream.samples.empty() ? 0.0 : stream.samples.back().time_s;
-  out << "wrote " << options.out << ": " << stream.samples.size() << " samples over "
-      << duration << " s, " << stream.poses.size() << " poses, " << stream.dropped
-      << " dropped\n";
+  out << "wrote " << options.out << ": " << stream.samples.size() << " samples over " << duration
+      << " s, " << stream.poses.size() << " poses, " << stream.dropped << " dropped\n";
   return 0;
 }
 

@@ -36,8 +36,9 @@ std::string format(const char* pattern, double value) {
 void print_table(const Table2Options& options, const ForwardModel<double>& truth,
                  const std::vector<Scored>& methods, std::ostream& out) {
   out << "Table 2 sensor, 12-position schedule, 1 s gate, noise " << options.noise << " counts, "
-      << (options.quantise ? "whole pulses per gate" : "ideal rates") << ", pose error <= "
-      << options.orientation_error_deg << " deg, seed " << options.seed << "\n";
+      << (options.quantise ? "whole pulses per gate" : "ideal rates")
+      << ", pose error <= " << options.orientation_error_deg << " deg, seed " << options.seed
+      << "\n";
   out << "Canonical gauge (Ka upper triangular, positive diagonal): K21, K31 and K32 are zero by "
          "construction. |R f| = |f|, so the cost sees only 9 of the 12 numbers; the paper's "
          "Table 2 lists all 12 as recovered, which this cost cannot do.\n\n";
@@ -75,26 +76,26 @@ void print_table(const Table2Options& options, const ForwardModel<double>& truth
   row("Da rel. error", [](const Scored& m) { return format("%.2e", m.invariants.Da); });
   row("status", [](const Scored& m) { return std::string(to_string(m.outcome.status)); });
   row("cost (g^4)", [](const Scored& m) { return format("%.3e", m.outcome.cost); });
-  row("evaluations", [](const Scored& m) {
-    return std::to_string(m.outcome.evaluations);
-  });
+  row("evaluations", [](const Scored& m) { return std::to_string(m.outcome.evaluations); });
   row("solve time (us)", [](const Scored& m) { return format("%.1f", m.outcome.solve_us); });
   auto certificate = [](const Scored& m, auto cell) {
     return m.outcome.method == Method::kNewton ? std::string("-") : cell(m.outcome.certificate);
   };
   row("lower bound (g^4)", [&](const Scored& m) {
-    return certificate(m, [](const Certificate<double>& c) { return format("%.3e", c.lower_bound); });
+    return certificate(m,
+                       [](const Certificate<double>& c) { return format("%.3e", c.lower_bound); });
   });
   row("relative gap", [&](const Scored& m) {
-    return certificate(m, [](const Certificate<double>& c) { return format("%.2e", c.relative_gap); });
+    return certificate(m,
+                       [](const Certificate<double>& c) { return format("%.2e", c.relative_gap); });
   });
   row("better within (sigma)", [&](const Scored& m) {
-    return certificate(m, [](const Certificate<double>& c) { return format("%.3f", c.region_sigma); });
+    return certificate(m,
+                       [](const Certificate<double>& c) { return format("%.3f", c.region_sigma); });
   });
   row("certified", [&](const Scored& m) {
-    return certificate(m, [](const Certificate<double>& c) {
-      return std::string(c.certified ? "yes" : "no");
-    });
+    return certificate(
+        m, [](const Certificate<double>& c) { return std::string(c.certified ? "yes" : "no"); });
   });
   row("swarm ran", [](const Scored& m) {
     return m.outcome.method == Method::kNewton ? std::string("-")
@@ -102,12 +103,14 @@ void print_table(const Table2Options& options, const ForwardModel<double>& truth
   });
   for (const Scored& m : methods) {
     if (m.outcome.method == Method::kNewton) {
-      out << "\nNewton: the 12x12 Jacobian of the pose equations has rank " << m.outcome.jacobian_rank
+      out << "\nNewton: the 12x12 Jacobian of the pose equations has rank "
+          << m.outcome.jacobian_rank
           << " of 12 (the rotation gauge), so each step solves a singular system.\n";
     }
   }
   out << "Solve times: best of " << options.repetitions << " runs.\n";
-  out << "Certificate: no calibration with |f0| <= " << format("%.4f", methods.back().outcome.certificate.bias_bound)
+  out << "Certificate: no calibration with |f0| <= "
+      << format("%.4f", methods.back().outcome.certificate.bias_bound)
       << " g (the search box) has a cost below the lower bound; every calibration that fits better "
          "than the result lies within the stated number of 1-sigma of it (docs/calibration.md).\n";
 }

@@ -23,7 +23,8 @@ struct AlignedRun {
 };
 
 // Poses on a fixture whose orientations are off by `fixture_sigma` per axis, counts noisy.
-Status calibrate_on_fixture(double fixture_sigma, double noise_g, std::mt19937_64& rng, AlignedRun& run) {
+Status calibrate_on_fixture(double fixture_sigma, double noise_g, std::mt19937_64& rng,
+                            AlignedRun& run) {
   const ForwardModel<double> truth = sim::table2_truth();
   std::normal_distribution<double> angle(0.0, fixture_sigma);
   std::normal_distribution<double> noise(0.0, noise_g * 5.6e5);

@@ -1,5 +1,5 @@
-#include "psocal/gauge.hpp"
 #include "psocal/quality.hpp"
+#include "psocal/gauge.hpp"
 #include "psocal/schedule.hpp"
 
 #include "psocal/sim/table2.hpp"

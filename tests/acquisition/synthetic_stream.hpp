@@ -14,14 +14,14 @@
 namespace psocal::testing {
 
 struct StreamWriter {
-  ForwardModel<double> sensor;     // counts (per second) per g
+  ForwardModel<double> sensor;  // counts (per second) per g
   SampleKind kind = SampleKind::kLevel;
-  double dt = 0.01;                // gate interval, s
-  double noise_counts = 0.0;       // per-sample white noise (rate units for accumulated)
+  double dt = 0.01;           // gate interval, s
+  double noise_counts = 0.0;  // per-sample white noise (rate units for accumulated)
   std::mt19937_64 rng{7};
   std::uint32_t sequence = 0;
   std::vector<CountSample> samples;
-  PulseAccumulator accumulator;    // fractional pulses carried between gates
+  PulseAccumulator accumulator;  // fractional pulses carried between gates
 
   void emit(const Eigen::Vector3d& up) {
     std::normal_distribution<double> noise(0.0, noise_counts);

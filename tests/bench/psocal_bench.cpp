@@ -72,9 +72,13 @@ constexpr double kPolishStartPerturbation = 1e-3;
 template <typename Scalar>
 const char* scalar_name();
 template <>
-const char* scalar_name<double>() { return "double"; }
+const char* scalar_name<double>() {
+  return "double";
+}
 template <>
-const char* scalar_name<float>() { return "float"; }
+const char* scalar_name<float>() {
+  return "float";
+}
 
 // Unit directions beyond the schedule's twelve, spread over the sphere (a Fibonacci lattice),
 // for problems with more poses.
@@ -95,7 +99,6 @@ ForwardModel<Scalar> cast_model(const ForwardModel<double>& m) {
   return {m.Ka.cast<Scalar>(), m.Da.cast<Scalar>()};
 }
 
-
 // The Table 2 sensor seen in the schedule's twelve poses, then in `extra_poses` more.
 template <typename Scalar>
 class Table2Scenario {
@@ -109,8 +112,8 @@ class Table2Scenario {
     for (const Vec3<double>& up : extra_directions(extra_poses)) {
       counts.push_back(psocal::predict(truth, up).cast<Scalar>());
     }
-    status_ = problem_.set({counts.data(), counts.size()},
-                           psocal::sim::table2_nominal_as<Scalar>());
+    status_ =
+        problem_.set({counts.data(), counts.size()}, psocal::sim::table2_nominal_as<Scalar>());
     if (status_ == Status::kOk) status_ = psocal::canonicalise(truth, canonical_truth_);
   }
 
@@ -333,8 +336,8 @@ void calibrate_table2_short_swarm(benchmark::State& state) {
   psocal::CalibratorConfig<Scalar> config;
   config.search = psocal::Search::kSwarm;
   config.swarm.max_iterations = static_cast<std::uint32_t>(state.range(0));
-  config.swarm.schedule_iterations = std::min(config.swarm.schedule_iterations,
-                                              config.swarm.max_iterations);
+  config.swarm.schedule_iterations =
+      std::min(config.swarm.schedule_iterations, config.swarm.max_iterations);
   run_calibrator<Scalar>(state, config, true);
 }
 
@@ -397,9 +400,9 @@ void polish_perturbed(benchmark::State& state) {
     return state.SkipWithError("the polish refused to start");
   }
   const Status status = polish.run();
-  const double error =
-      status == Status::kOk ? scenario.max_relative_error(psocal::unpack(kLayout, polish.position()))
-                            : INFINITY;
+  const double error = status == Status::kOk
+                           ? scenario.max_relative_error(psocal::unpack(kLayout, polish.position()))
+                           : INFINITY;
   state.counters["max_rel_error"] = error;
   if (!(error <= kAccuracy<Scalar>)) {
     return state.SkipWithError("the polish missed its accuracy target");
@@ -432,8 +435,8 @@ void cost_throughput(benchmark::State& state, const Table2Scenario<Scalar>& scen
   using benchmark::Counter;
   const double evaluations = static_cast<double>(state.iterations());
   state.counters["evaluations/s"] = Counter(evaluations, Counter::kIsRate);
-  state.counters["pose_residuals/s"] = Counter(
-      evaluations * static_cast<double>(scenario.problem().pose_count()), Counter::kIsRate);
+  state.counters["pose_residuals/s"] =
+      Counter(evaluations * static_cast<double>(scenario.problem().pose_count()), Counter::kIsRate);
 }
 
 template <typename Scalar>

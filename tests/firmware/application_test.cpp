@@ -2,21 +2,21 @@
 // front-end on the CAN bus, a host sending commands, storage that can tear, a clock.
 #include "psocal/firmware/application.hpp"
 #include "psocal/firmware/record_model.hpp"
-#include "pulse_accumulator.hpp"
+#include "psocal/firmware/thermal_store.hpp"
 #include "psocal/gauge.hpp"
 #include "psocal/hal/doubles/can_link_spy.hpp"
 #include "psocal/hal/doubles/clock_stub.hpp"
 #include "psocal/hal/doubles/digital_io_stub.hpp"
 #include "psocal/hal/doubles/entropy_stub.hpp"
-#include "psocal/hal/doubles/storage_fake.hpp"
 #include "psocal/hal/doubles/mac_stub.hpp"
 #include "psocal/hal/doubles/pulse_source_script.hpp"
+#include "psocal/hal/doubles/storage_fake.hpp"
 #include "psocal/hal/doubles/temperature_stub.hpp"
-#include "psocal/firmware/thermal_store.hpp"
 #include "psocal/protocol/auth_message.hpp"
 #include "psocal/protocol/auth_response.hpp"
 #include "psocal/protocol/hal_frames.hpp"
 #include "psocal/schedule.hpp"
+#include "pulse_accumulator.hpp"
 
 #include "psocal/sim/table2.hpp"
 
@@ -54,8 +54,8 @@ struct FirmwareRig {
   hal::EntropySource* entropy_fitted = &entropy;
   hal::TemperatureStub temperature;
   hal::TemperatureSensor* temperature_fitted = nullptr;  ///< No sensor unless a test fits one.
-  hal::SizedStorageFake<2048> thermal_storage;  ///< The thermal model's area.
-  hal::Storage* thermal_fitted = nullptr;        ///< No model area unless a test fits one.
+  hal::SizedStorageFake<2048> thermal_storage;           ///< The thermal model's area.
+  hal::Storage* thermal_fitted = nullptr;                ///< No model area unless a test fits one.
   double warming_mc_per_s = 0;  ///< The stub's temperature rises this fast with each gate.
   AppConfig<double> config;
   std::unique_ptr<Application<double>> app;
@@ -96,9 +96,9 @@ struct FirmwareRig {
   }
 
   Status boot() {
-    app = std::make_unique<Application<double>>(
-        Platform{clock, can, io, storage, source_fitted, &mac, entropy_fitted, temperature_fitted,
-                 thermal_fitted});
+    app = std::make_unique<Application<double>>(Platform{clock, can, io, storage, source_fitted,
+                                                         &mac, entropy_fitted, temperature_fitted,
+                                                         thermal_fitted});
     return app->start(config);
   }
 
@@ -128,9 +128,7 @@ struct FirmwareRig {
     }
     up = target.normalized();
   }
-  void deliver(const protocol::Frame& f) {
-    can.inbox.push_back(protocol::to_hal(f));
-  }
+  void deliver(const protocol::Frame& f) { can.inbox.push_back(protocol::to_hal(f)); }
   void idle_ms(int milliseconds) {
     for (int k = 0; k < milliseconds; ++k) {
       clock.advance_ms(1);
@@ -145,7 +143,8 @@ struct FirmwareRig {
     c.opcode = opcode;
     c.tag = static_cast<std::uint8_t>(sequence);
     c.arg[0] = arg0;
-    if (args) for (int i = 0; i < 6; ++i) c.arg[i] = args[i];
+    if (args)
+      for (int i = 0; i < 6; ++i) c.arg[i] = args[i];
     return raw_command(protocol::encode(c, kNode));
   }
   std::optional<protocol::AckFrame> raw_command(const protocol::Frame& f) {
@@ -225,7 +224,8 @@ struct FirmwareRig {
     request.node_id = kNode;
     request.unit_id = config.unit_id;
     request.record_counter = ack->detail;
-    for (std::size_t i = 0; i < protocol::kChallengeBytes; ++i) request.challenge[i] = challenge.challenge[i];
+    for (std::size_t i = 0; i < protocol::kChallengeBytes; ++i)
+      request.challenge[i] = challenge.challenge[i];
     return respond(request, key, key_size, response_out);
   }
   std::optional<protocol::AckFrame> respond(const protocol::AuthRequest& request,
@@ -310,7 +310,9 @@ TEST(Application, EmptyStorageAtPowerUpSelfCalibratesAndStores) {
   rig.dwell(3.0);
   rig.follow_guidance();
   EXPECT_EQ(rig.app->state(), UnitState::kIdle) << to_string(rig.app->last_error());
-  ASSERT_TRUE(rig.app->store().has_active()) << to_string(rig.app->last_error()) << " poses " << rig.app->poses().size() << " seen " << rig.app->counters().poses << " samples " << rig.app->counters().samples;
+  ASSERT_TRUE(rig.app->store().has_active())
+      << to_string(rig.app->last_error()) << " poses " << rig.app->poses().size() << " seen "
+      << rig.app->counters().poses << " samples " << rig.app->counters().samples;
   expect_calibration_of(rig.app->store().active(), rig.sensor);
   EXPECT_TRUE(rig.app->calibrated());
   EXPECT_EQ(rig.app->store().active().verdict, 0);
@@ -513,9 +515,9 @@ TEST(Application, TheUnitAppliesTheModelAtTheTemperatureReadAndClipsOutsideItsRa
   EXPECT_TRUE(rig.app->model_applied());
   EXPECT_TRUE(rig.app->model_outside());
   EXPECT_LT(worst_norm_error_ug(*rig.app, sensor_at(at_25, kDrift, 60.0)), 100.0);
-  EXPECT_EQ(temperature_frames(rig.can).back().flags,
-            protocol::kTemperatureRangeKnown | protocol::kTemperatureOutsideRange |
-                protocol::kTemperatureModelApplied);
+  EXPECT_EQ(temperature_frames(rig.can).back().flags, protocol::kTemperatureRangeKnown |
+                                                          protocol::kTemperatureOutsideRange |
+                                                          protocol::kTemperatureModelApplied);
 
   // Without a model area, the same unit applies its record as it is.
   rig.thermal_fitted = nullptr;
@@ -545,8 +547,9 @@ TEST(Application, TheSelfCheckComparesWithTheModelAtTheTemperatureRead) {
   {
     ThermalStore factory(&rig.thermal_storage);
     ASSERT_EQ(factory.load(), Status::kOk);
-    ASSERT_EQ(factory.store(factory_model_of(rig.app->store().active(), at_25, kDrift, {0, 25, 60})),
-              Status::kOk);
+    ASSERT_EQ(
+        factory.store(factory_model_of(rig.app->store().active(), at_25, kDrift, {0, 25, 60})),
+        Status::kOk);
   }
   rig.thermal_fitted = &rig.thermal_storage;
   ASSERT_EQ(rig.boot(), Status::kOk);
@@ -591,9 +594,9 @@ TEST(Application, AFactoryResetErasesTheModelTooAndOnlyWhenAuthorised) {
   {
     ThermalStore factory(&rig.thermal_storage);
     ASSERT_EQ(factory.load(), Status::kOk);
-    ASSERT_EQ(factory.store(factory_model_of(rig.app->store().active(), rig.sensor, 1000.0,
-                                             {0, 25, 60})),
-              Status::kOk);
+    ASSERT_EQ(
+        factory.store(factory_model_of(rig.app->store().active(), rig.sensor, 1000.0, {0, 25, 60})),
+        Status::kOk);
   }
   rig.thermal_fitted = &rig.thermal_storage;
   ASSERT_EQ(rig.boot(), Status::kOk);
@@ -629,14 +632,16 @@ TEST(Application, AFactoryResetErasesTheModelTooAndOnlyWhenAuthorised) {
 
 /// A unit self-calibrated at 25 C (the factory record) with a stored model fitted at `temps`
 /// of its sensor drifting `ppm_per_k`, booted again with the model.
-void factory_unit_with_model(FirmwareRig& rig, double ppm_per_k, std::initializer_list<float> temps) {
+void factory_unit_with_model(FirmwareRig& rig, double ppm_per_k,
+                             std::initializer_list<float> temps) {
   rig.temperature_fitted = &rig.temperature;
   rig.temperature.millicelsius = 25000;
   rig.boot_self_calibrated();
   ThermalStore factory(&rig.thermal_storage);
   ASSERT_EQ(factory.load(), Status::kOk);
-  ASSERT_EQ(factory.store(factory_model_of(rig.app->store().active(), rig.sensor, ppm_per_k, temps)),
-            Status::kOk);
+  ASSERT_EQ(
+      factory.store(factory_model_of(rig.app->store().active(), rig.sensor, ppm_per_k, temps)),
+      Status::kOk);
   rig.thermal_fitted = &rig.thermal_storage;
 }
 
@@ -1845,7 +1850,8 @@ TEST(Application, ARecordedResponseDoesNotReplayAfterAResetWithTheSameClock) {
   std::size_t mark = rig.can.sent.size();
   ASSERT_EQ(rig.command(Opcode::kAuthChallenge, 0, args)->code, AckCode::kOk);
   protocol::AuthChallengeFrame first;
-  for (std::size_t i = mark; i < rig.can.sent.size(); ++i) protocol::decode(rig.sent_frame(i), first);
+  for (std::size_t i = mark; i < rig.can.sent.size(); ++i)
+    protocol::decode(rig.sent_frame(i), first);
   protocol::AuthRequest recorded;
   recorded.node_id = kNode;
   recorded.unit_id = rig.config.unit_id;
@@ -1859,7 +1865,8 @@ TEST(Application, ARecordedResponseDoesNotReplayAfterAResetWithTheSameClock) {
     mark = rig.can.sent.size();
     ASSERT_EQ(rig.command(Opcode::kAuthChallenge, 0, args)->code, AckCode::kOk);
     protocol::AuthChallengeFrame again;
-    for (std::size_t i = mark; i < rig.can.sent.size(); ++i) protocol::decode(rig.sent_frame(i), again);
+    for (std::size_t i = mark; i < rig.can.sent.size(); ++i)
+      protocol::decode(rig.sent_frame(i), again);
     EXPECT_NE(std::memcmp(again.challenge, first.challenge, sizeof first.challenge), 0)
         << "a challenge repeated after reset " << reset;
     const auto ack = rig.respond(recorded, kKey, sizeof kKey);  // the replay
@@ -1926,7 +1933,8 @@ TEST(Application, ACommitResponseForAnotherResultStoresNothing) {
   ASSERT_TRUE(challenge_ack && challenge_ack->code == AckCode::kOk);
   EXPECT_EQ(challenge_ack->detail, 2u) << "the record counter the commit is bound to";
   protocol::AuthChallengeFrame challenge;
-  for (std::size_t i = mark; i < rig.can.sent.size(); ++i) protocol::decode(rig.sent_frame(i), challenge);
+  for (std::size_t i = mark; i < rig.can.sent.size(); ++i)
+    protocol::decode(rig.sent_frame(i), challenge);
   request.node_id = kNode;
   request.unit_id = rig.config.unit_id;
   request.record_counter = challenge_ack->detail;
@@ -1995,7 +2003,8 @@ TEST(Application, ASlowCommitIsSteppedAcrossPollsAndAckedWhenItEnds) {
     ++polls;
   }
   rig.io.interlock = false;
-  EXPECT_GT(polls, static_cast<int>(kRecordSize / 4) / 2) << "a few bytes a poll, at most two steps";
+  EXPECT_GT(polls, static_cast<int>(kRecordSize / 4) / 2)
+      << "a few bytes a poll, at most two steps";
   const auto acks = acks_since(mark);
   std::size_t commit_acks = 0;
   for (const auto& ack : acks) {

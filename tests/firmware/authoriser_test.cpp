@@ -86,10 +86,10 @@ TEST(AuthorisationMessage, MatchesTheDocumentedExample) {
   std::uint8_t message[protocol::kAuthMessageSize];
   protocol::authorisation_message(r, message);
   ASSERT_EQ(sizeof message, 115u);
-  const std::uint8_t head[35] = {0x70, 0x73, 0x6f, 0x63, 0x61, 0x6c, 0x2d, 0x61, 0x75, 0x74, 0x68,
-                                 0x2d, 0x32, 0x03, 0xee, 0xff, 0xc0, 0x00, 0x01, 0x23, 0x45, 0x67,
-                                 0x89, 0xab, 0xcd, 0x06, 0x00, 0x00, 0x00, 0x00, 0x00, 0x07, 0x00,
-                                 0x00, 0x00};
+  const std::uint8_t head[35] = {0x70, 0x73, 0x6f, 0x63, 0x61, 0x6c, 0x2d, 0x61, 0x75,
+                                 0x74, 0x68, 0x2d, 0x32, 0x03, 0xee, 0xff, 0xc0, 0x00,
+                                 0x01, 0x23, 0x45, 0x67, 0x89, 0xab, 0xcd, 0x06, 0x00,
+                                 0x00, 0x00, 0x00, 0x00, 0x07, 0x00, 0x00, 0x00};
   EXPECT_EQ(std::memcmp(message, head, sizeof head), 0);
   for (std::size_t i = sizeof head; i < sizeof message; ++i) EXPECT_EQ(message[i], 0) << i;
   std::uint8_t key[32];
@@ -173,13 +173,15 @@ TEST(Authoriser, FailuresAreRateLimitedWithADoublingBackOff) {
   protocol::AuthRequest request = rig.open(protocol::Opcode::kRevert);
   protocol::AuthResponseFrame garbage;
   protocol::CommandFrame command;
-  EXPECT_EQ(rig.auth.respond(rig.now, garbage, 3, rig.no_subject, command), AckCode::kNotAuthorised);
+  EXPECT_EQ(rig.auth.respond(rig.now, garbage, 3, rig.no_subject, command),
+            AckCode::kNotAuthorised);
   // Locked out for 1 s: even a fresh challenge is refused.
   rig.now += 500000;
   rig.open(protocol::Opcode::kRevert, AckCode::kRateLimited);
   rig.now += 500001;
   rig.open(protocol::Opcode::kRevert);
-  EXPECT_EQ(rig.auth.respond(rig.now, garbage, 3, rig.no_subject, command), AckCode::kNotAuthorised);
+  EXPECT_EQ(rig.auth.respond(rig.now, garbage, 3, rig.no_subject, command),
+            AckCode::kNotAuthorised);
   // Second failure: 2 s.
   rig.now += 1500000;
   rig.open(protocol::Opcode::kRevert, AckCode::kRateLimited);

@@ -55,8 +55,8 @@ TEST(InUseLearner, AdoptHoldsTheCandidateUntilDiscardedOrReset) {
 
 TEST(InUseLearner, ABetterCandidateIsJudgedBetterOnceTheHoldoutIsSeen) {
   InUseLearner<double> learner;
-  learner.adopt(record_with(5.0e5), gain(1.0));  // exact
-  const InverseModel<double> active = gain(1.01);   // 1 % off
+  learner.adopt(record_with(5.0e5), gain(1.0));    // exact
+  const InverseModel<double> active = gain(1.01);  // 1 % off
   EXPECT_EQ(learner.judge(active, kPoses[0], 1.0, 3, 0.8), CandidateVerdict::kJudging);
   EXPECT_EQ(learner.judge(active, kPoses[1], 1.0, 3, 0.8), CandidateVerdict::kJudging);
   EXPECT_EQ(learner.judge(active, kPoses[2], 1.0, 3, 0.8), CandidateVerdict::kBetter);

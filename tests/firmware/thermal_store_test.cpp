@@ -1,7 +1,7 @@
 // The stored thermal model: its layout, its named checks, and the two-slot store's torn-write
 // and no-rollback guarantees, as the calibration record's tests check them for records.
-#include "psocal/firmware/calibration_record.hpp"
 #include "psocal/firmware/thermal_store.hpp"
+#include "psocal/firmware/calibration_record.hpp"
 #include "psocal/hal/doubles/storage_fake.hpp"
 
 #include <gtest/gtest.h>
@@ -24,7 +24,8 @@ bool same_bits(const T& a, const T& b) {
 /// Field by field, bit for bit (NaN patterns and signed zeros included), over what is stored.
 bool same(const ThermalRecord& a, const ThermalRecord& b) {
   bool equal = a.write_counter == b.write_counter && a.count == b.count &&
-               a.model.points == b.model.points && same_bits(a.model.reference_c, b.model.reference_c) &&
+               a.model.points == b.model.points &&
+               same_bits(a.model.reference_c, b.model.reference_c) &&
                same_bits(a.model.min_c, b.model.min_c) && same_bits(a.model.max_c, b.model.max_c);
   for (int p = 0; p < kThermalParameters; ++p) {
     equal = equal && a.model.order[p] == b.model.order[p];
@@ -55,16 +56,18 @@ ThermalRecord fitted(std::size_t n, float low, float high, double scale = 5.6e5)
   ThermalRecord r;
   r.count = static_cast<std::uint8_t>(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const float t = n == 1 ? low : low + (high - low) * static_cast<float>(i) / static_cast<float>(n - 1);
+    const float t =
+        n == 1 ? low : low + (high - low) * static_cast<float>(i) / static_cast<float>(n - 1);
     const double dt = static_cast<double>(t) - 25.0;
-    const double base[kThermalParameters] = {scale, 12.5, -3.75, scale * 1.001, 7.1, scale * 0.999,
-                                             1500.0, -2200.0, 300.0};
+    const double base[kThermalParameters] = {scale,         12.5,   -3.75,   scale * 1.001, 7.1,
+                                             scale * 0.999, 1500.0, -2200.0, 300.0};
     ThermalRecordPoint& p = r.points[i];
     p.temperature_c = t;
     for (int q = 0; q < kThermalParameters; ++q) {
       const bool diagonal = q == 0 || q == 3 || q == 5;
       const double drift = diagonal ? 30e-6 * scale * dt : q >= 6 ? 50e-6 * scale * dt : 0.0;
-      p.value[q] = base[q] + drift + 0.01 * std::sin(static_cast<double>(i * 7 + static_cast<std::size_t>(q)));
+      p.value[q] = base[q] + drift +
+                   0.01 * std::sin(static_cast<double>(i * 7 + static_cast<std::size_t>(q)));
       p.sigma[q] = 0.5f;
     }
   }
@@ -76,7 +79,9 @@ ThermalRecord fitted(std::size_t n, float low, float high, double scale = 5.6e5)
 /// the unit.
 void recrc(std::uint8_t (&bytes)[kThermalRecordSize]) {
   const std::uint32_t crc = crc32(bytes, kThermalRecordSize - 4);
-  for (int i = 0; i < 4; ++i) bytes[kThermalRecordSize - 4 + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(crc >> (8 * i));
+  for (int i = 0; i < 4; ++i)
+    bytes[kThermalRecordSize - 4 + static_cast<std::size_t>(i)] =
+        static_cast<std::uint8_t>(crc >> (8 * i));
 }
 
 TEST(ThermalRecord, RoundTripsEveryFieldAndTheFitChoseOrdersByTheData) {
@@ -102,8 +107,8 @@ TEST(ThermalRecord, RoundTripsEveryFieldAndTheFitChoseOrdersByTheData) {
 /// A calibration at `t_c` of the sensor fitted() describes, without its small wiggle.
 ThermalRecordPoint point_at(float t_c, double scale = 5.6e5) {
   const double dt = static_cast<double>(t_c) - 25.0;
-  const double base[kThermalParameters] = {scale, 12.5, -3.75, scale * 1.001, 7.1, scale * 0.999,
-                                           1500.0, -2200.0, 300.0};
+  const double base[kThermalParameters] = {scale,         12.5,   -3.75,   scale * 1.001, 7.1,
+                                           scale * 0.999, 1500.0, -2200.0, 300.0};
   ThermalRecordPoint p;
   p.temperature_c = t_c;
   for (int q = 0; q < kThermalParameters; ++q) {
@@ -201,8 +206,8 @@ TEST(ThermalRecord, EverySingleBitFlipIsRefusedByName) {
       out.write_counter = 999;
       const Status status = deserialise(flipped, out);
       // A higher version number is named as such; anything else is corrupt.
-      const bool later = (byte == 4 || byte == 5) &&
-                         (flipped[4] | (flipped[5] << 8)) > kThermalVersion;
+      const bool later =
+          (byte == 4 || byte == 5) && (flipped[4] | (flipped[5] << 8)) > kThermalVersion;
       EXPECT_EQ(status, later ? Status::kUnsupportedRecordVersion : Status::kCorruptRecord)
           << "byte " << byte << " bit " << bit;
       EXPECT_EQ(out.write_counter, 999u);  // untouched
@@ -221,24 +226,52 @@ TEST(ThermalStore, HostileContentsAreRefusedByNameAtStoreAndAtLoad) {
     void (*spoil)(ThermalRecord&, double);
   };
   const Case cases[] = {
-      {"no points", ThermalFault::kPointCount, [](ThermalRecord& r, double) { r.count = 0; r.model.points = 0; }},
-      {"too many", ThermalFault::kPointCount, [](ThermalRecord& r, double) { r.count = kThermalRecordPoints + 1; r.model.points = r.count; }},
-      {"model count differs", ThermalFault::kPointCount, [](ThermalRecord& r, double) { r.model.points = 3; }},
-      {"NaN coefficient", ThermalFault::kNonFinite, [](ThermalRecord& r, double n) { r.model.coefficient[6][0] = n; }},
-      {"infinite value", ThermalFault::kNonFinite, [](ThermalRecord& r, double) { r.points[2].value[4] = HUGE_VAL; }},
-      {"NaN sigma", ThermalFault::kNonFinite, [](ThermalRecord& r, double n) { r.points[1].sigma[0] = static_cast<float>(n); }},
-      {"NaN reference", ThermalFault::kNonFinite, [](ThermalRecord& r, double n) { r.model.reference_c = n; }},
+      {"no points", ThermalFault::kPointCount,
+       [](ThermalRecord& r, double) {
+         r.count = 0;
+         r.model.points = 0;
+       }},
+      {"too many", ThermalFault::kPointCount,
+       [](ThermalRecord& r, double) {
+         r.count = kThermalRecordPoints + 1;
+         r.model.points = r.count;
+       }},
+      {"model count differs", ThermalFault::kPointCount,
+       [](ThermalRecord& r, double) { r.model.points = 3; }},
+      {"NaN coefficient", ThermalFault::kNonFinite,
+       [](ThermalRecord& r, double n) { r.model.coefficient[6][0] = n; }},
+      {"infinite value", ThermalFault::kNonFinite,
+       [](ThermalRecord& r, double) { r.points[2].value[4] = HUGE_VAL; }},
+      {"NaN sigma", ThermalFault::kNonFinite,
+       [](ThermalRecord& r, double n) { r.points[1].sigma[0] = static_cast<float>(n); }},
+      {"NaN reference", ThermalFault::kNonFinite,
+       [](ThermalRecord& r, double n) { r.model.reference_c = n; }},
       {"order 4", ThermalFault::kOrder, [](ThermalRecord& r, double) { r.model.order[2] = 4; }},
       {"order 255", ThermalFault::kOrder, [](ThermalRecord& r, double) { r.model.order[8] = 255; }},
-      {"hidden cubic", ThermalFault::kAboveOrder, [](ThermalRecord& r, double) { r.model.order[1] = 0; r.model.coefficient[1][3] = 1e-3; }},
-      {"reference 500 C", ThermalFault::kTemperature, [](ThermalRecord& r, double) { r.model.reference_c = 500.0; }},
-      {"point at -300 C", ThermalFault::kTemperature, [](ThermalRecord& r, double) { r.points[0].temperature_c = -300.0f; r.model.min_c = -300.0; }},
-      {"range wider than the points", ThermalFault::kRange, [](ThermalRecord& r, double) { r.model.max_c = 120.0; }},
-      {"range narrower", ThermalFault::kRange, [](ThermalRecord& r, double) { r.model.min_c = 0.0; }},
-      {"zero sigma", ThermalFault::kSigma, [](ThermalRecord& r, double) { r.points[3].sigma[7] = 0.0f; }},
-      {"negative sigma", ThermalFault::kSigma, [](ThermalRecord& r, double) { r.points[4].sigma[2] = -1.0f; }},
-      {"sign-flipped scale", ThermalFault::kScale, [](ThermalRecord& r, double) { r.model.coefficient[3][0] = -r.model.coefficient[3][0]; }},
-      {"a point's scale zero", ThermalFault::kScale, [](ThermalRecord& r, double) { r.points[0].value[5] = 0.0; }},
+      {"hidden cubic", ThermalFault::kAboveOrder,
+       [](ThermalRecord& r, double) {
+         r.model.order[1] = 0;
+         r.model.coefficient[1][3] = 1e-3;
+       }},
+      {"reference 500 C", ThermalFault::kTemperature,
+       [](ThermalRecord& r, double) { r.model.reference_c = 500.0; }},
+      {"point at -300 C", ThermalFault::kTemperature,
+       [](ThermalRecord& r, double) {
+         r.points[0].temperature_c = -300.0f;
+         r.model.min_c = -300.0;
+       }},
+      {"range wider than the points", ThermalFault::kRange,
+       [](ThermalRecord& r, double) { r.model.max_c = 120.0; }},
+      {"range narrower", ThermalFault::kRange,
+       [](ThermalRecord& r, double) { r.model.min_c = 0.0; }},
+      {"zero sigma", ThermalFault::kSigma,
+       [](ThermalRecord& r, double) { r.points[3].sigma[7] = 0.0f; }},
+      {"negative sigma", ThermalFault::kSigma,
+       [](ThermalRecord& r, double) { r.points[4].sigma[2] = -1.0f; }},
+      {"sign-flipped scale", ThermalFault::kScale,
+       [](ThermalRecord& r, double) { r.model.coefficient[3][0] = -r.model.coefficient[3][0]; }},
+      {"a point's scale zero", ThermalFault::kScale,
+       [](ThermalRecord& r, double) { r.points[0].value[5] = 0.0; }},
   };
   for (const Case& c : cases) {
     ThermalRecord hostile = good;
@@ -293,8 +326,16 @@ TEST(ThermalStore, WhatStoreAcceptsLoadReturnsExactlyAndARefusalChangesNothing) 
     ThermalRecord r = fitted(n, low, low + static_cast<float>(1.0 + 80.0 * unit(rng)));
     // Spoil one field in half the trials, with a value from a hostile menu.
     if (rng() % 2 == 0) {
-      const double menu[] = {std::numeric_limits<double>::quiet_NaN(), HUGE_VAL, -HUGE_VAL, 0.0, -1.0,
-                             1e308, -1e-300, 250.0, -90.0, 3.0};
+      const double menu[] = {std::numeric_limits<double>::quiet_NaN(),
+                             HUGE_VAL,
+                             -HUGE_VAL,
+                             0.0,
+                             -1.0,
+                             1e308,
+                             -1e-300,
+                             250.0,
+                             -90.0,
+                             3.0};
       const double v = menu[rng() % 10];
       switch (rng() % 8) {
         case 0: r.model.coefficient[rng() % 9][rng() % 4] = v; break;
@@ -345,7 +386,8 @@ TEST(ThermalStore, RandomContentsWithAValidCrcNeverLoadAModelThatFailsItsChecks)
     std::uint8_t bytes[kThermalRecordSize];
     std::memcpy(bytes, base, kThermalRecordSize);
     const int changes = 1 + static_cast<int>(rng() % 8);
-    for (int c = 0; c < changes; ++c) bytes[8 + rng() % (kThermalRecordSize - 12)] = static_cast<std::uint8_t>(rng());
+    for (int c = 0; c < changes; ++c)
+      bytes[8 + rng() % (kThermalRecordSize - 12)] = static_cast<std::uint8_t>(rng());
     recrc(bytes);
     ThermalRecord out;
     ThermalFault fault = ThermalFault::kNone;

@@ -35,8 +35,8 @@ constexpr std::uint32_t kGateUs = 10000;
 // Work bounds of one poll (application.cpp reads at most 4 frames per poll; each command
 // may answer with an ack and up to ten result frames; a finished solve sends ten results).
 constexpr std::size_t kMaxFramesRead = 4;
-constexpr std::size_t kMaxFramesSent = kMaxFramesRead * (1 + protocol::kResultItems) +
-                                       protocol::kResultItems + 2;
+constexpr std::size_t kMaxFramesSent =
+    kMaxFramesRead * (1 + protocol::kResultItems) + protocol::kResultItems + 2;
 
 AppConfig<double> fuzz_config() {
   AppConfig<double> c;
@@ -171,7 +171,8 @@ class Harness {
       std::uint8_t bytes[kRecordSize];
       in_.bytes(bytes, kRecordSize);
       const std::uint32_t crc = crc32(bytes, kRecordSize - 4);
-      for (std::size_t i = 0; i < 4; ++i) bytes[kRecordSize - 4 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
+      for (std::size_t i = 0; i < 4; ++i)
+        bytes[kRecordSize - 4 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
       std::memcpy(storage_.slots[slot].data(), bytes, kRecordSize);
     }
   }
@@ -228,9 +229,7 @@ class Harness {
         io_.interlock = !io_.interlock;
         poll(1);
         break;
-      case 8:
-        authorise();
-        break;
+      case 8: authorise(); break;
       case 9: {  // storage faults for what follows
         const std::uint8_t f = in_.u8();
         storage_.fail_writes = (f & 1) != 0;
@@ -243,9 +242,9 @@ class Harness {
         boot();
         break;
       case 11: {  // a command the operator would send, with its arguments
-        static constexpr Opcode kUseful[] = {Opcode::kStartCalibration, Opcode::kCommit,
-                                             Opcode::kAbort, Opcode::kReadParameters,
-                                             Opcode::kRevert, Opcode::kFactoryReset};
+        static constexpr Opcode kUseful[] = {
+            Opcode::kStartCalibration, Opcode::kCommit, Opcode::kAbort,
+            Opcode::kReadParameters,   Opcode::kRevert, Opcode::kFactoryReset};
         const std::uint8_t which = in_.u8();
         command(kUseful[which % 6], static_cast<std::uint8_t>((which >> 4) & 1));
         break;
@@ -316,7 +315,8 @@ class Harness {
       const double scale = n.scale(a);
       ok = ok && std::abs(diag[a] / scale - 1.0) <= 2 * n.scale_tolerance;
       ok = ok && std::abs(off[a]) <= 2 * n.cross_axis_bound * scale;
-      ok = ok && std::abs(r.Da[a] - n.zero_g(a)) <= 2 * n.bias_bound * scale * (1 + n.scale_tolerance);
+      ok = ok &&
+           std::abs(r.Da[a] - n.zero_g(a)) <= 2 * n.bias_bound * scale * (1 + n.scale_tolerance);
     }
     for (float s : r.sigma_Ka) ok = ok && std::isfinite(s) && s >= 0;
     for (float s : r.sigma_Da) ok = ok && std::isfinite(s) && s >= 0;
@@ -419,8 +419,8 @@ class Harness {
     }
     can_.sent.clear();  // checked; a long run keeps no history
     last_ = now_state;
-    if (reset_run || (app_->state() != UnitState::kCollecting &&
-                      app_->state() != UnitState::kSolving)) {
+    if (reset_run ||
+        (app_->state() != UnitState::kCollecting && app_->state() != UnitState::kSolving)) {
       self_run_ = false;
     }
     if (reset_run) auto_run_ = auto_started;
@@ -436,9 +436,10 @@ class Harness {
     PSOCAL_FUZZ_CHECK(expected_.empty(), "a command without an answer");
     if (std::getenv("PSOCAL_FUZZ_TRACE") != nullptr) {
       const AppCounters& c = app_->counters();
-      std::fprintf(stderr, "state %d, stored %d (write %u), applied %d, poses %u, commands %u, "
-                   "nacks %u, storage failures %u\n", static_cast<int>(app_->state()),
-                   app_->store().has_active() ? 1 : 0,
+      std::fprintf(stderr,
+                   "state %d, stored %d (write %u), applied %d, poses %u, commands %u, "
+                   "nacks %u, storage failures %u\n",
+                   static_cast<int>(app_->state()), app_->store().has_active() ? 1 : 0,
                    app_->store().has_active() ? app_->store().active().write_counter : 0u,
                    app_->calibrated() ? 1 : 0, c.poses, c.commands, c.nacks, c.storage_failures);
     }
@@ -486,8 +487,8 @@ class Harness {
   std::size_t queued_commands_ = 0;
   bool unverified_write_ = false;  ///< since the last boot that read the slots
   bool unverified_erase_ = false;  ///< ...and one was a factory reset's
-  bool self_run_ = false;  ///< a power-up self-calibration runs: it may commit on its own
-  bool auto_run_ = false;  ///< an authorised auto-committing start's run: the same
+  bool self_run_ = false;          ///< a power-up self-calibration runs: it may commit on its own
+  bool auto_run_ = false;          ///< an authorised auto-committing start's run: the same
   std::uint32_t solving_polls_ = 0;
   psocal::testing::PulseAccumulator pulses_;  // fractions carried between gates
   std::uint16_t sequence_ = 0;
@@ -498,4 +499,3 @@ class Harness {
 
 }  // namespace fuzz_app
 }  // namespace psocal::firmware
-

@@ -15,7 +15,7 @@ namespace {
 double value_from(psocal::fuzz::ByteReader& in, double typical) {
   const std::uint8_t how = in.u8();
   switch (how % 4) {
-    case 0: return in.f64();                                                 // any bit pattern
+    case 0: return in.f64();                                                    // any bit pattern
     case 1: return typical * std::ldexp(1.0, static_cast<int>(in.u8()) - 128);  // any scale
     default: return typical * (1.0 + (static_cast<double>(in.u16()) - 32768.0) / 65536.0);
   }
@@ -69,9 +69,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // have their budgets (a swarm iteration takes up to one step per particle), the certificate
   // three parts, the outlier search a few poses or one row of pairs a step; a fallback or the
   // robust fit's refits repeat them at most once per pose.
-  const std::uint32_t stage = (config.swarm.max_iterations + 1) * static_cast<std::uint32_t>(kSwarmSize) +
-                              2 * config.polish_config.max_iterations +
-                              2 * static_cast<std::uint32_t>(kMaxPoses) + 16;
+  const std::uint32_t stage =
+      (config.swarm.max_iterations + 1) * static_cast<std::uint32_t>(kSwarmSize) +
+      2 * config.polish_config.max_iterations + 2 * static_cast<std::uint32_t>(kMaxPoses) + 16;
   const std::uint32_t bound = static_cast<std::uint32_t>(kMaxPoses + 3) * stage;
   CalibrationPhase phase = calibrator.phase();
   std::uint32_t steps = 0;
@@ -84,9 +84,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   PSOCAL_FUZZ_CHECK(phase == CalibrationPhase::kDone || r.status != Status::kOk,
                     "failed, yet status ok");
   if (r.status == Status::kOk) {
-    PSOCAL_FUZZ_CHECK(finite(r.inverse.K) && finite(r.inverse.f0) && finite(r.forward.Ka) &&
-                          finite(r.forward.Da),
-                      "ok with non-finite parameters");
+    PSOCAL_FUZZ_CHECK(
+        finite(r.inverse.K) && finite(r.inverse.f0) && finite(r.forward.Ka) && finite(r.forward.Da),
+        "ok with non-finite parameters");
     PSOCAL_FUZZ_CHECK(std::isfinite(r.cost) && r.cost >= 0, "ok with a non-finite cost");
     PSOCAL_FUZZ_CHECK(r.inverse.K(0, 0) > 0 && r.inverse.K(1, 1) > 0 && r.inverse.K(2, 2) > 0,
                       "ok with a non-canonical diagonal");

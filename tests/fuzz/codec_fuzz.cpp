@@ -11,8 +11,8 @@ namespace psocal::protocol {
 namespace {
 
 bool same(const PulseFrame& a, const PulseFrame& b) {
-  return a.counts[0] == b.counts[0] && a.counts[1] == b.counts[1] &&
-         a.counts[2] == b.counts[2] && a.sequence == b.sequence;
+  return a.counts[0] == b.counts[0] && a.counts[1] == b.counts[1] && a.counts[2] == b.counts[2] &&
+         a.sequence == b.sequence;
 }
 bool same(const CommandFrame& a, const CommandFrame& b) {
   return a.opcode == b.opcode && a.tag == b.tag && std::memcmp(a.arg, b.arg, sizeof a.arg) == 0;

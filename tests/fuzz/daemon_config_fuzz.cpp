@@ -8,9 +8,9 @@
 #include "psocal/hal/doubles/digital_io_stub.hpp"
 #include "psocal/hal/doubles/storage_fake.hpp"
 
+#include <unistd.h>
 #include <fstream>
 #include <string>
-#include <unistd.h>
 
 namespace {
 
@@ -47,7 +47,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     hal::CanLinkSpy can;
     hal::DigitalIoStub io;
     hal::StorageFake storage;
-    firmware::Application<double> app(firmware::Platform{clock, can, io, storage, nullptr, nullptr});
+    firmware::Application<double> app(
+        firmware::Platform{clock, can, io, storage, nullptr, nullptr});
     PSOCAL_FUZZ_CHECK(app.start(config.app) == Status::kOk,
                       "the application refuses a configuration the parser accepted");
   }

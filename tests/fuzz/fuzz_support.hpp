@@ -10,13 +10,13 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
 
-#define PSOCAL_FUZZ_CHECK(condition, what)                                                \
-  do {                                                                                    \
-    if (!(condition)) {                                                                   \
-      std::fprintf(stderr, "invariant violated: %s [%s] at %s:%d\n", what, #condition,    \
-                   __FILE__, __LINE__);                                                   \
-      std::abort();                                                                       \
-    }                                                                                     \
+#define PSOCAL_FUZZ_CHECK(condition, what)                                                       \
+  do {                                                                                           \
+    if (!(condition)) {                                                                          \
+      std::fprintf(stderr, "invariant violated: %s [%s] at %s:%d\n", what, #condition, __FILE__, \
+                   __LINE__);                                                                    \
+      std::abort();                                                                              \
+    }                                                                                            \
   } while (false)
 
 namespace psocal::fuzz {

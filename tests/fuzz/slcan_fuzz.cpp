@@ -31,7 +31,7 @@ using psocal::hal::SlcanCounters;
 using psocal::hal::SlcanLink;
 
 constexpr std::size_t kPortRing = 512;  // receive ring of the port double, bytes
-constexpr std::size_t kWire = 4096;      // transmit side seen since the last check, bytes
+constexpr std::size_t kWire = 4096;     // transmit side seen since the last check, bytes
 
 // A UART driver's view: a bounded receive ring (full: the byte is lost, counted in overruns)
 // and a transmit side with a room the fuzz input sets.
@@ -47,7 +47,9 @@ class SerialPortDouble final : public SerialPort {
     bytes_read += n;
     return n;
   }
-  std::size_t writable() const override { return room < kWire - wire_length ? room : kWire - wire_length; }
+  std::size_t writable() const override {
+    return room < kWire - wire_length ? room : kWire - wire_length;
+  }
   std::size_t write(const std::uint8_t* data, std::size_t length) override {
     const std::size_t n = length < writable() ? length : writable();
     std::memcpy(wire + wire_length, data, n);
@@ -73,8 +75,8 @@ class SerialPortDouble final : public SerialPort {
   }
   std::size_t pending() const { return count_; }
 
-  std::size_t room = 4096;       ///< Bytes the transmit side takes before it is full.
-  std::size_t bytes_read = 0;    ///< Bytes read by the link so far.
+  std::size_t room = 4096;        ///< Bytes the transmit side takes before it is full.
+  std::size_t bytes_read = 0;     ///< Bytes read by the link so far.
   std::uint8_t wire[kWire] = {};  ///< What the link wrote since the harness last looked.
   std::size_t wire_length = 0;
 
@@ -137,41 +139,34 @@ class Harness {
         for (std::size_t i = 0; i < n; ++i) {
           static const char kAlphabet[] = "tTrRlOCSsMmVvNFZz0123456789abcdefABCDEF\r\n\a";
           const std::uint8_t b = in_.u8();
-          text[i] = (b & 0x80u) ? static_cast<char>(b & 0x7Fu)
-                                : kAlphabet[b % (sizeof kAlphabet - 1)];
+          text[i] =
+              (b & 0x80u) ? static_cast<char>(b & 0x7Fu) : kAlphabet[b % (sizeof kAlphabet - 1)];
         }
         port_.feed(text, n);
         break;
       }
       case 1: {  // a command line the host would send
-        static const char* const kCommands[] = {"O", "L", "C", "S6", "S9", "s0314", "M00000000",
-                                                "m12", "V", "v", "N", "F", "Z0", "Z1", "X", ""};
+        static const char* const kCommands[] = {"O",         "L",   "C", "S6", "S9", "s0314",
+                                                "M00000000", "m12", "V", "v",  "N",  "F",
+                                                "Z0",        "Z1",  "X", ""};
         const char* c = kCommands[in_.u8() % 16u];
         port_.feed(c, std::strlen(c));
         port_.feed("\r", 1);
         break;
       }
-      case 2:
-        checked_frame_line();
-        break;
+      case 2: checked_frame_line(); break;
       case 3: {  // receive() a few times
         const int n = 1 + in_.u8() % 20;
         for (int i = 0; i < n; ++i) receive_once();
         break;
       }
-      case 4:
-        send();
-        break;
+      case 4: send(); break;
       case 5:
         port_.room = in_.u8() % 2u ? 4096u : static_cast<std::size_t>(in_.u8() % 64u);
         flush();
         break;
-      case 6:
-        flush();
-        break;
-      case 7:
-        clock_.advance_ms(in_.u8());
-        break;
+      case 6: flush(); break;
+      case 7: clock_.advance_ms(in_.u8()); break;
     }
     check_wire();
   }
@@ -190,7 +185,7 @@ class Harness {
     text[n++] = '\r';
     const std::size_t line = n;
     n += frame_line(f, text + n) - 1;  // without its \r
-    if (style & 1) {  // lower-case hex digits
+    if (style & 1) {                   // lower-case hex digits
       for (std::size_t i = line + 1; i < n; ++i) {
         if (text[i] >= 'A' && text[i] <= 'F') text[i] = static_cast<char>(text[i] - 'A' + 'a');
       }
@@ -254,7 +249,8 @@ class Harness {
     const CanErrors& after = link_.errors();
     const bool representable = f.id <= 0x7FFu && f.length <= 8u;
     if (!link_.open() || !representable) {
-      PSOCAL_FUZZ_CHECK(r == CanSend::kDropped, "sent a frame while closed, or one CAN cannot carry");
+      PSOCAL_FUZZ_CHECK(r == CanSend::kDropped,
+                        "sent a frame while closed, or one CAN cannot carry");
     }
     if (r == CanSend::kDropped) {
       PSOCAL_FUZZ_CHECK(after.dropped == before.dropped + 1, "a dropped frame is not counted");

@@ -31,7 +31,8 @@ void check_loaded(const CalibrationRecord& r) {
   for (int i = 0; i < 6; ++i) finite = finite && std::isfinite(r.Ka[i]) && r.sigma_Ka[i] >= 0;
   for (int i = 0; i < 3; ++i) finite = finite && std::isfinite(r.Da[i]) && r.sigma_Da[i] >= 0;
   if (!finite) {
-    std::fprintf(stderr, "record: residual %g condition %g sigma_Ka %g %g %g %g %g %g sigma_Da %g %g %g\n",
+    std::fprintf(stderr,
+                 "record: residual %g condition %g sigma_Ka %g %g %g %g %g %g sigma_Da %g %g %g\n",
                  static_cast<double>(r.residual_rms_ug), static_cast<double>(r.condition),
                  static_cast<double>(r.sigma_Ka[0]), static_cast<double>(r.sigma_Ka[1]),
                  static_cast<double>(r.sigma_Ka[2]), static_cast<double>(r.sigma_Ka[3]),
@@ -51,7 +52,8 @@ CalibrationRecord record_from(fuzz::ByteReader& in) {
   // Mostly plausible records (so the round trip is reached), sometimes raw bit patterns.
   for (int i = 0; i < 6; ++i) {
     const bool diagonal = i == 0 || i == 3 || i == 5;
-    r.Ka[i] = (raw & 1) ? in.f64() : (diagonal ? 5.6e5 : 0.0) + static_cast<double>(in.u16()) - 32768.0;
+    r.Ka[i] =
+        (raw & 1) ? in.f64() : (diagonal ? 5.6e5 : 0.0) + static_cast<double>(in.u16()) - 32768.0;
     r.sigma_Ka[i] = (raw & 2) ? in.f32() : static_cast<float>(in.u8());
   }
   for (int i = 0; i < 3; ++i) {
@@ -111,8 +113,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       in.bytes(slot.data(), kRecordSize);
       if ((how & 3) == 3) {  // a CRC that matches: reach the field checks behind it
         const std::uint32_t crc = crc32(slot.data(), kRecordSize - 4);
-        for (int i = 0; i < 4; ++i) slot[kRecordSize - 4 + static_cast<std::size_t>(i)] =
-            static_cast<std::uint8_t>(crc >> (8 * i));
+        for (int i = 0; i < 4; ++i)
+          slot[kRecordSize - 4 + static_cast<std::size_t>(i)] =
+              static_cast<std::uint8_t>(crc >> (8 * i));
       }
     }
   }
@@ -130,7 +133,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const std::uint8_t mode = in.u8();
     const std::uint8_t at = in.u8();
     if (std::getenv("PSOCAL_FUZZ_TRACE") != nullptr) {
-      std::fprintf(stderr, "op %d mode %d at %d; before: active %d (write %u) previous %d known %d\n",
+      std::fprintf(stderr,
+                   "op %d mode %d at %d; before: active %d (write %u) previous %d known %d\n",
                    code % 4, mode, at, store->has_active() ? 1 : 0,
                    store->has_active() ? store->active().write_counter : 0u,
                    store->has_previous() ? 1 : 0, store->known() ? 1 : 0);
@@ -224,8 +228,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (last.load() == Status::kOk) {
     if (last.has_active()) check_loaded(last.active());
     if (expect.known) {
-      PSOCAL_FUZZ_CHECK(expect.allows(last), "after the last reboot the active record is not the "
-                                             "last one written (lost or rolled back)");
+      PSOCAL_FUZZ_CHECK(expect.allows(last),
+                        "after the last reboot the active record is not the "
+                        "last one written (lost or rolled back)");
     }
   }
   return 0;

@@ -1,7 +1,7 @@
 // SlcanLink against a serial port double: the Lawicel framing both ways, the answers to
 // commands, and bad input refused, counted and dropped without losing the next good line.
-#include "psocal/hal/doubles/clock_stub.hpp"
 #include "psocal/hal/slcan/slcan_link.hpp"
+#include "psocal/hal/doubles/clock_stub.hpp"
 
 #include <gtest/gtest.h>
 
@@ -87,7 +87,10 @@ TEST_F(SlcanLinkTest, SendsFramesInLawicelFormat) {
   frame.data[1] = 0xAB;
   frame.data[2] = 0x00;
   EXPECT_EQ(link.send(frame), CanSend::kSent);
-  EXPECT_EQ(port.take(), "t2133" "01AB00" "\r");
+  EXPECT_EQ(port.take(),
+            "t2133"
+            "01AB00"
+            "\r");
   frame.length = 0;
   EXPECT_EQ(link.send(frame), CanSend::kSent);
   EXPECT_EQ(port.take(), "t2130\r");
@@ -106,8 +109,16 @@ TEST_F(SlcanLinkTest, ClosedChannelRefusesAndDrops) {
 
 TEST_F(SlcanLinkTest, GarbageIsRefusedCountedAndTheNextLineStillParses) {
   open();
-  port.feed("t12\r" "Q\r" + std::string(50, 'x') + "\r" "T12345678100\r" "r1230\r" "t1238GG\r" "Z1\r"
-            "t1031AA\r");
+  port.feed(
+      "t12\r"
+      "Q\r" +
+      std::string(50, 'x') +
+      "\r"
+      "T12345678100\r"
+      "r1230\r"
+      "t1238GG\r"
+      "Z1\r"
+      "t1031AA\r");
   CanFrame frame;
   ASSERT_TRUE(link.receive(frame));
   EXPECT_EQ(frame.id, 0x103u);
@@ -115,8 +126,8 @@ TEST_F(SlcanLinkTest, GarbageIsRefusedCountedAndTheNextLineStillParses) {
   EXPECT_EQ(frame.data[0], 0xAA);
   EXPECT_EQ(port.take(), "\a\a\a\a\a\a\az\r");
   const auto& c = link.counters();
-  EXPECT_EQ(c.bad_syntax, 2u);   // t12, t1238GG
-  EXPECT_EQ(c.unknown, 2u);      // Q, Z1
+  EXPECT_EQ(c.bad_syntax, 2u);  // t12, t1238GG
+  EXPECT_EQ(c.unknown, 2u);     // Q, Z1
   EXPECT_EQ(c.overlong, 1u);
   EXPECT_EQ(c.unsupported, 2u);  // extended, remote
   EXPECT_EQ(c.refused, 7u);

@@ -154,8 +154,7 @@ TEST(HostClient, AuthorisesACommitBoundToTheResultItRead) {
       inbox.push_back(from_unit(ack));
     }
   };
-  EXPECT_EQ(host.authorise(unit, Opcode::kCommit, 0, kUnitId, key).step,
-            AuthStep::kNoResultToBind);
+  EXPECT_EQ(host.authorise(unit, Opcode::kCommit, 0, kUnitId, key).step, AuthStep::kNoResultToBind);
   EXPECT_TRUE(link.sent.empty()) << "nothing is asked before there is a result to bind";
 
   for (std::uint8_t i = 0; i < protocol::kResultItems; ++i) {
@@ -197,14 +196,12 @@ TEST(HostClient, RefusesToSignWhenTwoChallengesAnswerOrTheKeyFails) {
       inbox.push_back(from_unit(challenge_with(sent.command.tag, 1)));
     }
   };
-  EXPECT_EQ(host.authorise(unit, Opcode::kRevert, 0, kUnitId, key).step,
-            AuthStep::kManyChallenges);
+  EXPECT_EQ(host.authorise(unit, Opcode::kRevert, 0, kUnitId, key).step, AuthStep::kManyChallenges);
   challenges = 0;
   EXPECT_EQ(host.authorise(unit, Opcode::kRevert, 0, kUnitId, key).step, AuthStep::kNoChallenge);
   challenges = 1;
   key.fail = hal::Result::kUnavailable;
-  EXPECT_EQ(host.authorise(unit, Opcode::kRevert, 0, kUnitId, key).step,
-            AuthStep::kKeyCannotSign);
+  EXPECT_EQ(host.authorise(unit, Opcode::kRevert, 0, kUnitId, key).step, AuthStep::kKeyCannotSign);
   EXPECT_EQ(key.calls, 1u);
 }
 

@@ -243,7 +243,8 @@ TEST_F(DaemonConfigFile, KeysMissingFromASectionKeepTheirDefaults) {
     "thresholds": {"min_poses": 15},
     "calibration": {"in_use": true},
     "auth": {"modes": ["interlock"]}
-  })")) << error;
+  })"))
+      << error;
 
   DaemonConfig expected;
   expected.app.node_id = 7;
@@ -260,7 +261,8 @@ TEST_F(DaemonConfigFile, GpioPulsesTakeTheGpioChipAndTheGateUnlessGivenTheirOwn)
     "pulses": {"source": "gpio", "gate_us": 5000, "lines": {
       "x+": "pulse-x", "y+": {"name": "pulse-y", "active_low": true}, "z+": "pulse-z",
       "z-": {"name": "pulse-z-down", "bias": "pull-down"}}}
-  })")) << error;
+  })"))
+      << error;
 
   DaemonConfig expected;
   expected.use_gpio_io = true;
@@ -281,7 +283,8 @@ TEST_F(DaemonConfigFile, GpioPulsesTakeTheGpioChipAndTheGateUnlessGivenTheirOwn)
 
 TEST_F(DaemonConfigFile, TheTemperatureAttributeIsTakenWithItsScaleAndOffset) {
   ASSERT_TRUE(load(R"({"temperature": {"path": "/sys/bus/iio/devices/iio:device0/in_temp_raw",
-                                        "scale": 0.125, "offset": -400}})")) << error;
+                                        "scale": 0.125, "offset": -400}})"))
+      << error;
   DaemonConfig expected;
   expected.temperature.path = "/sys/bus/iio/devices/iio:device0/in_temp_raw";
   expected.temperature.scale = 0.125;
@@ -347,8 +350,7 @@ const BadConfig kBadConfigs[] = {
     {"bias_not_a_string", R"({"gpio": {"calibrate_strap": {"name": "strap", "bias": 1}}})",
      "gpio.calibrate_strap.bias"},
     // Bad bias strings.
-    {"bias_unknown",
-     R"({"gpio": {"calibrate_strap": {"name": "strap", "bias": "pull-sideways"}}})",
+    {"bias_unknown", R"({"gpio": {"calibrate_strap": {"name": "strap", "bias": "pull-sideways"}}})",
      "gpio.calibrate_strap.bias"},
     {"pulse_line_bias_unknown", R"({"pulses": {"source": "gpio", "lines": {
        "x+": {"name": "a", "bias": "up"}, "y+": "b", "z+": "c"}}})",

@@ -47,8 +47,9 @@ TEST(KeyFile, ShortOddOrNonHexKeysAreRefused) {
   test::TemporaryDirectory dir;
   std::vector<std::uint8_t> key;
   std::string error;
-  for (const char* text : {"00", "000102030405060708090a0b0c0d0e", "000102030405060708090a0b0c0d0e0f1",
-                           "000102030405060708090a0b0c0d0e0g", ""}) {
+  for (const char* text :
+       {"00", "000102030405060708090a0b0c0d0e", "000102030405060708090a0b0c0d0e0f1",
+        "000102030405060708090a0b0c0d0e0g", ""}) {
     EXPECT_FALSE(read_key_file(write_key(dir, text, 0600), key, error)) << text;
     EXPECT_NE(error.find("16..64 bytes"), std::string::npos) << error;
   }
@@ -88,7 +89,8 @@ TEST(KeyFilePath, CredentialsComeFromTheCredentialsDirectory) {
   std::string path, error;
   ASSERT_TRUE(key_file_path("/etc/psocal/device.key", nullptr, path, error));
   EXPECT_EQ(path, "/etc/psocal/device.key");
-  ASSERT_TRUE(key_file_path("credential:device-key", "/run/credentials/psocald.service", path, error));
+  ASSERT_TRUE(
+      key_file_path("credential:device-key", "/run/credentials/psocald.service", path, error));
   EXPECT_EQ(path, "/run/credentials/psocald.service/device-key");
   EXPECT_FALSE(key_file_path("credential:device-key", nullptr, path, error));
   EXPECT_FALSE(key_file_path("credential:../etc/shadow", "/run/c", path, error));

@@ -69,7 +69,8 @@ TEST_F(SysfsTemperatureTest, AMissingAttributeIsUnavailableAndComesBackWhenItApp
 }
 
 TEST_F(SysfsTemperatureTest, TextThatIsNotOneIntegerIsAnIoError) {
-  for (const char* text : {"", "\n", "abc\n", "25.5\n", "25000 1\n", "12345678901234567890123456789012345\n"}) {
+  for (const char* text :
+       {"", "\n", "abc\n", "25.5\n", "25000 1\n", "12345678901234567890123456789012345\n"}) {
     SCOPED_TRACE(text);
     SysfsTemperature sensor({attribute("hwmon0/temp1_input", text)});
     std::int32_t mc = 7;
@@ -87,8 +88,10 @@ TEST_F(SysfsTemperatureTest, ADirectoryInPlaceOfTheAttributeIsAnIoError) {
 
 TEST_F(SysfsTemperatureTest, ImplausibleReadingsAreOutOfRangeAndTheEdgesAreNot) {
   std::int32_t mc = 7;
-  EXPECT_EQ(SysfsTemperature({attribute("a", "-80001\n")}).read(mc), TemperatureStatus::kOutOfRange);
-  EXPECT_EQ(SysfsTemperature({attribute("b", "200001\n")}).read(mc), TemperatureStatus::kOutOfRange);
+  EXPECT_EQ(SysfsTemperature({attribute("a", "-80001\n")}).read(mc),
+            TemperatureStatus::kOutOfRange);
+  EXPECT_EQ(SysfsTemperature({attribute("b", "200001\n")}).read(mc),
+            TemperatureStatus::kOutOfRange);
   // A wrong scale in the configuration shows up the same way rather than as a wild value.
   EXPECT_EQ(SysfsTemperature({attribute("c", "25000\n"), 1000.0}).read(mc),
             TemperatureStatus::kOutOfRange);
@@ -109,8 +112,8 @@ TEST(DecimalLine, TakesOneSignedIntegerLineAndNothingElse) {
   EXPECT_TRUE(parse_decimal_line("12x", 2, v)) << "only `length` bytes count";
   EXPECT_EQ(v, 12);
   v = 7;
-  for (const char* bad : {"", "-", "\n", "-\n", "+5", " 5", "5 ", "5\n\n", "1e3",
-                          "1234567890123456789"}) {
+  for (const char* bad :
+       {"", "-", "\n", "-\n", "+5", " 5", "5 ", "5\n\n", "1e3", "1234567890123456789"}) {
     SCOPED_TRACE(bad);
     EXPECT_FALSE(parse_decimal_line(bad, std::char_traits<char>::length(bad), v));
     EXPECT_EQ(v, 7);

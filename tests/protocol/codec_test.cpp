@@ -44,10 +44,9 @@ TEST(ProtocolIds, FunctionAndNodeCompose) {
 TEST(ProtocolIds, EveryEncodeUsesItsFunctionNodeAndFullLength) {
   const std::uint8_t node = 9;
   const Frame frames[] = {
-      encode(PulseFrame{}, node),     encode(CommandFrame{}, node),
-      encode(AckFrame{}, node),       encode(StatusFrame{}, node),
-      encode(HeartbeatFrame{}, node), encode(ResultFrame{}, node),
-      encode(ForceFrame{}, node),     encode(TemperatureFrame{}, node),
+      encode(PulseFrame{}, node),  encode(CommandFrame{}, node),     encode(AckFrame{}, node),
+      encode(StatusFrame{}, node), encode(HeartbeatFrame{}, node),   encode(ResultFrame{}, node),
+      encode(ForceFrame{}, node),  encode(TemperatureFrame{}, node),
   };
   const std::uint32_t ids[] = {0x109, 0x209, 0x219, 0x309, 0x319, 0x409, 0x509, 0x609};
   for (unsigned i = 0; i < 8; ++i) {
@@ -160,8 +159,7 @@ TEST(ProtocolCommand, UnknownOpcodesAreOutOfRange) {
   for (std::uint8_t op : unknown_opcodes) {
     CommandFrame out;
     out.tag = 0x77;
-    EXPECT_EQ(decode(frame_with(0x200, {op, 1, 0, 0, 0, 0, 0, 0}), out),
-              DecodeError::kOutOfRange);
+    EXPECT_EQ(decode(frame_with(0x200, {op, 1, 0, 0, 0, 0, 0, 0}), out), DecodeError::kOutOfRange);
     EXPECT_EQ(out.tag, 0x77) << "out must be untouched on error";
   }
 }
@@ -205,8 +203,7 @@ TEST(ProtocolAck, EchoesAnUnknownOpcodeRaw) {
 
 TEST(ProtocolAck, UnknownCodeIsOutOfRangeAndReservedByteIgnored) {
   AckFrame out;
-  EXPECT_EQ(decode(frame_with(0x210, {1, 0, 12, 0, 0, 0, 0, 0}), out),
-            DecodeError::kOutOfRange);
+  EXPECT_EQ(decode(frame_with(0x210, {1, 0, 12, 0, 0, 0, 0, 0}), out), DecodeError::kOutOfRange);
   ASSERT_EQ(decode(frame_with(0x210, {1, 0, 11, 0, 0, 0, 0, 0xAA}), out), DecodeError::kOk);
   EXPECT_EQ(out.code, AckCode::kStale);
 }
@@ -217,7 +214,8 @@ TEST(ProtocolAck, UnknownCodeIsOutOfRangeAndReservedByteIgnored) {
 TEST(ProtocolAuth, ChallengeAndResponseHandComputedBytesAndRoundTrip) {
   AuthChallengeFrame c;
   c.tag = 0x42;
-  for (unsigned i = 0; i < kChallengeBytes; ++i) c.challenge[i] = static_cast<std::uint8_t>(0xA0 + i);
+  for (unsigned i = 0; i < kChallengeBytes; ++i)
+    c.challenge[i] = static_cast<std::uint8_t>(0xA0 + i);
   const Frame cf = encode(c, 5);
   EXPECT_EQ(cf.id, 0x225u);
   EXPECT_EQ(bytes_of(cf), (Bytes{0x42, 0xA0, 0xA1, 0xA2, 0xA3, 0xA4, 0xA5, 0xA6}));
@@ -237,7 +235,8 @@ TEST(ProtocolAuth, ChallengeAndResponseHandComputedBytesAndRoundTrip) {
   EXPECT_EQ(r_back.mac[6], 0x60);
 
   EXPECT_EQ(decode(rf, c_back), DecodeError::kWrongFunction);
-  EXPECT_EQ(decode(frame_with(0x230, {1, 2, 3, 0, 0, 0, 0, 0}, 3), r_back), DecodeError::kBadLength);
+  EXPECT_EQ(decode(frame_with(0x230, {1, 2, 3, 0, 0, 0, 0, 0}, 3), r_back),
+            DecodeError::kBadLength);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -291,8 +290,7 @@ TEST(ProtocolStatus, HandComputedBytes) {
 TEST(ProtocolStatus, UnknownStateOrProgressIsOutOfRange) {
   StatusFrame out;
   EXPECT_EQ(decode(frame_with(0x300, {7, 0, 0, 0, 0, 0, 0, 0}), out), DecodeError::kOutOfRange);
-  EXPECT_EQ(decode(frame_with(0x300, {1, 0, 0, 0, 101, 0, 0, 0}), out),
-            DecodeError::kOutOfRange);
+  EXPECT_EQ(decode(frame_with(0x300, {1, 0, 0, 0, 101, 0, 0, 0}), out), DecodeError::kOutOfRange);
 }
 
 TEST(ProtocolHeartbeat, RoundTripsExtremes) {
@@ -322,8 +320,7 @@ TEST(ProtocolHeartbeat, HandComputedBytes) {
 
 TEST(ProtocolHeartbeat, UnknownStateIsOutOfRange) {
   HeartbeatFrame out;
-  EXPECT_EQ(decode(frame_with(0x310, {0x80, 0, 0, 0, 0, 0, 0, 0}), out),
-            DecodeError::kOutOfRange);
+  EXPECT_EQ(decode(frame_with(0x310, {0x80, 0, 0, 0, 0, 0, 0, 0}), out), DecodeError::kOutOfRange);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -363,7 +360,7 @@ TEST(ProtocolResult, RoundTripsEveryItemOnItsOwnIdentifier) {
 TEST(ProtocolResult, ValuesRoundToNearestStep) {
   ResultFrame m;
   m.item = ResultItem::kKa11;
-  m.value = 1.006;  // 100.6 steps -> 101.
+  m.value = 1.006;   // 100.6 steps -> 101.
   m.sigma = 0.0004;  // 0.4 steps -> 0.
   ResultFrame back;
   ASSERT_EQ(decode(encode(m, 0), back), DecodeError::kOk);
@@ -465,8 +462,7 @@ TEST(ProtocolResult, ItemMustAgreeWithIdentifier) {
   ResultFrame out;
   out.value = 42.0;
   EXPECT_EQ(decode(frame_with(0x430, {2, 0, 0, 0, 0, 0, 0, 0}), out), DecodeError::kOutOfRange);
-  EXPECT_EQ(decode(frame_with(0x400, {10, 0, 0, 0, 0, 0, 0, 0}), out),
-            DecodeError::kOutOfRange);
+  EXPECT_EQ(decode(frame_with(0x400, {10, 0, 0, 0, 0, 0, 0, 0}), out), DecodeError::kOutOfRange);
   EXPECT_EQ(out.value, 42.0) << "out must be untouched on error";
 }
 
@@ -481,10 +477,8 @@ TEST(ProtocolResult, UndefinedItemEncodesAsARefusedFrame) {
 
 TEST(ProtocolResult, IdentifiersBeyondTheElevenItemsAreNotResults) {
   ResultFrame out;
-  EXPECT_EQ(decode(frame_with(0x4B0, {11, 0, 0, 0, 0, 0, 0, 0}), out),
-            DecodeError::kWrongFunction);
-  EXPECT_EQ(decode(frame_with(0x3F0, {0, 0, 0, 0, 0, 0, 0, 0}), out),
-            DecodeError::kWrongFunction);
+  EXPECT_EQ(decode(frame_with(0x4B0, {11, 0, 0, 0, 0, 0, 0, 0}), out), DecodeError::kWrongFunction);
+  EXPECT_EQ(decode(frame_with(0x3F0, {0, 0, 0, 0, 0, 0, 0, 0}), out), DecodeError::kWrongFunction);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -514,9 +508,9 @@ TEST(ProtocolForce, RoundTripsRoundsAndClamps) {
 
 TEST(ProtocolForce, HandComputedBytes) {
   ForceFrame m;
-  m.f[0] = 1.0;       // 2000 = 0x07D0
-  m.f[1] = -0.5;      // -1000 = 0xFC18
-  m.f[2] = 16.3835;   // 32767 = 0x7FFF
+  m.f[0] = 1.0;      // 2000 = 0x07D0
+  m.f[1] = -0.5;     // -1000 = 0xFC18
+  m.f[2] = 16.3835;  // 32767 = 0x7FFF
   m.sequence = 0x1234;
   const Frame f = encode(m, 0);
   EXPECT_EQ(f.id, 0x500u);
@@ -557,9 +551,9 @@ TEST(ProtocolTemperature, RoundTripsRoundsAndClamps) {
 
 TEST(ProtocolTemperature, HandComputedBytes) {
   TemperatureFrame m;
-  m.temperature_c = 25.0;   // 2500 = 0x09C4
-  m.range_min_c = -0.01;    // -1 = 0xFFFF
-  m.range_max_c = 327.67;   // 32767 = 0x7FFF
+  m.temperature_c = 25.0;  // 2500 = 0x09C4
+  m.range_min_c = -0.01;   // -1 = 0xFFFF
+  m.range_max_c = 327.67;  // 32767 = 0x7FFF
   m.state = TemperatureState::kIoError;
   m.flags = kTemperatureRangeKnown | kTemperatureOutsideRange;
   const Frame f = encode(m, 5);

@@ -23,17 +23,25 @@ using nlohmann::json;
 
 constexpr std::uint8_t kNode = 0;  // The DBC describes node 0.
 
-const char* const kOpcodeNames[] = {"", "start_calibration", "abort", "status_request",
-                                    "read_parameters", "commit", "revert", "factory_reset",
-                                    "auth_challenge"};
-const char* const kAckCodeNames[] = {"ok", "busy", "bad_state", "bad_argument",
-                                     "not_authorised", "unknown_command", "bad_length",
-                                     "rate_limited", "storage_error", "no_calibration",
-                                     "entropy_unavailable", "stale"};
-const char* const kUnitStateNames[] = {"boot",     "idle",          "collecting", "solving",
-                                       "awaiting_commit", "storing", "fault"};
-const char* const kItemNames[] = {"Ka11", "Ka12", "Ka13", "Ka22", "Ka23",
-                                  "Ka33", "Dax",  "Day",  "Daz",  "quality", "certificate"};
+const char* const kOpcodeNames[] = {
+    "",       "start_calibration", "abort",         "status_request", "read_parameters", "commit",
+    "revert", "factory_reset",     "auth_challenge"};
+const char* const kAckCodeNames[] = {"ok",
+                                     "busy",
+                                     "bad_state",
+                                     "bad_argument",
+                                     "not_authorised",
+                                     "unknown_command",
+                                     "bad_length",
+                                     "rate_limited",
+                                     "storage_error",
+                                     "no_calibration",
+                                     "entropy_unavailable",
+                                     "stale"};
+const char* const kUnitStateNames[] = {
+    "boot", "idle", "collecting", "solving", "awaiting_commit", "storing", "fault"};
+const char* const kItemNames[] = {"Ka11", "Ka12", "Ka13", "Ka22",    "Ka23",       "Ka33",
+                                  "Dax",  "Day",  "Daz",  "quality", "certificate"};
 const char* const kFlagNames[] = {"calibration_valid", "suspect", "unlocked", "candidate_ready",
                                   "result_pending"};
 
@@ -67,7 +75,9 @@ Vector pulse(std::int32_t x, std::int32_t y, std::int32_t z, std::uint16_t seque
   m.counts[2] = z;
   m.sequence = sequence;
   Vector v{"psocal_pulse", encode(m, kNode)};
-  v.expect = {{"x_counts", x_seen}, {"y_counts", y_seen}, {"z_counts", z_seen},
+  v.expect = {{"x_counts", x_seen},
+              {"y_counts", y_seen},
+              {"z_counts", z_seen},
               {"sequence", sequence_seen}};
   return v;
 }
@@ -95,10 +105,8 @@ Vector ack(std::uint8_t opcode, std::uint8_t tag, AckCode code, std::uint32_t de
   m.code = code;
   m.detail = detail;
   Vector v{"psocal_ack", encode(m, kNode)};
-  v.expect = {{"opcode", opcode},
-              {"tag", tag},
-              {"code", static_cast<int>(code)},
-              {"detail", detail}};
+  v.expect = {
+      {"opcode", opcode}, {"tag", tag}, {"code", static_cast<int>(code)}, {"detail", detail}};
   if (opcode >= 1 && opcode <= 8) v.labels["opcode"] = kOpcodeNames[opcode];
   v.labels["code"] = kAckCodeNames[static_cast<int>(code)];
   return v;
@@ -130,8 +138,8 @@ Vector tagged(bool challenge, std::uint8_t tag, std::vector<std::uint8_t> bytes)
 }
 
 Vector status(UnitState state, std::uint8_t seen, std::uint8_t accepted, std::uint8_t next,
-              std::uint8_t progress, std::uint8_t error, std::uint8_t flags,
-              std::uint8_t counter, std::uint8_t progress_seen) {
+              std::uint8_t progress, std::uint8_t error, std::uint8_t flags, std::uint8_t counter,
+              std::uint8_t progress_seen) {
   StatusFrame m;
   m.state = state;
   m.poses_seen = seen;
@@ -163,16 +171,14 @@ Vector heartbeat(UnitState state, std::uint8_t flags, std::uint32_t uptime,
   m.uptime_s = uptime;
   m.record_counter = record_counter;
   Vector v{"psocal_heartbeat", encode(m, kNode)};
-  v.expect = {{"state", static_cast<int>(state)},
-              {"uptime", uptime},
-              {"record_counter", record_counter}};
+  v.expect = {
+      {"state", static_cast<int>(state)}, {"uptime", uptime}, {"record_counter", record_counter}};
   add_flags(v, flags);
   v.labels["state"] = kUnitStateNames[static_cast<int>(state)];
   return v;
 }
 
-Vector result(ResultItem item, double value, double sigma, double value_seen,
-              double sigma_seen) {
+Vector result(ResultItem item, double value, double sigma, double value_seen, double sigma_seen) {
   ResultFrame m;
   m.item = item;
   m.value = value;
@@ -280,12 +286,13 @@ Vector thermal_model(double min_c, double max_c, std::uint8_t points, ModelChang
   for (int p = 0; p < 9; ++p) m.order[p] = order[p];
   m.record_kept = record_kept;
   Vector v{"psocal_thermal_model", encode(m, kNode)};
-  v.expect = {{"range_min", min_seen}, {"range_max", max_c},
-              {"points", points},      {"change", static_cast<int>(change)},
-              {"order_Ka11", order[0]}, {"order_Ka12", order[1]}, {"order_Ka13", order[2]},
-              {"order_Ka22", order[3]}, {"order_Ka23", order[4]}, {"order_Ka33", order[5]},
-              {"order_Dax", order[6]},  {"order_Day", order[7]},  {"order_Daz", order[8]},
-              {"record_kept", record_kept ? 1 : 0}};
+  v.expect = {{"range_min", min_seen},  {"range_max", max_c},
+              {"points", points},       {"change", static_cast<int>(change)},
+              {"order_Ka11", order[0]}, {"order_Ka12", order[1]},
+              {"order_Ka13", order[2]}, {"order_Ka22", order[3]},
+              {"order_Ka23", order[4]}, {"order_Ka33", order[5]},
+              {"order_Dax", order[6]},  {"order_Day", order[7]},
+              {"order_Daz", order[8]},  {"record_kept", record_kept ? 1 : 0}};
   v.labels = {{"change", to_string(change)}};
   return v;
 }
@@ -383,8 +390,9 @@ std::vector<Vector> all_vectors() {
   v.push_back(certificate(1e9, 2.0, kRobustFit | kRejectedBeyond16 | kCertificateKnown, 0x8000,
                           655.35, 0.065535));
   v.push_back(certificate(0.0, 0.0, 0, 0, 0.0, 0.0));
-  v.push_back(certificate(0.3, 2e-6, kCertified | kSwarmRan | kRobustFit | kAmbiguous |
-                          kCertificateKnown, 0x0040, 0.3, 2e-6));
+  v.push_back(certificate(0.3, 2e-6,
+                          kCertified | kSwarmRan | kRobustFit | kAmbiguous | kCertificateKnown,
+                          0x0040, 0.3, 2e-6));
 
   // Force: 1 g on each axis, both signs, the steps, the limits and clamping.
   v.push_back(force(0.0, 0.0, 1.0, 0));
@@ -400,29 +408,29 @@ std::vector<Vector> all_vectors() {
                           kTemperatureRangeKnown | kTemperatureOutsideRange));
   v.push_back(temperature(12.5, -20.0, 60.0, TemperatureState::kOk,
                           kTemperatureRangeKnown | kTemperatureModelApplied));
-  v.push_back(temperature(-25.0, -20.0, 60.0, TemperatureState::kOk,
-                          kTemperatureRangeKnown | kTemperatureOutsideRange |
-                              kTemperatureModelApplied));
-  v.push_back(temperature(0.0, 20.0, 20.5, TemperatureState::kOk,
-                          kTemperatureRangeKnown | kTemperatureOutsideRange |
-                              kTemperatureModelAside));
+  v.push_back(
+      temperature(-25.0, -20.0, 60.0, TemperatureState::kOk,
+                  kTemperatureRangeKnown | kTemperatureOutsideRange | kTemperatureModelApplied));
+  v.push_back(
+      temperature(0.0, 20.0, 20.5, TemperatureState::kOk,
+                  kTemperatureRangeKnown | kTemperatureOutsideRange | kTemperatureModelAside));
   v.push_back(temperature(0.0, 0.0, 0.0, TemperatureState::kUnavailable, 0));
   v.push_back(temperature(0.01, -0.01, 12.34, TemperatureState::kIoError, 0));
   v.push_back(temperature(327.67, -327.68, 0.0, TemperatureState::kOutOfRange, 0));
   v.push_back(temperature(500.0, -500.0, 100.0, TemperatureState::kOk, kTemperatureRangeKnown,
                           327.67, -327.68));
-  v.push_back(thermal_model(0.0, 40.0, 4, ModelChange::kExtended, {1, 0, 0, 1, 0, 1, 0, 0, 0},
-                            true, 0.0));
+  v.push_back(
+      thermal_model(0.0, 40.0, 4, ModelChange::kExtended, {1, 0, 0, 1, 0, 1, 0, 0, 0}, true, 0.0));
   v.push_back(thermal_model(-20.0, 60.0, 8, ModelChange::kRefitted, {3, 2, 1, 0, 3, 2, 1, 0, 3},
                             false, -20.0));
-  v.push_back(thermal_model(0.0, 0.0, 0, ModelChange::kErased, {0, 0, 0, 0, 0, 0, 0, 0, 0}, false,
-                            0.0));
+  v.push_back(
+      thermal_model(0.0, 0.0, 0, ModelChange::kErased, {0, 0, 0, 0, 0, 0, 0, 0, 0}, false, 0.0));
   v.push_back(thermal_model(24.5, 24.5, 1, ModelChange::kCreated, {0, 0, 0, 0, 0, 0, 0, 0, 0},
                             false, 24.5));
   v.push_back(thermal_model(-5.25, 25.0, 2, ModelChange::kReverted, {1, 0, 0, 1, 0, 1, 1, 0, 0},
                             false, -5.25));
-  v.push_back(thermal_model(-400.0, 327.67, 15, ModelChange::kRefitted,
-                            {3, 3, 3, 3, 3, 3, 3, 3, 3}, false, -327.68));
+  v.push_back(thermal_model(-400.0, 327.67, 15, ModelChange::kRefitted, {3, 3, 3, 3, 3, 3, 3, 3, 3},
+                            false, -327.68));
   return v;
 }
 

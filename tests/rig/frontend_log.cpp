@@ -3,9 +3,9 @@
 // accelerometer; the motion is the twelve-position schedule in order: a dwell at each pose,
 // a slerp turn between poses. Faults for the rig: dropped and swapped frames.
 #include "psocal/model.hpp"
-#include "pulse_accumulator.hpp"
 #include "psocal/protocol/codec.hpp"
 #include "psocal/schedule.hpp"
+#include "pulse_accumulator.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -69,7 +69,8 @@ int main(int argc, char** argv) {
   cli.add_option("--swap-every", swap_every, "swap every Nth frame with the next (reordering)");
   cli.add_option("--scale-change", scale_change, "relative change of the x scale factor (ageing)");
   cli.add_option("--gate", gate_s, "seconds of each pulse frame's gate interval")
-      ->capture_default_str()->check(CLI::Range(0.001, 1.0));
+      ->capture_default_str()
+      ->check(CLI::Range(0.001, 1.0));
   cli.add_option("--log-gap", log_gap_ms,
                  "milliseconds between frames' timestamps in the log (canplayer's pace)")
       ->capture_default_str();
@@ -86,9 +87,9 @@ int main(int argc, char** argv) {
   for (int k = 0; k < dwell_gates; ++k) g.gate(up);
   for (int i = 1; i <= poses; ++i) {
     // After the last pose, a turn to a non-schedule attitude ends its dwell.
-    const Eigen::Vector3d target =
-        i < poses ? Eigen::Vector3d(schedule[static_cast<std::size_t>(i)])
-                  : Eigen::Vector3d(0.3, 0.2, 1.0).normalized();
+    const Eigen::Vector3d target = i < poses
+                                       ? Eigen::Vector3d(schedule[static_cast<std::size_t>(i)])
+                                       : Eigen::Vector3d(0.3, 0.2, 1.0).normalized();
     const Eigen::Quaterniond q = Eigen::Quaterniond::FromTwoVectors(up, target);
     for (int k = 1; k <= turn_gates; ++k) {
       g.gate(Eigen::Quaterniond::Identity().slerp(static_cast<double>(k) / turn_gates, q) * up);

@@ -62,7 +62,8 @@ class Soak {
     if (kind == 1) {  // an unauthorised commit first
       harness_.io().interlock = false;
       harness_.command(Opcode::kCommit);
-      expect(harness_.last_ack() == AckCode::kNotAuthorised, "an unauthorised commit was not refused");
+      expect(harness_.last_ack() == AckCode::kNotAuthorised,
+             "an unauthorised commit was not refused");
       ++figures_.refused_unauthorised;
     }
     if (kind == 2 || kind == 3) {  // the commit's write fails or is torn: nothing lost
@@ -105,9 +106,7 @@ class Soak {
 
   void finish() { harness_.drain(); }
   const Figures& figures() const { return figures_; }
-  double simulated_hours() {
-    return static_cast<double>(harness_.clock().now) / 3.6e9;
-  }
+  double simulated_hours() { return static_cast<double>(harness_.clock().now) / 3.6e9; }
 
  private:
   static void expect(bool condition, const char* what) {
@@ -126,7 +125,8 @@ class Soak {
     poses(12);
     for (int g = 0; g < 16; ++g) harness_.gate(0);
     for (int i = 0; i < 400 && (harness_.app().state() == UnitState::kSolving ||
-                                harness_.app().state() == UnitState::kCollecting); ++i) {
+                                harness_.app().state() == UnitState::kCollecting);
+         ++i) {
       harness_.poll(10);
     }
   }
@@ -140,7 +140,8 @@ class Soak {
     }
     harness_.command(Opcode::kCommit);
     harness_.io().interlock = false;
-    if (want) expect(harness_.last_ack() == *want, "an authorised commit did not answer as expected");
+    if (want)
+      expect(harness_.last_ack() == *want, "an authorised commit did not answer as expected");
     if (harness_.last_ack() == AckCode::kOk) ++figures_.commits;
   }
 
@@ -212,20 +213,20 @@ int main(int argc, char** argv) {
   soak->finish();
   const std::size_t heap_end = psocal::firmware::fuzz_app::heap_in_use();
   const auto& f = soak->figures();
-  std::printf("soak: %llu cycles, %.2f h simulated: %llu calibrations, %llu commits, %llu "
-              "unauthorised commits refused, %llu write failures and %llu torn writes at "
-              "commit, %llu read glitches at boot, %llu power cycles, %llu reverts, %llu "
-              "factory resets, %llu aborts; heap in use %zu -> %zu bytes; every invariant held\n",
-              static_cast<unsigned long long>(f.cycles), soak->simulated_hours(),
-              static_cast<unsigned long long>(f.calibrations),
-              static_cast<unsigned long long>(f.commits),
-              static_cast<unsigned long long>(f.refused_unauthorised),
-              static_cast<unsigned long long>(f.write_faults),
-              static_cast<unsigned long long>(f.torn_writes),
-              static_cast<unsigned long long>(f.read_glitches),
-              static_cast<unsigned long long>(f.power_cycles),
-              static_cast<unsigned long long>(f.reverts), static_cast<unsigned long long>(f.resets),
-              static_cast<unsigned long long>(f.aborts), heap_start, heap_end);
+  std::printf(
+      "soak: %llu cycles, %.2f h simulated: %llu calibrations, %llu commits, %llu "
+      "unauthorised commits refused, %llu write failures and %llu torn writes at "
+      "commit, %llu read glitches at boot, %llu power cycles, %llu reverts, %llu "
+      "factory resets, %llu aborts; heap in use %zu -> %zu bytes; every invariant held\n",
+      static_cast<unsigned long long>(f.cycles), soak->simulated_hours(),
+      static_cast<unsigned long long>(f.calibrations), static_cast<unsigned long long>(f.commits),
+      static_cast<unsigned long long>(f.refused_unauthorised),
+      static_cast<unsigned long long>(f.write_faults),
+      static_cast<unsigned long long>(f.torn_writes),
+      static_cast<unsigned long long>(f.read_glitches),
+      static_cast<unsigned long long>(f.power_cycles), static_cast<unsigned long long>(f.reverts),
+      static_cast<unsigned long long>(f.resets), static_cast<unsigned long long>(f.aborts),
+      heap_start, heap_end);
   // The deque of expected answers and the link's queues are the only containers; a growing
   // heap would mean something kept history.
   if (heap_end > heap_start + 4096) {

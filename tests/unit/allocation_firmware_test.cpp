@@ -3,7 +3,6 @@
 // challenge-response (challenge, response, verification, store) run under the allocation
 // counter, in float (the MCU's scalar) and double.
 #include "heap_watch.hpp"
-#include "pulse_accumulator.hpp"
 #include "psocal/firmware/application.hpp"
 #include "psocal/hal/doubles/clock_stub.hpp"
 #include "psocal/hal/doubles/digital_io_stub.hpp"
@@ -15,6 +14,7 @@
 #include "psocal/protocol/hal_frames.hpp"
 #include "psocal/schedule.hpp"
 #include "psocal/sim/table2.hpp"
+#include "pulse_accumulator.hpp"
 
 #include <gtest/gtest.h>
 
@@ -53,9 +53,7 @@ class FixedCanLink final : public hal::CanLink {
   void flush() override {}
   hal::BusState state() const override { return hal::BusState::kActive; }
   const hal::CanErrors& errors() const override { return counters; }
-  void push(const protocol::Frame& f) {
-    inbox[tail++ % inbox.size()] = protocol::to_hal(f);
-  }
+  void push(const protocol::Frame& f) { inbox[tail++ % inbox.size()] = protocol::to_hal(f); }
 
   std::array<hal::CanFrame, 64> inbox{};
   std::size_t head = 0, tail = 0;

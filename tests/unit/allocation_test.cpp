@@ -4,12 +4,12 @@
 // glibc's own allocator, and builds the core sources into itself with EIGEN_RUNTIME_NO_MALLOC,
 // so that both the counter and Eigen's own check watch each call. A canary test shows the
 // counter does see allocations.
+#include "heap_watch.hpp"
 #include "psocal/calibrator.hpp"
 #include "psocal/fisher.hpp"
 #include "psocal/levenberg_marquardt.hpp"
 #include "psocal/newton.hpp"
 #include "psocal/thermal_model.hpp"
-#include "heap_watch.hpp"
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -68,8 +68,12 @@ long psocal::test::heap_allocations() { return g_allocations.load(); }
 // ---- C allocation ---------------------------------------------------------------------------
 extern "C" {
 void* malloc(std::size_t size) noexcept { return counted(__libc_malloc(size)); }
-void* calloc(std::size_t count, std::size_t size) noexcept { return counted(__libc_calloc(count, size)); }
-void* realloc(void* pointer, std::size_t size) noexcept { return counted(__libc_realloc(pointer, size)); }
+void* calloc(std::size_t count, std::size_t size) noexcept {
+  return counted(__libc_calloc(count, size));
+}
+void* realloc(void* pointer, std::size_t size) noexcept {
+  return counted(__libc_realloc(pointer, size));
+}
 void free(void* pointer) noexcept { release(pointer); }
 void* memalign(std::size_t alignment, std::size_t size) noexcept {
   return counted(__libc_memalign(alignment, size));
@@ -115,9 +119,7 @@ void operator delete[](void* pointer, const std::nothrow_t&) noexcept { release(
 void operator delete(void* pointer, std::align_val_t) noexcept { release(pointer); }
 void operator delete[](void* pointer, std::align_val_t) noexcept { release(pointer); }
 void operator delete(void* pointer, std::size_t, std::align_val_t) noexcept { release(pointer); }
-void operator delete[](void* pointer, std::size_t, std::align_val_t) noexcept {
-  release(pointer);
-}
+void operator delete[](void* pointer, std::size_t, std::align_val_t) noexcept { release(pointer); }
 void operator delete(void* pointer, std::align_val_t, const std::nothrow_t&) noexcept {
   release(pointer);
 }

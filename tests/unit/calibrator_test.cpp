@@ -81,10 +81,9 @@ void expect_recovers_table2(const CalibrationResult<double>& result, double tole
   EXPECT_TRUE(is_canonical(result.inverse, 1e-12));
   EXPECT_TRUE(is_canonical(InverseModel<double>{result.normalised.K, result.normalised.f0}, 1e-12));
   // The three forms agree: forward undoes inverse, and normalised is inverse in nominal units.
-  EXPECT_LT((result.inverse.K * result.forward.Ka - Eigen::Matrix3d::Identity())
-                .cwiseAbs()
-                .maxCoeff(),
-            1e-12);
+  EXPECT_LT(
+      (result.inverse.K * result.forward.Ka - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(),
+      1e-12);
   for (const Eigen::Vector3d& u : twelve_position_schedule<double>()) {
     EXPECT_LT(std::abs(apply(result.inverse, predict(raw, u)).norm() - 1.0), 10 * tolerance);
   }
@@ -149,8 +148,7 @@ CalibratorConfig<double> swarm_only(Parameterization search) {
 
 TEST_F(Table2, SwarmAloneReachesOnePartPerMillionGaugeFixed) {
   Calibrator<double> calibrator;
-  ASSERT_EQ(calibrator.start(problem_, swarm_only(Parameterization::kGaugeFixed9), 3),
-            Status::kOk);
+  ASSERT_EQ(calibrator.start(problem_, swarm_only(Parameterization::kGaugeFixed9), 3), Status::kOk);
   EXPECT_EQ(calibrator.run(), Status::kOk);
   const CalibrationResult<double>& result = calibrator.result();
   print_errors("swarm alone, gauge-fixed 9, double", result.forward);

@@ -1,9 +1,9 @@
 // The closed form of the modulus cost, its identity, its statuses, the trap K = 0 with
 // |f0| = g, and the certificate (its lower bound tested against sampled calibrations and a
 // many-start search).
+#include "psocal/closed_form.hpp"
 #include "psocal/calibrator.hpp"
 #include "psocal/certificate.hpp"
-#include "psocal/closed_form.hpp"
 #include "psocal/gauge.hpp"
 #include "table2_fixture.hpp"
 #include "test_support.hpp"
@@ -83,8 +83,7 @@ void expect_recovers_noise_free(double tolerance) {
   ASSERT_EQ(canonicalise(canonical_truth, canonical_truth), Status::kOk);
   EXPECT_TRUE(is_canonical(InverseModel<Scalar>{got.K, got.f0}, Scalar(0)));
   EXPECT_LT((got.K.template cast<double>() - canonical_truth.K).cwiseAbs().maxCoeff(), tolerance);
-  EXPECT_LT((got.f0.template cast<double>() - canonical_truth.f0).cwiseAbs().maxCoeff(),
-            tolerance);
+  EXPECT_LT((got.f0.template cast<double>() - canonical_truth.f0).cwiseAbs().maxCoeff(), tolerance);
 }
 
 TEST(ClosedForm, RecoversANoiseFreeSensorInDouble) { expect_recovers_noise_free<double>(1e-12); }
@@ -249,9 +248,9 @@ TEST(Certificate, NoSampledCalibrationWithinTheBiasBoundBeatsTheLowerBound) {
     const NormalisedModel<double> truth = random_model(random, 0.03);
     Fitted f = fit_of(poses_of(truth, random, 12, 1.0, 1e-3));
     Certificate<double> c;
-    ASSERT_EQ(certify<double>({f.poses.data(), f.poses.size()}, 1.0, f_max, f.fit, f.x, truth, 1.0,
-                              c),
-              Status::kOk);
+    ASSERT_EQ(
+        certify<double>({f.poses.data(), f.poses.size()}, 1.0, f_max, f.fit, f.x, truth, 1.0, c),
+        Status::kOk);
     for (int trial = 0; trial < 300; ++trial) {
       NormalisedModel<double> m = random_model(random, 0.05);
       if (m.f0.norm() > f_max) m.f0 *= f_max / m.f0.norm();

@@ -23,8 +23,8 @@ Info reference_information(const std::vector<Eigen::Vector3d>& up, double g) {
   for (const Eigen::Vector3d& v : up) {
     const Eigen::Vector3d u = v.normalized();
     Eigen::Matrix<double, 9, 1> row;
-    row << -g * u(0) * u(0), -g * u(0) * u(1), -g * u(0) * u(2), -g * u(1) * u(1),
-        -g * u(1) * u(2), -g * u(2) * u(2), u(0), u(1), u(2);
+    row << -g * u(0) * u(0), -g * u(0) * u(1), -g * u(0) * u(2), -g * u(1) * u(1), -g * u(1) * u(2),
+        -g * u(2) * u(2), u(0), u(1), u(2);
     info += row * row.transpose();
   }
   return info;
@@ -126,8 +126,7 @@ TEST(Fisher, ScheduleScoreNormalisesDirectionsAndScalesWithGravity) {
   const FisherReport<double> a = score(twelve(), 0.98);
   const FisherReport<double> b = score(scaled, 0.98);
   EXPECT_LT((a.information - b.information).cwiseAbs().maxCoeff(), 1e-14);
-  EXPECT_LT((a.information - reference_information(twelve(), 0.98)).cwiseAbs().maxCoeff(),
-            1e-14);
+  EXPECT_LT((a.information - reference_information(twelve(), 0.98)).cwiseAbs().maxCoeff(), 1e-14);
 }
 
 TEST(Fisher, InformationAtNominalEqualsTheScheduleScore) {

@@ -162,8 +162,7 @@ TEST(Gauge, CanonicalFormPreservesEveryModulus) {
     ASSERT_EQ(canonicalise(in, out), Status::kOk);
     // K^T K and K^T f0 are what |K n - f0|^2 = n^T K^T K n - 2 n^T K^T f0 + |f0|^2 sees.
     EXPECT_LT((out.K.transpose() * out.K - in.K.transpose() * in.K).cwiseAbs().maxCoeff(), 1e-13);
-    EXPECT_LT((out.K.transpose() * out.f0 - in.K.transpose() * in.f0).cwiseAbs().maxCoeff(),
-              1e-14);
+    EXPECT_LT((out.K.transpose() * out.f0 - in.K.transpose() * in.f0).cwiseAbs().maxCoeff(), 1e-14);
     EXPECT_NEAR(out.f0.norm(), in.f0.norm(), 1e-15);
     for (int k = 0; k < 5; ++k) {
       const Eigen::Vector3d n = random.vector(-2.0, 2.0);

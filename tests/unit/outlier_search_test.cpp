@@ -1,7 +1,7 @@
 // The exact outlier search: its leave-out costs against refits, the sets it names, and the
 // ties the twelve-position schedule leaves (sets no method can tell apart).
-#include "psocal/closed_form.hpp"
 #include "psocal/outlier_search.hpp"
+#include "psocal/closed_form.hpp"
 #include "psocal/schedule.hpp"
 #include "test_support.hpp"
 
@@ -114,7 +114,8 @@ TEST(OutlierSearch, LeavesCleanPosesInAndNamesOneOutlier) {
 
 TEST(OutlierSearch, RefusesABadPenaltyOrAPoseCountOtherThanTheFits) {
   test::TestRandom random(2);
-  const std::vector<Vec3<double>> poses = poses_along(random_directions(12, random), 0, 1, 0, random);
+  const std::vector<Vec3<double>> poses =
+      poses_along(random_directions(12, random), 0, 1, 0, random);
   AlgebraicFit<double> fit;
   for (const auto& n : poses) fit.add(n);
   AlgebraicVector<double> x;
@@ -143,10 +144,12 @@ TEST(OutlierSearch, NamesATwinPairAmbiguousAndADistinguishablePoseNot) {
   test::TestRandom random(3);
   const std::uint32_t twins = (1u << 6) | (1u << 7);
   for (int trial = 0; trial < 10; ++trial) {
-    const Searched got = search(poses_along(schedule_directions(), 1u << 6, 1.02, 1e-4, random), 4e-6);
+    const Searched got =
+        search(poses_along(schedule_directions(), 1u << 6, 1.02, 1e-4, random), 4e-6);
     EXPECT_TRUE(got.rejected == 1u << 6 || got.rejected == 1u << 7) << trial;
     EXPECT_EQ(got.ambiguous, twins) << trial;
-    const Searched other = search(poses_along(schedule_directions(), 1u << 5, 1.02, 1e-4, random), 4e-6);
+    const Searched other =
+        search(poses_along(schedule_directions(), 1u << 5, 1.02, 1e-4, random), 4e-6);
     EXPECT_EQ(other.rejected, 1u << 5) << trial;
     EXPECT_EQ(other.ambiguous, 0u) << trial;
   }
@@ -154,7 +157,8 @@ TEST(OutlierSearch, NamesATwinPairAmbiguousAndADistinguishablePoseNot) {
 
 TEST(OutlierSearch, FloatFindsTheSameAmbiguity) {
   test::TestRandom random(4);
-  const std::vector<Vec3<double>> poses = poses_along(schedule_directions(), 1u << 8, 0.98, 1e-4, random);
+  const std::vector<Vec3<double>> poses =
+      poses_along(schedule_directions(), 1u << 8, 0.98, 1e-4, random);
   std::vector<Vec3<float>> narrow;
   for (const auto& n : poses) narrow.push_back(n.cast<float>());
   AlgebraicFit<float> fit;
@@ -175,8 +179,8 @@ TEST(OutlierSearch, CleanPosesAreNotAmbiguous) {
   test::TestRandom random(11);
   int ambiguous = 0, rejected = 0;
   for (int trial = 0; trial < 200; ++trial) {
-    const std::vector<Vec3<double>> up = trial % 2 ? schedule_directions()
-                                                   : random_directions(12 + trial % 13, random);
+    const std::vector<Vec3<double>> up =
+        trial % 2 ? schedule_directions() : random_directions(12 + trial % 13, random);
     const Searched got = search(poses_along(up, 0, 1.0, 1e-4, random), 4e-6);
     ambiguous += got.ambiguous != 0;
     rejected += got.rejected != 0;

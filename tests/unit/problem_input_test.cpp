@@ -87,9 +87,9 @@ TEST_F(ProblemInput, MoreThanCapacity) {
 }
 
 TEST_F(ProblemInput, NonFiniteCounts) {
-  for (const double bad : {std::numeric_limits<double>::quiet_NaN(),
-                           std::numeric_limits<double>::infinity(),
-                           -std::numeric_limits<double>::infinity()}) {
+  for (const double bad :
+       {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
+        -std::numeric_limits<double>::infinity()}) {
     std::vector<Vec3<double>> poses = poses_;
     poses[7](1) = bad;
     expect_refused(set(poses), Status::kNonFiniteInput);

@@ -1,7 +1,7 @@
 // Pose residuals, their analytic derivatives, the eq. (7) cost and the normalisation.
+#include "psocal/residuals.hpp"
 #include "psocal/calibration_problem.hpp"
 #include "psocal/gauge.hpp"
-#include "psocal/residuals.hpp"
 #include "table2_fixture.hpp"
 #include "test_support.hpp"
 
@@ -15,8 +15,7 @@ namespace {
 
 using test::TestRandom;
 
-constexpr Parameterization kLayouts[] = {Parameterization::kFull12,
-                                         Parameterization::kGaugeFixed9};
+constexpr Parameterization kLayouts[] = {Parameterization::kFull12, Parameterization::kGaugeFixed9};
 constexpr ResidualKind kKinds[] = {ResidualKind::kModulusSquared, ResidualKind::kNorm};
 
 // The residuals written out here, independent of residuals.hpp.
@@ -101,9 +100,9 @@ TEST(Residuals, AnalyticRowsMatchCentralDifferences) {
           Eigen::Vector3d fp, fm;
           reference_model(p, plus.data(), Kp, fp);
           reference_model(p, minus.data(), Km, fm);
-          const double numeric = (reference_residual(kind, Kp, fp, n, g) -
-                                  reference_residual(kind, Km, fm, n, g)) /
-                                 (2 * h);
+          const double numeric =
+              (reference_residual(kind, Kp, fp, n, g) - reference_residual(kind, Km, fm, n, g)) /
+              (2 * h);
           EXPECT_NEAR(row[k], numeric, 1e-8)
               << "layout " << dimension(p) << " kind " << static_cast<int>(kind) << " k " << k;
         }
@@ -138,8 +137,7 @@ TEST_F(ProblemFixture, CostIsTheSumOfSquaredModulusResiduals) {
     const double e = reference_residual(ResidualKind::kModulusSquared, K, f0, n, 1.0);
     expected += e * e;
   }
-  EXPECT_NEAR(problem_.cost(Parameterization::kFull12, theta.data()), expected,
-              1e-12 * expected);
+  EXPECT_NEAR(problem_.cost(Parameterization::kFull12, theta.data()), expected, 1e-12 * expected);
 }
 
 TEST_F(ProblemFixture, GradientMatchesCentralDifferencesOfTheCost) {

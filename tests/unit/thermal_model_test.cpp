@@ -6,8 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <random>
 #include <vector>
@@ -28,9 +28,9 @@ Truth drifting_sensor() {
   Truth t{};
   const double ka = 5.6e5;
   const double c[kThermalParameters][4] = {
-      {ka, 16.8, 0, 0},       {-235.75, 0, 0, 0}, {-692.85, 0, 0, 0},
-      {ka * 1.005, 16.8, 0.5, 0}, {-267.72, 0, 0, 0}, {ka * 1.007, -16.8, 0, 0},
-      {-3083.2, 28.0, 0, 0},  {11723.0, -28.0, 0, 0}, {6015.5, 28.0, 0, 0.004}};
+      {ka, 16.8, 0, 0},           {-235.75, 0, 0, 0},     {-692.85, 0, 0, 0},
+      {ka * 1.005, 16.8, 0.5, 0}, {-267.72, 0, 0, 0},     {ka * 1.007, -16.8, 0, 0},
+      {-3083.2, 28.0, 0, 0},      {11723.0, -28.0, 0, 0}, {6015.5, 28.0, 0, 0.004}};
   const double sigma[kThermalParameters] = {2.0, 1.0, 1.0, 2.0, 1.0, 2.0, 3.0, 3.0, 3.0};
   for (int q = 0; q < kThermalParameters; ++q) {
     for (int k = 0; k < 4; ++k) t.c[q][k] = c[q][k];
@@ -85,8 +85,7 @@ TEST(ThermalModel, EachCriterionChoosesTheOrdersTheDriftHasAndRecoversIt) {
           const ThermalEvaluation<double> e = evaluate(model, temperature);
           EXPECT_FALSE(e.outside);
           EXPECT_NEAR(e.value[q], truth_at(truth, q, temperature), 4.0 * truth.sigma[q])
-              << "parameter " << q << " at " << temperature << " C, order "
-              << int(model.order[q]);
+              << "parameter " << q << " at " << temperature << " C, order " << int(model.order[q]);
         }
       }
     }
@@ -198,8 +197,7 @@ TEST(ThermalModel, BadInputIsRefusedByNameAndTheModelUntouched) {
   EXPECT_EQ(fit_thermal_model(points.data(), 0, config, model), Status::kTooFewPoses);
   EXPECT_EQ(fit_thermal_model<double>(nullptr, 3, config, model), Status::kTooFewPoses);
   std::vector<ThermalPoint<double>> many(kMaxThermalPoints + 1, points[0]);
-  EXPECT_EQ(fit_thermal_model(many.data(), many.size(), config, model),
-            Status::kCapacityExceeded);
+  EXPECT_EQ(fit_thermal_model(many.data(), many.size(), config, model), Status::kCapacityExceeded);
   ThermalFitConfig<double> bad_order;
   bad_order.max_order = 4;
   EXPECT_EQ(fit_thermal_model(points.data(), points.size(), bad_order, model),
@@ -327,7 +325,8 @@ TEST(ThermalFit, SteppedFitIsBitIdenticalToTheOneShotFit) {
       if (trial == 2) temps.assign(n, 30.0);         // one temperature only
       const std::vector<ThermalPoint<double>> points = observe(truth, temps, 100 + n * 7 + trial);
       for (OrderCriterion criterion : {OrderCriterion::kHeldOut, OrderCriterion::kBic}) {
-        for (ThermalWeighting weighting : {ThermalWeighting::kPooled, ThermalWeighting::kPerPoint}) {
+        for (ThermalWeighting weighting :
+             {ThermalWeighting::kPooled, ThermalWeighting::kPerPoint}) {
           for (int max_order = 0; max_order <= kMaxThermalOrder; ++max_order) {
             ThermalFitConfig<double> config;
             config.criterion = criterion;

@@ -21,14 +21,15 @@ constexpr std::size_t kMinPoses = 9;
 /// the answer.
 template <typename Scalar>
 struct NominalSensor {
-  Vec3<Scalar> scale = Vec3<Scalar>::Ones();    ///< Nominal counts per g of each axis, > 0.
-  Vec3<Scalar> zero_g = Vec3<Scalar>::Zero();   ///< Nominal counts at zero specific force.
-  Scalar scale_tolerance = Scalar(0.15);   ///< Relative scale-factor tolerance, in (0, 1).
-  Scalar cross_axis_bound = Scalar(0.05);  ///< Bound on cross-axis terms of K relative to scale, > 0.
+  Vec3<Scalar> scale = Vec3<Scalar>::Ones();   ///< Nominal counts per g of each axis, > 0.
+  Vec3<Scalar> zero_g = Vec3<Scalar>::Zero();  ///< Nominal counts at zero specific force.
+  Scalar scale_tolerance = Scalar(0.15);       ///< Relative scale-factor tolerance, in (0, 1).
+  Scalar cross_axis_bound =
+      Scalar(0.05);  ///< Bound on cross-axis terms of K relative to scale, > 0.
   /// Bound on each component of the bias f0, g, > 0, and sqrt(3) bias_bound < gravity (so
   /// the search box excludes the trap K = 0, |f0| = g of eq. (7)).
   Scalar bias_bound = Scalar(0.1);
-  Scalar gravity = Scalar(1);              ///< Local gravity, in standard g, > 0.
+  Scalar gravity = Scalar(1);  ///< Local gravity, in standard g, > 0.
 };
 
 template <typename Scalar>

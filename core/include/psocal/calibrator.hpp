@@ -34,8 +34,8 @@ template <typename Scalar>
 struct CalibratorConfig {
   Search search = Search::kClosedForm;  ///< Closed form first, or the paper's swarm.
   Parameterization space = Parameterization::kGaugeFixed9;  ///< Space the swarm searches.
-  SwarmConfig<Scalar> swarm{};     ///< Swarm coefficients and stop rules.
-  bool polish = true;              ///< Run the Levenberg-Marquardt polish after the search.
+  SwarmConfig<Scalar> swarm{};                              ///< Swarm coefficients and stop rules.
+  bool polish = true;                    ///< Run the Levenberg-Marquardt polish after the search.
   PolishConfig<Scalar> polish_config{};  ///< Polish settings.
   /// Certified when every better calibration lies within this many 1-sigma, > 0.
   Scalar certify_sigma = Scalar(1);
@@ -46,7 +46,8 @@ struct CalibratorConfig {
   /// residuals; poses beyond robust_scale are rejected, and the closed form, polish and
   /// certificate run again on the poses kept.
   bool robust = false;
-  Scalar robust_scale = Scalar(1e-3);  ///< Tukey's c, g: residuals beyond it count as outliers, > 0.
+  Scalar robust_scale =
+      Scalar(1e-3);  ///< Tukey's c, g: residuals beyond it count as outliers, > 0.
   /// Robust fit: seed the swarm with the exact search's best fit (outlier_search.hpp: every
   /// set of one or two poses left out, penalty robust_scale^2 per pose); false seeds it with
   /// the least-squares result alone.
@@ -54,11 +55,11 @@ struct CalibratorConfig {
 };
 
 enum class CalibrationPhase : std::uint8_t {
-  kIdle,    ///< Nothing started.
-  kSwarm,   ///< Global search running.
-  kPolish,  ///< Local polish running.
-  kDone,    ///< result() holds a calibration.
-  kFailed,  ///< result().status says why.
+  kIdle,        ///< Nothing started.
+  kSwarm,       ///< Global search running.
+  kPolish,      ///< Local polish running.
+  kDone,        ///< result() holds a calibration.
+  kFailed,      ///< result().status says why.
   kClosedForm,  ///< Folding poses into the algebraic fit.
   kCertify,     ///< Computing the certificate of the polished result.
   /// Robust fit: the exact outlier search (a bounded part per step), the swarm's seed.
@@ -67,20 +68,20 @@ enum class CalibrationPhase : std::uint8_t {
 
 template <typename Scalar>
 struct CalibrationResult {
-  Status status = Status::kBadState;  ///< kOk with a usable calibration.
-  InverseModel<Scalar> inverse{};     ///< Canonical K (g per count), f0 (g).
-  ForwardModel<Scalar> forward{};     ///< Canonical Ka (counts per g), Da (counts).
+  Status status = Status::kBadState;     ///< kOk with a usable calibration.
+  InverseModel<Scalar> inverse{};        ///< Canonical K (g per count), f0 (g).
+  ForwardModel<Scalar> forward{};        ///< Canonical Ka (counts per g), Da (counts).
   NormalisedModel<Scalar> normalised{};  ///< Canonical calibration in normalised coordinates.
-  Scalar cost = Scalar(0);            ///< Eq. (7) at the result, g^4.
+  Scalar cost = Scalar(0);               ///< Eq. (7) at the result, g^4.
   SwarmStop swarm_stop = SwarmStop::kNotStarted;  ///< Which stop rule ended the swarm.
-  std::uint32_t swarm_iterations = 0;  ///< Swarm iterations.
-  std::uint32_t polish_iterations = 0; ///< Polish iterations (all polishes).
-  std::uint32_t evaluations = 0;       ///< Cost evaluations, swarm and polish.
-  Status closed_form = Status::kBadState;  ///< The closed form's own outcome.
-  bool used_swarm = false;             ///< The swarm ran (fallback, or search = kSwarm).
-  Certificate<Scalar> certificate{};   ///< Bound, gap and region of the final result.
-  bool robust = false;                 ///< The outlier-robust fit produced the result.
-  std::uint32_t rejected_poses = 0;    ///< Robust fit: bit j set when pose j was left out.
+  std::uint32_t swarm_iterations = 0;             ///< Swarm iterations.
+  std::uint32_t polish_iterations = 0;            ///< Polish iterations (all polishes).
+  std::uint32_t evaluations = 0;                  ///< Cost evaluations, swarm and polish.
+  Status closed_form = Status::kBadState;         ///< The closed form's own outcome.
+  bool used_swarm = false;                        ///< The swarm ran (fallback, or search = kSwarm).
+  Certificate<Scalar> certificate{};              ///< Bound, gap and region of the final result.
+  bool robust = false;                            ///< The outlier-robust fit produced the result.
+  std::uint32_t rejected_poses = 0;  ///< Robust fit: bit j set when pose j was left out.
   /// Robust fit with robust_exact: the poses the exact search alone would leave out.
   std::uint32_t exact_rejected_poses = 0;
   /// Robust fit with robust_exact: bit j set when another set of poses left out explains the
@@ -173,11 +174,11 @@ class Calibrator {
   Cost cost_{};
   RobustCost robust_cost_{};
   const CalibrationProblem<Scalar>* active_ = nullptr;  // the poses being fitted
-  CalibrationProblem<Scalar> kept_{};                  // the robust fit's kept poses
+  CalibrationProblem<Scalar> kept_{};                   // the robust fit's kept poses
   Stage stage_ = Stage::kLeastSquares;
   std::uint32_t refits_ = 0;
   CertificateWork<Scalar> certificate_work_{};
-  bool certifying_ = false;      // certificate_work_ started for the current result
+  bool certifying_ = false;    // certificate_work_ started for the current result
   bool keep_pending_ = false;  // a rejection made: the kept poses' problem is the next step
   bool kept_setting_ = false;  // the kept poses' problem is being set, a step at a time
   std::array<Vec3<Scalar>, kMaxPoses> kept_counts_{};  // the poses a rejection keeps, counts

@@ -17,7 +17,7 @@ template <typename Scalar>
 struct Certificate {
   Scalar bias_bound = Scalar(0);   ///< f_max, g: every claim holds over |f0| <= this.
   Scalar lower_bound = Scalar(0);  ///< No calibration within bias_bound has a smaller eq. (7), g^4.
-  Scalar relative_gap = Scalar(1); ///< (cost - lower_bound) / cost; 0 for an exact fit.
+  Scalar relative_gap = Scalar(1);          ///< (cost - lower_bound) / cost; 0 for an exact fit.
   Scalar tightened_bias_bound = Scalar(0);  ///< |f0| of every better calibration is below this, g.
   /// Half-width of the region holding every better calibration, in units of each canonical
   /// parameter's 1-sigma, the largest over the nine (first order in the region's size).
@@ -69,7 +69,7 @@ class CertificateWork {
 template <typename Scalar>
 Status certify(Span<Vec3<Scalar>> poses, Scalar gravity, Scalar f_max,
                const AlgebraicFit<Scalar>& fit, const AlgebraicVector<Scalar>& x,
-               const NormalisedModel<Scalar>& model, Scalar threshold,
-               Certificate<Scalar>& out, Vec<Scalar, 9>* sigma = nullptr);
+               const NormalisedModel<Scalar>& model, Scalar threshold, Certificate<Scalar>& out,
+               Vec<Scalar, 9>* sigma = nullptr);
 
 }  // namespace psocal

@@ -15,11 +15,11 @@ namespace psocal {
 template <typename Scalar>
 struct FixtureAlignment {
   Mat3<Scalar> rotation = Mat3<Scalar>::Identity();  ///< Canonical frame to fixture frame.
-  InverseModel<Scalar> inverse{};        ///< K, f0 in the fixture frame (all twelve).
-  ForwardModel<Scalar> forward{};        ///< Ka, Da in the fixture frame.
-  InverseModel<Scalar> sigma_inverse{};  ///< 1-sigma of every entry of K and f0.
-  ForwardModel<Scalar> sigma_forward{};  ///< 1-sigma of every entry of Ka and Da.
-  Scalar rms_angle_rad = Scalar(0);      ///< RMS angle between R f_j and u_j.
+  InverseModel<Scalar> inverse{};                    ///< K, f0 in the fixture frame (all twelve).
+  ForwardModel<Scalar> forward{};                    ///< Ka, Da in the fixture frame.
+  InverseModel<Scalar> sigma_inverse{};              ///< 1-sigma of every entry of K and f0.
+  ForwardModel<Scalar> sigma_forward{};              ///< 1-sigma of every entry of Ka and Da.
+  Scalar rms_angle_rad = Scalar(0);                  ///< RMS angle between R f_j and u_j.
 };
 
 /// Aligns a canonical `result` (with its `quality`) to the fixture directions `fixture_up`,

@@ -10,7 +10,7 @@ namespace psocal {
 template <typename Scalar>
 struct PolishConfig {
   ResidualKind residual = ResidualKind::kModulusSquared;  ///< kModulusSquared minimises eq. (7).
-  std::uint32_t max_iterations = 60;  ///< Accepted plus rejected steps, >= 1.
+  std::uint32_t max_iterations = 60;                      ///< Accepted plus rejected steps, >= 1.
   /// Converged when a step changes no parameter by more than this times the largest |theta|.
   Scalar step_tolerance = Eigen::NumTraits<Scalar>::epsilon() * Scalar(4);
   Scalar initial_damping = Scalar(1e-4);  ///< lambda of the first step, relative to diag(J^T J).

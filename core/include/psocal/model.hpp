@@ -13,8 +13,9 @@ namespace psocal {
 /// Sensor model as the sensor produces counts: N = Ka f + Da.
 template <typename Scalar>
 struct ForwardModel {
-  Mat3<Scalar> Ka = Mat3<Scalar>::Identity();  ///< Counts per g: scale on the diagonal, cross-axis off it.
-  Vec3<Scalar> Da = Vec3<Scalar>::Zero();      ///< Bias in counts.
+  Mat3<Scalar> Ka =
+      Mat3<Scalar>::Identity();  ///< Counts per g: scale on the diagonal, cross-axis off it.
+  Vec3<Scalar> Da = Vec3<Scalar>::Zero();  ///< Bias in counts.
 };
 
 /// Calibration as applied to counts: f = K N - f0.

@@ -15,18 +15,18 @@ namespace psocal {
 
 template <typename Scalar>
 struct NewtonConfig {
-  std::uint32_t max_iterations = 50;  ///< Iteration budget, >= 1.
+  std::uint32_t max_iterations = 50;                                    ///< Iteration budget, >= 1.
   Scalar tolerance = Eigen::NumTraits<Scalar>::epsilon() * Scalar(64);  ///< On max_j |F_j|, g^2.
 };
 
 template <typename Scalar>
 struct NewtonResult {
   Status status = Status::kNotConverged;  ///< kOk when max_j |F_j| <= tolerance.
-  NormalisedModel<Scalar> model{};  ///< Last iterate (not canonical).
-  Scalar cost = Scalar(0);          ///< Eq. (7) at the last iterate.
-  std::uint32_t iterations = 0;     ///< Newton steps taken.
-  std::uint32_t evaluations = 0;    ///< Evaluations of the twelve equations and their Jacobian.
-  int jacobian_rank = 0;            ///< Smallest numerical rank of J met on the way.
+  NormalisedModel<Scalar> model{};        ///< Last iterate (not canonical).
+  Scalar cost = Scalar(0);                ///< Eq. (7) at the last iterate.
+  std::uint32_t iterations = 0;           ///< Newton steps taken.
+  std::uint32_t evaluations = 0;  ///< Evaluations of the twelve equations and their Jacobian.
+  int jacobian_rank = 0;          ///< Smallest numerical rank of J met on the way.
 };
 
 /// Runs the baseline. kTooFewPoses below 12 poses, kInvalidArgument above 12 (the method

@@ -74,8 +74,8 @@ class OutlierSearch {
   AlgebraicVector<Scalar> x_ = AlgebraicVector<Scalar>::Zero();
   Scalar penalty_ = Scalar(0);
   std::array<AlgebraicVector<Scalar>, kMaxPoses> z_{};  // R^-T a_j
-  std::array<Scalar, kMaxPoses> e_{};                    // 1 - a_j^T x
-  std::array<Scalar, kMaxPoses> free_{};                 // 1 - h_jj = 1 - |z_j|^2
+  std::array<Scalar, kMaxPoses> e_{};                   // 1 - a_j^T x
+  std::array<Scalar, kMaxPoses> free_{};                // 1 - h_jj = 1 - |z_j|^2
   std::size_t next_ = 0;
   Stage stage_ = Stage::kDone;
   std::uint32_t best_set_ = 0;

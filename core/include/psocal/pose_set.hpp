@@ -18,7 +18,7 @@ struct PoseSetTuning {
   Scalar min_separation_deg = Scalar(8);  ///< Poses closer than this are one pose, in (0, 90).
   Scalar coverage_deg = Scalar(20);       ///< A schedule pose is covered within this, (0, 90).
   std::uint32_t min_poses = 12;           ///< Sufficient needs this many, kMinPoses..kMaxPoses.
-  Scalar max_condition = Scalar(200);     ///< Sufficient needs the information this well conditioned.
+  Scalar max_condition = Scalar(200);  ///< Sufficient needs the information this well conditioned.
 };
 
 /// The pose set's whole configuration: the tuning, the sensor's nominal scale and zero, gravity.
@@ -120,8 +120,8 @@ class SufficiencyCheck {
 
  private:
   JacobiEigenvalues<Scalar, 9> jacobi_{};  // its matrix() is the information being summed
-  Span<Vec3<Scalar>> directions_{};         // the set's, while the information is summed
-  std::size_t summed_ = 0;                  // poses of directions_ in the information
+  Span<Vec3<Scalar>> directions_{};        // the set's, while the information is summed
+  std::size_t summed_ = 0;                 // poses of directions_ in the information
   Scalar gravity_ = Scalar(1);
   Scalar max_condition_ = Scalar(0);
   bool running_ = false;

@@ -12,10 +12,10 @@ namespace psocal {
 
 /// Reasons a calibration fails its checks (bit flags).
 enum QualityFailure : std::uint8_t {
-  kResidualTooHigh = 1u << 0,       ///< residual_rms_ug above max_residual_rms_ug.
-  kParameterOutOfBounds = 1u << 1,  ///< A canonical parameter outside the nominal tolerances.
-  kPoorlyConditioned = 1u << 2,     ///< Information condition above max_condition.
-  kTooFewPosesForQuality = 1u << 3, ///< Fewer poses than min_poses (no residual check left).
+  kResidualTooHigh = 1u << 0,        ///< residual_rms_ug above max_residual_rms_ug.
+  kParameterOutOfBounds = 1u << 1,   ///< A canonical parameter outside the nominal tolerances.
+  kPoorlyConditioned = 1u << 2,      ///< Information condition above max_condition.
+  kTooFewPosesForQuality = 1u << 3,  ///< Fewer poses than min_poses (no residual check left).
 };
 
 /// Name of one failure bit ("residual_too_high", ...); nullptr for a bit not defined.

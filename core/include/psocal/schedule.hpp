@@ -27,11 +27,18 @@ std::array<Vec3<Scalar>, kSchedulePoses> twelve_position_schedule() {
 
 /// What an operator is asked to do for schedule pose i (< kSchedulePoses), e.g. "z axis up".
 constexpr const char* schedule_pose_name(std::size_t i) {
-  constexpr const char* kNames[kSchedulePoses] = {
-      "z axis up",          "x axis up",          "z axis down",        "y axis down",
-      "x axis down",        "y axis up",          "x and y up at 45 deg", "y up, x down at 45 deg",
-      "x and z up at 45 deg", "z up, x down at 45 deg", "y and z up at 45 deg",
-      "z up, y down at 45 deg"};
+  constexpr const char* kNames[kSchedulePoses] = {"z axis up",
+                                                  "x axis up",
+                                                  "z axis down",
+                                                  "y axis down",
+                                                  "x axis down",
+                                                  "y axis up",
+                                                  "x and y up at 45 deg",
+                                                  "y up, x down at 45 deg",
+                                                  "x and z up at 45 deg",
+                                                  "z up, x down at 45 deg",
+                                                  "y and z up at 45 deg",
+                                                  "z up, y down at 45 deg"};
   return i < kSchedulePoses ? kNames[i] : "unknown pose";
 }
 

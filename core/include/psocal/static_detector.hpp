@@ -43,17 +43,17 @@ template <typename Scalar>
 struct PoseObservation {
   Vec3<Scalar> mean = Vec3<Scalar>::Zero();            ///< Counts per second (or counts).
   Vec3<Scalar> standard_error = Vec3<Scalar>::Zero();  ///< Of the mean, same unit.
-  Scalar duration_s = Scalar(0);  ///< Summed gate intervals of the samples averaged.
-  std::uint32_t samples = 0;      ///< Samples averaged.
+  Scalar duration_s = Scalar(0);     ///< Summed gate intervals of the samples averaged.
+  std::uint32_t samples = 0;         ///< Samples averaged.
   std::uint32_t first_sequence = 0;  ///< Sequence number of the first sample averaged.
 };
 
 /// What one push() found.
 enum class DetectorEvent : std::uint8_t {
-  kNone,       ///< Nothing to report.
-  kPose,       ///< A static interval ended; pose() holds it.
-  kGap,        ///< A sequence gap ended (or restarted) the window; no pose.
-  kRejected,   ///< The sample was invalid (zero interval, overflowing rate); nothing changed.
+  kNone,      ///< Nothing to report.
+  kPose,      ///< A static interval ended; pose() holds it.
+  kGap,       ///< A sequence gap ended (or restarted) the window; no pose.
+  kRejected,  ///< The sample was invalid (zero interval, overflowing rate); nothing changed.
 };
 
 template <typename Scalar>
@@ -95,7 +95,7 @@ class StaticDetector {
 
   DetectorConfig<Scalar> config_{};
   std::array<Entry, kMaxDetectorWindow> ring_{};
-  std::uint32_t head_ = 0;   // index of the oldest entry
+  std::uint32_t head_ = 0;  // index of the oldest entry
   std::uint32_t filled_ = 0;
   bool have_sequence_ = false;
   std::uint32_t last_sequence_ = 0;

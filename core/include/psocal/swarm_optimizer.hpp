@@ -36,11 +36,11 @@ struct SwarmConfig {
   Scalar inertia_start = Scalar(0.9);  ///< w at the first iteration (global search), in (0, 1).
   Scalar inertia_end = Scalar(0.4);    ///< w from schedule_iterations on (local search), (0, 1).
   std::uint32_t schedule_iterations = 60;  ///< Iterations over which w falls linearly; >= 1.
-  Scalar c1 = Scalar(1.3);  ///< Eq. (8) weight of the pull to the global best, >= 0.
+  Scalar c1 = Scalar(1.3);                 ///< Eq. (8) weight of the pull to the global best, >= 0.
   Scalar c2 = Scalar(1.3);  ///< Eq. (8) weight of the pull to the particle's own best, >= 0.
-  Scalar velocity_clamp = Scalar(0.25);  ///< vmax as a fraction of each box side, in (0, 1].
-  std::uint32_t max_iterations = 60;     ///< Iteration budget, >= 1.
-  Scalar cost_tolerance = Scalar(0);     ///< Stop once the best cost is at or below this.
+  Scalar velocity_clamp = Scalar(0.25);      ///< vmax as a fraction of each box side, in (0, 1].
+  std::uint32_t max_iterations = 60;         ///< Iteration budget, >= 1.
+  Scalar cost_tolerance = Scalar(0);         ///< Stop once the best cost is at or below this.
   std::uint32_t stagnation_iterations = 20;  ///< Stop after this many iterations without ...
   Scalar stagnation_improvement = Scalar(1e-3);  ///< ... a relative best-cost drop above this.
 };
@@ -102,14 +102,14 @@ class SwarmOptimizerBase {
 
  protected:
   struct Storage {
-    Scalar* position;   // size x capacity
-    Scalar* velocity;   // size x capacity
-    Scalar* personal;   // size x capacity: each particle's best
+    Scalar* position;       // size x capacity
+    Scalar* velocity;       // size x capacity
+    Scalar* personal;       // size x capacity: each particle's best
     Scalar* personal_cost;  // size
-    Scalar* best;       // capacity
-    Scalar* lower;      // capacity
-    Scalar* upper;      // capacity
-    Scalar* vmax;       // capacity
+    Scalar* best;           // capacity
+    Scalar* lower;          // capacity
+    Scalar* upper;          // capacity
+    Scalar* vmax;           // capacity
   };
   SwarmOptimizerBase(const Storage& storage, int capacity, int size);
   ~SwarmOptimizerBase() = default;

@@ -20,10 +20,10 @@ constexpr std::size_t kMaxThermalPoints = 32;  ///< Calibrations one fit takes a
 /// One calibration made at one temperature.
 template <typename Scalar>
 struct ThermalPoint {
-  Scalar temperature_c = 0;                  ///< Mid-point of the record's range.
-  Scalar value[kThermalParameters] = {};     ///< The canonical parameters.
-  Scalar sigma[kThermalParameters] = {};     ///< Their 1-sigma, > 0 (the weights: see
-                                             ///< ThermalWeighting).
+  Scalar temperature_c = 0;               ///< Mid-point of the record's range.
+  Scalar value[kThermalParameters] = {};  ///< The canonical parameters.
+  Scalar sigma[kThermalParameters] = {};  ///< Their 1-sigma, > 0 (the weights: see
+                                          ///< ThermalWeighting).
 };
 
 /// How each parameter's order is chosen.
@@ -48,7 +48,7 @@ enum class ThermalWeighting : std::uint8_t {
 
 template <typename Scalar>
 struct ThermalFitConfig {
-  Scalar reference_c = Scalar(25);  ///< Tref of the polynomials.
+  Scalar reference_c = Scalar(25);   ///< Tref of the polynomials.
   int max_order = kMaxThermalOrder;  ///< 0..3.
   OrderCriterion criterion = OrderCriterion::kHeldOut;
   ThermalWeighting weighting = ThermalWeighting::kPooled;
@@ -69,9 +69,9 @@ struct ThermalModel {
 template <typename Scalar>
 struct ThermalEvaluation {
   Scalar value[kThermalParameters] = {};
-  Scalar applied_c = 0;   ///< The temperature used: `t_c` clipped to [min_c, max_c].
-  bool outside = false;   ///< `t_c` lay outside the range (or was NaN: then applied at Tref
-                          ///< clipped into the range).
+  Scalar applied_c = 0;  ///< The temperature used: `t_c` clipped to [min_c, max_c].
+  bool outside = false;  ///< `t_c` lay outside the range (or was NaN: then applied at Tref
+                         ///< clipped into the range).
 };
 
 /// Fits `model` to `count` points. kTooFewPoses for none; kCapacityExceeded above
@@ -94,8 +94,7 @@ class ThermalFitData {
   virtual Scalar temperature(std::size_t i) const = 0;
   /// Parameter `parameter`'s chosen order and its coefficients of (T - Tref)^k, zero above
   /// the order: ThermalModel::order and ::coefficient of the one-shot fit.
-  virtual void put(int parameter, int order,
-                   const Scalar (&coefficient)[kMaxThermalOrder + 1]) = 0;
+  virtual void put(int parameter, int order, const Scalar (&coefficient)[kMaxThermalOrder + 1]) = 0;
 
  protected:
   ~ThermalFitData() = default;
@@ -114,10 +113,10 @@ class ThermalFit {
   /// (kTooFewPoses, kCapacityExceeded, kInvalidArgument), at once; the points' statuses come
   /// from step().
   Status begin(std::size_t count, const ThermalFitConfig<Scalar>& config);
-  /// One slice of the fit of `data`'s points: kBusy while it runs; kOk when every parameter has been put() (the
-  /// range and count then read from min_c(), max_c(), count()); fit_thermal_model()'s status
-  /// on a refused point or a failed fit (what was put() is then no model); kBadState when no
-  /// fit runs.
+  /// One slice of the fit of `data`'s points: kBusy while it runs; kOk when every parameter has
+  /// been put() (the range and count then read from min_c(), max_c(), count());
+  /// fit_thermal_model()'s status on a refused point or a failed fit (what was put() is then no
+  /// model); kBadState when no fit runs.
   Status step(ThermalFitData<Scalar>& data);
   /// Stops the fit; nothing more is read or put.
   void abort() { phase_ = Phase::kIdle; }

@@ -12,9 +12,9 @@ namespace psocal::firmware {
 
 using protocol::AckCode;
 using protocol::Opcode;
-using protocol::UnitState;
 using protocol::to_hal;
 using protocol::to_protocol;
+using protocol::UnitState;
 
 namespace {
 
@@ -201,9 +201,8 @@ void Application<Scalar>::poll() {
 
 template <typename Scalar>
 bool Application<Scalar>::model_job(StoreJob job) {
-  return job == StoreJob::kRefit || job == StoreJob::kEraseModel ||
-         job == StoreJob::kExtendModel || job == StoreJob::kModelThenRecord ||
-         job == StoreJob::kModelThenRevert;
+  return job == StoreJob::kRefit || job == StoreJob::kEraseModel || job == StoreJob::kExtendModel ||
+         job == StoreJob::kModelThenRecord || job == StoreJob::kModelThenRevert;
 }
 
 template <typename Scalar>
@@ -363,9 +362,7 @@ AckCode Application<Scalar>::execute(const protocol::CommandFrame& c, bool autho
   switch (c.opcode) {
     case Opcode::kStartCalibration: return start_calibration(c, authorised);
     case Opcode::kAbort: return abort_calibration(authorised);
-    case Opcode::kStatusRequest:
-      send_status();
-      return AckCode::kOk;
+    case Opcode::kStatusRequest: send_status(); return AckCode::kOk;
     case Opcode::kReadParameters: return read_parameters(c);
     case Opcode::kCommit: return commit_command(authorised);
     case Opcode::kRevert:
@@ -376,8 +373,7 @@ AckCode Application<Scalar>::execute(const protocol::CommandFrame& c, bool autho
 }
 
 template <typename Scalar>
-AckCode Application<Scalar>::start_calibration(const protocol::CommandFrame& c,
-                                               bool authorised) {
+AckCode Application<Scalar>::start_calibration(const protocol::CommandFrame& c, bool authorised) {
   if ((c.arg[0] & ~protocol::kStartAutoCommit) != 0) return AckCode::kBadArgument;
   if (collecting_solving_or_storing()) return AckCode::kBusy;
   const bool auto_requested = (c.arg[0] & protocol::kStartAutoCommit) != 0;
@@ -732,8 +728,8 @@ AckCode Application<Scalar>::commit(const CalibrationRecord& record) {
   if (point_of(record, point) && model_readable()) {
     // A model whose records are gone (a factory reset torn between the records' erase and
     // the model's) is no history of this unit's records: the first model replaces it.
-    const bool orphan = thermal_.has_active() && store_.known() && !store_.has_active() &&
-                        !store_.has_previous();
+    const bool orphan =
+        thermal_.has_active() && store_.known() && !store_.has_active() && !store_.has_previous();
     if (!thermal_.has_active() || orphan) {
       model_change_ = protocol::ModelChange::kCreated;
       // Tref is the committed calibration's temperature; the record it replaces is a second

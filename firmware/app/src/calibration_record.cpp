@@ -30,10 +30,10 @@ constexpr float kMinRecordTemperatureC = -80.0f, kMaxRecordTemperatureC = 200.0f
 
 std::uint32_t crc32(const std::uint8_t* data, std::size_t length) {
   // Nibble table: 64 bytes of flash instead of 1 KiB, two lookups per byte.
-  static constexpr std::uint32_t kTable[16] = {
-      0x00000000u, 0x1DB71064u, 0x3B6E20C8u, 0x26D930ACu, 0x76DC4190u, 0x6B6B51F4u,
-      0x4DB26158u, 0x5005713Cu, 0xEDB88320u, 0xF00F9344u, 0xD6D6A3E8u, 0xCB61B38Cu,
-      0x9B64C2B0u, 0x86D3D2D4u, 0xA00AE278u, 0xBDBDF21Cu};
+  static constexpr std::uint32_t kTable[16] = {0x00000000u, 0x1DB71064u, 0x3B6E20C8u, 0x26D930ACu,
+                                               0x76DC4190u, 0x6B6B51F4u, 0x4DB26158u, 0x5005713Cu,
+                                               0xEDB88320u, 0xF00F9344u, 0xD6D6A3E8u, 0xCB61B38Cu,
+                                               0x9B64C2B0u, 0x86D3D2D4u, 0xA00AE278u, 0xBDBDF21Cu};
   std::uint32_t crc = 0xFFFFFFFFu;
   for (std::size_t i = 0; i < length; ++i) {
     crc ^= data[i];
@@ -45,7 +45,8 @@ std::uint32_t crc32(const std::uint8_t* data, std::size_t length) {
 
 void serialise(const CalibrationRecord& r, std::uint8_t (&out)[kRecordSize]) {
   std::memset(out, 0, kRecordSize);
-  put_header(out, kRecordMagic, kRecordVersion, static_cast<std::uint16_t>(kRecordSize), r.write_counter);
+  put_header(out, kRecordMagic, kRecordVersion, static_cast<std::uint16_t>(kRecordSize),
+             r.write_counter);
   for (std::size_t i = 0; i < 6; ++i) {
     put_f64(out + kKaAt + 8 * i, r.Ka[i]);
     put_f32(out + kSigmaKaAt + 4 * i, r.sigma_Ka[i]);

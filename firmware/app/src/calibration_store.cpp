@@ -118,9 +118,7 @@ Status CalibrationStore::step() {
       previous_slot_ = active_slot_;
       active_slot_ = slot;
       break;
-    case Operation::kRevert:
-      records_[slot] = writing_;
-      break;
+    case Operation::kRevert: records_[slot] = writing_; break;
     case Operation::kErase:
       if (active_slot_ == slot) active_slot_ = -1;
       if (previous_slot_ == slot) previous_slot_ = -1;

@@ -70,12 +70,12 @@ bool within_nominal(const CalibrationRecord& r, const NominalSensor<Scalar>& n) 
   return inside;
 }
 
-#define PSOCAL_RECORD_MODEL(Scalar)                                                        \
-  template CalibrationRecord record_of(const CalibrationResult<Scalar>&,                   \
+#define PSOCAL_RECORD_MODEL(Scalar)                                                            \
+  template CalibrationRecord record_of(const CalibrationResult<Scalar>&,                       \
                                        const QualityReport<Scalar>&, const TemperatureRange&); \
-  template ForwardModel<Scalar> forward_of<Scalar>(const double (&)[kThermalParameters]);  \
-  template ForwardModel<Scalar> forward_of<Scalar>(const CalibrationRecord&);              \
-  template Status inverse_of(const CalibrationRecord&, InverseModel<Scalar>&);             \
+  template ForwardModel<Scalar> forward_of<Scalar>(const double(&)[kThermalParameters]);       \
+  template ForwardModel<Scalar> forward_of<Scalar>(const CalibrationRecord&);                  \
+  template Status inverse_of(const CalibrationRecord&, InverseModel<Scalar>&);                 \
   template bool within_nominal(const CalibrationRecord&, const NominalSensor<Scalar>&);
 PSOCAL_RECORD_MODEL(float)
 PSOCAL_RECORD_MODEL(double)

@@ -10,7 +10,8 @@ constexpr bool same_value(A a, B b) {
 static_assert(same_value(hal::TemperatureStatus::kOk, protocol::TemperatureState::kOk) &&
                   same_value(hal::TemperatureStatus::kUnavailable,
                              protocol::TemperatureState::kUnavailable) &&
-                  same_value(hal::TemperatureStatus::kIoError, protocol::TemperatureState::kIoError) &&
+                  same_value(hal::TemperatureStatus::kIoError,
+                             protocol::TemperatureState::kIoError) &&
                   same_value(hal::TemperatureStatus::kOutOfRange,
                              protocol::TemperatureState::kOutOfRange),
               "the HAL's temperature status and the frame's state must agree");

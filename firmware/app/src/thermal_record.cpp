@@ -55,7 +55,8 @@ ThermalFault check(const ThermalRecord& r) {
   }
   bool finite = std::isfinite(m.reference_c) && std::isfinite(m.min_c) && std::isfinite(m.max_c);
   for (int p = 0; p < kThermalParameters; ++p) {
-    for (int k = 0; k <= kMaxThermalOrder; ++k) finite = finite && std::isfinite(m.coefficient[p][k]);
+    for (int k = 0; k <= kMaxThermalOrder; ++k)
+      finite = finite && std::isfinite(m.coefficient[p][k]);
   }
   for (std::size_t i = 0; i < r.count; ++i) {
     finite = finite && std::isfinite(r.points[i].temperature_c);
@@ -121,10 +122,12 @@ void serialise(const ThermalRecord& r, std::uint8_t (&out)[kThermalRecordSize]) 
 
 void serialise_fields(const ThermalRecord& r, std::uint8_t (&out)[kThermalRecordSize]) {
   std::memset(out, 0, kThermalRecordSize);
-  put_header(out, kThermalMagic, kThermalVersion, static_cast<std::uint16_t>(kThermalRecordSize), r.write_counter);
+  put_header(out, kThermalMagic, kThermalVersion, static_cast<std::uint16_t>(kThermalRecordSize),
+             r.write_counter);
   out[kCountAt] = r.count;
   out[kModelPointsAt] = r.model.points;
-  for (int p = 0; p < kThermalParameters; ++p) out[kOrderAt + static_cast<std::size_t>(p)] = r.model.order[p];
+  for (int p = 0; p < kThermalParameters; ++p)
+    out[kOrderAt + static_cast<std::size_t>(p)] = r.model.order[p];
   put_f64(out + kReferenceAt, r.model.reference_c);
   put_f64(out + kMinAt, r.model.min_c);
   put_f64(out + kMaxAt, r.model.max_c);
@@ -149,7 +152,8 @@ void read_fields(const std::uint8_t (&in)[kThermalRecordSize], ThermalRecord& ou
   r.write_counter = get_u32(in + kCounterAt);
   r.count = in[kCountAt];
   r.model.points = in[kModelPointsAt];
-  for (int p = 0; p < kThermalParameters; ++p) r.model.order[p] = in[kOrderAt + static_cast<std::size_t>(p)];
+  for (int p = 0; p < kThermalParameters; ++p)
+    r.model.order[p] = in[kOrderAt + static_cast<std::size_t>(p)];
   r.model.reference_c = get_f64(in + kReferenceAt);
   r.model.min_c = get_f64(in + kMinAt);
   r.model.max_c = get_f64(in + kMaxAt);
@@ -182,8 +186,7 @@ Status deserialise(const std::uint8_t (&in)[kThermalRecordSize], ThermalRecord& 
   return Status::kOk;
 }
 
-Status refit(ThermalRecord& record, double reference_c, OrderCriterion criterion,
-             int max_order) {
+Status refit(ThermalRecord& record, double reference_c, OrderCriterion criterion, int max_order) {
   if (record.count == 0) return Status::kTooFewPoses;
   if (record.count > kThermalRecordPoints) return Status::kCapacityExceeded;
   ThermalPoint<double> points[kThermalRecordPoints];

@@ -12,7 +12,9 @@ namespace {
 class RecordBytes final : public ThermalFitData<double> {
  public:
   explicit RecordBytes(std::uint8_t (&bytes)[kThermalRecordSize]) : bytes_(bytes) {}
-  ThermalPoint<double> point(std::size_t i) const override { return fit_point(point_in(bytes_, i)); }
+  ThermalPoint<double> point(std::size_t i) const override {
+    return fit_point(point_in(bytes_, i));
+  }
   double temperature(std::size_t i) const override { return temperature_in(bytes_, i); }
   void put(int parameter, int order, const double (&coefficient)[kMaxThermalOrder + 1]) override {
     put_parameter(bytes_, parameter, order, coefficient);
@@ -26,7 +28,8 @@ class RecordBytes final : public ThermalFitData<double> {
 
 Status ThermalStore::load() {
   if (busy()) return Status::kBusy;
-  if (storage_ == nullptr || storage_->slot_size() < kThermalRecordSize) return Status::kStorageFailed;
+  if (storage_ == nullptr || storage_->slot_size() < kThermalRecordSize)
+    return Status::kStorageFailed;
   // First pass: which slots hold a valid model and their counters; the second decodes the
   // newest. Nothing changes until both passes succeed.
   bool valid[hal::kStorageSlots] = {false, false};
@@ -151,7 +154,8 @@ bool ThermalStore::reads_back(int slot) {
   // Read back into the write's own buffer (no second 1.2 KiB copy): an erase must read
   // erased, a store must read a record that passes every check with the CRC written; its
   // model becomes active_, and bytes_ then holds the active slot's bytes again.
-  if (storage_->read(static_cast<std::size_t>(slot), bytes_, kThermalRecordSize) != hal::Result::kOk) {
+  if (storage_->read(static_cast<std::size_t>(slot), bytes_, kThermalRecordSize) !=
+      hal::Result::kOk) {
     return false;
   }
   if (operation_ == Operation::kErase) return layout::erased(bytes_, kThermalRecordSize);

@@ -118,8 +118,7 @@ std::optional<protocol::AckFrame> HostClient::ack(std::uint8_t tag) const {
 }
 
 std::optional<protocol::AckFrame> HostClient::wait_ack(AnswerWait& wait, std::uint8_t tag,
-                                                       protocol::Opcode opcode,
-                                                       const char* what) {
+                                                       protocol::Opcode opcode, const char* what) {
   const auto answered = [&] {
     const auto a = ack(tag);
     return a && a->opcode == opcode;
@@ -143,8 +142,8 @@ AuthOutcome HostClient::authorise(AnswerWait& wait, protocol::Opcode opcode, std
   if (opcode == protocol::Opcode::kCommit && !results_.subject(request.subject)) {
     return {AuthStep::kNoResultToBind, {}};
   }
-  const std::uint8_t tag = send(protocol::Opcode::kAuthChallenge,
-                                {static_cast<std::uint8_t>(opcode), arg0, 0, 0, 0, 0});
+  const std::uint8_t tag =
+      send(protocol::Opcode::kAuthChallenge, {static_cast<std::uint8_t>(opcode), arg0, 0, 0, 0, 0});
   const auto granted = wait_ack(wait, tag, protocol::Opcode::kAuthChallenge, "the challenge's ack");
   if (!granted) return {AuthStep::kChallengeUnanswered, {}};
   if (granted->code != protocol::AckCode::kOk) return {AuthStep::kChallengeRefused, *granted};

@@ -114,11 +114,11 @@ protocol::StatusFrame final_status(Session& session, const protocol::StatusFrame
 
 int report(const Options& o, const protocol::StatusFrame& status, const host::ResultSet& results) {
   const bool have_results = results.complete();
-  const bool pass = have_results &&
-                    results.items[static_cast<std::size_t>(protocol::ResultItem::kQuality)]
-                            ->verdict == 0 &&
-                    (status.state == UnitState::kAwaitingCommit ||
-                     (status.flags & protocol::kFlagCalibrationValid));
+  const bool pass =
+      have_results &&
+      results.items[static_cast<std::size_t>(protocol::ResultItem::kQuality)]->verdict == 0 &&
+      (status.state == UnitState::kAwaitingCommit ||
+       (status.flags & protocol::kFlagCalibrationValid));
   json out{{"state", protocol::to_string(status.state)},
            {"last_error", to_string(static_cast<Status>(status.last_error))},
            {"flags", flags_text(status.flags)},
@@ -130,9 +130,9 @@ int report(const Options& o, const protocol::StatusFrame& status, const host::Re
     std::printf("calibration ended: %s, last error %s\n", protocol::to_string(status.state),
                 out["last_error"].get<std::string>().c_str());
     if (have_results) print_results(out["result"]);
-    std::printf("verdict: %s%s\n", pass ? "pass" : "FAIL",
-                status.state == UnitState::kAwaitingCommit ? " (awaiting commit: psocalctl commit)"
-                                                           : "");
+    std::printf(
+        "verdict: %s%s\n", pass ? "pass" : "FAIL",
+        status.state == UnitState::kAwaitingCommit ? " (awaiting commit: psocalctl commit)" : "");
   }
   return pass ? kExitOk : kExitCalibrationFailed;
 }
@@ -147,8 +147,9 @@ int cmd_calibrate(Session& session, const Options& o, bool auto_commit, double s
   const bool ended = follow(session, progress, status);
   if (!o.json_output) std::fprintf(stderr, "\n");
   if (!ended) {
-    report_error(o, stop_requested() ? "interrupted"
-                                     : "calibration stalled (no progress, unit or front-end silent)",
+    report_error(o,
+                 stop_requested() ? "interrupted"
+                                  : "calibration stalled (no progress, unit or front-end silent)",
                  kExitTimeout);
     return kExitTimeout;
   }

@@ -24,7 +24,6 @@ using nlohmann::json;
 using protocol::AckCode;
 using protocol::Opcode;
 
-
 double now_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
@@ -50,9 +49,7 @@ struct UnitProgress {
     return client.results().items;
   }
   bool results_complete() const { return ack && client.results().complete(); }
-  bool finished() const {
-    return stalled || (ack && ack->code != AckCode::kOk) || done_s > 0;
-  }
+  bool finished() const { return stalled || (ack && ack->code != AckCode::kOk) || done_s > 0; }
   bool passed() const {
     const auto& q = results()[static_cast<std::size_t>(protocol::ResultItem::kQuality)];
     return results_complete() && q && q->verdict == 0;
@@ -228,9 +225,9 @@ int run_fleet(const FleetOptions& o) {
     print_unit(*u, o);
   }
   const hal::CanErrors& e = link->errors();
-  const json total{{"units", o.nodes.size()},           {"passed", passed},
-                   {"seconds", now_s() - t0},           {"lost_in_kernel", link->counters().lost_in_kernel},
-                   {"dropped", e.dropped},              {"exit_code", rc}};
+  const json total{{"units", o.nodes.size()}, {"passed", passed},
+                   {"seconds", now_s() - t0}, {"lost_in_kernel", link->counters().lost_in_kernel},
+                   {"dropped", e.dropped},    {"exit_code", rc}};
   if (o.json_output) {
     std::cout << json{{"summary", total}}.dump() << "\n";
   } else {

@@ -49,39 +49,48 @@ struct CommandLine {
 void add_common_options(CLI::App& cli, Options& o) {
   cli.require_subcommand(1);
   cli.add_option("-i,--interface", o.interface, "CAN interface")->capture_default_str();
-  cli.add_option("-n,--node", o.node, "unit node id")->check(CLI::Range(0, 15))->capture_default_str();
+  cli.add_option("-n,--node", o.node, "unit node id")
+      ->check(CLI::Range(0, 15))
+      ->capture_default_str();
   cli.add_flag("--json", o.json_output, "machine-readable output, one JSON document per line");
   cli.add_option("--timeout", o.timeout_s, "seconds to wait for each answer")
-      ->check(CLI::Range(0.0, kMaxSeconds))->capture_default_str();
-  cli.add_option("--unit-id", o.unit_id, "the unit's configured unit_id, covered by every "
-                                         "authorisation")->capture_default_str();
+      ->check(CLI::Range(0.0, kMaxSeconds))
+      ->capture_default_str();
+  cli.add_option("--unit-id", o.unit_id,
+                 "the unit's configured unit_id, covered by every "
+                 "authorisation")
+      ->capture_default_str();
 }
 
 void add_unit_commands(CLI::App& cli, CommandLine& c) {
   const auto seconds_range = CLI::Range(0.0, kMaxSeconds);
-  c.status = cli.add_subcommand("status", "state, flags, poses and last error, and the "
-                                          "temperature with the calibration's range");
+  c.status = cli.add_subcommand("status",
+                                "state, flags, poses and last error, and the "
+                                "temperature with the calibration's range");
   c.status->add_flag("--temperature", c.o.wait_temperature,
                      "wait up to 1.5 s for the unit's temperature frame (sent once a second)");
   c.params = cli.add_subcommand("params", "the active calibration with its uncertainties");
   c.calibrate = cli.add_subcommand("calibrate", "run a guided calibration to its result");
   c.calibrate->add_option("--key-file", c.key_file, "device key (hex) to authorise the start");
-  c.calibrate->add_flag("--auto-commit", c.auto_commit, "store a passing result without a commit "
-                                                        "(needs --key-file or the interlock)");
+  c.calibrate->add_flag("--auto-commit", c.auto_commit,
+                        "store a passing result without a commit "
+                        "(needs --key-file or the interlock)");
   c.calibrate->add_option("--stall", c.stall_s, "give up after this many seconds without progress")
       ->check(seconds_range)
       ->capture_default_str();
   c.commit = cli.add_subcommand("commit", "store the result awaiting commit");
-  c.commit->add_option("--key-file", c.key_file, "device key (hex) for challenge-response; "
-                                                 "without it the service interlock must be set");
+  c.commit->add_option("--key-file", c.key_file,
+                       "device key (hex) for challenge-response; "
+                       "without it the service interlock must be set");
   c.revert = cli.add_subcommand("revert", "make the previous stored calibration active");
   c.revert->add_option("--key-file", c.key_file, "device key (hex) for challenge-response");
   c.reset = cli.add_subcommand("factory-reset", "erase the stored calibrations");
   c.reset->add_option("--key-file", c.key_file, "device key (hex) for challenge-response");
   c.abort_cmd = cli.add_subcommand("abort", "abort a running calibration");
-  c.abort_cmd->add_option("--key-file", c.key_file, "device key (hex): needed to discard a "
-                                                    "pending result or the power-up "
-                                                    "self-calibration");
+  c.abort_cmd->add_option("--key-file", c.key_file,
+                          "device key (hex): needed to discard a "
+                          "pending result or the power-up "
+                          "self-calibration");
 }
 
 void add_traffic_commands(CLI::App& cli, CommandLine& c) {
@@ -95,8 +104,10 @@ void add_traffic_commands(CLI::App& cli, CommandLine& c) {
   c.fleet->add_option("--nodes", c.fleet_nodes, "units, e.g. 0-15 or 1,4,7")->required();
   c.fleet->add_flag("--auto-commit", c.fleet_options.auto_commit,
                     "each unit stores a passing result");
-  c.fleet->add_option("--stall", c.fleet_options.stall_s, "give up on a unit after this many "
-                                                          "seconds without progress")
+  c.fleet
+      ->add_option("--stall", c.fleet_options.stall_s,
+                   "give up on a unit after this many "
+                   "seconds without progress")
       ->check(seconds_range)
       ->capture_default_str();
 }

@@ -68,7 +68,7 @@ json results_json(const host::ResultSet& results) {
   json parameters = json::object();
   for (std::size_t i = 0; i < 9; ++i) {
     parameters[protocol::to_string(item(i).item)] = {{"value", item(i).value},
-                                                    {"sigma", item(i).sigma}};
+                                                     {"sigma", item(i).sigma}};
   }
   const auto& q = item(9);
   const auto& c = item(10);
@@ -88,12 +88,9 @@ json results_json(const host::ResultSet& results) {
     certificate["rejected_beyond_16"] = (c.certificate_flags & protocol::kRejectedBeyond16) != 0;
     certificate["ambiguous"] = (c.certificate_flags & protocol::kAmbiguous) != 0;
   }
-  return {{"parameters", parameters},
-          {"residual_rms_ug", q.value},
-          {"poses", q.poses},
-          {"verdict", verdict_text(q.verdict)},
-          {"pass", q.verdict == 0},
-          {"certificate", certificate}};
+  return {{"parameters", parameters}, {"residual_rms_ug", q.value},
+          {"poses", q.poses},         {"verdict", verdict_text(q.verdict)},
+          {"pass", q.verdict == 0},   {"certificate", certificate}};
 }
 
 // One case per frame function, in one switch so that a new function shows in one place.
@@ -164,11 +161,12 @@ void print_results(const json& r) {
     std::printf("  certificate: none (a stored calibration keeps no certificate)\n");
     return;
   }
-  std::printf("  certificate: %s; any better fit lies within %.2f sigma; gap to the lower bound "
-              "%.1e%s\n",
-              c["certified"].get<bool>() ? "global optimum certified" : "NOT certified",
-              c["region_sigma"].get<double>(), c["relative_gap"].get<double>(),
-              c["swarm_ran"].get<bool>() ? "; swarm searched" : "");
+  std::printf(
+      "  certificate: %s; any better fit lies within %.2f sigma; gap to the lower bound "
+      "%.1e%s\n",
+      c["certified"].get<bool>() ? "global optimum certified" : "NOT certified",
+      c["region_sigma"].get<double>(), c["relative_gap"].get<double>(),
+      c["swarm_ran"].get<bool>() ? "; swarm searched" : "");
   if (c["robust_fit"].get<bool>()) {
     std::string poses;
     for (const auto& j : c["rejected_poses"]) poses += " " + std::to_string(j.get<int>());
@@ -209,9 +207,8 @@ void draw_progress(const protocol::StatusFrame& s) {
   const int width = 30;
   const int filled = s.progress * width / 100;
   std::fprintf(stderr, "\r[%.*s%.*s] %3u%% %-15s poses %2u", filled,
-               "##############################", width - filled,
-               "                              ", s.progress, protocol::to_string(s.state),
-               s.poses_accepted);
+               "##############################", width - filled, "                              ",
+               s.progress, protocol::to_string(s.state), s.poses_accepted);
   std::fflush(stderr);
 }
 

@@ -44,7 +44,8 @@ void report_error(const Options& o, const std::string& message, int code) {
 
 int refused(const Options& o, const char* what, const protocol::AckFrame& ack) {
   std::string message = std::string(what) + " refused: " + protocol::to_string(ack.code);
-  if (ack.detail != 0) message += std::string(" (") + to_string(static_cast<Status>(ack.detail)) + ")";
+  if (ack.detail != 0)
+    message += std::string(" (") + to_string(static_cast<Status>(ack.detail)) + ")";
   report_error(o, message, kExitRefused);
   return kExitRefused;
 }

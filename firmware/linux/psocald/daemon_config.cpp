@@ -32,7 +32,8 @@ struct Section {
 template <typename T>
 void check_range(const Section& section, const char* key, const json& value) {
   if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
-    if (!value.is_number_integer()) throw std::runtime_error(section.key(key) + ": need an integer");
+    if (!value.is_number_integer())
+      throw std::runtime_error(section.key(key) + ": need an integer");
     const bool fits = std::is_unsigned_v<T>
                           ? value.is_number_unsigned() &&
                                 value.get<std::uint64_t>() <= std::numeric_limits<T>::max()
@@ -219,12 +220,8 @@ struct SectionEntry {
   SectionReader read;
 };
 constexpr SectionEntry kSections[] = {
-    {"gpio", read_gpio},
-    {"pulses", read_pulses},
-    {"temperature", read_temperature},
-    {"sensor", read_sensor},
-    {"thresholds", read_thresholds},
-    {"calibration", read_calibration},
+    {"gpio", read_gpio},     {"pulses", read_pulses},         {"temperature", read_temperature},
+    {"sensor", read_sensor}, {"thresholds", read_thresholds}, {"calibration", read_calibration},
     {"auth", read_auth},
 };
 
@@ -258,8 +255,8 @@ bool load_daemon_config(const std::string& path, DaemonConfig& out, std::string&
   return true;
 }
 
-bool key_file_path(const std::string& configured, const char* credentials_dir,
-                   std::string& path, std::string& error) {
+bool key_file_path(const std::string& configured, const char* credentials_dir, std::string& path,
+                   std::string& error) {
   static const std::string kPrefix = "credential:";
   if (configured.compare(0, kPrefix.size(), kPrefix) != 0) {
     path = configured;

@@ -22,7 +22,7 @@ struct DaemonConfig {
   bool use_gpio_pulses = false;  ///< Pulse source "gpio" rather than "can".
   hal::GpioPulseConfig gpio_pulses;
   hal::SysfsTemperatureConfig temperature;  ///< Empty path: no temperature sensor.
-  std::uint32_t poll_timeout_ms = 1;  ///< Longest sleep of the poll loop.
+  std::uint32_t poll_timeout_ms = 1;        ///< Longest sleep of the poll loop.
   firmware::AppConfig<double> app;
 };
 
@@ -32,7 +32,7 @@ bool load_daemon_config(const std::string& path, DaemonConfig& out, std::string&
 /// The key file's path: `configured` as it is, or for "credential:NAME" the file NAME in
 /// `credentials_dir` (systemd's $CREDENTIALS_DIRECTORY, from LoadCredential=). False with
 /// `error` when a credential is named but there is no directory, or NAME is not a plain name.
-bool key_file_path(const std::string& configured, const char* credentials_dir,
-                   std::string& path, std::string& error);
+bool key_file_path(const std::string& configured, const char* credentials_dir, std::string& path,
+                   std::string& error);
 
 }  // namespace psocal::linux_board

@@ -80,8 +80,8 @@ void log_counters(const firmware::AppCounters& c, const hal::SocketCanLink& can)
   log(kInfo,
       "counters: frames %u ignored %u commands %u nacks %u samples %u poses %u pulse_gaps %u "
       "pulse_overruns %u storage_failures %u",
-      c.frames_received, c.frames_ignored, c.commands, c.nacks, c.samples, c.poses,
-      c.pulse_gaps, c.pulse_overruns, c.storage_failures);
+      c.frames_received, c.frames_ignored, c.commands, c.nacks, c.samples, c.poses, c.pulse_gaps,
+      c.pulse_overruns, c.storage_failures);
   log(kInfo,
       "can: bus_off %u controller %u restarted %u retried %u dropped %u malformed %u "
       "link_down %u lost_in_kernel %u",
@@ -237,9 +237,9 @@ int serve(const DaemonConfig& config, firmware::Application<double>& app, Backen
   for (;;) {
     fds[1].events = linux_board::can_events(b.can->queued(), send_stalled);
     const bool busy = app.working();
-    const int ready = ::poll(fds.data(), fds.size(),
-                             linux_board::poll_timeout_ms(config.poll_timeout_ms, busy,
-                                                          send_stalled, watchdog_us));
+    const int ready = ::poll(
+        fds.data(), fds.size(),
+        linux_board::poll_timeout_ms(config.poll_timeout_ms, busy, send_stalled, watchdog_us));
     if (ready < 0 && errno != EINTR) {
       log(kError, "poll: %s", std::strerror(errno));
       exit_status = 1;  // a failure, so that systemd's Restart=on-failure restarts it
@@ -266,7 +266,8 @@ int run(const DaemonConfig& config) {
   hal::MonotonicClock clock;
   hal::FileStorage storage(config.storage_dir);
   // The thermal model's two slots beside the records' (thermal0.bin, thermal1.bin).
-  hal::FileStorage thermal_storage(config.storage_dir, hal::FileStorage::kThermalSlotSize, "thermal");
+  hal::FileStorage thermal_storage(config.storage_dir, hal::FileStorage::kThermalSlotSize,
+                                   "thermal");
   linux_board::DrainWatch link(*b.can);
   firmware::Application<double> app(firmware::Platform{clock, link, io, storage,
                                                        b.gpio_pulses.get(), b.mac.get(), &entropy,
@@ -284,8 +285,8 @@ int run(const DaemonConfig& config) {
   }
   log(kNotice, "started: node %u on %s%s, pulses from %s, storage %s, %s", config.app.node_id,
       config.can_interface.c_str(), b.can->fd_enabled() ? " (CAN FD frames accepted)" : "",
-      config.use_gpio_pulses ? "GPIO" : "CAN",
-      config.storage_dir.c_str(), b.mac ? "challenge-response key loaded" : "no device key");
+      config.use_gpio_pulses ? "GPIO" : "CAN", config.storage_dir.c_str(),
+      b.mac ? "challenge-response key loaded" : "no device key");
 
   const int exit_status = serve(config, app, b, link, clock, signal_fd);
   log(kNotice, "stopped in state %s", protocol::to_string(app.state()));

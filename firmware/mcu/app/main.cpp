@@ -17,9 +17,9 @@
 //   slow ...            each poll above 50,000 instructions: its states, frames, commands, poses
 //   slcan ..., flash ... counters
 #include "../board.h"
+#include "../text_line.hpp"
 #include "boot_args.hpp"
 #include "poll_stats.hpp"
-#include "../text_line.hpp"
 
 #include "psocal/firmware/application.hpp"
 #include "psocal/hal/mbedtls/hmac_authenticator.hpp"
@@ -42,7 +42,7 @@ namespace {
 using namespace psocal;
 namespace semihosting = hal::mps2::semihosting;
 
-constexpr std::uint32_t kCpuHz = 25000000;        // the AN386 FPGA image's SYSCLK
+constexpr std::uint32_t kCpuHz = 25000000;  // the AN386 FPGA image's SYSCLK
 constexpr std::uintptr_t kUart0 = 0x40004000u;
 constexpr std::uint32_t kBaud = 115200;
 constexpr std::uint32_t kSpinIterations = 100000;
@@ -116,15 +116,25 @@ void report_counters(const hal::SlcanLink& can, const hal::mps2::NorFlashStorage
                      const firmware::AppCounters& app) {
   const hal::SlcanCounters& s = can.counters();
   Report r;
-  r.text("slcan").field("lines", s.lines).field("frames", s.frames).field("commands", s.commands)
-      .field("refused", s.refused).field("bad_syntax", s.bad_syntax).field("unknown", s.unknown)
-      .field("overlong", s.overlong).field("while_closed", s.while_closed)
-      .field("unsupported", s.unsupported).field("rx_full", s.rx_full)
-      .field("replies_lost", s.replies_lost).field("uart_overruns", g_uart.errors().overruns)
-      .field("uart_framing", g_uart.errors().framing).field("tx_dropped", can.errors().dropped)
+  r.text("slcan")
+      .field("lines", s.lines)
+      .field("frames", s.frames)
+      .field("commands", s.commands)
+      .field("refused", s.refused)
+      .field("bad_syntax", s.bad_syntax)
+      .field("unknown", s.unknown)
+      .field("overlong", s.overlong)
+      .field("while_closed", s.while_closed)
+      .field("unsupported", s.unsupported)
+      .field("rx_full", s.rx_full)
+      .field("replies_lost", s.replies_lost)
+      .field("uart_overruns", g_uart.errors().overruns)
+      .field("uart_framing", g_uart.errors().framing)
+      .field("tx_dropped", can.errors().dropped)
       .field("open", can.open() ? 1u : 0u);
   r.print();
-  r.text("flash").field("erases", storage.counters().erases)
+  r.text("flash")
+      .field("erases", storage.counters().erases)
       .field("programs", storage.counters().programs)
       .field("failures", storage.counters().failures)
       .field("storage_failures", app.storage_failures);
@@ -176,16 +186,20 @@ struct Boot {
 
 void report_boot(const App& app, const Boot& boot, const mcu::BootArgs& args) {
   Report r;
-  r.text("boot").field("status", static_cast<unsigned>(boot.started))
+  r.text("boot")
+      .field("status", static_cast<unsigned>(boot.started))
       .field("state", static_cast<unsigned>(app.state()))
       .field("record", app.store().has_active() ? app.store().active().write_counter : 0u)
       .field("previous", app.store().has_previous() ? app.store().previous().write_counter : 0u)
       .field("calibrated", app.calibrated() ? 1u : 0u)
       .field("last_error", static_cast<unsigned>(app.last_error()))
-      .field("flash", boot.flash ? 1u : 0u).field("key", boot.key)
+      .field("flash", boot.flash ? 1u : 0u)
+      .field("key", boot.key)
       .field("entropy", boot.entropy ? 1u : 0u)
-      .field("temperature", boot.temperature ? 1u : 0u).field("unknown_args", args.unknown)
-      .field("ticks_spin", boot.spin_ticks).field("spin_iterations", kSpinIterations)
+      .field("temperature", boot.temperature ? 1u : 0u)
+      .field("unknown_args", args.unknown)
+      .field("ticks_spin", boot.spin_ticks)
+      .field("spin_iterations", kSpinIterations)
       .field("instructions_per_tick", boot.instructions_per_tick)
       .field("ticks_start", boot.start_ended - boot.start_began)
       .field("ticks_to_start", boot.start_ended);
@@ -254,7 +268,8 @@ void note_worst(Watch& w, const Poll& p, const mcu::PollStats& stats) {
 void report_slow(const Poll& p) {
   if (p.instructions <= mcu::PollStats::kTarget) return;
   Report r;
-  r.text("slow").field("instructions", p.instructions)
+  r.text("slow")
+      .field("instructions", p.instructions)
       .field("from", static_cast<unsigned>(p.from))
       .field("to", static_cast<unsigned>(p.to))
       .field("frames", p.frames)
@@ -267,7 +282,8 @@ void report_first_output(Watch& w, const App& app, const Poll& p) {
   if (w.first_output_reported || !app.calibrated()) return;
   w.first_output_reported = true;
   Report r;
-  r.text("first_output").field("ticks", p.after)
+  r.text("first_output")
+      .field("ticks", p.after)
       .field("instructions", p.after * w.instructions_per_tick);
   r.print();
 }
@@ -284,13 +300,15 @@ void count_calibration(Watch& w, const Poll& p) {
 void report_state_change(Watch& w, const App& app, const Poll& p) {
   if (p.to == p.from) return;
   Report r;
-  r.text("state").field("from", static_cast<unsigned>(p.from))
+  r.text("state")
+      .field("from", static_cast<unsigned>(p.from))
       .field("to", static_cast<unsigned>(p.to))
       .field("last_error", static_cast<unsigned>(app.last_error()))
       .field("record", app.store().has_active() ? app.store().active().write_counter : 0u);
   r.print();
   if (calibrating(p.from) && !calibrating(p.to)) {
-    r.text("calibration").field("polls", w.calibration_polls)
+    r.text("calibration")
+        .field("polls", w.calibration_polls)
         .field("instructions", w.calibration_instructions);
     r.print();
     w.calibration_instructions = 0;
@@ -305,9 +323,13 @@ void report_each_second(Watch& w, const App& app, const mcu::PollStats& stats,
   if (now < w.next_report_us) return;
   w.next_report_us = now + 1000000u;
   Report r;
-  r.text("polls").field("count", stats.count()).field("worst", stats.worst())
-      .field("p99", stats.quantile(990)).field("above_50000", stats.above_target())
-      .field("p999", stats.quantile(999)).field("mean", stats.mean())
+  r.text("polls")
+      .field("count", stats.count())
+      .field("worst", stats.worst())
+      .field("p99", stats.quantile(990))
+      .field("above_50000", stats.above_target())
+      .field("p999", stats.quantile(999))
+      .field("mean", stats.mean())
       .field("worst_from", static_cast<unsigned>(w.worst_from))
       .field("worst_to", static_cast<unsigned>(w.worst_to))
       .field("worst_found_pose", w.worst_found_pose ? 1u : 0u)
@@ -367,10 +389,10 @@ extern "C" void Unused_Handler(void);
 // The AN386's external interrupts this image uses (after the 16 core vectors of startup.c).
 using Vector = void (*)(void);
 extern "C" __attribute__((section(".vectors.irq"), used)) const Vector g_irq_vectors[16] = {
-    Uart0Rx_Handler, Uart0Tx_Handler, Unused_Handler, Unused_Handler,
-    Unused_Handler,  Unused_Handler,  Unused_Handler, Unused_Handler,
-    Unused_Handler,  Unused_Handler,  Unused_Handler, Unused_Handler,
-    UartOverrun_Handler, Unused_Handler, Unused_Handler, Unused_Handler,
+    Uart0Rx_Handler,     Uart0Tx_Handler, Unused_Handler, Unused_Handler,
+    Unused_Handler,      Unused_Handler,  Unused_Handler, Unused_Handler,
+    Unused_Handler,      Unused_Handler,  Unused_Handler, Unused_Handler,
+    UartOverrun_Handler, Unused_Handler,  Unused_Handler, Unused_Handler,
 };
 
 // The unit's composition root. Its backends and the application are static objects here:
@@ -403,10 +425,10 @@ int main() {
   boot.spin_ticks = ticks_of_spin(kSpinIterations);
   boot.instructions_per_tick = instructions_per_tick(boot.spin_ticks);
 
-  static firmware::Application<float> app(firmware::Platform{
-      g_clock, can, lines, storage, nullptr, boot.key > 0 ? &mac : nullptr,
-      boot.entropy ? &entropy : nullptr, boot.temperature ? &temperature : nullptr,
-      &thermal_storage});
+  static firmware::Application<float> app(
+      firmware::Platform{g_clock, can, lines, storage, nullptr, boot.key > 0 ? &mac : nullptr,
+                         boot.entropy ? &entropy : nullptr,
+                         boot.temperature ? &temperature : nullptr, &thermal_storage});
   boot.start_began = g_clock.ticks();
   boot.started = app.start(app_config(args, seed));
   boot.start_ended = g_clock.ticks();

@@ -20,11 +20,8 @@ bool psocal_function(std::uint32_t id, Function& out) {
     case Function::kHeartbeat:
     case Function::kForce:
     case Function::kTemperature:
-    case Function::kThermalModel:
-      out = static_cast<Function>(function);
-      return true;
-    case Function::kResult:
-      break;  // handled above with the other result items
+    case Function::kThermalModel: out = static_cast<Function>(function); return true;
+    case Function::kResult: break;  // handled above with the other result items
   }
   return false;
 }

@@ -14,7 +14,8 @@ void put_u32(std::uint8_t* p, std::uint32_t v) {
 
 void authorisation_message(const AuthRequest& r, std::uint8_t (&out)[kAuthMessageSize]) {
   std::size_t at = 0;
-  for (std::size_t i = 0; i < sizeof kLabel - 1; ++i) out[at++] = static_cast<std::uint8_t>(kLabel[i]);
+  for (std::size_t i = 0; i < sizeof kLabel - 1; ++i)
+    out[at++] = static_cast<std::uint8_t>(kLabel[i]);
   out[at++] = r.node_id;
   put_u32(out + at, r.unit_id);
   at += 4;

@@ -24,9 +24,9 @@ constexpr std::uint8_t kProgressMax = 100;
 
 // Scalings, as steps per physical unit (the inverse of the DBC factor). Multiplying by an
 // exact integer and dividing by it on the way back keeps both directions correctly rounded.
-constexpr double kSigmaStepsPerUnit = 1000.0;   // factor 0.001
-constexpr double kForceStepsPerG = 2000.0;      // factor 0.0005 g
-constexpr double kCentidegreesPerC = 100.0;     // factor 0.01 C
+constexpr double kSigmaStepsPerUnit = 1000.0;  // factor 0.001
+constexpr double kForceStepsPerG = 2000.0;     // factor 0.0005 g
+constexpr double kCentidegreesPerC = 100.0;    // factor 0.01 C
 constexpr double kResultStepsPerUnit[kResultItems] = {
     100.0,   // Ka11, counts per g, factor 0.01
     1000.0,  // Ka12, factor 0.001
@@ -48,9 +48,9 @@ constexpr std::uint8_t kAckCodeLast = static_cast<std::uint8_t>(AckCode::kStale)
 constexpr std::uint8_t kStateLast = static_cast<std::uint8_t>(UnitState::kFault);
 constexpr std::uint8_t kTemperatureStateLast =
     static_cast<std::uint8_t>(TemperatureState::kOutOfRange);
-constexpr std::uint8_t kTemperatureFlagsDefined =
-    kTemperatureRangeKnown | kTemperatureOutsideRange | kTemperatureModelApplied |
-    kTemperatureModelAside;
+constexpr std::uint8_t kTemperatureFlagsDefined = kTemperatureRangeKnown |
+                                                  kTemperatureOutsideRange |
+                                                  kTemperatureModelApplied | kTemperatureModelAside;
 constexpr std::uint8_t kResultFunctionFirst = static_cast<std::uint8_t>(Function::kResult);
 constexpr std::uint8_t kResultFunctionLast =
     static_cast<std::uint8_t>(kResultFunctionFirst + kResultItems - 1);
@@ -117,8 +117,7 @@ bool function_in(std::uint32_t id, std::uint8_t first, std::uint8_t last) {
 }
 
 /// The identifier and length checks every decoder starts with.
-DecodeError check_frame(const Frame& f, std::uint8_t first_function,
-                        std::uint8_t last_function) {
+DecodeError check_frame(const Frame& f, std::uint8_t first_function, std::uint8_t last_function) {
   if (!function_in(f.id, first_function, last_function)) return DecodeError::kWrongFunction;
   if (f.length != kFrameLength) return DecodeError::kBadLength;
   return DecodeError::kOk;
@@ -154,8 +153,7 @@ DecodeError decode(const Frame& f, PulseFrame& out) {
     out.counts[axis] = static_cast<std::int32_t>(
         sign_extend(get_field(word, axis * kCountBits, kCountBits), kCountBits));
   }
-  out.sequence =
-      static_cast<std::uint16_t>(get_field(word, 3 * kCountBits, kPulseSequenceBits));
+  out.sequence = static_cast<std::uint16_t>(get_field(word, 3 * kCountBits, kPulseSequenceBits));
   return DecodeError::kOk;
 }
 
@@ -318,10 +316,12 @@ Frame encode(const ResultFrame& m, std::uint8_t node) {
   put_field(word, 0, 8, item);
   if (m.item == ResultItem::kCertificate) {
     // NaN saturates: "at least this far from certified" is the honest reading.
-    put_field(word, 8, 16, static_cast<std::uint64_t>(
-                               to_steps(m.region_sigma, kResultStepsPerUnit[item], 0, 65535, 65535)));
-    put_field(word, 24, 16,
-              static_cast<std::uint64_t>(to_steps(m.relative_gap, kGapStepsPerUnit, 0, 65535, 65535)));
+    put_field(word, 8, 16,
+              static_cast<std::uint64_t>(
+                  to_steps(m.region_sigma, kResultStepsPerUnit[item], 0, 65535, 65535)));
+    put_field(
+        word, 24, 16,
+        static_cast<std::uint64_t>(to_steps(m.relative_gap, kGapStepsPerUnit, 0, 65535, 65535)));
     put_field(word, 40, 8, m.certificate_flags);
     put_field(word, 48, 16, m.rejected_poses);
     store_word(word, f.data);
@@ -358,8 +358,8 @@ DecodeError decode(const Frame& f, ResultFrame& out) {
     out = result;
     return DecodeError::kOk;
   }
-  result.value = static_cast<double>(sign_extend(get_field(word, 8, 32), 32)) /
-                 kResultStepsPerUnit[item];
+  result.value =
+      static_cast<double>(sign_extend(get_field(word, 8, 32), 32)) / kResultStepsPerUnit[item];
   if (result.item == ResultItem::kQuality) {
     result.verdict = f.data[5];
     result.poses = f.data[6];
@@ -420,8 +420,8 @@ DecodeError decode(const Frame& f, TemperatureFrame& out) {
   const std::uint64_t word = load_word(f.data);
   double values[3];
   for (unsigned i = 0; i < 3; ++i) {
-    values[i] = static_cast<double>(sign_extend(get_field(word, 16 * i, 16), 16)) /
-                kCentidegreesPerC;
+    values[i] =
+        static_cast<double>(sign_extend(get_field(word, 16 * i, 16), 16)) / kCentidegreesPerC;
   }
   out.temperature_c = values[0];
   out.range_min_c = values[1];
@@ -463,7 +463,8 @@ DecodeError decode(const Frame& f, ThermalModelFrame& out) {
   m.max_c = static_cast<double>(sign_extend(get_field(word, 16, 16), 16)) / kCentidegreesPerC;
   m.points = static_cast<std::uint8_t>(get_field(word, 32, 4));
   m.change = static_cast<ModelChange>(get_field(word, 36, 4));
-  for (unsigned p = 0; p < 9; ++p) m.order[p] = static_cast<std::uint8_t>(get_field(word, 40 + 2 * p, 2));
+  for (unsigned p = 0; p < 9; ++p)
+    m.order[p] = static_cast<std::uint8_t>(get_field(word, 40 + 2 * p, 2));
   m.record_kept = get_field(word, 58, 1) != 0;
   out = m;
   return DecodeError::kOk;

@@ -50,9 +50,8 @@ std::unique_ptr<GpiodPulseSource> GpiodPulseSource::open(const GpioPulseConfig& 
   try {
     for (int axis = 0; axis < 3; ++axis) {
       for (int sign : {1, -1}) {
-        const GpioLineConfig& line_config =
-            sign > 0 ? config.up[static_cast<std::size_t>(axis)]
-                     : config.down[static_cast<std::size_t>(axis)];
+        const GpioLineConfig& line_config = sign > 0 ? config.up[static_cast<std::size_t>(axis)]
+                                                     : config.down[static_cast<std::size_t>(axis)];
         if (line_config.name.empty()) {
           if (sign > 0) {
             error = "axis " + std::to_string(axis) + " has no + line";
@@ -111,8 +110,7 @@ void GpiodPulseSource::drain_events() {
         first_read = false;
         for (const gpiod::line_event& event : events) {
           if (event.event_type != gpiod::line_event::RISING_EDGE) continue;
-          add_edge(static_cast<std::uint64_t>(event.timestamp.count()), counted.axis,
-                   counted.sign);
+          add_edge(static_cast<std::uint64_t>(event.timestamp.count()), counted.axis, counted.sign);
         }
         if (events.size() < kKernelEventBuffer) break;
       }

@@ -89,8 +89,7 @@ Result FileStorage::write_now(std::size_t slot, const std::uint8_t* data, std::s
   const std::string final_path = slot_path(slot);
   const std::string temp_path = final_path + ".tmp";
   {
-    FileDescriptor fd(
-        ::open(temp_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600));
+    FileDescriptor fd(::open(temp_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600));
     if (fd.get() < 0) return Result::kIoError;
     if (!write_all(fd.get(), image.data(), image.size()) || ::fsync(fd.get()) != 0 ||
         !fd.close_checked()) {

@@ -59,8 +59,8 @@ std::size_t CmsdkUart::read(std::uint8_t* data, std::size_t capacity) {
 }
 
 std::size_t CmsdkUart::writable() const {
-  return kTxRing - (tx_head_.load(std::memory_order_relaxed) -
-                    tx_tail_.load(std::memory_order_acquire));
+  return kTxRing -
+         (tx_head_.load(std::memory_order_relaxed) - tx_tail_.load(std::memory_order_acquire));
 }
 
 std::size_t CmsdkUart::write(const std::uint8_t* data, std::size_t length) {

@@ -30,8 +30,7 @@ bool EmulatedNorFlash::attach(const char* path) {
   return true;
 }
 
-bool EmulatedNorFlash::in_range(std::size_t sector, std::size_t offset,
-                                std::size_t length) const {
+bool EmulatedNorFlash::in_range(std::size_t sector, std::size_t offset, std::size_t length) const {
   return file_ >= 0 && sector < config_.sectors && offset <= config_.sector_size &&
          length <= config_.sector_size - offset;
 }
@@ -44,8 +43,7 @@ void EmulatedNorFlash::count_operation(bool erasing) {
   }
 }
 
-bool EmulatedNorFlash::put(std::uint32_t address, const std::uint8_t* data,
-                           std::size_t length) {
+bool EmulatedNorFlash::put(std::uint32_t address, const std::uint8_t* data, std::size_t length) {
   return semihosting::seek(file_, address) && semihosting::write(file_, data, length) == length;
 }
 
@@ -116,7 +114,8 @@ Result EmulatedNorFlash::begin_program(std::size_t sector, std::size_t offset,
   if (poll() == Result::kBusy) return Result::kBusy;
   std::uint8_t cell[kProgramUnit];
   if (read(sector, offset, cell, kProgramUnit) != Result::kOk) return Result::kIoError;
-  for (std::size_t i = 0; i < kProgramUnit; ++i) cell[i] = static_cast<std::uint8_t>(cell[i] & unit[i]);
+  for (std::size_t i = 0; i < kProgramUnit; ++i)
+    cell[i] = static_cast<std::uint8_t>(cell[i] & unit[i]);
   const auto address = static_cast<std::uint32_t>(sector * config_.sector_size + offset);
   if (!put(address, cell, kProgramUnit)) return Result::kIoError;
   operation_ = Operation::kProgramming;

@@ -8,9 +8,7 @@ namespace psocal::hal::mps2 {
 /// Masks interrupts for its lifetime, restoring the previous mask after.
 class InterruptLock {
  public:
-  InterruptLock() {
-    __asm__ volatile("mrs %0, primask\n cpsid i" : "=r"(primask_) : : "memory");
-  }
+  InterruptLock() { __asm__ volatile("mrs %0, primask\n cpsid i" : "=r"(primask_) : : "memory"); }
   ~InterruptLock() { __asm__ volatile("msr primask, %0" : : "r"(primask_) : "memory"); }
   InterruptLock(const InterruptLock&) = delete;
   InterruptLock& operator=(const InterruptLock&) = delete;

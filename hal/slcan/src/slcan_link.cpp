@@ -20,9 +20,7 @@ bool parse_hex(const char* text, std::size_t count, std::uint32_t& value) {
   return true;
 }
 
-char hex_char(std::uint32_t nibble) {
-  return "0123456789ABCDEF"[nibble & 0xFu];
-}
+char hex_char(std::uint32_t nibble) { return "0123456789ABCDEF"[nibble & 0xFu]; }
 
 }  // namespace
 
@@ -186,7 +184,7 @@ void SlcanLink::handle_command_line() {
     case 'F':
       if (argument_length != 0) break;
       ++counters_.commands;
-      reply(line_[0] == 'V' ? "V1013\r"
+      reply(line_[0] == 'V'   ? "V1013\r"
             : line_[0] == 'v' ? "v1013\r"
             : line_[0] == 'N' ? "NPSC1\r"
                               : "F00\r");
@@ -200,9 +198,7 @@ void SlcanLink::handle_command_line() {
       ++counters_.commands;
       reply("\r");
       return;
-    default:
-      refuse(counters_.unknown);
-      return;
+    default: refuse(counters_.unknown); return;
   }
   refuse(counters_.bad_syntax);
 }

@@ -39,7 +39,8 @@ std::unique_ptr<SocketCanLink> SocketCanLink::open(const SocketCanConfig& config
 
   ifreq request{};
   std::strncpy(request.ifr_name, config.interface.c_str(), IFNAMSIZ - 1);
-  if (::ioctl(fd, SIOCGIFINDEX, &request) < 0) return fail(("interface " + config.interface).c_str());
+  if (::ioctl(fd, SIOCGIFINDEX, &request) < 0)
+    return fail(("interface " + config.interface).c_str());
   const int index = request.ifr_ifindex;
   bool fd_enabled = false;
   if (config.fd_frames && ::ioctl(fd, SIOCGIFMTU, &request) == 0 &&
@@ -51,8 +52,7 @@ std::unique_ptr<SocketCanLink> SocketCanLink::open(const SocketCanConfig& config
   // Standard data frames only: extended and remote frames are not the protocol's.
   std::vector<can_filter> filters;
   for (const CanFilter& f : config.filters) {
-    filters.push_back({f.id & CAN_SFF_MASK,
-                       (f.mask & CAN_SFF_MASK) | CAN_EFF_FLAG | CAN_RTR_FLAG});
+    filters.push_back({f.id & CAN_SFF_MASK, (f.mask & CAN_SFF_MASK) | CAN_EFF_FLAG | CAN_RTR_FLAG});
   }
   if (config.filters.empty()) filters.push_back({0, CAN_EFF_FLAG | CAN_RTR_FLAG});
   if (::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, filters.data(),

@@ -26,7 +26,7 @@ std::uint32_t frame_bits(const hal::CanFrame& frame) {
   const std::uint8_t length = frame.length > 8 ? std::uint8_t{8} : frame.length;
   std::vector<bool> bits;
   bits.reserve(stuffed_region_bits(length));
-  bits.push_back(false);             // start of frame (dominant)
+  bits.push_back(false);              // start of frame (dominant)
   push(bits, frame.id & 0x7FFu, 11);  // identifier
   push(bits, 0, 3);                   // RTR (data frame), IDE (standard), r0
   push(bits, length, 4);              // DLC

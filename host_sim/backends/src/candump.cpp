@@ -46,8 +46,9 @@ int hex_value(char c) {
 }  // namespace
 
 std::string candump_line(const hal::CanFrame& frame, const std::string& interface) {
-  std::string line = "  " + interface + format("  %03X   [%u] ", static_cast<unsigned>(frame.id),
-                                               static_cast<unsigned>(frame.length));
+  std::string line = "  " + interface +
+                     format("  %03X   [%u] ", static_cast<unsigned>(frame.id),
+                            static_cast<unsigned>(frame.length));
   for (std::uint8_t i = 0; i < frame.length && i < 8; ++i) {
     line += format(" %02X", static_cast<unsigned>(frame.data[i]));
   }
@@ -76,7 +77,8 @@ std::optional<LoggedFrame> parse_candump_log_line(const std::string& line) {
   const std::string seconds = line.substr(1, dot - 1);
   const std::string micro = line.substr(dot + 1, close - dot - 1);
   auto digits = [](const std::string& s) {
-    return !s.empty() && std::all_of(s.begin(), s.end(), [](unsigned char c) { return std::isdigit(c); });
+    return !s.empty() &&
+           std::all_of(s.begin(), s.end(), [](unsigned char c) { return std::isdigit(c); });
   };
   if (!digits(seconds) || !digits(micro) || micro.size() != 6) return std::nullopt;
   out.seconds = std::strtoull(seconds.c_str(), nullptr, 10);
@@ -138,10 +140,10 @@ std::string describe(const protocol::AckFrame& ack) {
 }
 
 std::string describe(const protocol::StatusFrame& status) {
-  std::string s = format("status: %s, %u/%u poses, %u %%", protocol::to_string(status.state),
-                         static_cast<unsigned>(status.poses_accepted),
-                         static_cast<unsigned>(status.poses_seen),
-                         static_cast<unsigned>(status.progress));
+  std::string s =
+      format("status: %s, %u/%u poses, %u %%", protocol::to_string(status.state),
+             static_cast<unsigned>(status.poses_accepted), static_cast<unsigned>(status.poses_seen),
+             static_cast<unsigned>(status.progress));
   if (status.next_pose < kSchedulePoses) {
     s += std::string(", next: ") + schedule_pose_name(status.next_pose);
   }
@@ -161,12 +163,12 @@ std::string describe(const protocol::ResultFrame& result) {
     if (!(result.certificate_flags & protocol::kCertificateKnown)) {
       return "result certificate: none (stored record)";
     }
-    return format("result certificate: %s, better fits within %.2f sigma, gap %.1e, "
-                  "rejected poses 0x%04x%s",
-                  result.certificate_flags & protocol::kCertified ? "certified" : "NOT certified",
-                  result.region_sigma, result.relative_gap,
-                  static_cast<unsigned>(result.rejected_poses),
-                  result.certificate_flags & protocol::kSwarmRan ? ", swarm ran" : "");
+    return format(
+        "result certificate: %s, better fits within %.2f sigma, gap %.1e, "
+        "rejected poses 0x%04x%s",
+        result.certificate_flags & protocol::kCertified ? "certified" : "NOT certified",
+        result.region_sigma, result.relative_gap, static_cast<unsigned>(result.rejected_poses),
+        result.certificate_flags & protocol::kSwarmRan ? ", swarm ran" : "");
   }
   return format("result %s = %.3f +- %.3f", protocol::to_string(result.item), result.value,
                 result.sigma);
@@ -189,9 +191,9 @@ std::string describe(const protocol::TemperatureFrame& temperature) {
 
 std::string describe(const protocol::ThermalModelFrame& m) {
   if (m.change == protocol::ModelChange::kErased) return "thermal model: erased";
-  std::string s = format("thermal model: %s, %.2f .. %.2f C, %u points, orders",
-                         protocol::to_string(m.change), m.min_c, m.max_c,
-                         static_cast<unsigned>(m.points));
+  std::string s =
+      format("thermal model: %s, %.2f .. %.2f C, %u points, orders", protocol::to_string(m.change),
+             m.min_c, m.max_c, static_cast<unsigned>(m.points));
   for (std::uint8_t order : m.order) s += format(" %u", static_cast<unsigned>(order));
   if (m.record_kept) s += ", record kept";
   return s;
@@ -213,11 +215,10 @@ std::string describe_frame(const hal::CanFrame& frame) {
       return format("auth response, tag %u", static_cast<unsigned>(any.auth_response.tag));
     case Function::kStatus: return describe(any.status);
     case Function::kHeartbeat:
-      return format("heartbeat: %s, flags %s, up %u s, record %u",
-                    protocol::to_string(any.heartbeat.state),
-                    flags_text(any.heartbeat.flags).c_str(),
-                    static_cast<unsigned>(any.heartbeat.uptime_s),
-                    static_cast<unsigned>(any.heartbeat.record_counter));
+      return format(
+          "heartbeat: %s, flags %s, up %u s, record %u", protocol::to_string(any.heartbeat.state),
+          flags_text(any.heartbeat.flags).c_str(), static_cast<unsigned>(any.heartbeat.uptime_s),
+          static_cast<unsigned>(any.heartbeat.record_counter));
     case Function::kResult: return describe(any.result);
     case Function::kForce:
       return format("force: %.4f %.4f %.4f g", any.force.f[0], any.force.f[1], any.force.f[2]);

@@ -8,8 +8,7 @@
 
 namespace psocal::sim {
 
-SimFrontEnd::SimFrontEnd(hal::CanLink& link, const hal::Clock& clock,
-                         const FrontEndConfig& config)
+SimFrontEnd::SimFrontEnd(hal::CanLink& link, const hal::Clock& clock, const FrontEndConfig& config)
     : link_(link), clock_(clock), config_(config) {
   if (config.node_id > protocol::kMaxNodeId) throw std::invalid_argument("node id above 15");
   if (config.gate_us == 0) throw std::invalid_argument("gate interval must be > 0");
@@ -39,9 +38,9 @@ void SimFrontEnd::tick() {
     if (!running_) continue;
     if (config_.temperature != nullptr) {
       // The truth of the gate's middle: drift within one gate is far below its noise.
-      const double mid_s =
-          (static_cast<double>(next_gate_end_us_ - config_.power_on_us) -
-           1.5 * static_cast<double>(config_.gate_us)) * 1e-6;
+      const double mid_s = (static_cast<double>(next_gate_end_us_ - config_.power_on_us) -
+                            1.5 * static_cast<double>(config_.gate_us)) *
+                           1e-6;
       sensor_->drift_to(
           truth_at(config_.sensor.truth, config_.thermal, config_.temperature->sensor_c(mid_s)));
     }
@@ -55,7 +54,8 @@ void SimFrontEnd::tick() {
     }
     // The model reports whole pulses divided by the gate; multiply back to the count.
     for (int a = 0; a < 3; ++a) {
-      pulse.counts[a] = static_cast<std::int32_t>(std::llround((*rate)(a) * config_.sensor.gate_seconds));
+      pulse.counts[a] =
+          static_cast<std::int32_t>(std::llround((*rate)(a)*config_.sensor.gate_seconds));
     }
     link_.send(protocol::to_hal(protocol::encode(pulse, config_.node_id)));
     ++frames_sent_;

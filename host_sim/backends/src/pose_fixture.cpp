@@ -12,7 +12,10 @@ namespace psocal::sim {
 
 PoseFixture::PoseFixture(hal::CanLink& link, const hal::Clock& clock, SimFrontEnd& sensor,
                          const FixtureConfig& config)
-    : link_(link), clock_(clock), sensor_(sensor), config_(config),
+    : link_(link),
+      clock_(clock),
+      sensor_(sensor),
+      config_(config),
       still_since_us_(clock.now_us()) {
   if (!(config.dwell_s > 0.0) || !(config.rate_deg_s > 0.0)) {
     throw std::invalid_argument("dwell and turn rate must be > 0");
@@ -41,8 +44,8 @@ void PoseFixture::tick() {
   read_bus();
   const std::uint64_t now = clock_.now_us();
   if (turn_) {
-    const double t = std::min(1.0, static_cast<double>(now - turn_->start_us) /
-                                       static_cast<double>(turn_->duration_us));
+    const double t = std::min(
+        1.0, static_cast<double>(now - turn_->start_us) / static_cast<double>(turn_->duration_us));
     const Eigen::Quaterniond q = Eigen::Quaterniond::Identity().slerp(t, turn_->rotation);
     sensor_.set_up(q * turn_->start);
     if (t >= 1.0) {

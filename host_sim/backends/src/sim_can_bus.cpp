@@ -79,9 +79,8 @@ void SimCanEndpoint::deliver(const hal::CanFrame& frame) {
   if (bus_off_ && recover_at_us_ != 0 && bus_.clock().now_us() >= recover_at_us_) recover();
   if (!on_bus()) return;  // a bus-off controller hears nothing
   if (!filters_.empty() &&
-      std::none_of(filters_.begin(), filters_.end(), [&](const SimCanFilter& f) {
-        return (frame.id & f.mask) == (f.id & f.mask);
-      })) {
+      std::none_of(filters_.begin(), filters_.end(),
+                   [&](const SimCanFilter& f) { return (frame.id & f.mask) == (f.id & f.mask); })) {
     return;  // not for this controller
   }
   if (receive_queue_.size() >= config_.receive_capacity) {

@@ -20,8 +20,8 @@ SimStorage::SimStorage(std::string path, std::size_t slot_size) : SimStorage(slo
   const std::vector<char> bytes((std::istreambuf_iterator<char>(in)),
                                 std::istreambuf_iterator<char>());
   if (bytes.size() != hal::kStorageSlots * slot_size) {
-    throw std::runtime_error(path_ + ": not a storage image of two " +
-                             std::to_string(slot_size) + "-byte slots");
+    throw std::runtime_error(path_ + ": not a storage image of two " + std::to_string(slot_size) +
+                             "-byte slots");
   }
   for (std::size_t s = 0; s < hal::kStorageSlots; ++s) {
     std::memcpy(slots_[s].data(), bytes.data() + s * slot_size, slot_size);

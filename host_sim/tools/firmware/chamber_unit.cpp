@@ -16,8 +16,8 @@ UnitChamberReport run_unit_chamber(const FirmwareOptions& options,
   TemperatureProfile profile(settings.calibrations_c.front(), {});
   WorldTemperature temperature;
   temperature.profile = &profile;
-  temperature.thermal = linear_sensitivity(settings.bias_ug_per_k, settings.scale_ppm_per_k,
-                                           settings.reference_c);
+  temperature.thermal =
+      linear_sensitivity(settings.bias_ug_per_k, settings.scale_ppm_per_k, settings.reference_c);
   TrafficMonitor monitor(nullptr, nullptr, false, true, World::epoch_us());
   World world(options, monitor, temperature);
   HostClient& host = world.host();
@@ -28,7 +28,8 @@ UnitChamberReport run_unit_chamber(const FirmwareOptions& options,
   };
   const auto settle = [&](double seconds) {
     const std::uint64_t until = world.now_us() + static_cast<std::uint64_t>(seconds * 1e6);
-    world.run_until([&] { return world.now_us() >= until; }, seconds + 1.0, "the chamber to settle");
+    world.run_until([&] { return world.now_us() >= until; }, seconds + 1.0,
+                    "the chamber to settle");
   };
 
   for (std::size_t k = 0; k < settings.calibrations_c.size(); ++k) {

@@ -20,8 +20,8 @@
 #include "psocal/sim/backends/sim_digital_io.hpp"
 #include "psocal/sim/backends/sim_storage.hpp"
 #include "psocal/sim/backends/sim_temperature.hpp"
-#include "psocal/sim/thermal.hpp"
 #include "psocal/sim/table2.hpp"
+#include "psocal/sim/thermal.hpp"
 
 #include <algorithm>
 #include <array>
@@ -36,7 +36,6 @@
 #include <string>
 
 namespace psocal::sim::tool::firmware_run {
-
 
 using host::HostClient;
 using host::ResultSet;

@@ -124,8 +124,8 @@ InUseReport run_in_use(const FirmwareOptions& options, const InUseSettings& sett
   world.run_until(
       [&] {
         const auto& h = host.heartbeat();
-        return h && h->state == UnitState::kIdle &&
-               (h->flags & protocol::kFlagCalibrationValid) && h->record_counter == 1;
+        return h && h->state == UnitState::kIdle && (h->flags & protocol::kFlagCalibrationValid) &&
+               h->record_counter == 1;
       },
       900, "the factory calibration");
   if (!world.app().thermal_store().has_active()) {
@@ -137,14 +137,13 @@ InUseReport run_in_use(const FirmwareOptions& options, const InUseSettings& sett
   // In service: powered on in the cold, the ambient held, ramped and held again, the sensor
   // heating itself from its power-on; in-use learning with auto-commit on local counts.
   const double on_s = world.seconds();
-  profile = TemperatureProfile(
-      settings.factory_c,
-      {{on_s, settings.factory_c},
-       {0.0, settings.cold_c},
-       {settings.cold_hold_s, settings.cold_c},
-       {settings.ramp_s, settings.warm_c},
-       {settings.warm_hold_s, settings.warm_c}},
-      WarmUp{settings.self_heating_c, settings.self_heating_tau_s, on_s});
+  profile = TemperatureProfile(settings.factory_c,
+                               {{on_s, settings.factory_c},
+                                {0.0, settings.cold_c},
+                                {settings.cold_hold_s, settings.cold_c},
+                                {settings.ramp_s, settings.warm_c},
+                                {settings.warm_hold_s, settings.warm_c}},
+                               WarmUp{settings.self_heating_c, settings.self_heating_tau_s, on_s});
   firmware::AppConfig<double>& config = world.config();
   config.in_use = true;
   config.in_use_auto_commit = true;
@@ -216,7 +215,8 @@ InUseReport run_in_use(const FirmwareOptions& options, const InUseSettings& sett
   const double lo = std::floor(report.min_c / settings.curve_step_c) * settings.curve_step_c;
   const double hi = std::ceil(report.max_c / settings.curve_step_c) * settings.curve_step_c;
   for (double t_c = lo; t_c <= hi + 1e-9; t_c += settings.curve_step_c) {
-    const ForwardModel<double> truth = truth_at(world.front_end().truth(), temperature.thermal, t_c);
+    const ForwardModel<double> truth =
+        truth_at(world.front_end().truth(), temperature.thermal, t_c);
     InUseCurvePoint p;
     p.temperature_c = t_c;
     p.factory_ug = norm_error_ug(truth, factory_inverse);

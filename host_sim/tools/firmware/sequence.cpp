@@ -29,8 +29,9 @@ void run_sequence(World& world, TrafficMonitor& monitor, RunReport& report) {
 
   host.clear_results();
   world.command(Opcode::kStartCalibration);
-  world.run_until([&] { return host.status() && host.status()->state == UnitState::kAwaitingCommit; },
-                  600, "the recalibration to await its commit");
+  world.run_until(
+      [&] { return host.status() && host.status()->state == UnitState::kAwaitingCommit; }, 600,
+      "the recalibration to await its commit");
 
   host.clear_results();
   world.command(Opcode::kReadParameters, {1, 0, 0, 0, 0, 0});
@@ -40,8 +41,9 @@ void run_sequence(World& world, TrafficMonitor& monitor, RunReport& report) {
   monitor.note(summary("pending result", host.results()));
   if (!passed(host.results())) throw std::runtime_error("the recalibration did not pass");
 
-  monitor.note("host authorises the commit of the result it read: a challenge for commit, "
-               "answered with HMAC-SHA-256 over it, the unit and the result frames");
+  monitor.note(
+      "host authorises the commit of the result it read: a challenge for commit, "
+      "answered with HMAC-SHA-256 over it, the unit and the result frames");
   world.authorised(Opcode::kCommit);
   world.run_until([&] { return heartbeat_says(2); }, 5.0, "a heartbeat with record 2");
   report.recalibration.record_counter = 2;
@@ -59,7 +61,8 @@ void run_sequence(World& world, TrafficMonitor& monitor, RunReport& report) {
   report.record_after_power_cycle = host.heartbeat()->record_counter;
   report.suspect_after_power_cycle = (world.app().flags() & protocol::kFlagSuspect) != 0;
   if (!same_parameters(report.after_power_cycle, report.recalibration.results)) {
-    throw std::runtime_error("the calibration active after the power cycle is not the committed one");
+    throw std::runtime_error(
+        "the calibration active after the power cycle is not the committed one");
   }
   if (report.suspect_after_power_cycle) throw std::runtime_error("the self-check flagged the unit");
   monitor.note(summary("active after the power cycle (record 2)", report.after_power_cycle));

@@ -30,8 +30,8 @@ struct PollTimes {
       Json phase = Json::object();
       phase["calls"] = sorted.size();
       if (!sorted.empty()) {
-        const std::size_t at = static_cast<std::size_t>(
-            std::ceil(0.999 * static_cast<double>(sorted.size()))) - 1;
+        const std::size_t at =
+            static_cast<std::size_t>(std::ceil(0.999 * static_cast<double>(sorted.size()))) - 1;
         phase["max_us"] = sorted.back();
         phase["p999_us"] = sorted[std::min(at, sorted.size() - 1)];
         worst = std::max(worst, sorted.back());
@@ -161,12 +161,10 @@ class World final : public host::AnswerWait {
     monitor_.forget_periodic();
     app_.reset();
     unit_link_.reset();
-    app_ = std::make_unique<firmware::Application<double>>(
-        firmware::Platform{clock_, unit_link_, io_, storage_,
-                           config_.pulse_input == firmware::PulseInput::kPulseSource ? &counter_
-                                                                                     : nullptr,
-                           &device_key_, &entropy_,
-                           temperature_sensor_.get(), &thermal_storage_});
+    app_ = std::make_unique<firmware::Application<double>>(firmware::Platform{
+        clock_, unit_link_, io_, storage_,
+        config_.pulse_input == firmware::PulseInput::kPulseSource ? &counter_ : nullptr,
+        &device_key_, &entropy_, temperature_sensor_.get(), &thermal_storage_});
     const Status started = app_->start(config_);
     if (started != Status::kOk) {
       throw std::runtime_error(std::string("the unit refused to start: ") + to_string(started));
@@ -198,8 +196,8 @@ class World final : public host::AnswerWait {
     if (status && status->state == UnitState::kCollecting && status->next_pose != asked_) {
       asked_ = status->next_pose;
       if (asked_ < kSchedulePoses) {
-        monitor_.note(text("%.3f s ", seconds()) + "unit asks for pose " +
-                      std::to_string(asked_) + ": " + schedule_pose_name(asked_));
+        monitor_.note(text("%.3f s ", seconds()) + "unit asks for pose " + std::to_string(asked_) +
+                      ": " + schedule_pose_name(asked_));
       }
     }
     if (!status || status->state != UnitState::kCollecting) asked_ = 0xFF;

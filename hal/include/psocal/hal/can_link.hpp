@@ -8,9 +8,9 @@
 namespace psocal::hal {
 
 struct CanFrame {
-  std::uint32_t id = 0;         ///< 11-bit identifier.
-  std::uint8_t length = 0;      ///< Data bytes, 0..8.
-  std::uint8_t data[8] = {};    ///< Payload; bytes past `length` are zero.
+  std::uint32_t id = 0;            ///< 11-bit identifier.
+  std::uint8_t length = 0;         ///< Data bytes, 0..8.
+  std::uint8_t data[8] = {};       ///< Payload; bytes past `length` are zero.
   std::uint64_t timestamp_us = 0;  ///< Receive time (clock of the link), 0 when unknown.
 };
 
@@ -47,12 +47,12 @@ constexpr const char* to_string(CanSend outcome) {
 
 /// Counters that only grow.
 struct CanErrors {
-  std::uint32_t bus_off = 0;         ///< Bus-off events.
-  std::uint32_t controller = 0;      ///< Controller problems (overruns, error-passive, ...).
-  std::uint32_t restarted = 0;       ///< Recoveries from bus-off.
-  std::uint32_t retried = 0;         ///< Sends that had to wait in the queue.
-  std::uint32_t dropped = 0;         ///< Frames lost because the queue was full.
-  std::uint32_t malformed = 0;       ///< Received frames the link could not represent.
+  std::uint32_t bus_off = 0;     ///< Bus-off events.
+  std::uint32_t controller = 0;  ///< Controller problems (overruns, error-passive, ...).
+  std::uint32_t restarted = 0;   ///< Recoveries from bus-off.
+  std::uint32_t retried = 0;     ///< Sends that had to wait in the queue.
+  std::uint32_t dropped = 0;     ///< Frames lost because the queue was full.
+  std::uint32_t malformed = 0;   ///< Received frames the link could not represent.
 };
 
 class CanLink : public Interface {

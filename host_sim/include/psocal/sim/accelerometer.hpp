@@ -16,8 +16,8 @@ using Rng = std::mt19937_64;
 
 /// Injectable faults in the spirit of ArduPilot SITL's accelerometer parameters, per axis.
 struct SensorFaults {
-  Vec3<double> scale = Vec3<double>::Ones();   ///< Multiplies each axis's rate (1 = healthy).
-  Vec3<double> bias = Vec3<double>::Zero();    ///< Added to each axis's rate, counts per second.
+  Vec3<double> scale = Vec3<double>::Ones();  ///< Multiplies each axis's rate (1 = healthy).
+  Vec3<double> bias = Vec3<double>::Zero();   ///< Added to each axis's rate, counts per second.
   Vec3<double> extra_noise = Vec3<double>::Zero();  ///< More white noise, counts per second.
   std::array<std::optional<double>, 3> stuck{};  ///< The axis reports this rate whatever happens.
   double drop_probability = 0.0;  ///< Chance that a gate's reading is lost, in [0, 1].

@@ -36,10 +36,10 @@ struct AcquisitionSettings {
 /// One static interval the detector reported, before merging.
 struct DetectedInterval {
   PoseObservation<double> pose{};
-  double start_s = 0.0;  ///< Time stamp of its first sample.
-  double end_s = 0.0;    ///< Time stamp of its last sample.
+  double start_s = 0.0;                   ///< Time stamp of its first sample.
+  double end_s = 0.0;                     ///< Time stamp of its last sample.
   PoseAdded outcome = PoseAdded::kAdded;  ///< What the pose set did with it.
-  std::size_t held = 0;  ///< Index of the held pose it became or was merged into.
+  std::size_t held = 0;                   ///< Index of the held pose it became or was merged into.
 };
 
 struct AcquisitionReport {
@@ -48,11 +48,11 @@ struct AcquisitionReport {
   std::vector<DetectedInterval> intervals;
   std::vector<PoseObservation<double>> poses;  ///< Held by the pose set, in its order.
   std::vector<double> pose_start_s;            ///< Time stamp of each held pose's first sample.
-  std::uint32_t covered = 0;   ///< Schedule poses covered.
-  bool sufficient = false;     ///< PoseSet::sufficient().
-  std::uint32_t gaps = 0;      ///< Detector: sequence gaps.
-  std::uint32_t short_intervals = 0;  ///< Detector: static intervals under min_dwell_s.
-  std::uint32_t rejected = 0;  ///< Detector: invalid samples.
+  std::uint32_t covered = 0;                   ///< Schedule poses covered.
+  bool sufficient = false;                     ///< PoseSet::sufficient().
+  std::uint32_t gaps = 0;                      ///< Detector: sequence gaps.
+  std::uint32_t short_intervals = 0;           ///< Detector: static intervals under min_dwell_s.
+  std::uint32_t rejected = 0;                  ///< Detector: invalid samples.
   CalibrationResult<double> result{};
   QualityReport<double> quality{};
   std::optional<FixtureAlignment<double>> fixture;

@@ -9,11 +9,11 @@
 namespace psocal::sim {
 
 enum class Method : std::uint8_t {
-  kNewton,  ///< The paper's baseline: Newton iteration on the twelve pose equations.
-  kPso,     ///< The particle swarm alone, with a generous budget.
-  kPsoLm,   ///< The swarm followed by the Levenberg-Marquardt polish (search = kSwarm).
+  kNewton,      ///< The paper's baseline: Newton iteration on the twelve pose equations.
+  kPso,         ///< The particle swarm alone, with a generous budget.
+  kPsoLm,       ///< The swarm followed by the Levenberg-Marquardt polish (search = kSwarm).
   kClosedForm,  ///< The closed form alone (no polish, no swarm).
-  kGuided,  ///< The default pipeline: closed form, polish, certificate, swarm if uncertified.
+  kGuided,      ///< The default pipeline: closed form, polish, certificate, swarm if uncertified.
 };
 
 constexpr Method kAllMethods[] = {Method::kNewton, Method::kPso, Method::kPsoLm,
@@ -42,15 +42,15 @@ struct MethodOutcome {
   Method method = Method::kNewton;
   Status status = Status::kBadState;  ///< The method's own verdict.
   bool has_estimate = false;  ///< A finite, canonicalisable estimate exists (even if status != ok).
-  InverseModel<double> inverse{};     ///< Canonical K (g per count), f0 (g).
-  ForwardModel<double> forward{};     ///< Canonical Ka, Da (Ka's lower triangle exactly zero).
+  InverseModel<double> inverse{};        ///< Canonical K (g per count), f0 (g).
+  ForwardModel<double> forward{};        ///< Canonical Ka, Da (Ka's lower triangle exactly zero).
   NormalisedModel<double> normalised{};  ///< Canonical estimate in normalised coordinates.
-  double cost = 0.0;                  ///< Eq. (7) at the estimate, g^4.
-  std::uint32_t evaluations = 0;      ///< Cost (Newton: system) evaluations.
-  double solve_us = 0.0;              ///< Best wall time over the repetitions, microseconds.
-  int jacobian_rank = -1;             ///< Newton only: smallest rank of the 12x12 Jacobian met.
-  Certificate<double> certificate{};  ///< Of the estimate (every method but Newton).
-  bool used_swarm = false;            ///< The calibrator ran its swarm.
+  double cost = 0.0;                     ///< Eq. (7) at the estimate, g^4.
+  std::uint32_t evaluations = 0;         ///< Cost (Newton: system) evaluations.
+  double solve_us = 0.0;                 ///< Best wall time over the repetitions, microseconds.
+  int jacobian_rank = -1;                ///< Newton only: smallest rank of the 12x12 Jacobian met.
+  Certificate<double> certificate{};     ///< Of the estimate (every method but Newton).
+  bool used_swarm = false;               ///< The calibrator ran its swarm.
 };
 
 struct SolveSettings {

@@ -11,9 +11,9 @@ namespace psocal::sim {
 
 /// How the twelve poses of the schedule are taken.
 struct PoseOptions {
-  double gravity = 1.0;           ///< Magnitude of the specific force at rest, g, > 0.
-  double orientation_error = 0.0; ///< Bound on each pose's orientation error, radians, >= 0.
-  int gates_per_pose = 1;         ///< Gate readings averaged per pose, >= 1.
+  double gravity = 1.0;            ///< Magnitude of the specific force at rest, g, > 0.
+  double orientation_error = 0.0;  ///< Bound on each pose's orientation error, radians, >= 0.
+  int gates_per_pose = 1;          ///< Gate readings averaged per pose, >= 1.
 };
 
 /// `up` (a unit vector) rotated by an angle drawn uniformly from [0, bound] radians about an

@@ -8,18 +8,18 @@ namespace psocal::sim {
 
 /// Spread of the random sensors; every quantity is drawn uniformly within its bound.
 struct RandomSensorBounds {
-  double scale_error = 0.10;        ///< Scale factor within +-this of nominal, per axis.
-  double misalignment = 0.0174533;  ///< Each sensing axis tilted by up to +-this about each of
-                                    ///< the other two axes, radians (1 degree).
-  double bias = 0.05;               ///< Bias up to +-this per axis, g (Da = Ka b + zero_g).
-  double noise_max = 500e-6;        ///< Noise from 0 to this, g.
+  double scale_error = 0.10;            ///< Scale factor within +-this of nominal, per axis.
+  double misalignment = 0.0174533;      ///< Each sensing axis tilted by up to +-this about each of
+                                        ///< the other two axes, radians (1 degree).
+  double bias = 0.05;                   ///< Bias up to +-this per axis, g (Da = Ka b + zero_g).
+  double noise_max = 500e-6;            ///< Noise from 0 to this, g.
   double orientation_error = 0.174533;  ///< Pose orientation errors up to this, radians (10 deg).
 };
 
 struct RandomSensor {
-  ForwardModel<double> truth{};    ///< Ka counts per second per g, Da counts per second.
+  ForwardModel<double> truth{};  ///< Ka counts per second per g, Da counts per second.
   Vec3<double> bias_g = Vec3<double>::Zero();  ///< b of Da = Ka b, g.
-  double noise_g = 0.0;            ///< Drawn noise level, g.
+  double noise_g = 0.0;                        ///< Drawn noise level, g.
   double noise_counts = 0.0;       ///< noise_g times the nominal scale, counts per second.
   double orientation_error = 0.0;  ///< Bound on the pose orientation errors, radians.
 };

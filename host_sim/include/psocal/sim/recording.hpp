@@ -39,12 +39,12 @@ struct ColumnMap {
 ColumnMap parse_column_map(const std::string& mapping);
 
 struct Recording {
-  std::string format;              ///< "columns" or "candump".
-  std::vector<double> time_s;      ///< Time stamp of each sample, increasing.
+  std::string format;                ///< "columns" or "candump".
+  std::vector<double> time_s;        ///< Time stamp of each sample, increasing.
   std::vector<CountSample> samples;  ///< Counts, the nominal gate interval, gap-aware sequence.
-  double gate_seconds = 0.0;       ///< Median time step between consecutive samples.
-  std::size_t gaps = 0;            ///< Sequence jumps (lost samples) in the recording.
-  std::size_t lines = 0;           ///< Lines read.
+  double gate_seconds = 0.0;         ///< Median time step between consecutive samples.
+  std::size_t gaps = 0;              ///< Sequence jumps (lost samples) in the recording.
+  std::size_t lines = 0;             ///< Lines read.
 };
 
 /// Reads `time x y z` lines (whitespace and/or commas). Empty lines, lines starting with '#'

@@ -17,7 +17,7 @@ namespace psocal::sim {
 /// One static interval's mean, in nominal g ((N - zero_g) / scale), with its standard errors.
 struct IntervalMean {
   Vec3<double> mean = Vec3<double>::Zero();
-  double mid_s = 0.0;        ///< Mid-point in time.
+  double mid_s = 0.0;  ///< Mid-point in time.
   std::size_t samples = 0;
   Vec3<double> white_se = Vec3<double>::Zero();  ///< Sample deviation / sqrt(samples).
   /// The deviation of block means / sqrt(blocks) for the longest block of 1, 2, 4, ... samples
@@ -25,7 +25,7 @@ struct IntervalMean {
   /// (larger than white for drifting noise, smaller for a counter's carried fractions).
   Vec3<double> block_se = Vec3<double>::Zero();
   std::size_t block_length = 1;  ///< That block length, samples.
-  std::size_t held = 0;  ///< The held pose the pose set made of it (repeats share one).
+  std::size_t held = 0;          ///< The held pose the pose set made of it (repeats share one).
 };
 
 /// The samples of each detected interval (time stamps within [start_s, end_s]) less `trim`
@@ -51,17 +51,17 @@ int terms_parameters(unsigned terms);    ///< 9 plus the terms'.
 struct ModelFit {
   unsigned terms = kLinear;
   int parameters = 9;
-  std::vector<double> theta;     ///< K11 K12 K13 K22 K23 K33 f0 (g), then k2, c, d.
+  std::vector<double> theta;        ///< K11 K12 K13 K22 K23 K33 f0 (g), then k2, c, d.
   std::vector<double> residuals_g;  ///< g - |f| of each interval.
-  double rms_ug = 0.0;           ///< Of the norm residual g - |f| over the intervals.
-  double held_out_rms_ug = 0.0;  ///< Each interval predicted by the fit without it.
-  double chi2_white = 0.0;       ///< Sum of (residual / white sigma)^2.
-  double chi2_block = 0.0;       ///< The same with the block-averaged sigma.
-  double chi2_total = 0.0;       ///< With block-averaged and between-interval noise.
-  double bic_total = 0.0;        ///< chi2_total + parameters ln(intervals).
-  double lm_cost = 0.0;          ///< Sum of squared residuals (g^2) from the linear start,
-  double swarm_cost = 0.0;       ///< and from the swarm's best (then polished): the same
-                                 ///< minimum when the two agree. Linear model: equal.
+  double rms_ug = 0.0;              ///< Of the norm residual g - |f| over the intervals.
+  double held_out_rms_ug = 0.0;     ///< Each interval predicted by the fit without it.
+  double chi2_white = 0.0;          ///< Sum of (residual / white sigma)^2.
+  double chi2_block = 0.0;          ///< The same with the block-averaged sigma.
+  double chi2_total = 0.0;          ///< With block-averaged and between-interval noise.
+  double bic_total = 0.0;           ///< chi2_total + parameters ln(intervals).
+  double lm_cost = 0.0;             ///< Sum of squared residuals (g^2) from the linear start,
+  double swarm_cost = 0.0;          ///< and from the swarm's best (then polished): the same
+                                    ///< minimum when the two agree. Linear model: equal.
   /// 1-sigma of f0 (micro-g) and K's diagonal (ppm): from white sigma, block sigma, and from
   /// the total (block plus between-interval) sigma, scaled up by sqrt(chi2_total / dof) when
   /// that exceeds one: the honest one.
@@ -82,14 +82,14 @@ struct RecordingAnalysis {
   double repeat_scatter_ug = 0.0;
   /// The noise between intervals: sqrt(max(0, scatter^2 - the repeats' mean block variance)).
   double between_ug = 0.0;
-  double total_expected_ug = 0.0;  ///< RMS over intervals of the total norm sigma.
+  double total_expected_ug = 0.0;      ///< RMS over intervals of the total norm sigma.
   std::size_t repeated_intervals = 0;  ///< Intervals in poses taken more than once.
   std::size_t repeated_poses = 0;
   /// Each interval's norm sigma (micro-g): white, block-averaged, and total (block plus
   /// between intervals), projected with the linear fit's K.
   std::vector<double> white_sigma_ug, block_sigma_ug, total_sigma_ug;
-  std::vector<ModelFit> models;    ///< linear, K2, cross, K2+cross, drift, K2+drift.
-  std::size_t chosen_bic = 0;      ///< Index into models: the lowest BIC (total sigma).
+  std::vector<ModelFit> models;  ///< linear, K2, cross, K2+cross, drift, K2+drift.
+  std::size_t chosen_bic = 0;    ///< Index into models: the lowest BIC (total sigma).
   /// The fewest parameters among the models within 5 % of the lowest held-out RMS.
   std::size_t chosen_held_out = 0;
 };

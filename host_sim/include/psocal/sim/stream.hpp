@@ -17,10 +17,10 @@ struct StreamConfig {
   /// The true sensor: counts per second per g and counts per second for a pulse counter,
   /// counts per g and counts for an ADC.
   ForwardModel<double> truth{};
-  double noise_g = 100e-6;       ///< White noise of one reading, g, >= 0.
-  double gate_seconds = 0.01;    ///< Sample (gate) interval, seconds, > 0.
-  double dwell_seconds = 5.0;    ///< Time at rest in each pose, seconds, > 0.
-  double rate_deg_per_s = 45.0;  ///< Turning rate between poses, degrees per second, > 0.
+  double noise_g = 100e-6;        ///< White noise of one reading, g, >= 0.
+  double gate_seconds = 0.01;     ///< Sample (gate) interval, seconds, > 0.
+  double dwell_seconds = 5.0;     ///< Time at rest in each pose, seconds, > 0.
+  double rate_deg_per_s = 45.0;   ///< Turning rate between poses, degrees per second, > 0.
   double drop_probability = 0.0;  ///< Chance that a sample is lost, [0, 1).
   double pose_error_rad = 0.0;    ///< Bound on each pose's orientation error, radians, >= 0.
   double gravity = 1.0;           ///< Specific force at rest, g, > 0.
@@ -29,17 +29,17 @@ struct StreamConfig {
 };
 
 struct StreamSample {
-  double time_s = 0.0;                      ///< Start of the gate, seconds.
+  double time_s = 0.0;                         ///< Start of the gate, seconds.
   Vec3<double> counts = Vec3<double>::Zero();  ///< Whole counts of the gate, or ADC levels.
 };
 
 /// One pose of the stream as it was really taken.
 struct StreamPose {
-  std::size_t schedule_index = 0;  ///< Index into the commanded sequence.
+  std::size_t schedule_index = 0;                    ///< Index into the commanded sequence.
   Vec3<double> commanded_up = Vec3<double>::Zero();  ///< Nominal up-direction, sensor frame.
   Vec3<double> true_up = Vec3<double>::Zero();       ///< With the orientation error.
-  double start_s = 0.0;  ///< First instant at rest.
-  double end_s = 0.0;    ///< Last instant at rest.
+  double start_s = 0.0;                              ///< First instant at rest.
+  double end_s = 0.0;                                ///< Last instant at rest.
 };
 
 struct Stream {

@@ -38,43 +38,44 @@ enum class PulseInput : std::uint8_t {
 
 template <typename Scalar>
 struct AppConfig {
-  std::uint8_t node_id = 0;                  ///< 0..15.
+  std::uint8_t node_id = 0;  ///< 0..15.
   PulseInput pulse_input = PulseInput::kCanFrames;
   hal::PulseKind can_pulse_kind = hal::PulseKind::kAccumulated;  ///< What pulse frames carry.
-  std::uint32_t can_gate_us = 10000;         ///< Gate interval of the front-end's frames.
-  NominalSensor<Scalar> nominal{};           ///< Data sheet: normalisation and search box.
+  std::uint32_t can_gate_us = 10000;  ///< Gate interval of the front-end's frames.
+  NominalSensor<Scalar> nominal{};    ///< Data sheet: normalisation and search box.
   /// Thresholds; the detector's scale is the nominal's, its kind the pulse input's.
   DetectorTuning<Scalar> detector{};
   /// Separation, coverage; the pose set's scale, zero and gravity are the nominal's.
   PoseSetTuning<Scalar> pose_set{};
-  CalibratorConfig<Scalar> calibrator{};     ///< Swarm and polish.
-  QualityConfig<Scalar> quality{};           ///< Verdict thresholds.
-  AuthConfig auth{};                         ///< Authorisation modes and rate limit.
-  std::uint32_t unit_id = 0;                 ///< The unit's identity (serial) every MAC covers.
+  CalibratorConfig<Scalar> calibrator{};  ///< Swarm and polish.
+  QualityConfig<Scalar> quality{};        ///< Verdict thresholds.
+  AuthConfig auth{};                      ///< Authorisation modes and rate limit.
+  std::uint32_t unit_id = 0;              ///< The unit's identity (serial) every MAC covers.
   bool auto_commit = false;  ///< Commit passing CAN-triggered results at once, when the start
                              ///< was authorised (interlock or a response bound to it).
-  bool auto_commit_self_calibration = true;  ///< Commit passing power-up self-calibrations.
-  std::uint32_t pose_timeout_ms = 120000;    ///< Longest wait for the next new pose.
-  std::uint32_t calibration_timeout_ms = 900000;  ///< Longest whole calibration.
+  bool auto_commit_self_calibration = true;        ///< Commit passing power-up self-calibrations.
+  std::uint32_t pose_timeout_ms = 120000;          ///< Longest wait for the next new pose.
+  std::uint32_t calibration_timeout_ms = 900000;   ///< Longest whole calibration.
   Scalar self_check_threshold_ug = Scalar(20000);  ///< | |f| - g | that flags suspect.
-  bool in_use = false;                 ///< Collect chance static poses while idle.
-  std::uint32_t in_use_holdout = 4;    ///< Held-out poses to judge a candidate on, >= 1.
+  bool in_use = false;                             ///< Collect chance static poses while idle.
+  std::uint32_t in_use_holdout = 4;         ///< Held-out poses to judge a candidate on, >= 1.
   Scalar in_use_improvement = Scalar(0.8);  ///< Candidate RMS below this times active's wins.
-  bool in_use_auto_commit = false;     ///< Commit a winning candidate without a command, when
-                                       ///< the counts are local (kPulseSource) or the
-                                       ///< interlock is asserted; otherwise it awaits kCommit.
+  bool in_use_auto_commit = false;          ///< Commit a winning candidate without a command, when
+                                            ///< the counts are local (kPulseSource) or the
+                                            ///< interlock is asserted; otherwise it awaits kCommit.
   std::uint32_t status_period_ms = 100;     ///< Status frames while calibrating.
-  std::uint32_t heartbeat_period_ms = 1000; ///< Heartbeats otherwise.
-  std::uint32_t force_decimation = 0;  ///< Send a force frame every N samples; 0: never.
+  std::uint32_t heartbeat_period_ms = 1000;    ///< Heartbeats otherwise.
+  std::uint32_t force_decimation = 0;          ///< Send a force frame every N samples; 0: never.
   std::uint32_t temperature_period_ms = 1000;  ///< Read the sensor and send a temperature
                                                ///< frame this often (with a sensor); 0: never.
-  std::uint32_t seed = 0;              ///< Seeds the swarm (never the challenges).
+  std::uint32_t seed = 0;                      ///< Seeds the swarm (never the challenges).
   /// Power-up self-calibration and in-use candidates (no operator) use the outlier-robust fit.
   bool robust_unattended = true;
   /// Guided calibration uses the outlier-robust fit and asks again for the poses it rejects
   /// and for the poses of an ambiguous verdict (CalibrationResult::ambiguous_poses).
   bool robust_guided = true;
-  std::uint8_t guided_reasks = 2;  ///< Rounds of asking again (rejected, ambiguous), then it stands.
+  std::uint8_t guided_reasks =
+      2;  ///< Rounds of asking again (rejected, ambiguous), then it stands.
 };
 
 /// The platform the composition root hands in.
@@ -83,9 +84,9 @@ struct Platform {
   hal::CanLink& can;
   hal::DigitalIo& io;
   hal::Storage& storage;
-  hal::PulseSource* pulses = nullptr;       ///< Needed for PulseInput::kPulseSource.
-  hal::MessageAuthenticator* mac = nullptr; ///< Needed for challenge-response.
-  hal::EntropySource* entropy = nullptr;  ///< Challenges; needed for challenge-response.
+  hal::PulseSource* pulses = nullptr;             ///< Needed for PulseInput::kPulseSource.
+  hal::MessageAuthenticator* mac = nullptr;       ///< Needed for challenge-response.
+  hal::EntropySource* entropy = nullptr;          ///< Challenges; needed for challenge-response.
   hal::TemperatureSensor* temperature = nullptr;  ///< The sensor's temperature; null: none.
   /// The thermal model's own two slots (beside the records, never the same medium area, at
   /// least kThermalRecordSize bytes each); null: no model, the record is applied as it is.
@@ -94,15 +95,15 @@ struct Platform {
 
 /// Error counters; they only grow.
 struct AppCounters {
-  std::uint32_t frames_received = 0;  ///< All frames read from the bus.
-  std::uint32_t frames_ignored = 0;   ///< Frames for other nodes or functions.
-  std::uint32_t commands = 0;         ///< Commands answered.
-  std::uint32_t nacks = 0;            ///< Commands answered with a code other than ok.
-  std::uint32_t pulse_gaps = 0;       ///< Lost or out-of-order pulse frames seen.
-  std::uint32_t pulse_overruns = 0;   ///< Overruns reported by a pulse source.
-  std::uint32_t samples = 0;          ///< Count samples processed.
-  std::uint32_t poses = 0;            ///< Static intervals found.
-  std::uint32_t storage_failures = 0; ///< Failed writes.
+  std::uint32_t frames_received = 0;   ///< All frames read from the bus.
+  std::uint32_t frames_ignored = 0;    ///< Frames for other nodes or functions.
+  std::uint32_t commands = 0;          ///< Commands answered.
+  std::uint32_t nacks = 0;             ///< Commands answered with a code other than ok.
+  std::uint32_t pulse_gaps = 0;        ///< Lost or out-of-order pulse frames seen.
+  std::uint32_t pulse_overruns = 0;    ///< Overruns reported by a pulse source.
+  std::uint32_t samples = 0;           ///< Count samples processed.
+  std::uint32_t poses = 0;             ///< Static intervals found.
+  std::uint32_t storage_failures = 0;  ///< Failed writes.
 };
 
 template <typename Scalar>
@@ -124,9 +125,7 @@ class Application {
   /// True while work is stepped a poll at a time with nothing to wait for (a solve, a
   /// commit's or revert's model fit): a loop that sleeps between polls should poll again at
   /// once.
-  bool working() const {
-    return state_ == protocol::UnitState::kSolving || thermal_.refitting();
-  }
+  bool working() const { return state_ == protocol::UnitState::kSolving || thermal_.refitting(); }
   /// StatusFlags of the unit now.
   std::uint8_t flags();
   /// The last failure, kOk when none.
@@ -180,8 +179,7 @@ class Application {
   /// kRevert or kFactoryReset, while idle: begins the write.
   protocol::AckCode revert_or_reset(const protocol::CommandFrame& command, bool authorised);
   /// kAuthChallenge: sends a challenge bound to the named opcode; `detail` gets its counter.
-  protocol::AckCode send_challenge(const protocol::CommandFrame& command,
-                                   std::uint32_t& detail);
+  protocol::AckCode send_challenge(const protocol::CommandFrame& command, std::uint32_t& detail);
   /// The record a kCommit would store now (pending result or in-use candidate), or null.
   const CalibrationRecord* commit_target() const;
   /// What a response for `opcode` is bound to besides its arguments (see auth_message.hpp).
@@ -229,12 +227,14 @@ class Application {
   bool model_readable();
   /// What a running store write is for.
   enum class StoreJob : std::uint8_t {
-    kCommit, kRevert, kFactoryReset,
-    kEraseModel,        ///< The model's erase after a factory reset's.
-    kExtendModel,       ///< A self-calibration beyond the model's range: the model only.
-    kModelThenRecord,   ///< The model with the committed calibration in it, then the record.
-    kModelThenRevert,   ///< The model following a revert (written or erased), then the revert.
-    kRefit,             ///< The model's fit before its write (refit_ says which), a step a poll.
+    kCommit,
+    kRevert,
+    kFactoryReset,
+    kEraseModel,       ///< The model's erase after a factory reset's.
+    kExtendModel,      ///< A self-calibration beyond the model's range: the model only.
+    kModelThenRecord,  ///< The model with the committed calibration in it, then the record.
+    kModelThenRevert,  ///< The model following a revert (written or erased), then the revert.
+    kRefit,            ///< The model's fit before its write (refit_ says which), a step a poll.
   };
   /// The fits of a commit's or revert's model, run a step a poll before anything is written
   /// (ThermalStore::begin_refit()); each is a refit_stored() of the one-shot forms they stand
@@ -320,11 +320,11 @@ class Application {
   QualityWork<Scalar> quality_{};
   protocol::UnitState state_ = protocol::UnitState::kBoot;
   StoreJob store_job_ = StoreJob::kCommit;
-  Refit refit_ = Refit::kNone;              ///< The fit a kRefit job runs.
+  Refit refit_ = Refit::kNone;  ///< The fit a kRefit job runs.
   bool work_deferred_ = false;  ///< The last poll read input and left its work step to this one.
-  StoreJob refit_then_ = StoreJob::kCommit; ///< The job that writes its result.
-  bool defer_ack_ = false;          ///< The command just run answers when its write ends.
-  bool ack_waiting_ = false;        ///< waiting_ack_ goes out when the write ends.
+  StoreJob refit_then_ = StoreJob::kCommit;  ///< The job that writes its result.
+  bool defer_ack_ = false;                   ///< The command just run answers when its write ends.
+  bool ack_waiting_ = false;                 ///< waiting_ack_ goes out when the write ends.
   protocol::AckFrame waiting_ack_{};
   Status last_error_ = Status::kOk;
   AppCounters counters_{};
@@ -343,7 +343,7 @@ class Application {
   bool has_pending_ = false;
   CalibrationRecord pending_{};
   protocol::ResultFrame certificate_{};  ///< Certificate frame of the latest result.
-  InUseLearner<Scalar> in_use_{};  ///< In-use mode: the candidate and its held-out score.
+  InUseLearner<Scalar> in_use_{};        ///< In-use mode: the candidate and its held-out score.
   std::uint32_t poses_seen_ = 0;
   bool have_pulse_sequence_ = false;
   std::uint32_t pulse_sequence_ = 0;

@@ -27,8 +27,8 @@ enum AuthMode : std::uint8_t {
 
 struct AuthConfig {
   std::uint8_t modes = kAuthInterlock | kAuthChallenge;  ///< AuthMode bits allowed.
-  std::uint32_t challenge_ms = 10000;  ///< How long a challenge may be answered.
-  std::uint32_t backoff_ms = 1000;     ///< Lock-out after the first failure; doubles after each.
+  std::uint32_t challenge_ms = 10000;                    ///< How long a challenge may be answered.
+  std::uint32_t backoff_ms = 1000;  ///< Lock-out after the first failure; doubles after each.
   std::uint32_t max_backoff_ms = 64000;
 };
 

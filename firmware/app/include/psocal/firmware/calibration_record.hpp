@@ -31,15 +31,15 @@ constexpr int ka_column(int k) { return k - ka_index(ka_row(k), 0); }
 
 /// One calibration as stored: the canonical forward model, its uncertainty and quality.
 struct CalibrationRecord {
-  std::uint32_t write_counter = 0;  ///< Increments with every write; the newest wins.
+  std::uint32_t write_counter = 0;   ///< Increments with every write; the newest wins.
   double Ka[kRecordKaEntries] = {};  ///< Canonical Ka upper triangle (ka_index()), counts per g.
-  double Da[3] = {};      ///< Bias, counts.
+  double Da[3] = {};                 ///< Bias, counts.
   float sigma_Ka[kRecordKaEntries] = {};  ///< 1-sigma of Ka, same order.
-  float sigma_Da[3] = {}; ///< 1-sigma of Da.
-  float residual_rms_ug = 0;  ///< Residual RMS of the calibration, micro-g.
-  float condition = 0;        ///< Information condition number of its pose set.
-  std::uint8_t verdict = 0;   ///< QualityFailure bits when stored (0: passed).
-  std::uint8_t poses = 0;     ///< Poses used.
+  float sigma_Da[3] = {};                 ///< 1-sigma of Da.
+  float residual_rms_ug = 0;              ///< Residual RMS of the calibration, micro-g.
+  float condition = 0;                    ///< Information condition number of its pose set.
+  std::uint8_t verdict = 0;               ///< QualityFailure bits when stored (0: passed).
+  std::uint8_t poses = 0;                 ///< Poses used.
   /// Lowest and highest sensor temperature over the poses, degrees Celsius; both NaN when
   /// unknown (no sensor, or a version-1 record).
   float temperature_min_c = std::numeric_limits<float>::quiet_NaN();

@@ -23,9 +23,9 @@ constexpr std::size_t kThermalRecordSize = 1236;
 
 /// One calibration the model was fitted to, as stored.
 struct ThermalRecordPoint {
-  float temperature_c = 0;                 ///< Mid-point of its record's temperature range.
-  double value[kThermalParameters] = {};   ///< Ka 11 12 13 22 23 33, Da x y z.
-  float sigma[kThermalParameters] = {};    ///< Their 1-sigma, > 0.
+  float temperature_c = 0;                ///< Mid-point of its record's temperature range.
+  double value[kThermalParameters] = {};  ///< Ka 11 12 13 22 23 33, Da x y z.
+  float sigma[kThermalParameters] = {};   ///< Their 1-sigma, > 0.
 };
 
 /// The thermal model as stored.
@@ -39,14 +39,14 @@ struct ThermalRecord {
 /// Why a thermal model's contents are refused (each a named check; kNone: it passes).
 enum class ThermalFault : std::uint8_t {
   kNone = 0,
-  kPointCount,    ///< count outside 1..kThermalRecordPoints, or model.points != count.
-  kNonFinite,     ///< A NaN or infinite reference, range, coefficient, value or sigma.
-  kOrder,         ///< An order above kMaxThermalOrder.
-  kAboveOrder,    ///< A coefficient above its parameter's order is not zero.
-  kTemperature,   ///< A temperature or the reference outside -80..200 C.
-  kRange,         ///< min_c/max_c are not the lowest and highest point temperatures.
-  kSigma,         ///< A sigma <= 0.
-  kScale,         ///< A scale diagonal (Ka 11, 22, 33) of the model at Tref or of a point <= 0.
+  kPointCount,   ///< count outside 1..kThermalRecordPoints, or model.points != count.
+  kNonFinite,    ///< A NaN or infinite reference, range, coefficient, value or sigma.
+  kOrder,        ///< An order above kMaxThermalOrder.
+  kAboveOrder,   ///< A coefficient above its parameter's order is not zero.
+  kTemperature,  ///< A temperature or the reference outside -80..200 C.
+  kRange,        ///< min_c/max_c are not the lowest and highest point temperatures.
+  kSigma,        ///< A sigma <= 0.
+  kScale,        ///< A scale diagonal (Ka 11, 22, 33) of the model at Tref or of a point <= 0.
 };
 
 /// Name of a fault ("none", "point_count", ...); never null.

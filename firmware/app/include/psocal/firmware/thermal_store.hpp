@@ -18,9 +18,9 @@ namespace psocal::firmware {
 /// The active model as the store keeps it decoded: a ThermalRecord without its points, which
 /// it keeps as digests (point_digest()) to tell whether a calibration is one of them.
 struct ThermalActive {
-  std::uint32_t write_counter = 0;  ///< The record's write counter.
-  ThermalModel<double> model{};     ///< What the unit applies.
-  std::uint8_t count = 0;           ///< Points the record holds.
+  std::uint32_t write_counter = 0;                         ///< The record's write counter.
+  ThermalModel<double> model{};                            ///< What the unit applies.
+  std::uint8_t count = 0;                                  ///< Points the record holds.
   std::uint32_t point_digests[kThermalRecordPoints] = {};  ///< point_digest() of each point.
 };
 

@@ -20,13 +20,13 @@ constexpr std::size_t kAuthArgBytes = 5;  ///< Arguments a challenge request can
 constexpr std::size_t kAuthSubjectItems = 10;
 static_assert(kResultItems >= kAuthSubjectItems, "the bound items are result items");
 constexpr std::size_t kAuthSubjectSize = 8u * kAuthSubjectItems;
-constexpr std::size_t kAuthMessageSize = 13 + 1 + 4 + kChallengeBytes + 1 + kAuthArgBytes + 4 +
-                                         kAuthSubjectSize;
+constexpr std::size_t kAuthMessageSize =
+    13 + 1 + 4 + kChallengeBytes + 1 + kAuthArgBytes + 4 + kAuthSubjectSize;
 
 /// Everything one response authorises.
 struct AuthRequest {
-  std::uint8_t node_id = 0;      ///< The unit's node id.
-  std::uint32_t unit_id = 0;     ///< The unit's configured identity (serial number).
+  std::uint8_t node_id = 0;   ///< The unit's node id.
+  std::uint32_t unit_id = 0;  ///< The unit's configured identity (serial number).
   std::uint8_t challenge[kChallengeBytes] = {};  ///< The unit's challenge.
   Opcode opcode = Opcode::kStatusRequest;        ///< The command authorised.
   std::uint8_t args[kAuthArgBytes] = {};         ///< Its arg[0..4].

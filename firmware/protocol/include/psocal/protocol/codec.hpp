@@ -41,8 +41,7 @@ constexpr std::uint32_t frame_id(Function function, std::uint8_t node) {
 }
 /// Identifier of the result frame carrying `item` for `node` (function kResult + item).
 constexpr std::uint32_t result_frame_id(ResultItem item, std::uint8_t node) {
-  return ((static_cast<std::uint32_t>(Function::kResult) + static_cast<std::uint32_t>(item))
-          << 4) |
+  return ((static_cast<std::uint32_t>(Function::kResult) + static_cast<std::uint32_t>(item)) << 4) |
          (node & 0x0Fu);
 }
 /// The node an identifier addresses.

@@ -12,20 +12,20 @@ constexpr std::uint8_t kMaxNodeId = 15;
 
 /// Frame functions; the 11-bit identifier is (function << 4) | node_id.
 enum class Function : std::uint8_t {
-  kPulse = 0x10,      ///< Front-end to unit: counts of one gate interval.
-  kCommand = 0x20,    ///< Host to unit.
-  kAck = 0x21,        ///< Unit to host: the answer to one command.
+  kPulse = 0x10,          ///< Front-end to unit: counts of one gate interval.
+  kCommand = 0x20,        ///< Host to unit.
+  kAck = 0x21,            ///< Unit to host: the answer to one command.
   kAuthChallenge = 0x22,  ///< Unit to host: a fresh challenge for one bound command.
   kAuthResponse = 0x23,   ///< Host to unit: the MAC that authorises (and runs) that command.
-  kStatus = 0x30,     ///< Unit to host: periodic during a calibration.
-  kHeartbeat = 0x31,  ///< Unit to host: periodic when idle.
-  kResult = 0x40,     ///< Unit to host: one parameter of a result. The first of eleven
-                      ///< functions: item i travels as function 0x40 + i (see ResultItem).
-  kForce = 0x50,      ///< Unit to host: calibrated specific force (optional output).
-  kTemperature = 0x60,  ///< Unit to host: the sensor's temperature and the calibration's
-                        ///< temperature range, 1 Hz when the unit has a sensor.
-  kThermalModel = 0x61,  ///< Unit to host: what a write changed in the stored thermal model,
-                         ///< once, when the write ends.
+  kStatus = 0x30,         ///< Unit to host: periodic during a calibration.
+  kHeartbeat = 0x31,      ///< Unit to host: periodic when idle.
+  kResult = 0x40,         ///< Unit to host: one parameter of a result. The first of eleven
+                          ///< functions: item i travels as function 0x40 + i (see ResultItem).
+  kForce = 0x50,          ///< Unit to host: calibrated specific force (optional output).
+  kTemperature = 0x60,    ///< Unit to host: the sensor's temperature and the calibration's
+                          ///< temperature range, 1 Hz when the unit has a sensor.
+  kThermalModel = 0x61,   ///< Unit to host: what a write changed in the stored thermal model,
+                          ///< once, when the write ends.
 };
 
 // Names of the enumerations, one table each, for every log and tool that prints them:
@@ -61,14 +61,14 @@ enum class Opcode : std::uint8_t {
   kAbort = 2,             ///< Discarding a pending result or the power-up self-calibration
                           ///< needs authorisation.
   kStatusRequest = 3,
-  kReadParameters = 4,    ///< The unit answers with the active calibration's result frames.
-  kCommit = 5,            ///< Store the pending result (or the in-use candidate). Needs
-                          ///< authorisation.
-  kRevert = 6,            ///< Make the previous stored calibration active. Needs authorisation.
-  kFactoryReset = 7,      ///< Erase stored calibrations. Needs authorisation.
-  kAuthChallenge = 8,     ///< arg[0]: the opcode to authorise, arg[1..5]: its arg[0..4]. The
-                          ///< unit answers with an AuthChallengeFrame, then the ack, whose
-                          ///< detail is the record counter the command is bound to.
+  kReadParameters = 4,  ///< The unit answers with the active calibration's result frames.
+  kCommit = 5,          ///< Store the pending result (or the in-use candidate). Needs
+                        ///< authorisation.
+  kRevert = 6,          ///< Make the previous stored calibration active. Needs authorisation.
+  kFactoryReset = 7,    ///< Erase stored calibrations. Needs authorisation.
+  kAuthChallenge = 8,   ///< arg[0]: the opcode to authorise, arg[1..5]: its arg[0..4]. The
+                        ///< unit answers with an AuthChallengeFrame, then the ack, whose
+                        ///< detail is the record counter the command is bound to.
 };
 
 /// "start_calibration", "abort", ..., "auth_challenge".
@@ -93,24 +93,24 @@ enum StartFlags : std::uint8_t {
 
 struct CommandFrame {
   Opcode opcode = Opcode::kStatusRequest;
-  std::uint8_t tag = 0;            ///< Echoed in the ack, to pair answers with requests.
-  std::uint8_t arg[6] = {};        ///< Opcode-specific.
+  std::uint8_t tag = 0;      ///< Echoed in the ack, to pair answers with requests.
+  std::uint8_t arg[6] = {};  ///< Opcode-specific.
 };
 
 /// The answer to a command.
 enum class AckCode : std::uint8_t {
   kOk = 0,
-  kBusy = 1,            ///< Another operation is running.
-  kBadState = 2,        ///< Not allowed in the current state.
-  kBadArgument = 3,     ///< An argument out of range.
-  kNotAuthorised = 4,   ///< Needs the service interlock or a challenge-response first.
-  kUnknownCommand = 5,  ///< Opcode not known.
-  kBadLength = 6,       ///< Frame of the wrong length.
-  kRateLimited = 7,     ///< Too many failed authorisations; wait.
-  kStorageError = 8,    ///< The record could not be written or read back.
-  kNoCalibration = 9,   ///< Nothing stored or pending to act on.
+  kBusy = 1,                 ///< Another operation is running.
+  kBadState = 2,             ///< Not allowed in the current state.
+  kBadArgument = 3,          ///< An argument out of range.
+  kNotAuthorised = 4,        ///< Needs the service interlock or a challenge-response first.
+  kUnknownCommand = 5,       ///< Opcode not known.
+  kBadLength = 6,            ///< Frame of the wrong length.
+  kRateLimited = 7,          ///< Too many failed authorisations; wait.
+  kStorageError = 8,         ///< The record could not be written or read back.
+  kNoCalibration = 9,        ///< Nothing stored or pending to act on.
   kEntropyUnavailable = 10,  ///< No challenge: the entropy source is missing or failed.
-  kStale = 11,          ///< What the response was bound to (result, records) changed since.
+  kStale = 11,               ///< What the response was bound to (result, records) changed since.
 };
 
 /// "ok", "busy", ..., "stale".
@@ -145,14 +145,14 @@ constexpr std::size_t kResponseBytes = 7;   ///< HMAC-SHA-256 truncated to what 
 
 /// A challenge for the command named in the kAuthChallenge that `tag` answers.
 struct AuthChallengeFrame {
-  std::uint8_t tag = 0;                        ///< The kAuthChallenge command's tag.
+  std::uint8_t tag = 0;                          ///< The kAuthChallenge command's tag.
   std::uint8_t challenge[kChallengeBytes] = {};  ///< Fresh bytes from the entropy source.
 };
 
 /// The answer to a challenge: runs the command it was bound to; the ack carries that opcode.
 struct AuthResponseFrame {
-  std::uint8_t tag = 0;                      ///< Echoed in the ack.
-  std::uint8_t mac[kResponseBytes] = {};     ///< First bytes of the MAC of the auth message.
+  std::uint8_t tag = 0;                   ///< Echoed in the ack.
+  std::uint8_t mac[kResponseBytes] = {};  ///< First bytes of the MAC of the auth message.
 };
 
 /// Application state, as reported on the bus.
@@ -215,7 +215,7 @@ struct StatusFrame {
 
 struct HeartbeatFrame {
   UnitState state = UnitState::kIdle;
-  std::uint8_t flags = 0;          ///< StatusFlags.
+  std::uint8_t flags = 0;  ///< StatusFlags.
   std::uint32_t uptime_s = 0;
   std::uint16_t record_counter = 0;  ///< Write counter of the active stored record (low 16 bits).
 };
@@ -224,9 +224,16 @@ struct HeartbeatFrame {
 /// (0x40..0x4A), and repeats the item in byte 0; there is no DBC multiplexing, so every CAN
 /// tool decodes each frame without multiplexer support.
 enum class ResultItem : std::uint8_t {
-  kKa11 = 0, kKa12 = 1, kKa13 = 2, kKa22 = 3, kKa23 = 4, kKa33 = 5,  ///< Canonical Ka.
-  kDax = 6, kDay = 7, kDaz = 8,                                      ///< Bias.
-  kQuality = 9,                                                      ///< Residual and verdict.
+  kKa11 = 0,
+  kKa12 = 1,
+  kKa13 = 2,
+  kKa22 = 3,
+  kKa23 = 4,
+  kKa33 = 5,  ///< Canonical Ka.
+  kDax = 6,
+  kDay = 7,
+  kDaz = 8,           ///< Bias.
+  kQuality = 9,       ///< Residual and verdict.
   kCertificate = 10,  ///< The certificate of global optimality and the robust fit's rejections.
 };
 constexpr std::uint8_t kResultItems = 11;
@@ -261,10 +268,10 @@ enum CertificateFlags : std::uint8_t {
 
 struct ResultFrame {
   ResultItem item = ResultItem::kKa11;
-  double value = 0;   ///< Ka: counts (per second) per g; Da: counts; kQuality: residual micro-g.
-                      ///< On the wire: diagonal Ka 0.01, off-diagonal Ka 0.001, Da 0.01,
-                      ///< residual 0.01 per step, int32.
-  double sigma = 0;   ///< 1-sigma of value, >= 0; 0.001 per step, uint24 (not for kQuality).
+  double value = 0;  ///< Ka: counts (per second) per g; Da: counts; kQuality: residual micro-g.
+                     ///< On the wire: diagonal Ka 0.01, off-diagonal Ka 0.001, Da 0.01,
+                     ///< residual 0.01 per step, int32.
+  double sigma = 0;  ///< 1-sigma of value, >= 0; 0.001 per step, uint24 (not for kQuality).
   std::uint8_t verdict = 0;  ///< kQuality only: QualityFailure bits.
   std::uint8_t poses = 0;    ///< kQuality only: poses used.
   /// kCertificate only: half-width of the region every better calibration lies in, in 1-sigma;
@@ -303,8 +310,8 @@ constexpr const char* to_string(TemperatureState s) {
 
 /// Bits of TemperatureFrame::flags.
 enum TemperatureFlags : std::uint8_t {
-  kTemperatureRangeKnown = 1u << 0,  ///< range_min_c / range_max_c hold the active
-                                     ///< calibration's temperature range.
+  kTemperatureRangeKnown = 1u << 0,    ///< range_min_c / range_max_c hold the active
+                                       ///< calibration's temperature range.
   kTemperatureOutsideRange = 1u << 1,  ///< The reading lies outside that range.
   kTemperatureModelApplied = 1u << 2,  ///< The thermal model is applied (the range is its
                                        ///< Tmin/Tmax).
@@ -317,7 +324,7 @@ struct TemperatureFrame {
   double range_min_c = 0;    ///< Lowest temperature of the active calibration; as above.
   double range_max_c = 0;    ///< Highest temperature of the active calibration; as above.
   TemperatureState state = TemperatureState::kOk;
-  std::uint8_t flags = 0;    ///< TemperatureFlags; bits 4-7 reserved.
+  std::uint8_t flags = 0;  ///< TemperatureFlags; bits 4-7 reserved.
 };
 
 /// What a write did to the stored thermal model.
@@ -348,13 +355,13 @@ constexpr const char* to_string(ModelChange c) {
 /// The stored thermal model after a write: its range, points and the order of each of the
 /// nine parameters (Ka 11 12 13 22 23 33, Da x y z).
 struct ThermalModelFrame {
-  double min_c = 0;  ///< Lowest calibration temperature; 0.01 C per step, int16.
-  double max_c = 0;  ///< Highest; as above.
+  double min_c = 0;         ///< Lowest calibration temperature; 0.01 C per step, int16.
+  double max_c = 0;         ///< Highest; as above.
   std::uint8_t points = 0;  ///< Calibrations fitted, 0..15 (4 bits).
   ModelChange change = ModelChange::kRefitted;
   std::uint8_t order[9] = {};  ///< 0..3 each (2 bits).
-  bool record_kept = false;  ///< The calibration went into the model only (the factory record
-                             ///< stays): a power-up self-calibration beyond the range.
+  bool record_kept = false;    ///< The calibration went into the model only (the factory record
+                               ///< stays): a power-up self-calibration beyond the range.
 };
 
 }  // namespace psocal::protocol

@@ -22,9 +22,9 @@ class EntropyStub final : public EntropySource {
     return Result::kOk;
   }
 
-  std::uint64_t state;          ///< Generator state; the same seed gives the same bytes.
-  Result fail = Result::kOk;    ///< Set to make every fill() fail with this code.
-  std::uint32_t calls = 0;      ///< fill() calls so far.
+  std::uint64_t state;        ///< Generator state; the same seed gives the same bytes.
+  Result fail = Result::kOk;  ///< Set to make every fill() fail with this code.
+  std::uint32_t calls = 0;    ///< fill() calls so far.
 
  private:
   std::uint64_t next() {

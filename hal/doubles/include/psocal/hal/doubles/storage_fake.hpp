@@ -17,7 +17,9 @@ class SizedStorageFake final : public Storage, public StorageFaults {
  public:
   static constexpr std::size_t kSlotSize = SlotSize;
 
-  SizedStorageFake() { for (auto& s : slots) s.fill(0xFF); }
+  SizedStorageFake() {
+    for (auto& s : slots) s.fill(0xFF);
+  }
   std::size_t slot_size() const override { return kSlotSize; }
   Result read(std::size_t slot, std::uint8_t* data, std::size_t length) override {
     const Result result = plan_read(slot, length, kSlotSize);

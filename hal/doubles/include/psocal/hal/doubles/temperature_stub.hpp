@@ -12,9 +12,9 @@ class TemperatureStub final : public TemperatureSensor {
     if (status == TemperatureStatus::kOk) out = millicelsius;
     return status;
   }
-  std::int32_t millicelsius = 25000;             ///< What a kOk read returns.
+  std::int32_t millicelsius = 25000;                  ///< What a kOk read returns.
   TemperatureStatus status = TemperatureStatus::kOk;  ///< What read() returns.
-  std::uint32_t reads = 0;                      ///< read() calls so far.
+  std::uint32_t reads = 0;                            ///< read() calls so far.
 };
 
 }  // namespace psocal::hal

@@ -20,26 +20,25 @@
 namespace psocal::hal {
 
 struct GpioPulseConfig {
-  std::string chip;                        ///< As GpioIoConfig::chip.
-  std::array<GpioLineConfig, 3> up;        ///< x, y, z "+" lines (required).
-  std::array<GpioLineConfig, 3> down;      ///< x, y, z "-" lines (empty name: none).
-  std::uint32_t gate_us = 10000;           ///< Gate interval.
-  std::uint32_t grace_us = 2000;           ///< Wait past a gate's end for its last events.
-  std::size_t queue_capacity = 64;         ///< Finished gates kept for poll().
+  std::string chip;                    ///< As GpioIoConfig::chip.
+  std::array<GpioLineConfig, 3> up;    ///< x, y, z "+" lines (required).
+  std::array<GpioLineConfig, 3> down;  ///< x, y, z "-" lines (empty name: none).
+  std::uint32_t gate_us = 10000;       ///< Gate interval.
+  std::uint32_t grace_us = 2000;       ///< Wait past a gate's end for its last events.
+  std::size_t queue_capacity = 64;     ///< Finished gates kept for poll().
 };
 
 struct GpioPulseCounters {
-  std::uint64_t edges = 0;        ///< Rising edges counted.
-  std::uint64_t late_edges = 0;   ///< Edges read after their gate was closed (put in the next).
-  std::uint32_t buffer_full = 0;  ///< Reads that found a line's kernel buffer full.
+  std::uint64_t edges = 0;          ///< Rising edges counted.
+  std::uint64_t late_edges = 0;     ///< Edges read after their gate was closed (put in the next).
+  std::uint32_t buffer_full = 0;    ///< Reads that found a line's kernel buffer full.
   std::uint32_t dropped_gates = 0;  ///< Finished gates lost because poll() was not called.
 };
 
 class GpiodPulseSource final : public PulseSource {
  public:
   /// Requests the lines for rising-edge events; nullptr with `error` set on failure.
-  static std::unique_ptr<GpiodPulseSource> open(const GpioPulseConfig& config,
-                                                std::string& error);
+  static std::unique_ptr<GpiodPulseSource> open(const GpioPulseConfig& config, std::string& error);
   ~GpiodPulseSource();
 
   /// Reads pending edges, closes finished gates, and returns the oldest finished one.

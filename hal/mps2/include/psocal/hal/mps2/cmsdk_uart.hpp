@@ -19,7 +19,7 @@ class CmsdkUart final : public SerialPort {
   /// Bytes: 186 frame lines, 0.36 s of the line at 115200 baud, far more than arrives during
   /// the longest poll (storage writes are stepped, so no poll waits for a flash erase).
   static constexpr std::size_t kRxRing = 4096;
-  static constexpr std::size_t kTxRing = 512;   ///< Bytes: 23 frame lines.
+  static constexpr std::size_t kTxRing = 512;  ///< Bytes: 23 frame lines.
 
   /// `base`: the UART's registers; `clock_hz`, `baud`: its APB clock and line rate.
   CmsdkUart(std::uintptr_t base, std::uint32_t clock_hz, std::uint32_t baud);

@@ -23,8 +23,9 @@ struct EmulatedNorFlashConfig {
   std::size_t sector_size = 16384;
   std::uint32_t erase_us = 250000;
   std::uint32_t program_us = 16;
-  std::uint32_t power_loss_after = 0;  ///< Operations (erase parts + units) before power loss; 0: never.
-  bool refuse_erase = false;           ///< Every erase fails (a worn-out sector).
+  std::uint32_t power_loss_after =
+      0;                      ///< Operations (erase parts + units) before power loss; 0: never.
+  bool refuse_erase = false;  ///< Every erase fails (a worn-out sector).
   void (*power_lost)(std::uint32_t operation, bool erasing) = nullptr;  ///< Must not return.
 };
 

@@ -13,9 +13,9 @@ namespace psocal::hal::mps2 {
 
 /// Counters; they only grow.
 struct NorFlashCounters {
-  std::uint32_t erases = 0;          ///< Sectors erased.
-  std::uint32_t programs = 0;        ///< Units programmed.
-  std::uint32_t failures = 0;        ///< Erase or program operations the flash refused.
+  std::uint32_t erases = 0;    ///< Sectors erased.
+  std::uint32_t programs = 0;  ///< Units programmed.
+  std::uint32_t failures = 0;  ///< Erase or program operations the flash refused.
 };
 
 class NorFlashStorage final : public Storage {

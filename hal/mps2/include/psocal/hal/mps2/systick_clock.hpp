@@ -25,8 +25,9 @@ class SysTickClock final : public Clock {
   std::uint64_t ticks() const;
   std::uint32_t ticks_per_us() const { return ticks_per_us_; }
 
-  void on_tick() { wraps_.store(wraps_.load(std::memory_order_relaxed) + 1u,
-                                std::memory_order_release); }
+  void on_tick() {
+    wraps_.store(wraps_.load(std::memory_order_relaxed) + 1u, std::memory_order_release);
+  }
 
  private:
   std::uint32_t ticks_per_us_;

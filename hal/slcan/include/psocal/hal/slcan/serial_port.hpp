@@ -12,8 +12,8 @@ namespace psocal::hal {
 
 /// Counters of a serial port; they only grow.
 struct SerialErrors {
-  std::uint32_t overruns = 0;        ///< Bytes lost: the receive ring or the UART was full.
-  std::uint32_t framing = 0;         ///< Bytes the UART received with a bad stop bit.
+  std::uint32_t overruns = 0;  ///< Bytes lost: the receive ring or the UART was full.
+  std::uint32_t framing = 0;   ///< Bytes the UART received with a bad stop bit.
 };
 
 class SerialPort : public Interface {

@@ -28,25 +28,25 @@ namespace psocal::hal {
 
 /// SLCAN-level counters (beside CanErrors); they only grow.
 struct SlcanCounters {
-  std::uint32_t lines = 0;          ///< Lines received (each ended by \r).
-  std::uint32_t frames = 0;         ///< Frames received and delivered.
-  std::uint32_t commands = 0;       ///< Commands answered \r.
-  std::uint32_t refused = 0;        ///< Lines answered \a (all the causes below).
-  std::uint32_t bad_syntax = 0;     ///< Frames or commands that did not parse.
-  std::uint32_t unknown = 0;        ///< Unknown commands.
-  std::uint32_t overlong = 0;       ///< Lines longer than kMaxLine, dropped.
-  std::uint32_t while_closed = 0;   ///< Frames received while the channel was closed.
-  std::uint32_t unsupported = 0;    ///< Extended or remote frames.
-  std::uint32_t rx_full = 0;        ///< Frames dropped: the receive queue was full.
-  std::uint32_t opened = 0;         ///< Open commands (O, L).
-  std::uint32_t replies_lost = 0;   ///< Replies the port had no room for.
+  std::uint32_t lines = 0;         ///< Lines received (each ended by \r).
+  std::uint32_t frames = 0;        ///< Frames received and delivered.
+  std::uint32_t commands = 0;      ///< Commands answered \r.
+  std::uint32_t refused = 0;       ///< Lines answered \a (all the causes below).
+  std::uint32_t bad_syntax = 0;    ///< Frames or commands that did not parse.
+  std::uint32_t unknown = 0;       ///< Unknown commands.
+  std::uint32_t overlong = 0;      ///< Lines longer than kMaxLine, dropped.
+  std::uint32_t while_closed = 0;  ///< Frames received while the channel was closed.
+  std::uint32_t unsupported = 0;   ///< Extended or remote frames.
+  std::uint32_t rx_full = 0;       ///< Frames dropped: the receive queue was full.
+  std::uint32_t opened = 0;        ///< Open commands (O, L).
+  std::uint32_t replies_lost = 0;  ///< Replies the port had no room for.
 };
 
 class SlcanLink final : public CanLink {
  public:
-  static constexpr std::size_t kMaxLine = 31;          ///< Longest SLCAN line (T..., timestamp).
-  static constexpr std::size_t kRxFrames = 16;         ///< Parsed frames waiting for receive().
-  static constexpr std::size_t kTxFrames = 16;         ///< Frames waiting for the port.
+  static constexpr std::size_t kMaxLine = 31;           ///< Longest SLCAN line (T..., timestamp).
+  static constexpr std::size_t kRxFrames = 16;          ///< Parsed frames waiting for receive().
+  static constexpr std::size_t kTxFrames = 16;          ///< Frames waiting for the port.
   static constexpr std::size_t kMaxBytesPerCall = 128;  ///< Bytes parsed per receive() call.
 
   /// `clock` stamps received frames; the link starts closed, as an adapter does.

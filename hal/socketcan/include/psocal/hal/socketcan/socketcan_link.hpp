@@ -25,7 +25,7 @@ struct CanFilter {
 
 struct SocketCanConfig {
   std::string interface = "can0";
-  std::vector<CanFilter> filters;  ///< Empty: receive every standard frame.
+  std::vector<CanFilter> filters;   ///< Empty: receive every standard frame.
   std::size_t queue_capacity = 64;  ///< Frames kept for retry when the kernel is busy.
   bool receive_own = false;         ///< Also receive frames this socket sent (for tools).
   bool fd_frames = false;           ///< Accept CAN FD frames of <= 8 bytes when the MTU allows.
@@ -34,8 +34,8 @@ struct SocketCanConfig {
 
 /// Counters beyond CanErrors; they only grow.
 struct SocketCanCounters {
-  std::uint32_t link_down = 0;     ///< Reads or writes refused because the interface was down.
-  std::uint32_t error_frames = 0;  ///< Error frames seen (all classes).
+  std::uint32_t link_down = 0;       ///< Reads or writes refused because the interface was down.
+  std::uint32_t error_frames = 0;    ///< Error frames seen (all classes).
   std::uint32_t lost_in_kernel = 0;  ///< Frames the kernel dropped for this socket (SO_RXQ_OVFL).
 };
 

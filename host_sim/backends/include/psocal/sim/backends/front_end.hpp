@@ -24,7 +24,7 @@ struct FrontEndConfig {
   /// The sensor's temperature against time since power_on_us; null: the truth never drifts.
   /// Held, not copied: it must outlive the front-end.
   const TemperatureProfile* temperature = nullptr;
-  ThermalSensitivity thermal{};  ///< How the truth drifts with that temperature.
+  ThermalSensitivity thermal{};   ///< How the truth drifts with that temperature.
   std::uint64_t power_on_us = 0;  ///< Clock time of power-on (the profile's time 0).
 };
 

@@ -15,9 +15,9 @@
 namespace psocal::sim {
 
 struct FixtureConfig {
-  std::uint8_t node_id = 0;    ///< The unit whose status is followed.
-  double dwell_s = 3.0;        ///< Time held still at each pose, > 0.
-  double rate_deg_s = 90.0;    ///< Turn rate between poses, > 0.
+  std::uint8_t node_id = 0;  ///< The unit whose status is followed.
+  double dwell_s = 3.0;      ///< Time held still at each pose, > 0.
+  double rate_deg_s = 90.0;  ///< Turn rate between poses, > 0.
 };
 
 class PoseFixture {

@@ -22,7 +22,7 @@ class SimTemperatureSensor final : public hal::TemperatureSensor {
   std::int32_t resolution_mc = 62;  ///< Register step, millidegrees (>= 1; a 1/16 K sensor).
   std::int32_t offset_mc = 0;       ///< Sensor error added to every reading.
   hal::TemperatureStatus fault = hal::TemperatureStatus::kOk;  ///< Forced result when not kOk.
-  std::uint32_t reads = 0;          ///< read() calls; only grows.
+  std::uint32_t reads = 0;                                     ///< read() calls; only grows.
 
  private:
   const hal::Clock& clock_;

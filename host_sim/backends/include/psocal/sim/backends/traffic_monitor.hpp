@@ -21,7 +21,10 @@ class TrafficMonitor {
  public:
   TrafficMonitor(std::ostream* screen, std::ofstream* log, bool all_frames, bool quiet_pulses,
                  std::uint64_t epoch_us)
-      : screen_(screen), log_(log), all_frames_(all_frames), quiet_pulses_(quiet_pulses),
+      : screen_(screen),
+        log_(log),
+        all_frames_(all_frames),
+        quiet_pulses_(quiet_pulses),
         epoch_us_(epoch_us) {}
 
   void on_frame(const hal::CanFrame& frame) {
@@ -66,7 +69,8 @@ class TrafficMonitor {
  private:
   std::string seconds(std::uint64_t timestamp_us) const {
     char buffer[32];
-    std::snprintf(buffer, sizeof buffer, "%.3f", static_cast<double>(timestamp_us - epoch_us_) * 1e-6);
+    std::snprintf(buffer, sizeof buffer, "%.3f",
+                  static_cast<double>(timestamp_us - epoch_us_) * 1e-6);
     return buffer;
   }
 
@@ -86,8 +90,8 @@ class TrafficMonitor {
     if (any.function == protocol::Function::kStatus) {
       const protocol::StatusFrame& status = any.status;
       const std::array<std::uint8_t, 5> key{static_cast<std::uint8_t>(status.state),
-                                            status.poses_accepted, status.next_pose,
-                                            status.flags, status.last_error};
+                                            status.poses_accepted, status.next_pose, status.flags,
+                                            status.last_error};
       if (key == last_status_) return ++periodic_, true;
       last_status_ = key;
       return false;
