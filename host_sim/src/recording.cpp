@@ -17,11 +17,16 @@ namespace {
   throw RecordingError(status, "line " + std::to_string(line) + ": " + what);
 }
 
+// What separates a line's fields: any white space (a vertical tab too), commas, semicolons.
+bool is_separator(char c) {
+  return std::isspace(static_cast<unsigned char>(c)) != 0 || c == ',' || c == ';';
+}
+
 std::vector<std::string> split(const std::string& line) {
   std::vector<std::string> tokens;
   std::string token;
   for (char c : line) {
-    if (std::isspace(static_cast<unsigned char>(c)) || c == ',' || c == ';') {
+    if (is_separator(c)) {
       if (!token.empty()) tokens.push_back(token);
       token.clear();
     } else {
@@ -41,8 +46,9 @@ bool parse_number(const std::string& token, double& value) {
 
 // Blank lines, comments, and lines of nothing but separators carry no sample.
 bool skippable(const std::string& line) {
-  const std::size_t first = line.find_first_not_of(" \t\r,;");
-  return first == std::string::npos || line[first] == '#';
+  // The same separators as split(): a line skipped here is never one of no fields there.
+  const auto first = std::find_if_not(line.begin(), line.end(), is_separator);
+  return first == line.end() || *first == '#';
 }
 
 // Longest line read; a longer one is an error, not an allocation that grows with the input.

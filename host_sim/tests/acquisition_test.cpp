@@ -210,6 +210,8 @@ TEST(Acquisition, MalformedRecordingsNameTheLineAndTheStatus) {
   EXPECT_EQ(status_of_reading("# nothing\n"), Status::kInvalidArgument);
   // Lines of separators only are skipped like empty lines (found by the recording fuzz target).
   EXPECT_EQ(status_of_reading(";;\n0 1 2 3\n , ,\n0.01 1 2 3\n"), Status::kOk);
+  // So are lines of other white space (a vertical tab, a form feed), in either reader.
+  EXPECT_EQ(status_of_reading("\v\n0 1 2 3\n\f;\n0.01 1 2 3\n"), Status::kOk);
   EXPECT_EQ(status_of_reading(",,,\n"), Status::kInvalidArgument);  // no samples
   // A time step of more gates than the 32-bit sequence counts is refused, not wrapped
   // (found by the recording fuzz target: the sequence went backwards).
@@ -249,6 +251,8 @@ TEST(Acquisition, SeparatorLinesHugeTimesAndEndlessLinesAreErrorsNotCrashes) {
   }
   std::istringstream separators("(0.00) vcan0 100#0000000000000000\n,;,\n");
   EXPECT_NO_THROW(read_candump(separators, 0));
+  std::istringstream vertical_tab("(0.00) vcan0 100#0000000000000000\n\v\n");
+  EXPECT_NO_THROW(read_candump(vertical_tab, 0));
 }
 
 TEST(Acquisition, ColumnMapsPickAndReorderColumns) {

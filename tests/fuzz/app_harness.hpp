@@ -141,10 +141,9 @@ class Harness {
     if (reads_ok && expected_store_known_ && unverified_write_ && !same_as_expected()) {
       // A write that landed but could not be read back: the boot may find it landed (the
       // next counter), or, for a factory reset, nothing; never an older record.
-      const std::uint32_t next =
-          expected_store_.stored ? expected_store_.record.write_counter + 1u : 1u;
-      PSOCAL_FUZZ_CHECK(app_->store().has_active() ? app_->store().active().write_counter == next
-                                                   : unverified_erase_,
+      PSOCAL_FUZZ_CHECK(app_->store().has_active()
+                            ? app_->store().active().write_counter == next_counter()
+                            : unverified_erase_,
                         "after an unverified write the boot found neither record");
     } else if (reads_ok && expected_store_known_) {
       PSOCAL_FUZZ_CHECK(app_->store().has_active() == expected_store_.stored,
@@ -293,6 +292,10 @@ class Harness {
     }
     return s;
   }
+  /// The counter of a record written after the expected one.
+  std::uint32_t next_counter() const {
+    return expected_store_.stored ? expected_store_.record.write_counter + 1u : 1u;
+  }
   bool same_as_expected() const {
     return app_->store().has_active() == expected_store_.stored &&
            (!expected_store_.stored || same_record(app_->store().active(), expected_store_.record));
@@ -403,8 +406,11 @@ class Harness {
     if (!(now_state == last_)) {
       const bool self_commit = self_run && !reset_run && now_state.stored;
       // A store that did not know its slots (a failed read) read them again, before a write:
-      // what it holds is what the medium was known to hold, and nothing else changed.
-      const bool reread = expected_store_known_ && now_state.same_store(expected_store_) &&
+      // what it holds is what the medium was known to hold (or, if no boot has read the
+      // medium yet, what it holds), and nothing applied changed.
+      const bool reread = (!expected_store_known_ || now_state.same_store(expected_store_) ||
+                           (unverified_write_ && now_state.stored &&
+                            now_state.record.write_counter == next_counter())) &&
                           now_state.same_output(last_);
       PSOCAL_FUZZ_CHECK(change_acked || self_commit || reread,
                         "what is stored or applied changed without an authorised command");

@@ -187,12 +187,21 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       }
       case 2: {  // erase
         if (!store->known()) (void)store->load();
+        const bool knew = store->known();
         const std::optional<CalibrationRecord> active =
             store->has_active() ? std::optional<CalibrationRecord>(store->active()) : std::nullopt;
         arm_write_faults(storage, mode, at);
+        const int writes = storage.writes;
         const Status status = store->erase();
         disarm(storage);
         PSOCAL_FUZZ_CHECK(status != Status::kOk || !store->has_active(), "erase() ok, yet active");
+        if (!knew && !store->known()) {
+          // The slots could not be read: the erase must refuse before writing (its order
+          // protects the active record only when the store knows which slot that is).
+          PSOCAL_FUZZ_CHECK(status == Status::kStorageFailed && storage.writes == writes,
+                            "erase() wrote while the slots were unknown");
+          break;  // nothing written: the expectation stands
+        }
         expect.known = expect.known || status == Status::kOk;
         if (status == Status::kOk) {
           expect.first.reset();
