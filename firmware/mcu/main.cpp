@@ -186,6 +186,47 @@ bool identical(const psocal::ThermalModel<double>& a, const psocal::ThermalModel
          a.points == b.points;
 }
 
+// The stepped refit's timing: the worst step (and which it was), the total and the count.
+struct SteppedRefit {
+  psocal::Status status = psocal::Status::kBadState;
+  bool same = false;  // the stored model bit for bit the one-shot extend()'s
+  std::uint64_t step_max = 0, steps_total = 0, steps = 0, step_max_at = 0;
+  void note(std::uint64_t spent, std::uint64_t at) {
+    steps_total += spent;
+    if (spent > step_max) {
+      step_max = spent;
+      step_max_at = at;
+    }
+  }
+};
+
+// The unit's way: the point placed in the store's copy of the stored record (in the
+// commit's poll: counted as a step), the fit a step a poll, then the model written.
+SteppedRefit run_stepped_refit() {
+  SteppedRefit r;
+  std::uint64_t before = board_ticks();
+  r.status = g_store.begin_refit(psocal::firmware::ThermalStore::Edit::kPlace, point_at(85.0f));
+  r.note(board_ticks() - before, 0);
+  while (r.status == psocal::Status::kOk || r.status == psocal::Status::kBusy) {
+    before = board_ticks();
+    r.status = g_store.step_refit();
+    ++r.steps;
+    r.note(board_ticks() - before, r.steps);
+    if (r.status == psocal::Status::kOk) break;
+  }
+  if (r.status != psocal::Status::kOk) return r;
+  before = board_ticks();
+  r.status = g_store.store_fitted();
+  const std::uint64_t spent = board_ticks() - before;
+  if (spent > r.step_max) {  // the write's start: a step, not added to the fit's total
+    r.step_max = spent;
+    r.step_max_at = r.steps + 1;
+  }
+  if (r.status == psocal::Status::kOk) r.status = g_store.step();  // RAM: done at once
+  r.same = r.status == psocal::Status::kOk && identical(g_store.active().model, g_record.model);
+  return r;
+}
+
 int calibrate() {
   board_write("psocal mcu: thermal model refit (firmware::extend), double on FPv4-SP\n");
   board_timer_start();
@@ -201,39 +242,8 @@ int calibrate() {
   const std::uint64_t t0 = board_ticks();
   if (status == psocal::Status::kOk) status = psocal::firmware::extend(g_record, point_at(85.0f));
   const std::uint64_t t1 = board_ticks();
-  // The unit's way: the point placed in the store's copy of the stored record (in the
-  // commit's poll: counted as a step), the fit a step a poll, then the model written.
-  std::uint64_t step_max = 0, steps_total = 0, steps = 0, step_max_at = 0;
-  psocal::Status stepped = psocal::Status::kBadState;
-  if (status == psocal::Status::kOk) {
-    const std::uint64_t before = board_ticks();
-    stepped = g_store.begin_refit(psocal::firmware::ThermalStore::Edit::kPlace, point_at(85.0f));
-    step_max = steps_total = board_ticks() - before;
-  }
-  while (stepped == psocal::Status::kOk || stepped == psocal::Status::kBusy) {
-    const std::uint64_t before = board_ticks();
-    stepped = g_store.step_refit();
-    const std::uint64_t spent = board_ticks() - before;
-    ++steps;
-    steps_total += spent;
-    if (spent > step_max) {
-      step_max = spent;
-      step_max_at = steps;
-    }
-    if (stepped == psocal::Status::kOk) break;
-  }
-  bool same = false;
-  if (stepped == psocal::Status::kOk) {
-    const std::uint64_t before = board_ticks();
-    stepped = g_store.store_fitted();
-    const std::uint64_t spent = board_ticks() - before;
-    if (spent > step_max) {
-      step_max = spent;
-      step_max_at = steps + 1;
-    }
-    if (stepped == psocal::Status::kOk) stepped = g_store.step();  // RAM: done at once
-    same = stepped == psocal::Status::kOk && identical(g_store.active().model, g_record.model);
-  }
+  SteppedRefit stepped;
+  if (status == psocal::Status::kOk) stepped = run_stepped_refit();
   print_count("status_code", static_cast<std::uint64_t>(status));
   print_count("points", g_record.count);
   print_count("order_ka11", g_record.model.order[0]);
@@ -241,14 +251,15 @@ int calibrate() {
   print_count("spin_iterations", kSpinIterations);
   print_count("ticks_spin", ticks_spin);
   print_count("ticks_extend", t1 - t0);
-  print_count("stepped_status_code", static_cast<std::uint64_t>(stepped));
-  print_count("stepped_identical", same ? 1u : 0u);
-  print_count("steps", steps);
-  print_count("ticks_step_max", step_max);
-  print_count("step_max_at", step_max_at);
-  print_count("ticks_steps_total", steps_total);
+  print_count("stepped_status_code", static_cast<std::uint64_t>(stepped.status));
+  print_count("stepped_identical", stepped.same ? 1u : 0u);
+  print_count("steps", stepped.steps);
+  print_count("ticks_step_max", stepped.step_max);
+  print_count("step_max_at", stepped.step_max_at);
+  print_count("ticks_steps_total", stepped.steps_total);
   print_count("stack_used", board_stack_used());
-  return status == psocal::Status::kOk && stepped == psocal::Status::kOk && same ? 0 : 1;
+  return status == psocal::Status::kOk && stepped.status == psocal::Status::kOk && stepped.same ? 0
+                                                                                                : 1;
 }
 #elif defined(PSOCAL_MCU_BASELINE)
 // The same program without the calibration (its footprint baseline): startup, semihosting

@@ -645,6 +645,15 @@ void factory_unit_with_model(FirmwareRig& rig, double ppm_per_k,
   rig.thermal_fitted = &rig.thermal_storage;
 }
 
+/// factory_unit_with_model() at 10, 25 and 40 C, then the unit in the cold: its sensor as it
+/// drifts to 0 C, the temperature read there, booted again.
+void factory_unit_booted_at_0c(FirmwareRig& rig, double ppm_per_k) {
+  factory_unit_with_model(rig, ppm_per_k, {10, 25, 40});
+  rig.sensor = sensor_at(rig.sensor, ppm_per_k, 0.0);
+  rig.temperature.millicelsius = 0;
+  ASSERT_EQ(rig.boot(), Status::kOk);
+}
+
 // A power-up self-calibration in the cold, beyond the model's 10..40 C, extends the model to
 // 0 C and keeps the factory record; the output is good at 0 C and at 25 C as before.
 TEST(Application, ASelfCalibrationBeyondTheModelsRangeExtendsItAndKeepsTheFactoryRecord) {
@@ -704,10 +713,7 @@ TEST(Application, ASelfCalibrationBeyondTheModelsRangeExtendsItAndKeepsTheFactor
 TEST(Application, AModelChangeIsAuthorisedExactlyAsACommit) {
   constexpr double kDrift = 1000.0;
   FirmwareRig rig;
-  factory_unit_with_model(rig, kDrift, {10, 25, 40});
-  rig.sensor = sensor_at(rig.sensor, kDrift, 0.0);
-  rig.temperature.millicelsius = 0;
-  ASSERT_EQ(rig.boot(), Status::kOk);
+  factory_unit_booted_at_0c(rig, kDrift);
   rig.recalibrate_to_pending();
   rig.idle_ms(1100);  // the back-off window of any earlier refusal is over
   EXPECT_EQ(rig.command(Opcode::kCommit)->code, AckCode::kNotAuthorised);
@@ -731,10 +737,7 @@ TEST(Application, AModelChangeIsAuthorisedExactlyAsACommit) {
 TEST(Application, ACommitsSteppedRefitStoresTheModelTheOneShotFitGives) {
   constexpr double kDrift = 1000.0;
   FirmwareRig rig;
-  factory_unit_with_model(rig, kDrift, {10, 25, 40});
-  rig.sensor = sensor_at(rig.sensor, kDrift, 0.0);
-  rig.temperature.millicelsius = 0;
-  ASSERT_EQ(rig.boot(), Status::kOk);
+  factory_unit_booted_at_0c(rig, kDrift);
   ThermalRecord expected;
   ASSERT_EQ(rig.app->thermal_store().active_record(expected), Status::kOk);
   rig.recalibrate_to_pending();
@@ -768,10 +771,7 @@ TEST(Application, ACommitsSteppedRefitStoresTheModelTheOneShotFitGives) {
 TEST(Application, AnAbortDuringTheModelFitWritesNothing) {
   constexpr double kDrift = 1000.0;
   FirmwareRig rig;
-  factory_unit_with_model(rig, kDrift, {10, 25, 40});
-  rig.sensor = sensor_at(rig.sensor, kDrift, 0.0);
-  rig.temperature.millicelsius = 0;
-  ASSERT_EQ(rig.boot(), Status::kOk);
+  factory_unit_booted_at_0c(rig, kDrift);
   rig.recalibrate_to_pending();
   const auto records = rig.storage.slots;
   const auto models = rig.thermal_storage.slots;

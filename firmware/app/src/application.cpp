@@ -150,53 +150,63 @@ void Application<Scalar>::poll() {
   // is acked in the poll that read it. A poll that read input leaves the work's step to the next,
   // which reads none; the link's ring holds what arrives meanwhile (input is read at least
   // every other poll, up to kFramesPerPoll frames each time).
-  int inputs = 0;
-  if (!work_deferred_) {
-    hal::CanFrame frame;
-    for (int i = 0; i < kFramesPerPoll && platform_.can.receive(frame); ++i) {
-      handle_frame(frame);
-      ++inputs;
-    }
-    if (config_.pulse_input == PulseInput::kPulseSource) {
-      hal::PulseSample sample;
-      for (int i = 0; i < kSamplesPerPoll; ++i) {
-        const hal::PulseRead read = platform_.pulses->poll(sample);
-        if (read == hal::PulseRead::kNone) break;
-        if (read == hal::PulseRead::kOverrun) ++counters_.pulse_overruns;
-        handle_sample(sample);
-        ++inputs;
-      }
-    }
-  }
+  const int inputs = work_deferred_ ? 0 : read_input();
   const bool model_storing = state_ == UnitState::kStoring && model_job(store_job_);
   const bool work_waiting = model_storing || work_ != SolverWork::kNone ||
                             state_ == UnitState::kSolving || in_use_.solving();
   work_deferred_ = inputs > 0 && work_waiting;
   step_all_work(!work_deferred_);
-  if (state_ == UnitState::kCollecting) {
-    if (now_us_ - calibration_started_us_ > ms(config_.calibration_timeout_ms) ||
-        now_us_ - last_progress_us_ > ms(config_.pose_timeout_ms)) {
-      fail(Status::kTimeout);
-    }
-  }
+  if (state_ == UnitState::kCollecting) fail_on_timeout();
   if (state_ == UnitState::kCollecting) pose_set_.advance_next_pose(kNextPoseCandidatesPerPoll);
   send_periodic();
-  if (temperature_.poll(now_us_, config_.temperature_period_ms)) {
-    apply_temperature();
-    TemperatureRange range{};
-    if (model_applied_) {
-      range.min_c = static_cast<float>(thermal_.active().model.min_c);
-      range.max_c = static_cast<float>(thermal_.active().model.max_c);
-    } else if (has_active_) {
-      range = active_temperatures_;
-    }
-    protocol::TemperatureFrame reading = temperature_.frame(range);
-    if (model_applied_) reading.flags |= protocol::kTemperatureModelApplied;
-    if (model_aside()) reading.flags |= protocol::kTemperatureModelAside;
-    send(protocol::encode(reading, config_.node_id));
-  }
+  if (temperature_.poll(now_us_, config_.temperature_period_ms)) report_temperature();
   drive_led();
   platform_.can.flush();
+}
+
+template <typename Scalar>
+int Application<Scalar>::read_input() {
+  int inputs = 0;
+  hal::CanFrame frame;
+  for (int i = 0; i < kFramesPerPoll && platform_.can.receive(frame); ++i) {
+    handle_frame(frame);
+    ++inputs;
+  }
+  if (config_.pulse_input == PulseInput::kPulseSource) {
+    hal::PulseSample sample;
+    for (int i = 0; i < kSamplesPerPoll; ++i) {
+      const hal::PulseRead read = platform_.pulses->poll(sample);
+      if (read == hal::PulseRead::kNone) break;
+      if (read == hal::PulseRead::kOverrun) ++counters_.pulse_overruns;
+      handle_sample(sample);
+      ++inputs;
+    }
+  }
+  return inputs;
+}
+
+template <typename Scalar>
+void Application<Scalar>::fail_on_timeout() {
+  if (now_us_ - calibration_started_us_ > ms(config_.calibration_timeout_ms) ||
+      now_us_ - last_progress_us_ > ms(config_.pose_timeout_ms)) {
+    fail(Status::kTimeout);
+  }
+}
+
+template <typename Scalar>
+void Application<Scalar>::report_temperature() {
+  apply_temperature();
+  TemperatureRange range{};
+  if (model_applied_) {
+    range.min_c = static_cast<float>(thermal_.active().model.min_c);
+    range.max_c = static_cast<float>(thermal_.active().model.max_c);
+  } else if (has_active_) {
+    range = active_temperatures_;
+  }
+  protocol::TemperatureFrame reading = temperature_.frame(range);
+  if (model_applied_) reading.flags |= protocol::kTemperatureModelApplied;
+  if (model_aside()) reading.flags |= protocol::kTemperatureModelAside;
+  send(protocol::encode(reading, config_.node_id));
 }
 
 template <typename Scalar>
@@ -920,27 +930,30 @@ AckCode Application<Scalar>::step_storing() {
 }
 
 template <typename Scalar>
-AckCode Application<Scalar>::end_storing(StoreJob job, Status status) {
-  if (status != Status::kOk) {
-    // Nothing is lost: the previous record is intact and a result still awaits a commit.
-    ++counters_.storage_failures;
-    last_error_ = status;
-    const bool committing = job == StoreJob::kCommit || job == StoreJob::kExtendModel ||
-                            job == StoreJob::kModelThenRecord;
-    state_ = committing && has_pending_ ? UnitState::kAwaitingCommit : UnitState::kIdle;
-    // The model may hold the new calibration already (written first), a torn revert leaves
-    // the record it reverts to active (CalibrationStore), a failed model write re-read what
-    // the model area holds: apply what is stored, the model when the active record is one
-    // of its points.
-    if (job != StoreJob::kFactoryReset && job != StoreJob::kEraseModel && store_.has_active()) {
-      activate(store_.active());
-    }
-    if (job == StoreJob::kEraseModel) {  // the records are erased already
-      has_active_ = false;
-      model_applied_ = false;
-    }
-    return AckCode::kStorageError;
+AckCode Application<Scalar>::fail_storing(StoreJob job, Status status) {
+  // Nothing is lost: the previous record is intact and a result still awaits a commit.
+  ++counters_.storage_failures;
+  last_error_ = status;
+  const bool committing = job == StoreJob::kCommit || job == StoreJob::kExtendModel ||
+                          job == StoreJob::kModelThenRecord;
+  state_ = committing && has_pending_ ? UnitState::kAwaitingCommit : UnitState::kIdle;
+  // The model may hold the new calibration already (written first), a torn revert leaves
+  // the record it reverts to active (CalibrationStore), a failed model write re-read what
+  // the model area holds: apply what is stored, the model when the active record is one
+  // of its points.
+  if (job != StoreJob::kFactoryReset && job != StoreJob::kEraseModel && store_.has_active()) {
+    activate(store_.active());
   }
+  if (job == StoreJob::kEraseModel) {  // the records are erased already
+    has_active_ = false;
+    model_applied_ = false;
+  }
+  return AckCode::kStorageError;
+}
+
+template <typename Scalar>
+AckCode Application<Scalar>::end_storing(StoreJob job, Status status) {
+  if (status != Status::kOk) return fail_storing(job, status);
   if (job == StoreJob::kExtendModel || job == StoreJob::kModelThenRecord ||
       job == StoreJob::kModelThenRevert) {
     send_model_change(job == StoreJob::kExtendModel);

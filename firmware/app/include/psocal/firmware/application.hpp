@@ -159,6 +159,13 @@ class Application {
   /// The poll's step of the work: the running write's (or model fit's), then the solver's
   /// or the assessment's; without `heavy`, a record write's step only.
   void step_all_work(bool heavy);
+  /// Reads up to kFramesPerPoll frames and, from a pulse source, kSamplesPerPoll samples,
+  /// handling each; the number read.
+  int read_input();
+  /// Fails the calibration being collected with kTimeout once it, or its last pose, is overdue.
+  void fail_on_timeout();
+  /// Applies the temperature just read and sends it with the range and model flags.
+  void report_temperature();
   void handle_frame(const hal::CanFrame& frame);
   void handle_command(const protocol::Frame& frame);
   void handle_response(const protocol::Frame& frame);
@@ -274,6 +281,9 @@ class Application {
   protocol::AckCode step_storing();
   /// True for the jobs that fit or write the thermal model (heavy steps: see poll()).
   static bool model_job(StoreJob job);
+  /// The end of a failed write: counted, the state and the output back to what is stored;
+  /// kStorageError.
+  protocol::AckCode fail_storing(StoreJob job, Status status);
   protocol::AckCode end_storing(StoreJob job, Status status);
   void activate(const CalibrationRecord& record);
   /// The inverse model of `record`, when it describes the configured sensor.
