@@ -59,14 +59,6 @@ InverseModel<double> inverse_of(const std::array<double, kThermalParameters>& va
   return inverse;
 }
 
-InverseModel<double> model_at(const ThermalModel<double>& model, double t_c) {
-  InverseModel<double> inverse;
-  if (to_inverse(evaluate(model, t_c), inverse) != Status::kOk) {
-    throw std::runtime_error("chamber: singular model");
-  }
-  return inverse;
-}
-
 ThermalModel<double> fit(const std::vector<ThermalPoint<double>>& points,
                          const ChamberSettings& settings) {
   ThermalFitConfig<double> config;
@@ -97,6 +89,14 @@ void check(const ChamberSettings& s) {
 }
 
 }  // namespace
+
+InverseModel<double> model_at(const ThermalModel<double>& model, double t_c) {
+  InverseModel<double> inverse;
+  if (to_inverse(evaluate(model, t_c), inverse) != Status::kOk) {
+    throw std::runtime_error("singular thermal model");
+  }
+  return inverse;
+}
 
 double norm_error_ug(const ForwardModel<double>& truth, const InverseModel<double>& applied) {
   double sum = 0.0;

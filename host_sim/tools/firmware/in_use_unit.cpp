@@ -16,14 +16,6 @@ InverseModel<double> inverse_of(const firmware::CalibrationRecord& r) {
   return inverse;
 }
 
-InverseModel<double> model_at(const ThermalModel<double>& model, double t_c) {
-  InverseModel<double> inverse;
-  if (to_inverse(evaluate(model, t_c), inverse) != Status::kOk) {
-    throw std::runtime_error("singular thermal model");
-  }
-  return inverse;
-}
-
 // Moves the sensor as chance does in service: a pose held for a random dwell, then a turn to
 // a random direction at a random rate, sometimes after a spell of handling (jolts of up to
 // 15 degrees every 50 ms about where it was).

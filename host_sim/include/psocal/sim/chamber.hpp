@@ -57,6 +57,9 @@ struct ChamberReport {
 /// when `applied` calibrates the noise-free readings of `truth` at rest.
 double norm_error_ug(const ForwardModel<double>& truth, const InverseModel<double>& applied);
 
+/// `model` evaluated at `t_c` as a calibration. Throws std::runtime_error if singular.
+InverseModel<double> model_at(const ThermalModel<double>& model, double t_c);
+
 /// The nine canonical parameters of `evaluation` as a calibration. kSingularModel if singular.
 Status to_inverse(const ThermalEvaluation<double>& evaluation, InverseModel<double>& out);
 
