@@ -322,5 +322,42 @@ TEST(HeapFree, ThermalModelFitAndEvaluate) {
   EXPECT_EQ(count, 0);
 }
 
+// The stepped fit of a commit's refit, step by step, as a poll loop runs it.
+TEST(HeapFree, ThermalFitSteps) {
+  class Points final : public ThermalFitData<float> {
+   public:
+    ThermalPoint<float> point(std::size_t i) const override { return points[i]; }
+    float temperature(std::size_t i) const override { return points[i].temperature_c; }
+    void put(int parameter, int order, const float (&coefficient)[kMaxThermalOrder + 1]) override {
+      model.order[parameter] = static_cast<std::uint8_t>(order);
+      for (int k = 0; k <= kMaxThermalOrder; ++k) model.coefficient[parameter][k] = coefficient[k];
+    }
+    ThermalPoint<float> points[6];
+    ThermalModel<float> model;
+  } data;
+  for (int i = 0; i < 6; ++i) {
+    data.points[i].temperature_c = -20.0f + 16.0f * static_cast<float>(i);
+    for (int q = 0; q < kThermalParameters; ++q) {
+      data.points[i].value[q] =
+          100.0f * static_cast<float>(q) + 0.5f * data.points[i].temperature_c;
+      data.points[i].sigma[q] = 1.0f;
+    }
+  }
+  ThermalFit<float> fit;
+  Status status = Status::kBadState;
+  int steps = 0;
+  const long count = allocations_during([&] {
+    status = fit.begin(6, ThermalFitConfig<float>{});
+    while (status == Status::kOk || status == Status::kBusy) {
+      status = fit.step(data);
+      ++steps;
+      if (status == Status::kOk) break;
+    }
+  });
+  EXPECT_EQ(status, Status::kOk);
+  EXPECT_GT(steps, 1);
+  EXPECT_EQ(count, 0);
+}
+
 }  // namespace
 }  // namespace psocal
