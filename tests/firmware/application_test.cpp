@@ -161,6 +161,14 @@ struct FirmwareRig {
       app->poll();
       ++refit_polls;
     }
+    // A write to a slot a torn write left dirty is two (the slot erased, then the record's):
+    // polled through as well while the fake media write at once (slow writes are the tests').
+    const bool at_once = storage.bytes_per_step == 0 && thermal_storage.bytes_per_step == 0;
+    for (int k = 0; k < kMaxRefitPolls && at_once && !ack_since(mark) &&
+                    app->state() == protocol::UnitState::kStoring;
+         ++k) {
+      app->poll();
+    }
     return ack_since(mark);
   }
   std::optional<protocol::AckFrame> ack_since(std::size_t mark) const {

@@ -298,6 +298,49 @@ TEST(CalibrationStore, PowerLostBetweenAnyTwoStepsKeepsThePreviousRecordOrTheNew
   }
 }
 
+// A torn revert leaves B's slot holding A's first bytes and B's tail; A is active again. A
+// store in that slot whose record starts as B does (B's counter, B's values) and loses power
+// part-way must not complete B from the tail the revert left: the store erases such a slot
+// before writing a record there.
+TEST(CalibrationStore, AStoreTornInASlotATornWriteLeftNeverCompletesTheRecordThere) {
+  const CalibrationRecord a = sample_record(1.0e5);
+  const CalibrationRecord b = sample_record(2.0e5);
+  CalibrationRecord like_b = b;  // B's bytes up to its temperatures, which the cut never reaches
+  like_b.temperature_max_c = 30.0f;
+  constexpr int kRevertLanded = 100;  // past the counter and Ka
+  constexpr std::size_t kStep = 4;
+  const int steps_to_end = static_cast<int>(2 * kRecordSize / kStep) + 2;
+  for (int lost_after = 0; lost_after <= steps_to_end; ++lost_after) {
+    hal::StorageFake storage;
+    bool ended = false;
+    {
+      CalibrationStore store(storage);
+      ASSERT_EQ(store.load(), Status::kOk);
+      ASSERT_EQ(store.store(a), Status::kOk);
+      ASSERT_EQ(store.store(b), Status::kOk);
+      storage.tear_at = kRevertLanded;
+      ASSERT_EQ(store.revert(), Status::kStorageFailed);
+      ASSERT_TRUE(store.has_active());
+      ASSERT_EQ(store.active().Ka[0], a.Ka[0]);
+      ASSERT_EQ(store.active().write_counter, 1u);
+      ASSERT_EQ(store.corrupt_slots(), 1u);
+      storage.bytes_per_step = kStep;
+      ASSERT_EQ(store.begin_store(like_b), Status::kOk);
+      for (int k = 0; k < lost_after && !ended; ++k) ended = store.step() == Status::kOk;
+      storage.power_cycle();
+    }
+    CalibrationStore rebooted(storage);
+    ASSERT_EQ(rebooted.load(), Status::kOk);
+    ASSERT_TRUE(rebooted.has_active()) << "power lost after " << lost_after << " steps";
+    if (ended) {
+      EXPECT_EQ(rebooted.active().temperature_max_c, 30.0f) << lost_after;
+    } else {
+      EXPECT_EQ(rebooted.active().Ka[0], a.Ka[0])
+          << "B came back, power lost after " << lost_after << " steps";
+    }
+  }
+}
+
 TEST(CalibrationStore, ASteppedEraseClearsTheOlderSlotFirst) {
   hal::StorageFake storage;
   storage.bytes_per_step = 16;

@@ -551,6 +551,56 @@ TEST(ThermalStore, AnEraseAfterAFailedBootReadReadsFirstAndKeepsTheModelIfTorn) 
   }
 }
 
+// A factory reset torn in the model's slot leaves its first bytes erased and the rest of it.
+// A store there of a model that starts as the erased one does (the same counter, the same
+// first values) and loses power part-way must not complete the erased model: the store
+// erases such a slot before writing a model there.
+TEST(ThermalStore, AStoreTornInASlotATornEraseLeftNeverCompletesTheErasedModel) {
+  const ThermalRecord erased_model = fitted(3, 10.0f, 30.0f);
+  ThermalRecord like_it = erased_model;  // differs only in its last point's last sigma
+  like_it.points[2].sigma[kThermalParameters - 1] = 0.75f;
+  like_it.write_counter = 1;  // the counter a store with no model active gives
+  std::uint8_t old_bytes[kThermalRecordSize];
+  std::uint8_t new_bytes[kThermalRecordSize];
+  ThermalRecord first = erased_model;
+  first.write_counter = 1;
+  serialise(first, old_bytes);
+  serialise(like_it, new_bytes);
+  std::size_t agree = 0;
+  while (agree < kThermalRecordSize && old_bytes[agree] == new_bytes[agree]) ++agree;
+  constexpr std::size_t kStep = 4;
+  constexpr std::size_t kEraseLanded = 5 * kStep;
+  ASSERT_GT(agree, kEraseLanded + kStep);
+  const std::size_t cut = agree / kStep * kStep;  // whole steps, all where the two agree
+
+  ModelStorage storage;
+  {
+    ThermalStore store(&storage);
+    ASSERT_EQ(store.load(), Status::kOk);
+    ASSERT_EQ(store.store(erased_model), Status::kOk);  // slot 0, counter 1
+    storage.bytes_per_step = kStep;
+    ASSERT_EQ(store.begin_erase(), Status::kOk);  // slot 1 first, then slot 0
+    while (storage.slots[0][0] != 0xFF) ASSERT_EQ(store.step(), Status::kBusy);
+    while (storage.slots[0][kEraseLanded - 1] != 0xFF) ASSERT_EQ(store.step(), Status::kBusy);
+    storage.power_cycle();
+  }
+  ThermalStore store(&storage);
+  ASSERT_EQ(store.load(), Status::kOk);
+  ASSERT_FALSE(store.has_active());
+  ASSERT_EQ(store.corrupt_slots(), 1u);
+  ASSERT_EQ(store.begin_store(like_it), Status::kOk);
+  // Power is lost once the new model's first `cut` bytes are in slot 0.
+  Status status = Status::kBusy;
+  while (status == Status::kBusy && std::memcmp(storage.slots[0].data(), new_bytes, cut) != 0) {
+    status = store.step();
+  }
+  ASSERT_EQ(status, Status::kBusy);
+  storage.power_cycle();
+  ThermalStore rebooted(&storage);
+  ASSERT_EQ(rebooted.load(), Status::kOk);
+  EXPECT_FALSE(rebooted.has_active()) << "the erased model came back";
+}
+
 TEST(ThermalStore, EraseLeavesNoModel) {
   ModelStorage storage;
   ThermalStore store(&storage);

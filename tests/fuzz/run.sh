@@ -22,7 +22,11 @@ for t in $targets; do
   regressions=$here/regressions/$t
   [ -d "$regressions" ] || regressions=
   log=$build/fuzz-$t.log
-  nice -n 19 "$bin" -fork=1 -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1 \
+  # The text readers' seeds are whole recordings (up to 19 KB), which libFuzzer would take as
+  # its input size limit: at 1 KB (about 25 lines) a run is some forty times faster and
+  # reaches more of the readers' branches, none of which needs a longer input.
+  case $t in candump | recording) max_len=-max_len=1024 ;; *) max_len= ;; esac
+  nice -n 19 "$bin" -fork=1 $max_len -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1 \
     -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=60 \
     -artifact_prefix="$findings/" "$work" "$seeds" $regressions >"$log" 2>&1
   rc=$?

@@ -11,6 +11,7 @@ namespace psocal::firmware::layout {
 // The header every stored layout begins with: magic, version, length, write counter. A later
 // version keeps the magic and version where they are, so a reader can name it.
 constexpr std::size_t kMagicAt = 0, kVersionAt = 4, kLengthAt = 6, kCounterAt = 8;
+constexpr std::size_t kHeaderSize = kCounterAt + 4;
 
 inline void put_u16(std::uint8_t* p, std::uint16_t v) {
   p[0] = static_cast<std::uint8_t>(v);
@@ -57,6 +58,21 @@ inline float get_f32(const std::uint8_t* p) {
   std::memcpy(&v, &bits, sizeof v);
   return v;
 }
+
+/// `N` erased bytes in read-only memory (flash on the MCU): what a write that erases a slot
+/// sends when the writer's own buffer holds something it still needs.
+template <std::size_t N>
+struct ErasedBlock {
+  std::uint8_t bytes[N];
+};
+template <std::size_t N>
+constexpr ErasedBlock<N> make_erased_block() {
+  ErasedBlock<N> block{};
+  for (auto& byte : block.bytes) byte = 0xFF;
+  return block;
+}
+template <std::size_t N>
+inline constexpr ErasedBlock<N> kErasedBlock = make_erased_block<N>();
 
 /// True when every byte is 0xFF (an erased slot).
 inline bool erased(const std::uint8_t* bytes, std::size_t length) {

@@ -17,6 +17,7 @@ Status CalibrationStore::load() {
   // Both slots are read into locals first: a read failing part-way changes nothing.
   CalibrationRecord records[hal::kStorageSlots]{};
   bool valid[hal::kStorageSlots] = {false, false};
+  bool dirty[hal::kStorageSlots] = {false, false};
   std::uint32_t corrupt = 0;
   for (std::size_t slot = 0; slot < hal::kStorageSlots; ++slot) {
     std::uint8_t bytes[kRecordSize];
@@ -25,11 +26,13 @@ Status CalibrationStore::load() {
       return Status::kStorageFailed;
     }
     valid[slot] = deserialise(bytes, records[slot]) == Status::kOk;
-    if (!valid[slot] && !erased(bytes)) ++corrupt;
+    dirty[slot] = !valid[slot] && !erased(bytes);
+    if (dirty[slot]) ++corrupt;
   }
   active_slot_ = -1;
   previous_slot_ = -1;
   corrupt_slots_ = corrupt;
+  for (std::size_t slot = 0; slot < hal::kStorageSlots; ++slot) dirty_[slot] = dirty[slot];
   for (std::size_t slot = 0; slot < hal::kStorageSlots; ++slot) records_[slot] = records[slot];
   if (valid[0] && valid[1]) {
     // Serial-number comparison, so the counter may wrap.
@@ -68,9 +71,18 @@ Status CalibrationStore::begin_store(CalibrationRecord record) {
   if (!known_ && load() != Status::kOk) return Status::kStorageFailed;
   record.write_counter = has_active() ? active().write_counter + 1u : 1u;
   writing_ = record;
-  serialise(writing_, bytes_);
-  operation_ = Operation::kStore;
-  return begin_slot(active_slot_ == 0 ? 1 : 0);
+  const int target = active_slot_ == 0 ? 1 : 0;
+  if (dirty_[target]) {
+    // The slot holds what a torn write left: an older record's tail behind another write's
+    // bytes. Written over in place, a write torn again could complete that older record (with
+    // the counter this one reuses), so the slot is erased first.
+    std::memset(bytes_, 0xFF, kRecordSize);
+    operation_ = Operation::kClearThenStore;
+  } else {
+    serialise(writing_, bytes_);
+    operation_ = Operation::kStore;
+  }
+  return begin_slot(target);
 }
 
 Status CalibrationStore::begin_revert() {
@@ -113,6 +125,13 @@ Status CalibrationStore::step() {
     return Status::kStorageFailed;
   }
   switch (operation_) {
+    case Operation::kClearThenStore: {
+      dirty_[slot] = false;
+      serialise(writing_, bytes_);
+      operation_ = Operation::kStore;
+      const Status begun = begin_slot(slot);
+      return begun == Status::kOk ? Status::kBusy : Status::kStorageFailed;
+    }
     case Operation::kStore:
       records_[slot] = writing_;
       previous_slot_ = active_slot_;
@@ -122,6 +141,7 @@ Status CalibrationStore::step() {
     case Operation::kErase:
       if (active_slot_ == slot) active_slot_ = -1;
       if (previous_slot_ == slot) previous_slot_ = -1;
+      dirty_[slot] = false;
       if (erase_next_ >= 0) {
         const int next = erase_next_;
         erase_next_ = -1;

@@ -33,6 +33,7 @@ Status ThermalStore::load() {
   // First pass: which slots hold a valid model and their counters; the second decodes the
   // newest. Nothing changes until both passes succeed.
   bool valid[hal::kStorageSlots] = {false, false};
+  bool dirty[hal::kStorageSlots] = {false, false};
   std::uint32_t counter[hal::kStorageSlots] = {0, 0};
   std::uint32_t corrupt = 0;
   ThermalFault fault = ThermalFault::kNone;
@@ -46,7 +47,8 @@ Status ThermalStore::load() {
     valid[slot] = deserialise(bytes_, decoded, &slot_fault) == Status::kOk;
     counter[slot] = decoded.write_counter;
     if (slot_fault != ThermalFault::kNone) fault = slot_fault;
-    if (!valid[slot] && !layout::erased(bytes_, kThermalRecordSize)) ++corrupt;
+    dirty[slot] = !valid[slot] && !layout::erased(bytes_, kThermalRecordSize);
+    if (dirty[slot]) ++corrupt;
   }
   int winner = -1;
   if (valid[0] && valid[1]) {
@@ -65,6 +67,7 @@ Status ThermalStore::load() {
   }
   active_slot_ = winner;
   corrupt_slots_ = corrupt;
+  for (std::size_t slot = 0; slot < hal::kStorageSlots; ++slot) dirty_[slot] = dirty[slot];
   last_fault_ = fault;
   known_ = true;
   return Status::kOk;
@@ -107,10 +110,10 @@ void ThermalStore::recover() {
   if (load() != Status::kOk) active_slot_ = -1;  // unknown: nothing applied, writes wait
 }
 
-Status ThermalStore::begin_slot(int slot) {
+Status ThermalStore::begin_slot(int slot, const std::uint8_t* data) {
   target_ = slot;
-  const hal::Result result =
-      storage_->begin_write(static_cast<std::size_t>(slot), bytes_, kThermalRecordSize);
+  const hal::Result result = storage_->begin_write(
+      static_cast<std::size_t>(slot), data != nullptr ? data : bytes_, kThermalRecordSize);
   if (result == hal::Result::kOk) return Status::kOk;
   operation_ = Operation::kNone;
   if (result == hal::Result::kBusy) {
@@ -136,8 +139,20 @@ Status ThermalStore::begin_store(const ThermalRecord& record) {
   // re-reads the medium (recover()), which puts them back.
   serialise(writing, bytes_);
   expected_crc_ = layout::get_u32(bytes_ + kThermalRecordSize - 4);
-  operation_ = Operation::kStore;
-  return begin_slot(active_slot_ == 0 ? 1 : 0);
+  return begin_record_write();
+}
+
+Status ThermalStore::begin_record_write() {
+  const int target = active_slot_ == 0 ? 1 : 0;
+  if (!dirty_[target]) {
+    operation_ = Operation::kStore;
+    return begin_slot(target);
+  }
+  // As CalibrationStore::begin_store(): written over in place, a write torn again could
+  // complete an older model from the bytes the torn write left. bytes_ holds the model, so
+  // the erased bytes come from flash.
+  operation_ = Operation::kClearThenStore;
+  return begin_slot(target, layout::kErasedBlock<kThermalRecordSize>.bytes);
 }
 
 Status ThermalStore::begin_erase() {
@@ -151,6 +166,14 @@ Status ThermalStore::begin_erase() {
 }
 
 bool ThermalStore::reads_back(int slot) {
+  if (operation_ == Operation::kClearThenStore) {
+    // bytes_ holds the model still to be written: the header is read back, which is what a
+    // reader looks at first (a slot whose header is erased is never a model).
+    std::uint8_t header[layout::kHeaderSize];
+    return storage_->read(static_cast<std::size_t>(slot), header, sizeof header) ==
+               hal::Result::kOk &&
+           layout::erased(header, sizeof header);
+  }
   // Read back into the write's own buffer (no second 1.2 KiB copy): an erase must read
   // erased, a store must read a record that passes every check with the CRC written; its
   // model becomes active_, and bytes_ then holds the active slot's bytes again.
@@ -169,7 +192,10 @@ bool ThermalStore::reads_back(int slot) {
 }
 
 Status ThermalStore::step() {
-  if (operation_ != Operation::kStore && operation_ != Operation::kErase) return Status::kBadState;
+  if (operation_ != Operation::kStore && operation_ != Operation::kErase &&
+      operation_ != Operation::kClearThenStore) {
+    return Status::kBadState;
+  }
   const hal::Result result = storage_->step_write();
   if (result == hal::Result::kBusy) return Status::kBusy;
   const int slot = target_;
@@ -178,10 +204,16 @@ Status ThermalStore::step() {
     recover();
     return Status::kStorageFailed;
   }
+  if (operation_ == Operation::kClearThenStore) {
+    dirty_[slot] = false;
+    operation_ = Operation::kStore;
+    return begin_slot(slot) == Status::kOk ? Status::kBusy : Status::kStorageFailed;
+  }
   if (operation_ == Operation::kStore) {
     active_slot_ = slot;
   } else if (operation_ == Operation::kErase) {
     if (active_slot_ == slot) active_slot_ = -1;
+    dirty_[slot] = false;
     if (erase_next_ >= 0) {
       const int next = erase_next_;
       erase_next_ = -1;
@@ -275,8 +307,7 @@ Status ThermalStore::store_fitted() {
   // step_refit() checked: begin_store()'s bytes but for the counter and the CRC.
   seal(bytes_, has_active() ? active_.write_counter + 1u : 1u);
   expected_crc_ = layout::get_u32(bytes_ + kThermalRecordSize - 4);
-  operation_ = Operation::kStore;
-  return begin_slot(active_slot_ == 0 ? 1 : 0);
+  return begin_record_write();
 }
 
 void ThermalStore::cancel_refit() {

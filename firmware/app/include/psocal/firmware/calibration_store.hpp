@@ -2,7 +2,9 @@
 // calibration that was active before it.
 //
 // Each write goes to the slot that does not hold the active record, with a write counter one
-// above it; the newest valid record is active, the other valid one is the previous.
+// above it; the newest valid record is active, the other valid one is the previous. A slot
+// that a torn write left corrupt is erased before a record is written to it, so no later
+// torn write can complete an older record from the bytes it left.
 //
 // No rollback: the store writes only while it knows what both slots hold (after a load() that
 // read them both). A load that fails part-way keeps what the store last knew, and store() and
@@ -73,7 +75,13 @@ class CalibrationStore {
   Status erase();
 
  private:
-  enum class Operation : std::uint8_t { kNone, kStore, kRevert, kErase };
+  enum class Operation : std::uint8_t {
+    kNone,
+    kClearThenStore,  ///< Erasing a slot a torn write left dirty, then kStore.
+    kStore,
+    kRevert,
+    kErase,
+  };
 
   /// Starts writing bytes_ to `slot`.
   Status begin_slot(int slot);
@@ -87,6 +95,7 @@ class CalibrationStore {
   int active_slot_ = -1;
   int previous_slot_ = -1;
   std::uint32_t corrupt_slots_ = 0;
+  bool dirty_[hal::kStorageSlots] = {false, false};  ///< Neither erased nor a valid record.
   bool known_ = false;
   // The write running: what, to which slot, the bytes the medium is given (they must stay
   // put until it ends), and for an erase the slot that comes next.

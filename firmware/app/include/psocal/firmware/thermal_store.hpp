@@ -4,8 +4,9 @@
 // Each write goes to the slot that does not hold the active model, with a write counter one
 // above it; the newest valid model is active. The store writes only while it knows what both
 // slots hold (after a load() that read them both); a failed load keeps what it knew and
-// refuses writes (kStorageFailed) until a load succeeds. Writes are stepped as the
-// calibration store's are. It keeps the active model decoded (what the unit applies) and its
+// refuses writes (kStorageFailed) until a load succeeds. A slot a torn write left corrupt is
+// erased before a model is written to it, as the calibration store does. Writes are stepped
+// as the calibration store's are. It keeps the active model decoded (what the unit applies) and its
 // points serialised, in the one buffer a write or a read also uses (RAM); the other slot's
 // model is not kept.
 #pragma once
@@ -109,14 +110,25 @@ class ThermalStore {
   Status erase();
 
  private:
-  enum class Operation : std::uint8_t { kNone, kStore, kErase, kRefit, kFitted };
+  enum class Operation : std::uint8_t {
+    kNone,
+    kClearThenStore,  ///< Erasing a slot a torn write left dirty, then kStore.
+    kStore,
+    kErase,
+    kRefit,
+    kFitted,
+  };
 
   /// bytes_ back to the active slot's (after a fit held the record there).
   void restore();
   /// Starts the fit of the record in bytes_.
   Status begin_fit();
 
-  Status begin_slot(int slot);
+  /// Starts writing `data` (bytes_ unless given) to `slot`.
+  Status begin_slot(int slot, const std::uint8_t* data = nullptr);
+  /// Starts writing the sealed record in bytes_ to the slot that is not active (erased first
+  /// when a torn write left it dirty).
+  Status begin_record_write();
   Status finish(Status begun);
   /// True when slot `slot` reads back as written (a store's record decoded into active_).
   bool reads_back(int slot);
@@ -128,6 +140,7 @@ class ThermalStore {
   ThermalActive active_{};
   int active_slot_ = -1;
   std::uint32_t corrupt_slots_ = 0;
+  bool dirty_[hal::kStorageSlots] = {false, false};  ///< Neither erased nor a valid model.
   ThermalFault last_fault_ = ThermalFault::kNone;
   bool known_ = false;
   Operation operation_ = Operation::kNone;
