@@ -14,9 +14,12 @@
 
 namespace {
 
+// The parser reads a file, so each input is written to one first: in memory (/dev/shm) where
+// the machine has it, since a disk-backed file's writes were a third of an input's time.
 const std::string& scratch_path() {
-  static const std::string path =
-      "/tmp/psocal-fuzz-config-" + std::to_string(static_cast<long>(getpid())) + ".json";
+  static const std::string path = std::string(access("/dev/shm", W_OK) == 0 ? "/dev/shm" : "/tmp") +
+                                  "/psocal-fuzz-config-" +
+                                  std::to_string(static_cast<long>(getpid())) + ".json";
   return path;
 }
 
