@@ -28,8 +28,8 @@ POLL_TARGET = 50000
 # Where an input section of the map comes from, by library and object.
 ORIGINS = [
     ("core", r"libpsocal_core\.a"),
-    ("application", r"libpsocal_firmware\.a\(application\.cpp"),
-    ("store", r"libpsocal_firmware\.a\(calibration_(store|record)\.cpp"),
+    ("application", r"libpsocal_firmware\.a\((application|in_use_learner|temperature_monitor)\.cpp"),
+    ("store", r"libpsocal_firmware\.a\((calibration|thermal)_(store|record)\.cpp|record_model\.cpp"),
     ("authoriser", r"libpsocal_firmware\.a\(authoriser\.cpp"),
     ("codec", r"libpsocal_protocol\.a"),
     ("crypto", r"libpsocal_(mbedcrypto_mcu|hal_mbedtls)\.a"),
@@ -220,7 +220,9 @@ def main():
     w("Flash: the input sections of the linker map (`psocal-mcu-app.elf.map`) by library and")
     w("object (a template instance shared by several objects counts where the linker kept it).")
     w("Static RAM: the libraries' own .data/.bss plus the composition root's static objects")
-    w("(`arm-none-eabi-nm -S`), which hold the parts' state.")
+    w("(`arm-none-eabi-nm -S`), which hold the parts' state. The application part is")
+    w("`Application` with its in-use learner and temperature monitor; the store part is both")
+    w("stores (records and thermal model), both layouts and the record model.")
     w("")
     w("| part | flash | static RAM |")
     w("|---|---:|---:|")

@@ -129,6 +129,7 @@ psocal::firmware::ThermalRecord g_record;
 // A model area in RAM: the store's medium, writes done at once (the fit writes nothing).
 class RamStorage final : public psocal::hal::ImmediateStorage {
  public:
+  RamStorage() { std::memset(slots_, 0xFF, sizeof slots_); }  // erased, as a medium starts
   std::size_t slot_size() const override { return sizeof slots_[0]; }
   psocal::hal::Result read(std::size_t slot, std::uint8_t* data, std::size_t length) override {
     if (slot >= psocal::hal::kStorageSlots || length > slot_size()) {
@@ -222,7 +223,9 @@ SteppedRefit run_stepped_refit() {
     r.step_max = spent;
     r.step_max_at = r.steps + 1;
   }
-  if (r.status == psocal::Status::kOk) r.status = g_store.step();  // RAM: done at once
+  // RAM: each write is done at once (a slot left corrupt would be erased first: two steps).
+  if (r.status == psocal::Status::kOk) r.status = g_store.step();
+  while (r.status == psocal::Status::kBusy) r.status = g_store.step();
   r.same = r.status == psocal::Status::kOk && identical(g_store.active().model, g_record.model);
   return r;
 }
