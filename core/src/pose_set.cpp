@@ -18,7 +18,7 @@ Scalar cos_deg(Scalar degrees) {
 }  // namespace
 
 template <typename Scalar>
-Status PoseSet<Scalar>::configure(const PoseSetConfig<Scalar>& c) {
+Status validate(const PoseSetConfig<Scalar>& c) {
   if (!all_finite(c.scale) || !all_finite(c.zero_g) || !std::isfinite(c.gravity) ||
       !std::isfinite(c.min_separation_deg) || !std::isfinite(c.coverage_deg) ||
       !std::isfinite(c.max_condition)) {
@@ -30,6 +30,13 @@ Status PoseSet<Scalar>::configure(const PoseSetConfig<Scalar>& c) {
       c.min_poses > kMaxPoses || !(c.max_condition >= Scalar(1))) {
     return Status::kInvalidArgument;
   }
+  return Status::kOk;
+}
+
+template <typename Scalar>
+Status PoseSet<Scalar>::configure(const PoseSetConfig<Scalar>& c) {
+  const Status status = validate(c);
+  if (status != Status::kOk) return status;
   config_ = c;
   clear();
   return Status::kOk;
@@ -219,6 +226,8 @@ bool SufficiencyCheck<Scalar>::step() {
   return false;
 }
 
+template Status validate(const PoseSetConfig<float>&);
+template Status validate(const PoseSetConfig<double>&);
 template class PoseSet<float>;
 template class PoseSet<double>;
 template class SufficiencyCheck<float>;

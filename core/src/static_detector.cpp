@@ -3,7 +3,7 @@
 namespace psocal {
 
 template <typename Scalar>
-Status StaticDetector<Scalar>::configure(const DetectorConfig<Scalar>& config) {
+Status validate(const DetectorConfig<Scalar>& config) {
   if (!all_finite(config.scale) || !std::isfinite(config.enter_ug) ||
       !std::isfinite(config.exit_ug) || !std::isfinite(config.min_dwell_s) ||
       !std::isfinite(config.max_dwell_s)) {
@@ -16,6 +16,13 @@ Status StaticDetector<Scalar>::configure(const DetectorConfig<Scalar>& config) {
       (config.max_dwell_s > Scalar(0) && config.max_dwell_s < config.min_dwell_s)) {
     return Status::kInvalidArgument;
   }
+  return Status::kOk;
+}
+
+template <typename Scalar>
+Status StaticDetector<Scalar>::configure(const DetectorConfig<Scalar>& config) {
+  const Status status = validate(config);
+  if (status != Status::kOk) return status;
   config_ = config;
   gaps_ = 0;
   rejected_ = 0;
@@ -154,6 +161,8 @@ DetectorEvent StaticDetector<Scalar>::flush() {
   return event;
 }
 
+template Status validate(const DetectorConfig<float>&);
+template Status validate(const DetectorConfig<double>&);
 template class StaticDetector<float>;
 template class StaticDetector<double>;
 

@@ -385,6 +385,14 @@ const BadConfig kBadConfigs[] = {
     {"gate_beyond_32_bits", R"({"pulses": {"gate_us": 4294967296}})", "pulses.gate_us"},
     {"residual_threshold_boolean", R"({"thresholds": {"max_residual_rms_ug": false}})",
      "thresholds.max_residual_rms_ug"},
+    // Values of the right type that the firmware refuses at start (firmware::validate()):
+    // refused here, named by the firmware's status.
+    {"sensor_scale_zero", R"({"sensor": {"scale": [560000, 560000, 0]}})", "zero_norm"},
+    {"gravity_negative", R"({"sensor": {"gravity": -9.8}})", "zero_norm"},
+    {"static_exit_below_enter",
+     R"({"thresholds": {"static_enter_ug": 2000, "static_exit_ug": 1000}})", "invalid_argument"},
+    {"max_dwell_below_min_dwell", R"({"thresholds": {"min_dwell_s": 3, "max_dwell_s": 1}})",
+     "invalid_argument"},
 };
 
 INSTANTIATE_TEST_SUITE_P(BadFiles, DaemonConfigRejects, ::testing::ValuesIn(kBadConfigs),

@@ -39,6 +39,10 @@ enum class PoseAdded : std::uint8_t {
 template <typename Scalar>
 class SufficiencyCheck;
 
+/// The checks PoseSet::configure() applies: kOk, or its refusal for `config`.
+template <typename Scalar>
+Status validate(const PoseSetConfig<Scalar>& config);
+
 template <typename Scalar>
 class PoseSet {
  public:

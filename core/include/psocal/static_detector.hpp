@@ -56,6 +56,10 @@ enum class DetectorEvent : std::uint8_t {
   kRejected,  ///< The sample was invalid (zero interval, overflowing rate); nothing changed.
 };
 
+/// The checks configure() applies: kOk, or its refusal (below) for `config`.
+template <typename Scalar>
+Status validate(const DetectorConfig<Scalar>& config);
+
 template <typename Scalar>
 class StaticDetector {
  public:

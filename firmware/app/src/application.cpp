@@ -66,36 +66,56 @@ Status Application<Scalar>::start(const AppConfig<Scalar>& config) {
   return Status::kOk;
 }
 
+namespace {
+
+// The detector and the pose set read counts as the nominal sensor and the pulse input give
+// them; the application's configuration tunes only their thresholds.
 template <typename Scalar>
-Status Application<Scalar>::configure(const AppConfig<Scalar>& config) {
-  if (config.node_id > protocol::kMaxNodeId || config.can_gate_us == 0 ||
-      config.status_period_ms == 0 || config.heartbeat_period_ms == 0 ||
-      config.in_use_holdout == 0 || !(config.in_use_improvement > Scalar(0)) ||
-      (config.pulse_input == PulseInput::kPulseSource && platform_.pulses == nullptr)) {
-    return Status::kInvalidArgument;
-  }
-  config_ = config;
-  // The detector and the pose set read counts as the nominal sensor and the pulse input
-  // give them; the caller tunes only their thresholds.
+DetectorConfig<Scalar> detector_config_of(const AppConfig<Scalar>& config, hal::PulseKind kind) {
   DetectorConfig<Scalar> detector;
   static_cast<DetectorTuning<Scalar>&>(detector) = config.detector;
   detector.scale = config.nominal.scale;
-  const hal::PulseKind kind = config.pulse_input == PulseInput::kPulseSource
-                                  ? platform_.pulses->kind()
-                                  : config.can_pulse_kind;
-  accumulated_ = kind == hal::PulseKind::kAccumulated;
-  detector.kind = accumulated_ ? SampleKind::kAccumulated : SampleKind::kLevel;
-  Status status = detector_.configure(detector);
-  if (status != Status::kOk) return status;
+  detector.kind =
+      kind == hal::PulseKind::kAccumulated ? SampleKind::kAccumulated : SampleKind::kLevel;
+  return detector;
+}
+template <typename Scalar>
+PoseSetConfig<Scalar> pose_set_config_of(const AppConfig<Scalar>& config) {
   PoseSetConfig<Scalar> poses;
   static_cast<PoseSetTuning<Scalar>&>(poses) = config.pose_set;
   poses.scale = config.nominal.scale;
   poses.zero_g = config.nominal.zero_g;
   poses.gravity = config.nominal.gravity;
-  status = pose_set_.configure(poses);
+  return poses;
+}
+
+}  // namespace
+
+template <typename Scalar>
+Status validate(const AppConfig<Scalar>& config, hal::PulseKind pulse_kind) {
+  if (config.node_id > protocol::kMaxNodeId || config.can_gate_us == 0 ||
+      config.status_period_ms == 0 || config.heartbeat_period_ms == 0 ||
+      config.in_use_holdout == 0 || !(config.in_use_improvement > Scalar(0))) {
+    return Status::kInvalidArgument;
+  }
+  Status status = validate(detector_config_of(config, pulse_kind));
+  if (status == Status::kOk) status = validate(pose_set_config_of(config));
+  if (status == Status::kOk) status = validate(config.calibrator.swarm);
+  return status;
+}
+
+template <typename Scalar>
+Status Application<Scalar>::configure(const AppConfig<Scalar>& config) {
+  const bool from_source = config.pulse_input == PulseInput::kPulseSource;
+  if (from_source && platform_.pulses == nullptr) return Status::kInvalidArgument;
+  const hal::PulseKind kind = from_source ? platform_.pulses->kind() : config.can_pulse_kind;
+  Status status = validate(config, kind);
   if (status != Status::kOk) return status;
-  status = validate(config.calibrator.swarm);
-  if (status != Status::kOk) return status;
+  config_ = config;
+  accumulated_ = kind == hal::PulseKind::kAccumulated;
+  status = detector_.configure(detector_config_of(config, kind));
+  if (status == Status::kOk) status = pose_set_.configure(pose_set_config_of(config));
+  if (status != Status::kOk) return status;  // validate() checked both: not reached
   auth_.configure(config.auth, config.node_id, config.unit_id);
   return Status::kOk;
 }
@@ -1151,6 +1171,8 @@ void Application<Scalar>::drive_led() {
   led_ = on;
 }
 
+template Status validate(const AppConfig<float>&, hal::PulseKind);
+template Status validate(const AppConfig<double>&, hal::PulseKind);
 template class Application<float>;
 template class Application<double>;
 

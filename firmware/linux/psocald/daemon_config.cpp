@@ -252,6 +252,16 @@ bool load_daemon_config(const std::string& path, DaemonConfig& out, std::string&
     error = path + ": " + e.what();
     return false;
   }
+  // What the firmware would refuse at start, refused here with its status. GPIO pulse lines
+  // count edges (GpiodPulseSource's counts accumulate).
+  const hal::PulseKind kind =
+      out.use_gpio_pulses ? hal::PulseKind::kAccumulated : out.app.can_pulse_kind;
+  const Status firmware = firmware::validate(out.app, kind);
+  if (firmware != Status::kOk) {
+    error = path + ": the firmware refuses the sensor, thresholds or calibration settings (" +
+            to_string(firmware) + ")";
+    return false;
+  }
   return true;
 }
 

@@ -106,6 +106,13 @@ struct AppCounters {
   std::uint32_t storage_failures = 0;  ///< Failed writes.
 };
 
+/// The checks start() applies to `config` on a platform whose pulse input gives counts of
+/// `pulse_kind` (all but the platform's having a pulse source): kOk, kInvalidArgument, or the
+/// first component's own error (the detector's, the pose set's, the swarm's). psocald's
+/// configuration loader refuses with it what the unit would refuse.
+template <typename Scalar>
+Status validate(const AppConfig<Scalar>& config, hal::PulseKind pulse_kind);
+
 template <typename Scalar>
 class Application {
  public:
