@@ -20,6 +20,13 @@ function(psocal_fuzz_target name)
   endif()
   add_test(NAME fuzz.${name} COMMAND ${replay} ${inputs})
   set_tests_properties(fuzz.${name} PROPERTIES LABELS "fuzz")
+  # A short fuzzing session: mutants of those inputs, the same ones every run (seed 1). Not in
+  # the cross builds, where the emulator makes it slow; they replay the inputs.
+  if(NOT CMAKE_CROSSCOMPILING)
+    add_test(NAME fuzz.mutate.${name}
+      COMMAND ${replay} --mutate ${PSOCAL_FUZZ_MUTANTS_${name}} --seed 1 ${inputs})
+    set_tests_properties(fuzz.mutate.${name} PROPERTIES LABELS "fuzz")
+  endif()
   # Open findings: inputs of known bugs being fixed elsewhere. Each must still fail its
   # invariant; once one passes, its fix has landed: move it to regressions/<name>.
   file(GLOB open_inputs ${CMAKE_CURRENT_SOURCE_DIR}/open/${name}/*)
@@ -39,6 +46,14 @@ function(psocal_fuzz_target name)
     add_dependencies(psocal-fuzzers psocal-fuzz-${name})
   endif()
 endfunction()
+
+# Mutants per target in `make test`'s short session: at most a few seconds each in the host
+# build (candump's seeds are whole logs; an app input runs many polls).
+foreach(target codec storage recording daemon_config calibrator slcan)
+  set(PSOCAL_FUZZ_MUTANTS_${target} 20000)
+endforeach()
+set(PSOCAL_FUZZ_MUTANTS_candump 5000)
+set(PSOCAL_FUZZ_MUTANTS_app 10000)
 
 psocal_fuzz_target(codec psocal::protocol)
 psocal_fuzz_target(storage psocal::firmware psocal::hal_doubles)

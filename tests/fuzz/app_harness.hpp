@@ -407,11 +407,15 @@ class Harness {
       const bool self_commit = self_run && !reset_run && now_state.stored;
       // A store that did not know its slots (a failed read) read them again, before a write:
       // what it holds is what the medium was known to hold (or, if no boot has read the
-      // medium yet, what it holds), and nothing applied changed.
-      const bool reread = (!expected_store_known_ || now_state.same_store(expected_store_) ||
-                           (unverified_write_ && now_state.stored &&
-                            now_state.record.write_counter == next_counter())) &&
-                          now_state.same_output(last_);
+      // medium yet, what it holds), and nothing applied changed. Or it found the record of a
+      // write that landed unverified (the next counter; a self-calibration's own or an
+      // authorised commit's), which the unit may then apply, as the next boot would.
+      const bool learned_unverified =
+          unverified_write_ && now_state.stored && now_state.record.write_counter == next_counter();
+      const bool reread = learned_unverified ||
+                          ((!expected_store_known_ || now_state.same_store(expected_store_)) &&
+                           now_state.same_output(last_));
+      if (learned_unverified && app_->calibrated()) check_applied_in_bounds();
       PSOCAL_FUZZ_CHECK(change_acked || self_commit || reread,
                         "what is stored or applied changed without an authorised command");
     }
@@ -425,14 +429,14 @@ class Harness {
     }
     can_.sent.clear();  // checked; a long run keeps no history
     last_ = now_state;
-    if (reset_run ||
-        (app_->state() != UnitState::kCollecting && app_->state() != UnitState::kSolving)) {
-      self_run_ = false;
-    }
+    // A run lasts while it collects, solves and writes its own commit: that write may end a
+    // poll after the solve (a slot a torn write left corrupt is erased first).
+    const bool run_goes_on =
+        app_->state() == UnitState::kCollecting || app_->state() == UnitState::kSolving ||
+        (app_->state() == UnitState::kStoring && (self_run_ || auto_run_) && !reset_run);
+    if (reset_run || !run_goes_on) self_run_ = false;
     if (reset_run) auto_run_ = auto_started;
-    if (app_->state() != UnitState::kCollecting && app_->state() != UnitState::kSolving) {
-      auto_run_ = false;
-    }
+    if (!run_goes_on) auto_run_ = false;
   }
 
   // Lets the unit read what is queued, then every command must have had its answer.
