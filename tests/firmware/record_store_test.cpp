@@ -341,6 +341,39 @@ TEST(CalibrationStore, AStoreTornInASlotATornWriteLeftNeverCompletesTheRecordThe
   }
 }
 
+// Counters compare as serial numbers (they may wrap). A previous record half the range below
+// the active one (only crafted slots hold such a pair): the revert's record must still be
+// newer than the previous record that stays beside it, or the next boot would pick by slot.
+TEST(CalibrationStore, ARevertIsNewerThanThePreviousRecordHalfTheCounterRangeBelow) {
+  for (int i = 0; i < 6; ++i) {
+    const std::uint32_t distance = 0x7FFFFFFEu + static_cast<std::uint32_t>(i % 3);
+    const std::size_t previous_slot = static_cast<std::size_t>(i / 3);  // either slot
+    hal::StorageFake storage;
+    CalibrationRecord previous = sample_record(1.0e5);
+    CalibrationRecord active = sample_record(2.0e5);
+    previous.write_counter = 5;
+    active.write_counter = 5u + distance;
+    std::uint8_t bytes[kRecordSize];
+    serialise(previous, bytes);
+    std::memcpy(storage.slots[previous_slot].data(), bytes, kRecordSize);
+    serialise(active, bytes);
+    std::memcpy(storage.slots[1 - previous_slot].data(), bytes, kRecordSize);
+    CalibrationStore store(storage);
+    ASSERT_EQ(store.load(), Status::kOk);
+    ASSERT_TRUE(store.has_previous());
+    const double reverted_to = store.previous().Ka[0];
+    ASSERT_EQ(store.revert(), Status::kOk) << "distance " << distance;
+    EXPECT_EQ(store.active().Ka[0], reverted_to);
+    CalibrationStore rebooted(storage);
+    ASSERT_EQ(rebooted.load(), Status::kOk);
+    ASSERT_TRUE(rebooted.has_active());
+    EXPECT_EQ(rebooted.active().Ka[0], reverted_to);
+    EXPECT_EQ(rebooted.active().write_counter, store.active().write_counter)
+        << "the revert's record, not the previous one it copies: distance " << distance
+        << ", previous in slot " << previous_slot;
+  }
+}
+
 TEST(CalibrationStore, ASteppedEraseClearsTheOlderSlotFirst) {
   hal::StorageFake storage;
   storage.bytes_per_step = 16;

@@ -155,6 +155,8 @@ class Harness {
     }
     if (app_->calibrated()) check_applied_in_bounds();
     last_ = snapshot();
+    previous_.reset();
+    if (app_->store().has_previous()) previous_ = app_->store().previous();
     if (reads_ok) {
       remember_store(last_);
       unverified_write_ = unverified_erase_ = false;
@@ -361,7 +363,7 @@ class Harness {
     // Answers: exactly one per command, paired by opcode and tag as a host pairs them
     // (docs/can-protocol.md). Not necessarily in order: a command whose write runs is answered
     // when the write ends, and commands read meanwhile are answered at once.
-    bool change_acked = false, reset_run = false, auto_started = false;
+    bool change_acked = false, reset_run = false, auto_started = false, torn_revert = false;
     for (std::size_t i = sent_before; i < can_.sent.size(); ++i) {
       const protocol::Frame f = protocol::to_protocol(can_.sent[i]);
       PSOCAL_FUZZ_CHECK(f.id <= 0x7FFu && protocol::node_of(f.id) == kNode,
@@ -377,6 +379,10 @@ class Harness {
       expected_.erase(want);
       if (ack.tag == tag_) last_ack_ = ack.code;
       if (ack.opcode == Opcode::kFactoryReset && unverified) unverified_erase_ = true;
+      // An authorised revert whose write failed: torn over the active slot, it may leave the
+      // previous record active, which is what was asked for (docs/firmware.md).
+      if (ack.opcode == Opcode::kRevert && ack.code == AckCode::kStorageError && io_.interlock)
+        torn_revert = true;
       if (ack.code != AckCode::kOk) continue;
       switch (ack.opcode) {
         case Opcode::kCommit:
@@ -412,14 +418,23 @@ class Harness {
       // authorised commit's), which the unit may then apply, as the next boot would.
       const bool learned_unverified =
           unverified_write_ && now_state.stored && now_state.record.write_counter == next_counter();
-      const bool reread = learned_unverified ||
+      // After a write it could not read back, the store knows neither slot: it reports nothing
+      // stored until it reads them again, while what is applied stays.
+      const bool lost_track =
+          unverified_write_ && !now_state.stored && now_state.same_output(last_);
+      const bool reread = learned_unverified || lost_track ||
                           ((!expected_store_known_ || now_state.same_store(expected_store_)) &&
                            now_state.same_output(last_));
       if (learned_unverified && app_->calibrated()) check_applied_in_bounds();
-      PSOCAL_FUZZ_CHECK(change_acked || self_commit || reread,
+      const bool reverted_anyway =
+          torn_revert && previous_ && now_state.stored && same_record(now_state.record, *previous_);
+      PSOCAL_FUZZ_CHECK(change_acked || self_commit || reread || reverted_anyway,
                         "what is stored or applied changed without an authorised command");
     }
-    if (!now_state.same_store(last_)) {
+    // A store blind after an unverified write tells nothing of the medium: the expectation
+    // stays (the next boot may find that write's record or the one before it).
+    const bool blind = unverified_write_ && !now_state.stored && !app_->store().known();
+    if (!now_state.same_store(last_) && !blind) {
       remember_store(now_state);
       if (now_state.stored) ++commits_seen_;
     } else if (change_acked) {
@@ -429,6 +444,8 @@ class Harness {
     }
     can_.sent.clear();  // checked; a long run keeps no history
     last_ = now_state;
+    previous_.reset();
+    if (app_->store().has_previous()) previous_ = app_->store().previous();
     // A run lasts while it collects, solves and writes its own commit: that write may end a
     // poll after the solve (a slot a torn write left corrupt is erased first).
     const bool run_goes_on =
@@ -486,6 +503,7 @@ class Harness {
   std::optional<Application<double>> app_;
   AppCounters counters_{};
   Snapshot last_{};
+  std::optional<CalibrationRecord> previous_;  ///< The store's previous record after the last poll.
   bool expected_store_known_ = false;
   Snapshot expected_store_{};
   struct Outstanding {
