@@ -422,10 +422,14 @@ class Harness {
       // stored until it reads them again, while what is applied stays.
       const bool lost_track =
           unverified_write_ && !now_state.stored && now_state.same_output(last_);
-      const bool reread = learned_unverified || lost_track ||
+      // Or, having read its slots again, it holds the record the medium was known to hold and
+      // the unit applies it again, as the next boot would.
+      const bool relearned =
+          expected_store_known_ && now_state.stored && now_state.same_store(expected_store_);
+      const bool reread = learned_unverified || lost_track || relearned ||
                           ((!expected_store_known_ || now_state.same_store(expected_store_)) &&
                            now_state.same_output(last_));
-      if (learned_unverified && app_->calibrated()) check_applied_in_bounds();
+      if ((learned_unverified || relearned) && app_->calibrated()) check_applied_in_bounds();
       const bool reverted_anyway =
           torn_revert && previous_ && now_state.stored && same_record(now_state.record, *previous_);
       PSOCAL_FUZZ_CHECK(change_acked || self_commit || reread || reverted_anyway,
