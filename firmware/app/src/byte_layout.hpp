@@ -13,6 +13,12 @@ namespace psocal::firmware::layout {
 constexpr std::size_t kMagicAt = 0, kVersionAt = 4, kLengthAt = 6, kCounterAt = 8;
 constexpr std::size_t kHeaderSize = kCounterAt + 4;
 
+/// True when write counter `a` is newer than `b`: a serial-number comparison, so a counter may
+/// wrap (a tie at half the range, which only crafted slots reach, is "not newer").
+inline bool newer_counter(std::uint32_t a, std::uint32_t b) {
+  return static_cast<std::int32_t>(a - b) > 0;
+}
+
 inline void put_u16(std::uint8_t* p, std::uint16_t v) {
   p[0] = static_cast<std::uint8_t>(v);
   p[1] = static_cast<std::uint8_t>(v >> 8);

@@ -9,9 +9,6 @@ namespace {
 
 bool erased(const std::uint8_t (&bytes)[kRecordSize]) { return layout::erased(bytes, kRecordSize); }
 
-// Serial-number comparison of write counters, so a counter may wrap.
-bool newer(std::uint32_t a, std::uint32_t b) { return static_cast<std::int32_t>(a - b) > 0; }
-
 }  // namespace
 
 Status CalibrationStore::load() {
@@ -38,7 +35,8 @@ Status CalibrationStore::load() {
   for (std::size_t slot = 0; slot < hal::kStorageSlots; ++slot) dirty_[slot] = dirty[slot];
   for (std::size_t slot = 0; slot < hal::kStorageSlots; ++slot) records_[slot] = records[slot];
   if (valid[0] && valid[1]) {
-    const bool first_newer = newer(records_[0].write_counter, records_[1].write_counter);
+    const bool first_newer =
+        layout::newer_counter(records_[0].write_counter, records_[1].write_counter);
     active_slot_ = first_newer ? 0 : 1;
     previous_slot_ = first_newer ? 1 : 0;
   } else if (valid[0] || valid[1]) {
@@ -96,8 +94,9 @@ Status CalibrationStore::begin_revert() {
   // Newer than the previous record, which stays: one above the active one, unless the two
   // are so far apart (half the counter's range, only in crafted slots) that it would not be.
   const std::uint32_t above_active = active().write_counter + 1u;
-  writing_.write_counter =
-      newer(above_active, previous().write_counter) ? above_active : previous().write_counter + 1u;
+  writing_.write_counter = layout::newer_counter(above_active, previous().write_counter)
+                               ? above_active
+                               : previous().write_counter + 1u;
   serialise(writing_, bytes_);
   operation_ = Operation::kRevert;
   return begin_slot(active_slot_);

@@ -52,7 +52,7 @@ Status ThermalStore::load() {
   }
   int winner = -1;
   if (valid[0] && valid[1]) {
-    winner = static_cast<std::int32_t>(counter[0] - counter[1]) > 0 ? 0 : 1;  // may wrap
+    winner = layout::newer_counter(counter[0], counter[1]) ? 0 : 1;
   } else if (valid[0] || valid[1]) {
     winner = valid[0] ? 0 : 1;
   }
