@@ -58,6 +58,9 @@ json temperature_json(const protocol::TemperatureFrame& t) {
     j["range_c"] = {t.range_min_c, t.range_max_c};
     j["outside_range"] = (t.flags & protocol::kTemperatureOutsideRange) != 0;
   }
+  // Whether the thermal model corrects what the unit applies now, or is stored but set aside.
+  j["model_applied"] = (t.flags & protocol::kTemperatureModelApplied) != 0;
+  j["model_aside"] = (t.flags & protocol::kTemperatureModelAside) != 0;
   return j;
 }
 
@@ -196,6 +199,12 @@ void print_status(std::uint8_t node, const json& j, const protocol::StatusFrame&
                   (temperature->flags & protocol::kTemperatureOutsideRange) ? ", outside it" : "");
     } else {
       std::printf("; calibration range unknown");
+    }
+    if (temperature->flags & protocol::kTemperatureModelApplied) {
+      std::printf("; thermal model applied");
+    }
+    if (temperature->flags & protocol::kTemperatureModelAside) {
+      std::printf("; thermal model set aside");
     }
     std::printf("\n");
   } else if (temperature_awaited) {

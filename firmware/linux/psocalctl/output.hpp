@@ -11,7 +11,8 @@
 namespace psocal::linux_board {
 
 nlohmann::json status_json(const protocol::StatusFrame& s);
-/// The 0x60 frame: the reading, and the active calibration's range when the unit knows it.
+/// The 0x60 frame: the reading, the active calibration's range when the unit knows it, and
+/// whether the thermal model is applied or set aside.
 nlohmann::json temperature_json(const protocol::TemperatureFrame& t);
 /// A complete result: parameters with sigmas, residual, verdict and certificate.
 nlohmann::json results_json(const host::ResultSet& results);
