@@ -142,7 +142,7 @@ class Harness {
       // A write that landed but could not be read back: the boot may find it landed (the
       // next counter), or, for a factory reset, nothing; never an older record.
       PSOCAL_FUZZ_CHECK(app_->store().has_active()
-                            ? app_->store().active().write_counter == next_counter()
+                            ? landed_unverified(app_->store().active().write_counter)
                             : unverified_erase_,
                         "after an unverified write the boot found neither record");
     } else if (reads_ok && expected_store_known_) {
@@ -160,6 +160,7 @@ class Harness {
     if (reads_ok) {
       remember_store(last_);
       unverified_write_ = unverified_erase_ = false;
+      unverified_revert_counter_.reset();
     }
     counters_ = app_->counters();
   }
@@ -298,6 +299,11 @@ class Harness {
   std::uint32_t next_counter() const {
     return expected_store_.stored ? expected_store_.record.write_counter + 1u : 1u;
   }
+  /// Whether a record found after an unverified write is that write's: the next counter, or
+  /// the counter a revert took above the previous record's.
+  bool landed_unverified(std::uint32_t write_counter) const {
+    return write_counter == next_counter() || write_counter == unverified_revert_counter_;
+  }
   bool same_as_expected() const {
     return app_->store().has_active() == expected_store_.stored &&
            (!expected_store_.stored || same_record(app_->store().active(), expected_store_.record));
@@ -379,6 +385,12 @@ class Harness {
       expected_.erase(want);
       if (ack.tag == tag_) last_ack_ = ack.code;
       if (ack.opcode == Opcode::kFactoryReset && unverified) unverified_erase_ = true;
+      // A revert writes one above the previous record's counter where one above the active
+      // one would not be newer (serial numbers half the range apart: docs/firmware.md).
+      if (ack.opcode == Opcode::kRevert && unverified && previous_ &&
+          static_cast<std::int32_t>(next_counter() - previous_->write_counter) <= 0) {
+        unverified_revert_counter_ = previous_->write_counter + 1u;
+      }
       // An authorised revert whose write failed: torn over the active slot, it may leave the
       // previous record active, which is what was asked for (docs/firmware.md).
       if (ack.opcode == Opcode::kRevert && ack.code == AckCode::kStorageError && io_.interlock)
@@ -416,8 +428,8 @@ class Harness {
       // medium yet, what it holds), and nothing applied changed. Or it found the record of a
       // write that landed unverified (the next counter; a self-calibration's own or an
       // authorised commit's), which the unit may then apply, as the next boot would.
-      const bool learned_unverified =
-          unverified_write_ && now_state.stored && now_state.record.write_counter == next_counter();
+      const bool learned_unverified = unverified_write_ && now_state.stored &&
+                                      landed_unverified(now_state.record.write_counter);
       // After a write it could not read back, the store knows neither slot: it reports nothing
       // stored until it reads them again, while what is applied stays.
       const bool lost_track =
@@ -519,8 +531,10 @@ class Harness {
   std::size_t queued_commands_ = 0;
   bool unverified_write_ = false;  ///< since the last boot that read the slots
   bool unverified_erase_ = false;  ///< ...and one was a factory reset's
-  bool self_run_ = false;          ///< a power-up self-calibration runs: it may commit on its own
-  bool auto_run_ = false;          ///< an authorised auto-committing start's run: the same
+  /// ...and one was a revert's that took the previous record's counter + 1.
+  std::optional<std::uint32_t> unverified_revert_counter_;
+  bool self_run_ = false;  ///< a power-up self-calibration runs: it may commit on its own
+  bool auto_run_ = false;  ///< an authorised auto-committing start's run: the same
   std::uint32_t solving_polls_ = 0;
   psocal::testing::PulseAccumulator pulses_;  // fractions carried between gates
   std::uint16_t sequence_ = 0;

@@ -91,6 +91,18 @@ put("app", self_calibration + commanded + bytes([8, 11, 1]) + commanded + bytes(
     bytes([8, 11, 4, 10, 0, 7, 11, 5, 10, 0]))
 put("app", self_calibration + bytes([9, 2, 40]) + commanded + bytes([7, 11, 1, 9, 0, 11, 1, 10, 0]))
 put("app", self_calibration + bytes([9, 4, 10, 0, 9, 0]) + commanded + bytes([7, 11, 1, 10, 0]))
+# Crafted slots (docs/firmware.md's layout; fill_slots adds the CRC): the previous record at
+# counter 5, the active one half the counter range above it, so a revert writes counter 6
+# (one above the active one would not be newer). Reads fail while the revert is written:
+# its write lands unverified, and the boot after it must find counter 6.
+def record(counter, scale):
+    ka = [scale, -262.0, -692.0, scale + 3000.0, -268.0, scale + 3900.0]  # upper triangle
+    return (struct.pack("<IHHII", 0x31435350, 2, 148, counter, 0) + struct.pack("<6d", *ka) +
+            struct.pack("<3d", -3083.2, 11723.0, 6015.5) + struct.pack("<9f", *[20.0] * 9) +
+            struct.pack("<ff", 150.0, 12.0) + bytes([0, 12, 0, 0]) +
+            struct.pack("<ff", float("nan"), float("nan")) + bytes(4))
+put("app", bytes([3]) + record(5, 5.6392e5) + record(0x80000004, 5.6410e5) +
+    bytes([9, 4, 7, 11, 4]) + bytes([6, 10, 0]) * 4 + bytes([9, 0, 7, 10, 0]))
 
 # slcan: the lines the host side writes to the unit's UART (slcand's set-up "C", "S6", "O",
 # then frames of the log as "tiiildd.."), as raw-byte actions of the harness (slcan_fuzz.cpp:
