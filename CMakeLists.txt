@@ -16,6 +16,15 @@ option(PSOCAL_BUILD_TOOLS "Build psocal-sim, its tests, the benchmarks and the f
 # The lint tests (cmake/lint.cmake): clang-format's check and clang-tidy; the host preset.
 option(PSOCAL_LINT "Register the lint tests (clang-format-14, clang-tidy-14)" OFF)
 option(PSOCAL_FUZZ "Also build the libFuzzer targets of tests/fuzz (clang, the fuzz preset)" OFF)
+if(PSOCAL_FUZZ)
+  # The fuzz preset's flags name two ignorelists, and clang-14 writes only the sanitizer one
+  # into the dependency files: the coverage one's digest as a definition rebuilds everything
+  # when it changes, as a change of the other does.
+  set(coverage_ignorelist ${PROJECT_SOURCE_DIR}/tests/fuzz/coverage_ignorelist.txt)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${coverage_ignorelist})
+  file(MD5 ${coverage_ignorelist} coverage_ignorelist_md5)
+  add_compile_definitions(PSOCAL_FUZZ_COVERAGE_IGNORELIST_MD5=${coverage_ignorelist_md5})
+endif()
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
