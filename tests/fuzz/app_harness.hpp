@@ -129,9 +129,11 @@ class Harness {
   void boot() {
     can_.inbox.clear();
     // A power cycle loses the commands still queued and those whose answer waited for a
-    // write: they are never answered.
+    // write: they are never answered. A write that runs stops with what has landed (a real
+    // medium is not still busy with it after the unit restarts).
     expected_.clear();
     queued_commands_ = 0;
+    storage_.power_cycle();
     app_.reset();
     app_.emplace(Platform{clock_, can_, io_, storage_, nullptr, nullptr});
     PSOCAL_FUZZ_CHECK(app_->start(config_) == Status::kOk, "start() refused the configuration");
