@@ -143,9 +143,8 @@ class Harness {
     if (reads_ok && expected_store_known_ && unverified_write_ && !same_as_expected()) {
       // A write that landed but could not be read back: the boot may find it landed (the
       // next counter), or, for a factory reset, nothing; never an older record.
-      PSOCAL_FUZZ_CHECK(app_->store().has_active()
-                            ? landed_unverified(app_->store().active().write_counter)
-                            : unverified_erase_,
+      PSOCAL_FUZZ_CHECK(app_->store().has_active() ? left_by_unverified(app_->store().active())
+                                                   : unverified_erase_,
                         "after an unverified write the boot found neither record");
     } else if (reads_ok && expected_store_known_) {
       PSOCAL_FUZZ_CHECK(app_->store().has_active() == expected_store_.stored,
@@ -163,6 +162,7 @@ class Harness {
       remember_store(last_);
       unverified_write_ = unverified_erase_ = false;
       unverified_revert_counter_.reset();
+      torn_revert_previous_.reset();
     }
     counters_ = app_->counters();
   }
@@ -301,10 +301,12 @@ class Harness {
   std::uint32_t next_counter() const {
     return expected_store_.stored ? expected_store_.record.write_counter + 1u : 1u;
   }
-  /// Whether a record found after an unverified write is that write's: the next counter, or
-  /// the counter a revert took above the previous record's.
-  bool landed_unverified(std::uint32_t write_counter) const {
-    return write_counter == next_counter() || write_counter == unverified_revert_counter_;
+  /// Whether a record found after an unverified write is one that write may have left: its
+  /// own (the next counter, or the counter a revert took above the previous record's), or,
+  /// for a revert that was torn, the previous record it reverted to.
+  bool left_by_unverified(const CalibrationRecord& r) const {
+    return r.write_counter == next_counter() || r.write_counter == unverified_revert_counter_ ||
+           (torn_revert_previous_ && same_record(r, *torn_revert_previous_));
   }
   bool same_as_expected() const {
     return app_->store().has_active() == expected_store_.stored &&
@@ -395,8 +397,11 @@ class Harness {
       }
       // An authorised revert whose write failed: torn over the active slot, it may leave the
       // previous record active, which is what was asked for (docs/firmware.md).
-      if (ack.opcode == Opcode::kRevert && ack.code == AckCode::kStorageError && io_.interlock)
+      if (ack.opcode == Opcode::kRevert && ack.code == AckCode::kStorageError && io_.interlock) {
         torn_revert = true;
+        // Torn while reads fail, the store cannot see that outcome until it reads again.
+        if (unverified && previous_) torn_revert_previous_ = *previous_;
+      }
       if (ack.code != AckCode::kOk) continue;
       switch (ack.opcode) {
         case Opcode::kCommit:
@@ -430,8 +435,8 @@ class Harness {
       // medium yet, what it holds), and nothing applied changed. Or it found the record of a
       // write that landed unverified (the next counter; a self-calibration's own or an
       // authorised commit's), which the unit may then apply, as the next boot would.
-      const bool learned_unverified = unverified_write_ && now_state.stored &&
-                                      landed_unverified(now_state.record.write_counter);
+      const bool learned_unverified =
+          unverified_write_ && now_state.stored && left_by_unverified(now_state.record);
       // After a write it could not read back, the store knows neither slot: it reports nothing
       // stored until it reads them again, while what is applied stays.
       const bool lost_track =
@@ -443,7 +448,10 @@ class Harness {
       const bool reread = learned_unverified || lost_track || relearned ||
                           ((!expected_store_known_ || now_state.same_store(expected_store_)) &&
                            now_state.same_output(last_));
-      if ((learned_unverified || relearned) && app_->calibrated()) check_applied_in_bounds();
+      // What it then applies anew must be within the nominal bounds; the calibration applied
+      // before may stay while the store holds another (one the unit would not apply).
+      if ((learned_unverified || relearned) && app_->calibrated() && !now_state.same_output(last_))
+        check_applied_in_bounds();
       const bool reverted_anyway =
           torn_revert && previous_ && now_state.stored && same_record(now_state.record, *previous_);
       PSOCAL_FUZZ_CHECK(change_acked || self_commit || reread || reverted_anyway,
@@ -535,6 +543,8 @@ class Harness {
   bool unverified_erase_ = false;  ///< ...and one was a factory reset's
   /// ...and one was a revert's that took the previous record's counter + 1.
   std::optional<std::uint32_t> unverified_revert_counter_;
+  /// ...and one was a revert torn while reads failed: the record it reverted to.
+  std::optional<CalibrationRecord> torn_revert_previous_;
   bool self_run_ = false;  ///< a power-up self-calibration runs: it may commit on its own
   bool auto_run_ = false;  ///< an authorised auto-committing start's run: the same
   std::uint32_t solving_polls_ = 0;
