@@ -142,7 +142,8 @@ class Harness {
     const bool reads_ok = !storage_.fail_reads;
     if (reads_ok && expected_store_known_ && unverified_write_ && !same_as_expected()) {
       // A write that landed but could not be read back: the boot may find it landed (the
-      // next counter), or, for a factory reset, nothing; never an older record.
+      // next counter), or, for a factory reset, nothing; never an older record, but for the
+      // one a revert torn meanwhile reverted to.
       PSOCAL_FUZZ_CHECK(app_->store().has_active() ? left_by_unverified(app_->store().active())
                                                    : unverified_erase_,
                         "after an unverified write the boot found neither record");
