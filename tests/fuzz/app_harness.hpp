@@ -350,7 +350,9 @@ class Harness {
     }
     const std::size_t sent_before = can_.sent.size();
     const bool known_before = app_->store().known();
+    const bool tear_pending = storage_.tear_at >= 0;
     app_->poll();
+    const bool torn = tear_pending && storage_.tear_at < 0;  // a write of this poll was torn
     // A write whose read-back failed: the store no longer knows what the slot holds.
     const bool unverified = known_before && !app_->store().known() && storage_.fail_reads;
     unverified_write_ = unverified_write_ || unverified;
@@ -401,7 +403,7 @@ class Harness {
       if (ack.opcode == Opcode::kRevert && ack.code == AckCode::kStorageError && io_.interlock) {
         torn_revert = true;
         // Torn while reads fail, the store cannot see that outcome until it reads again.
-        if (unverified && previous_) torn_revert_previous_ = *previous_;
+        if (torn && unverified && previous_) torn_revert_previous_ = *previous_;
       }
       if (ack.code != AckCode::kOk) continue;
       switch (ack.opcode) {
